@@ -27,8 +27,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--terrain", default="flat",
                    help=f"one of {sorted(TERRAINS)} or a pattern like up7.5, down3, flat_to_up8")
     p.add_argument("--duration", type=float, default=20.0, help="trial duration (s)")
-    p.add_argument("--target", type=float, default=1.5, help="target distance (m)")
-    p.add_argument("--lane", type=float, default=0.5, help="lane half-width (m)")
+    p.add_argument("--target", type=float, default=None,
+                   help="target distance (m; default 1.5 for nao as the paper, 3 for compliant as "
+                        "the Atlas study)")
+    p.add_argument("--lane", type=float, default=None,
+                   help="lane half-width (m; default 0.5 for nao, 1 for compliant)")
+    p.add_argument("--settle", type=float, default=1.0,
+                   help="a success must still be up this long after the target (s; the Atlas "
+                        "study uses the whole trial: --settle 20)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--friction", type=float, default=None, help="ground friction (default: terrain's)")
     p.add_argument("--dt", type=float, default=None, help="physics step (default: the robot's)")
@@ -48,12 +54,19 @@ def _json_safe(value):
     return value
 
 
+# robot: (target m, lane half-width m) when --target / --lane are not given
+TARGET_AND_LANE = {"nao": (1.5, 0.5), "compliant": (3.0, 1.0)}
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    target, lane = TARGET_AND_LANE.get(args.robot, (1.5, 0.5))
     try:
         spec = TrialSpec(robot=args.robot, terrain=args.terrain, params=args.params, space=args.space,
-                         duration_s=args.duration, target_m=args.target, lane_m=args.lane,
+                         duration_s=args.duration,
+                         target_m=target if args.target is None else args.target,
+                         lane_m=lane if args.lane is None else args.lane, settle_s=args.settle,
                          seed=args.seed, friction=args.friction, dt=args.dt,
                          robust=Perturbations() if args.robust else None, record=args.record,
                          render=args.render)

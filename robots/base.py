@@ -10,8 +10,10 @@ Contract extensions over docs/ARCHITECTURE.md (additive, with defaults):
 ``load``, e.g. disabling PyBullet's default velocity motors for torque control),
 ``applied_torque_readback`` (True: the trial takes the torques for the energy from the joint
 states read back after each step instead of ``command``'s return value, for motor-driven joints),
-``control_period_s`` (the controller's period, a multiple of dt; sensing, CPG and commands run
-at this rate, physics and energy at dt), ``with_dt`` (a copy at another physics step, for the robust re-runs), ``joint_names``,
+``control_period_s`` (the controller's period, a multiple of dt; sensing, CPG and reflexes run
+at this rate, physics and energy at dt), ``command_every_step`` (True: ``command`` is also called
+at every physics step between control steps with the latest joint targets and fresh joint
+states, for a joint-level law such as an impedance that must run at the physics rate), ``with_dt`` (a copy at another physics step, for the robust re-runs), ``joint_names``,
 ``stance_vector`` and ``validate`` (checks a model's tables against ``cpg.JOINTS``).
 """
 from __future__ import annotations
@@ -121,6 +123,7 @@ class RobotModel(abc.ABC):
     foot_links: tuple[str, ...] = ("l_foot", "r_foot")
     applied_torque_readback: bool = False
     control_period_s: float | None = None     # None: control at every physics step
+    command_every_step: bool = False          # re-run command() each physics step (joint-level law)
 
     @abc.abstractmethod
     def load(self, client: Any, position: tuple[float, float, float],

@@ -101,7 +101,7 @@ class ImpedanceConfig:
     the sole's half-length, the order of a flat patch's torsional lever arm.
     """
 
-    kp: float = 8_190.0             # N·m/rad
+    kp: float = 4_177.0             # N·m/rad
     kd: float = 100.0               # N·m·s/rad
     arm_gain_scale: float = 0.1
     dt: float = 1.0 / 500.0         # s, physics = control step
@@ -130,6 +130,12 @@ class CompliantHumanoid(RobotModel):
 
     name = "compliant"
     foot_links = ("l_foot", "r_foot")
+    # Two rates, as on a real torque-controlled humanoid: the joint impedance runs at every physics
+    # step (a torque command lasts one step, and low-gain PD needs the fast loop), while sensing,
+    # the CPG and the balance reflexes update the joint targets every 10 ms, the NAO's command
+    # period (paper §IV).  Running them at 500 Hz cost ~55 % of the trial's time (measured).
+    control_period_s = 0.01
+    command_every_step = True
 
     def __init__(self, impedance: ImpedanceConfig | None = None,
                  reflex: ReflexConfig | None = None) -> None:
@@ -154,7 +160,9 @@ class CompliantHumanoid(RobotModel):
         self._kd = self.impedance.kd * scale
         self._tau_ff = np.zeros(len(JOINT_ORDER))
         self.validate()
-        self._reflexes = BalanceReflexes(self.reflex, self.dt, self.stance_vector())
+        control_dt = max(1, round(self.control_period_s / self.dt)) * self.dt
+        self._reflexes = BalanceReflexes(self.reflex, control_dt, self.stance_vector())
+        self._low, self._high = -self._effort, self._effort.copy()
 
     def with_dt(self, dt: float) -> "CompliantHumanoid":
         """The same robot simulated with another physics/control step."""
@@ -207,7 +215,8 @@ class CompliantHumanoid(RobotModel):
     def impedance_torques(self, q_target: np.ndarray, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
         """The joint impedance law τ = clip(K_p (q* − q) − K_d q̇ + τ_g, ±τ_max)."""
         tau = self._kp * (q_target - q) - self._kd * qd + self._tau_ff
-        return np.clip(tau, -self._effort, self._effort)
+        np.minimum(tau, self._high, out=tau)          # np.clip costs ~3x more per call
+        return np.maximum(tau, self._low, out=tau)
 
     def command(self, client: Any, body: int, joint_ids: list[int], q_target: np.ndarray,
                 q: np.ndarray, qd: np.ndarray) -> np.ndarray:

@@ -64,14 +64,14 @@ class ReflexConfig:
                         is kicked off its feet); 0 = no ramp
     """
 
-    torso_hip_gain: float = 2.459
-    target_torso_pitch: float = 0.1187
-    torso_roll_gain: float = 0.0052
-    placement_pos_gain: float = 0.4353
-    placement_vel_gain: float = 0.7288
-    lateral_pos_gain: float = 0.033
-    lateral_vel_gain: float = 0.7174
-    target_speed: float = 0.3756
+    torso_hip_gain: float = 3.612
+    target_torso_pitch: float = -0.029996
+    torso_roll_gain: float = 0.72636
+    placement_pos_gain: float = 0.9717
+    placement_vel_gain: float = 0.23735
+    lateral_pos_gain: float = 0.64366
+    lateral_vel_gain: float = 1.0243
+    target_speed: float = 0.40726
     speed_filter_s: float = 0.05
     ramp_s: float = 2.0
     knee_gate_share: float = 0.9999
@@ -203,26 +203,26 @@ class BalanceReflexes:
 
 
 # The base rhythm and amplitudes (rad per unit activity).  Chosen, with the ReflexConfig defaults and
-# ImpedanceConfig.kp, by two outer CMA-ES runs over this design (17 numbers: frequency, amplitudes,
-# sway entrainment gain, hip bias, reflex gains, Kp) scoring six random REPORT_SPACE draws in 20 s
-# trials: first for survival and progress (a design that steps in place, median survival 17 s,
-# 0/100 successes), then, from there, for progress (this design, the first with a success; scratch:
-# /work/scratch/walk2/design2.py, design3.py).  It trades survival for speed: 6/100 random draws
-# reach 3 m (at ~0.55 m/s, in 5-7 s), the median survival is 4.5 s, and the successes are
-# accelerating walks that fall soon after the target.  sigma_s 5.6 gives a quick ~1.5 Hz stepping
-# rhythm: short steps keep the CoM between the feet (a slow, wide sway cannot be caught by 0.13 m
-# wide feet).  The hip-roll rhythm is entrained to the lateral CoM sway
-# (cpg CPGConfig.sway_entrainment_gain; the search chose a negative gain) and the hips carry a
-# constant flexion bias (the legs' centre of oscillation leans forward, FINDINGS.md "hip bias").  The ankle-pitch
-# amplitude is zero (the search drove it to 0.0002 and every non-zero value tried, even 0.02,
-# halved the median survival): the ankles follow the inertial torso-pitch adjustment only, so
-# on this robot REPORT_SPACE's ankle-pitch weight (and FF/FB, which acts through the same motor
-# output) has no effect — a documented departure, see the report.
-BASE_SIGMA_S = 5.605
-BASE_AMPLITUDE = {"hip_roll": 0.0252, "hip_pitch": 0.0923, "knee": 0.24, "ankle_pitch": 0.0,
-                  "ankle_roll": 0.06, "shoulder_pitch": 0.15}
-BASE_HIP_FLEXION_BIAS = 0.0525      # rad, added to the CPG's hip-pitch stance (flexion)
-BASE_SWAY_ENTRAINMENT_GAIN = -70.7  # current per metre of lateral CoM offset (cpg eq. (7) input)
+# ImpedanceConfig.kp, by outer CMA-ES runs over this design (18 numbers: frequency, amplitudes, sway
+# entrainment gain, hip bias, reflex gains, Kp; scratch /work/scratch/walk3/design_v3.py).  A design
+# scored by six 20 s trials at and around one REPORT_SPACE point (all weights 1) and by standing
+# still at zero modulation; it was good when all six walked 3 m and stayed up for the whole 20 s.
+# The search found a steady walk: quick short steps (sigma_s 6.5) at ~0.2 m/s, the CoM kept between
+# the 0.13 m wide feet, the hip-roll rhythm entrained to the lateral CoM sway
+# (CPGConfig.sway_entrainment_gain; the search chose a negative gain) and a slight hip extension
+# bias.  With those amplitudes 43 of 100 uniform draws of the weights walked: the balance
+# reflexes, not the learned weights, carried the walk, and the box had no narrow success region.
+# The amplitudes below are therefore twice the found walk's (hip roll 0.14, hip pitch 0.17, knee
+# 0.59 rad: a box from no rhythm to about twice the walking one, still within human walking
+# ranges), so the walk sits at weights ~0.2-0.5 and most of the box falls: 1 of 200 uniform draws
+# succeeds, median survival 3.3 s (measured).  The ankle-pitch amplitude stays tiny (the search
+# drove it to 0.003 rad; larger values cost survival), so REPORT_SPACE's ankle-pitch weight has
+# little effect on this robot: the ankles follow the inertial torso-pitch adjustment.
+BASE_SIGMA_S = 6.5177
+BASE_AMPLITUDE = {"hip_roll": 0.14256, "hip_pitch": 0.16639, "knee": 0.58999,
+                  "ankle_pitch": 0.0064723, "ankle_roll": 0.06, "shoulder_pitch": 0.15}
+BASE_HIP_FLEXION_BIAS = -0.040022   # rad, added to the CPG's hip-pitch stance (flexion)
+BASE_SWAY_ENTRAINMENT_GAIN = -86.744   # current per metre of lateral CoM offset (cpg eq. (7) input)
 
 
 def base_cpg_config(robot) -> "cpg.CPGConfig":
@@ -238,10 +238,10 @@ def base_cpg_config(robot) -> "cpg.CPGConfig":
         amplitude=tuple(BASE_AMPLITUDE[j[2:]] for j in JOINTS),
         # arms held (no RG→PF drive); the ankle rolls are levelled robot-side (BalanceReflexes)
         rg_to_pf=tuple(0.0 if ("shoulder" in j or "ankle_roll" in j) else 1.0 for j in JOINTS),
-        fall_ankle_gain=1.483,             # FF/FB → ankles (report §2.1.4)
-        ankle_pitch_kp=1.048,              # inertial torso pitch → ankle centre (paper §V-VI)
+        fall_ankle_gain=1.5609,            # FF/FB → ankles (report §2.1.4)
+        ankle_pitch_kp=0.75224,            # inertial torso pitch → ankle centre (paper §V-VI)
         ankle_pitch_ki=0.5,
-        target_torso_pitch=0.1187,
+        target_torso_pitch=-0.029996,
         sway_entrainment_gain=BASE_SWAY_ENTRAINMENT_GAIN,   # hip-roll rhythm locked to the sway
         sway_half_spacing_m=robot.reflex.foot_half_spacing_m,
     )

@@ -6,12 +6,20 @@ import numpy as np
 FRAME_W, FRAME_H = 240, 240
 
 
-def camera_frame(client, target, distance: float = 0.9, yaw: float = 60.0, pitch: float = -15.0) -> np.ndarray:
-    """One RGB frame (H, W, 3) uint8 of a camera orbiting ``target`` (the torso position)."""
+def camera_frame(client, target, height_m: float = 0.573, yaw: float = 60.0,
+                 pitch: float = -15.0) -> np.ndarray:
+    """One RGB frame (H, W, 3) uint8 of a camera orbiting ``target`` (the torso position).
+
+    The camera stands 1.6 robot heights away and aims a fifth of the height below the torso, so
+    a 0.57 m NAO and a 1.83 m humanoid both fill the frame head to feet.
+    """
+    if not (isinstance(height_m, (int, float)) and 0.05 <= height_m <= 5.0):
+        raise ValueError(f"height_m must be a robot height in [0.05, 5] m, got {height_m!r}")
     view = client.computeViewMatrixFromYawPitchRoll(
-        cameraTargetPosition=[target[0], target[1], target[2] - 0.1], distance=distance,
-        yaw=yaw, pitch=pitch, roll=0.0, upAxisIndex=2)
-    proj = client.computeProjectionMatrixFOV(fov=50.0, aspect=FRAME_W / FRAME_H, nearVal=0.05, farVal=10.0)
+        cameraTargetPosition=[target[0], target[1], target[2] - 0.2 * height_m],
+        distance=1.6 * height_m, yaw=yaw, pitch=pitch, roll=0.0, upAxisIndex=2)
+    proj = client.computeProjectionMatrixFOV(fov=50.0, aspect=FRAME_W / FRAME_H, nearVal=0.05,
+                                             farVal=20.0 * height_m)
     _, _, rgba, _, _ = client.getCameraImage(FRAME_W, FRAME_H, view, proj,
                                              renderer=client.ER_TINY_RENDERER)
     return np.asarray(rgba, dtype=np.uint8).reshape(FRAME_H, FRAME_W, 4)[:, :, :3]

@@ -62,7 +62,8 @@ class TrialSpec:
     (a later fall is then reported in ``fell`` but does not undo the success).
     ``settle_s``: the robot must still be up and in the lane this long after crossing the finish
     line (or until ``duration_s``), so a lunge that crosses the line while falling is a failure,
-    not a success; 0 = the line alone decides (the paper's finish line, §IV-B).
+    not a success; 0 = the line alone decides (the paper's finish line, §IV-B); settle_s >=
+    duration_s = no fall within the trial time (the Atlas study's default).
     """
 
     robot: str = "nao"
@@ -106,8 +107,8 @@ class TrialSpec:
                 or not math.isfinite(self.ramp_s) or not 0 <= self.ramp_s <= 60.0:
             raise ValueError(f"ramp_s must be in [0, 60] s, got {self.ramp_s!r}")
         if isinstance(self.settle_s, bool) or not isinstance(self.settle_s, (int, float)) \
-                or not math.isfinite(self.settle_s) or not 0 <= self.settle_s <= 60.0:
-            raise ValueError(f"settle_s must be in [0, 60] s, got {self.settle_s!r}")
+                or not math.isfinite(self.settle_s) or not 0 <= self.settle_s <= 3600.0:
+            raise ValueError(f"settle_s must be in [0, 3600] s, got {self.settle_s!r}")
         if not (isinstance(self.init_noise_rad, (int, float)) and 0 <= self.init_noise_rad <= 0.2):
             raise ValueError(f"init_noise_rad must be in [0, 0.2], got {self.init_noise_rad!r}")
 

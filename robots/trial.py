@@ -30,7 +30,8 @@ from robots.terrain import Terrain
 MAX_JOINT_SPEED = 100.0           # rad/s: beyond this the simulation is numerically unstable
 MAX_BASE_SPEED = 20.0             # m/s
 SPAWN_CLEARANCE_M = 0.002         # sole above the ground at spawn
-RENDER_PERIOD_S = 0.25            # filmstrip frame interval
+RENDER_PERIOD_S = 0.25            # filmstrip frame interval (at least)
+MAX_FRAMES = 24                   # longer trials space their frames out to this many
 
 
 # ------------------------------------------------------------------------------------- world
@@ -127,22 +128,21 @@ def _place_on_ground(world: World, terrain: Terrain) -> None:
 
 
 # ----------------------------------------------------------------------------------- sensing
-def centre_of_mass(world: World) -> tuple[float, float, float]:
+def centre_of_mass(world: World, link_states: list | None = None) -> tuple[float, float, float]:
+    """The whole body's CoM; ``link_states`` = getLinkStates(body, world.link_ids) if at hand."""
     c = world.client
     base = c.getBasePositionAndOrientation(world.body)[0]
     masses = world.link_mass_list
     sx, sy, sz = (masses[0] * v for v in base)
-    for m, st in zip(masses[1:], c.getLinkStates(world.body, world.link_ids)):
+    if link_states is None:
+        link_states = c.getLinkStates(world.body, world.link_ids)
+    for m, st in zip(masses[1:], link_states):
         p = st[0]
         sx += m * p[0]
         sy += m * p[1]
         sz += m * p[2]
     total = world.total_mass
     return sx / total, sy / total, sz / total
-
-
-def _foot_positions(world: World) -> list:
-    return [s[0] for s in world.client.getLinkStates(world.body, list(world.foot_ids))]
 
 
 def _ground_contacts(world: World) -> list:
@@ -267,6 +267,7 @@ def _simulate(world: World, terrain: Terrain, network, spec: TrialSpec, frames, 
     coef = [j.motor.resistance_ohm / (j.motor.torque_constant_nm_per_a * j.motor.gear_ratio) ** 2
             for j in robot.joints]            # P = Σ R_i I_i², I_i = τ_i / (k_t g)   eq. (10)
     readback = robot.applied_torque_readback
+    every_step = robot.command_every_step
     start_pos, start_quat = c.getBasePositionAndOrientation(body)
     start_x, start_y = start_pos[0], start_pos[1]
     start_s = terrain.surface_position(start_x)
@@ -276,7 +277,8 @@ def _simulate(world: World, terrain: Terrain, network, spec: TrialSpec, frames, 
     fall_z, cos_tilt = robot.torso_fall_height_m, math.cos(robot.max_tilt_rad)
     tally = _Tally()
     trace = {"t": [], "x": [], "y": [], "z": [], "roll": [], "pitch": [], "yaw": []} if spec.record else None
-    render_every = max(1, int(round(RENDER_PERIOD_S / dt))) if frames is not None else 0
+    period = max(RENDER_PERIOD_S, spec.duration_s / MAX_FRAMES)
+    render_every = max(1, int(round(period / dt))) if frames is not None else 0
     fall_reason, failure, step = "", "", 0
     settle_steps = int(round(spec.settle_s / dt))
     settle_end = n_steps + 1                      # the step by which a success has settled
@@ -315,15 +317,20 @@ def _simulate(world: World, terrain: Terrain, network, spec: TrialSpec, frames, 
             _record(trace, c, step * dt, pos, quat)
         if frames is not None and step % render_every == 0:
             from robots.render import camera_frame
-            frames.append((step * dt, camera_frame(c, pos)))
+            frames.append((step * dt, camera_frame(c, pos, robot.height_m)))
         if control:
-            q = np.fromiter((s_[0] for s_ in states), float, len(ids))
-            qd = np.fromiter((s_[1] for s_ in states), float, len(ids))
+            q, qd = positions_velocities(states)
             sensors = sense(world, q, quat, contacts)
             q_cpg = network.step(control_dt, sensors)
             if step < ramp_steps:      # blend from the initial posture into the CPG's output
                 q_cpg = start_posture + (step / ramp_steps) * (q_cpg - start_posture)
-            commanded = robot.command(c, body, ids, robot.reflexes(sensors, q_cpg), q, qd)
+            q_target = robot.reflexes(sensors, q_cpg)
+            commanded = robot.command(c, body, ids, q_target, q, qd)
+            if not readback:
+                power = float(np.dot(coef, np.square(commanded)))
+        elif every_step:        # the joint-level law between control steps, latest targets
+            q, qd = positions_velocities(states)
+            commanded = robot.command(c, body, ids, q_target, q, qd)
             if not readback:
                 power = float(np.dot(coef, np.square(commanded)))
         c.stepSimulation()
@@ -342,6 +349,12 @@ def _simulate(world: World, terrain: Terrain, network, spec: TrialSpec, frames, 
             "heading": heading, "trace": trace}
 
 
+def positions_velocities(states) -> tuple[np.ndarray, np.ndarray]:
+    """Joint angles and speeds from getJointStates (one array build: cheaper than two fromiter)."""
+    both = np.array([s_[:2] for s_ in states])
+    return both[:, 0], both[:, 1]
+
+
 def control_steps(robot: RobotModel) -> int:
     """Physics steps per control step: robot.control_period_s / dt, at least 1."""
     period = robot.control_period_s
@@ -351,8 +364,9 @@ def control_steps(robot: RobotModel) -> int:
 def sense(world: World, q: np.ndarray, quat, contacts: list | None = None):
     """cpg.Sensors from the simulator: joint angles, CoM vs support centre, torso pitch/roll, contacts."""
     from cpg.sensors import Sensors
-    com = centre_of_mass(world)
-    feet = _foot_positions(world)
+    links = world.client.getLinkStates(world.body, world.link_ids)   # one query for CoM and feet
+    com = centre_of_mass(world, links)
+    feet = [links[world.link_ids.index(f)][0] for f in world.foot_ids]
     loaded = _loaded_feet(world, _ground_contacts(world) if contacts is None else contacts)
     support = _support_centre(feet, loaded)
     axis_x, axis_y = _torso_up(quat)[:2]

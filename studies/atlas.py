@@ -17,7 +17,7 @@ from robots.spec import TrialSpec
 from studies import common, figures
 from studies.learning import (LearningRun, best_success, execute, first_success, handoff_trial,
                               phase_records, success_maps)
-from studies.trials import QUALITIES, RobotTrial
+from studies.trials import FAILURE_REWARDS, QUALITIES, RobotTrial
 
 DESCRIPTION = __doc__.split("\n\n")[0] + (
     " Writes trials.jsonl, summary.json and PNG figures to --out and prints a table.")
@@ -45,9 +45,19 @@ def build_parser():
     parser.add_argument("--target", type=float, default=None,
                         help="success distance in m (default 3 for compliant, 1.5 for nao)")
     parser.add_argument("--duration", type=float, default=20.0, help="trial length in s")
+    parser.add_argument("--settle", type=float, default=None,
+                        help="a success must still be up this many s after the finish line "
+                             "(default: to the end of the trial, i.e. no fall within the trial "
+                             "time; a walk that crosses the line in a forward runaway and falls "
+                             "later is a failure)")
     parser.add_argument("--quality", choices=sorted(QUALITIES), default="speed_energy",
                         help="success reward: speed, efficiency (eq. 13) or speed with an energy "
                              "term, v/(1+CoT)")
+    parser.add_argument("--failure-reward", choices=sorted(FAILURE_REWARDS),
+                        default="survival_progress",
+                        help="failure reward: survival time (the report) or survival time plus, "
+                             "for a robot up for the whole trial, its progress towards the "
+                             "target in [0, 1] (so walking ranks above standing still; default)")
     parser.add_argument("--handoff-successes", type=common.positive_int, default=3,
                         help="successes after which the hybrid switches CMA-ES off")
     return parser
@@ -63,7 +73,9 @@ def settings(args) -> dict:
         "study": "atlas", "robot": args.robot, "space": space,
         "target_m": args.target if args.target is not None else target, "lane_m": lane,
         "duration_s": duration, "budget": budget, "seed": args.seed, "probe": probe,
+        "settle_s": duration if args.settle is None else args.settle,
         "optimizer": args.optimizer, "quality": args.quality, "compare": bool(args.compare),
+        "failure_reward": args.failure_reward,
         "handoff_successes": args.handoff_successes, "quick": bool(args.quick),
     }
 
@@ -71,8 +83,8 @@ def settings(args) -> dict:
 def make_trial(cfg: dict) -> RobotTrial:
     spec = TrialSpec(robot=cfg["robot"], terrain="flat", params=(0.5,) * _dim(cfg),
                      space=cfg["space"], duration_s=cfg["duration_s"], target_m=cfg["target_m"],
-                     lane_m=cfg["lane_m"], seed=0)
-    return RobotTrial(spec=spec, quality=cfg["quality"])
+                     lane_m=cfg["lane_m"], seed=0, settle_s=cfg["settle_s"])
+    return RobotTrial(spec=spec, quality=cfg["quality"], failure_reward=cfg["failure_reward"])
 
 
 def _dim(cfg: dict) -> int:

@@ -31,7 +31,7 @@ from hybrid.runner import RunConfig, run
 from robots.registry import make_robot
 from robots.spec import SPACE_DIMS, TrialSpec
 from robots.terrain import make_terrain
-from robots.trial import build_world, cpg_for, run_trial
+from robots.trial import build_world, cpg_for, positions_velocities, run_trial
 from studies.bench_config import ROBOT_SPACES, SpeedConfig
 from studies.trials import RobotTrial
 
@@ -118,9 +118,7 @@ def _hold_step(world, stance: np.ndarray, hold: str):
         return c.stepSimulation
 
     def step():
-        states = c.getJointStates(body, ids)
-        q = np.fromiter((s[0] for s in states), float, len(ids))
-        qd = np.fromiter((s[1] for s in states), float, len(ids))
+        q, qd = positions_velocities(c.getJointStates(body, ids))   # as the trial reads them
         robot.command(c, body, ids, stance, q, qd)
         c.stepSimulation()
     return step

@@ -3,7 +3,14 @@
 This is the one place where the robot side (``robots.run_trial``) meets the learner side
 (``hybrid.Outcome``). The policy, as in the Atlas report §3.5.1.2:
 
-- a failure's reward is its survival time in seconds (how long it stayed up);
+- a failure's reward is its survival time in seconds (how long it stayed up), chosen by name
+  (``FAILURE_REWARDS``): ``"survival"`` is the report's; ``"survival_progress"`` (a documented
+  departure) adds, for a failure that stayed up for the whole trial without reaching the
+  target, its progress towards the target (distance / target, in [0, 1], i.e. at most one
+  second's worth).  Survival time still dominates, so a lunge that falls early gains nothing
+  (the report's reason to leave distance out), but among robots that stood or stepped for the
+  whole trial one that walked 2 m ranks above one that stood still; with survival alone all of
+  them tie at the trial's duration and standing still is as good as walking.
 - a success's reward is its quality, chosen by name (``QUALITIES``).
 """
 from __future__ import annotations
@@ -51,6 +58,24 @@ QUALITIES: dict[str, Callable[[TrialResult, float], float]] = {
     "speed_energy": quality_speed_energy,
 }
 
+def failure_survival(res: TrialResult, target_m: float) -> float:
+    """The report's failure reward: seconds the robot stayed up."""
+    return res.survival_s
+
+
+def failure_survival_progress(res: TrialResult, target_m: float) -> float:
+    """Survival time, plus progress towards the target for a robot up for the whole trial."""
+    bonus = 0.0
+    if res.failure_reason == "short":
+        bonus = min(1.0, max(0.0, res.distance_m) / target_m)
+    return res.survival_s + bonus
+
+
+FAILURE_REWARDS: dict[str, Callable[[TrialResult, float], float]] = {
+    "survival": failure_survival,
+    "survival_progress": failure_survival_progress,
+}
+
 # Keys of TrialResult copied into the trial log as metrics.
 METRIC_KEYS = (
     "success", "fell", "fall_reason", "failure_reason", "survival_s", "distance_m",
@@ -65,15 +90,19 @@ class RobotTrial:
     """A picklable trial function over the normalised parameter box of ``spec.space``.
 
     ``spec`` fixes everything but the parameters and the seed; ``quality`` names the success
-    reward (``QUALITIES``).
+    reward (``QUALITIES``), ``failure_reward`` the failure reward (``FAILURE_REWARDS``).
     """
 
     spec: TrialSpec
     quality: str = "speed_energy"
+    failure_reward: str = "survival"
 
     def __post_init__(self):
         if self.quality not in QUALITIES:
             raise ValueError(f"unknown quality {self.quality!r}; valid: {', '.join(QUALITIES)}")
+        if self.failure_reward not in FAILURE_REWARDS:
+            raise ValueError(f"unknown failure_reward {self.failure_reward!r}; valid: "
+                             f"{', '.join(FAILURE_REWARDS)}")
 
     @property
     def mass_kg(self) -> float:
@@ -88,7 +117,7 @@ class RobotTrial:
         if success:
             reward = QUALITIES[self.quality](res, self.mass_kg)
         else:
-            reward = res.survival_s
+            reward = FAILURE_REWARDS[self.failure_reward](res, self.spec.target_m)
         if not math.isfinite(reward):
             raise ValueError(f"trial gave a non-finite reward {reward!r} for {res.params}")
         data = res.to_dict()

@@ -219,18 +219,25 @@ def test_bad_reflex_settings_raise(field, value):
         ReflexConfig(**{field: value})
 
 
-# A random REPORT_SPACE draw (draw 1 of 100, seed 7, /work/scratch/compliant/study.py random) that
-# crosses the 3 m line at 5.38 s inside the lane, but as a lunge: it falls ~0.03 s later.  With
-# the finish line alone deciding (settle_s=0) it would count as a success; the trial's settle
-# window (the robot must still be up settle_s after the line) makes it the failure it is.
-LUNGE_VECTOR = (0.19246349496833237, 0.9279056847445244, 0.5523264876672638, 0.18055249844891164)
+# Two uniform random REPORT_SPACE draws (numpy default_rng(11), rows 153 and 199 of 200 (0-based);
+# /work/scratch/walk3/probe3.py) under the current design: the only one of the 200 that walks 3 m and
+# stays up for the whole 20 s, and one that crosses the 3 m line in a forward runaway and falls
+# seconds later.
+WALKER = (0.16817794095601424, 0.09467207905932151, 0.26307656905915433, 0.17081585541086208)
+RUNAWAY = (0.08168411114278984, 0.2294018059476608, 0.44786525138362554, 0.4517414220133963)
 
 
-@pytest.mark.slow
-def test_a_lunge_across_the_line_is_not_a_success():
-    line_only = run_trial(_spec(params=LUNGE_VECTOR, duration_s=20.0, settle_s=0.0))
-    assert line_only.success and line_only.time_to_target_s == pytest.approx(5.376, abs=1e-9)
-    res = run_trial(_spec(params=LUNGE_VECTOR, duration_s=20.0))
-    assert res.time_to_target_s == pytest.approx(5.376, abs=1e-9)
-    assert not res.success and res.fell and res.failure_reason == "fell"
-    assert res.survival_s < res.time_to_target_s + 1.0
+def test_the_compliant_walker_walks_3_m_and_stays_up_for_the_whole_trial():
+    res = run_trial(_spec(params=WALKER, duration_s=20.0, settle_s=20.0))
+    assert res.success and not res.fell, (res.failure_reason, res.fall_reason)
+    assert res.survival_s == pytest.approx(20.0) and res.distance_m > 3.0
+    assert abs(res.lateral_m) < 1.0 and res.energy_J > 0
+
+
+def test_a_runaway_across_the_line_passes_a_short_settle_but_not_the_whole_trial():
+    short_settle = run_trial(_spec(params=RUNAWAY, duration_s=20.0, settle_s=1.0))
+    assert short_settle.success
+    whole = run_trial(_spec(params=RUNAWAY, duration_s=20.0, settle_s=20.0))
+    assert whole.time_to_target_s == pytest.approx(short_settle.time_to_target_s)
+    assert not whole.success and whole.fell and whole.failure_reason == "fell"
+    assert whole.survival_s > whole.time_to_target_s + 1.0

@@ -97,9 +97,8 @@ class PitchDetector:
         return value < c.threshold_rad if c.direction == "below" else value > c.threshold_rad
 
     def update(self, t: float, pitch: float) -> bool:
-        """Feed one sample; True from the sample at which the detector fires on."""
-        if self.fired_at is not None:
-            return True
+        """Feed one sample; True from the sample at which the detector fires on (the filter
+        keeps running after it has fired: ``filtered`` stays the pitch one reads)."""
         dt = 0.0 if self._last_t is None else max(0.0, t - self._last_t)
         self._last_t = t
         if self.filtered is None:
@@ -107,6 +106,8 @@ class PitchDetector:
         else:
             tau = self.config.filter_s
             self.filtered += (dt / (tau + dt) if tau + dt > 0 else 1.0) * (pitch - self.filtered)
+        if self.fired_at is not None:
+            return True
         if t < self.config.arm_after_s or not self._beyond(self.filtered):
             self._beyond_since = None
             return False
@@ -116,6 +117,20 @@ class PitchDetector:
             self.fired_at = t
             return True
         return False
+
+
+def filtered_extreme(trace: dict, direction: str, arm_after_s: float,
+                     until_s: float | None = None) -> float | None:
+    """The filtered pitch's extreme towards ``direction`` (its min for "below", max for "above")
+    over the armed samples of a controller trace up to ``until_s``; None without any."""
+    if direction not in DIRECTIONS:
+        raise ValueError(f"direction={direction!r} is not valid; expected one of "
+                         f"{list(DIRECTIONS)}")
+    values = [f for t, f in zip(trace["t"], trace["filtered"])
+              if f is not None and t >= arm_after_s and (until_s is None or t <= until_s)]
+    if not values:
+        return None
+    return min(values) if direction == "below" else max(values)
 
 
 def blend_weight(t: float, switch_t: float | None, ramp_s: float,

@@ -294,4 +294,7 @@ def report(summary: dict) -> str:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    # run the imported module, so classes stored in a run's identity are named studies.atlas.*
+    # whether the study was started with python -m or from Python (a resume then matches)
+    from studies import atlas as _study
+    sys.exit(_study.main())

@@ -199,4 +199,7 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    # run the imported module, so classes stored in a run's identity are named studies.nao.*
+    # whether the study was started with python -m or from Python (a resume then matches)
+    from studies import nao as _study
+    sys.exit(_study.main())

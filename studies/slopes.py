@@ -4,17 +4,25 @@ Success and failure maps learnt from scratch on a 10° uphill and a 10° downhil
 adaptive and with fixed vigilance (s_vig = -0.15), QARL on (Figs. 11-12), and a flat-ground run
 for the switching patterns. Then switching (Fig. 13): walking flat -> uphill and downhill -> flat,
 an inertial detector (filtered torso pitch beyond a threshold for a hold time) switches gradually
-from the best neuron of one terrain's success map to the other's; torso pitch with and without
+from one terrain's success-map neuron to the other's; torso pitch with and without
 switching, and falls counted over repeated runs (small initial joint noise, one seed each).
 
 Documented choices: on a slope the ankle pitch posture is set so the soles are parallel to it
-(§V: "only the ankle pitch joint is initialized from stance position"); a pattern is (best
-neuron, that posture) and switching blends both. The best neuron is the success-map neuron
-closest to the best trial (§II-F); a terrain without any success falls back to its longest
-surviving trial, said so in summary.json. Trials run in batches of --batch-size (paper: 1).
-The detector fires when the filtered pitch goes beyond its threshold away from upright (a
-positive threshold: above it). On --resume the switching options come from the command line:
-the learnt maps are reused and only switching runs whose settings changed are run again.
+(§V: "only the ankle pitch joint is initialized from stance position"); a pattern is (neuron,
+that posture) and switching blends both. The paper's neuron is the success-map neuron closest
+to the best trial (§II-F); a terrain without any success falls back to its longest surviving
+trial, said so in summary.json. Trials run in batches of --batch-size (paper: 1).
+
+Switching departures (issue #8; the measurements are in ``calibrate_detectors``): with
+--pattern reliable (the default) each terrain's pattern is, among the paper's neuron and the
+neurons nearest to the best successes, the one that most often reaches the switching walks'
+target on its own terrain in --pattern-checks noisy walks (--pattern best: the paper's neuron,
+still checked). The detector direction is the measured one (``DIRECTIONS``: onto the uphill
+the torso tips back, "below"; off the downhill it tips forward, "above"), and by default its
+threshold is measured: the extreme of the filtered torso pitch towards that direction over the
+first pattern's own-terrain check walks, plus --threshold-margin. On --resume the switching
+options come from the command line: the learnt maps are reused, the pattern checks
+(patterns.json) and the switching runs are redone only if their settings changed.
 The filmstrips of Fig. 13 (b, d) are not drawn.
 """
 from __future__ import annotations
@@ -27,8 +35,8 @@ from pathlib import Path
 import numpy as np
 
 from robots.spec import TrialResult, TrialSpec
-from robots.switching import (DetectorConfig, Pattern, SwitchingSpec, run_switching_trial,
-                              slope_ankle_offset)
+from robots.switching import (DetectorConfig, Pattern, SwitchingSpec, filtered_extreme,
+                              run_switching_trial, slope_ankle_offset)
 from studies import common, figures
 from studies import paper_runs as pr
 from studies.atlas import physical_of
@@ -48,9 +56,15 @@ RUNS = {
 }
 # transition terrain: (terrain walked first, terrain walked next)
 TRANSITIONS = {"flat_to_up10": ("flat", "up10"), "down10_to_flat": ("down10", "flat")}
-# Measured (seed 0, one flat walker): walking onto the uphill pitches the torso forward (it trips
-# on the slope), flat walking stays within about +-5 deg filtered.
-DEFAULT_THRESHOLDS_DEG = {"flat_to_up10": 8.0, "down10_to_flat": -6.0}
+# Detector thresholds: by default measured (None), see calibrate_detectors; a number (deg of
+# torso pitch, + forward) on the command line overrides it.
+DEFAULT_THRESHOLDS_DEG = {"flat_to_up10": None, "down10_to_flat": None}
+# Which way the transition moves the torso pitch (+ forward), measured without switching (seed-0
+# maps, 10 noisy walks each): stepping onto the uphill tips it back (a filtered dip to -3 deg),
+# walking off the downhill tips it forward (+5 -> +20 deg within 0.5 s, the fall).
+DIRECTIONS = {"flat_to_up10": "below", "down10_to_flat": "above"}
+PATTERN_CHOICES = ("reliable", "best")
+CHECK_SEED0 = 1000          # seeds of the own-terrain check walks (not the switching runs' 0..)
 PAPER = {"ratio_fixed_up10": 0.1, "ratio_adaptive_up10": "rising towards 1",
          "map_size": "downhill map larger than uphill", "falls_without": "falls on flat -> up",
          "falls_with": 0}
@@ -85,11 +99,28 @@ def build_parser():
         parser.add_argument(f"--threshold-{transition.replace('_', '-')}", type=float,
                             default=default, dest=f"threshold_{transition}",
                             help=f"detector threshold on {transition} (deg of torso pitch, + "
-                                 "forward): fires beyond it, away from upright (> 0: above, "
-                                 "< 0: below)")
+                                 "forward); default: measured on the first terrain (the "
+                                 "extreme of its own-terrain walks beyond --threshold-margin). "
+                                 f"Fires {DIRECTIONS[transition]} it (measured direction)")
+    parser.add_argument("--threshold-margin", type=float, default=0.5,
+                        help="measured thresholds: deg beyond the own-terrain extreme")
     parser.add_argument("--hold", type=float, default=0.1, help="detector hold time (s)")
-    parser.add_argument("--filter", type=float, default=0.1,
-                        help="detector low-pass time constant (s)")
+    parser.add_argument("--filter", type=float, default=0.3,
+                        help="detector low-pass time constant (s); 0.3 s averages out the "
+                             "step's sway (measured: at 0.1 s the flat walk's own dips reach "
+                             "the uphill's, see calibrate_detectors)")
+    parser.add_argument("--arm-after", type=float, default=1.5,
+                        help="detector ignores the first ARM_AFTER s (start-up transient)")
+    parser.add_argument("--pattern", choices=PATTERN_CHOICES, default="reliable",
+                        help="switching patterns: 'best' = the paper's best success-map neuron "
+                             "(§II-F); 'reliable' (default, a departure) = among the best neuron "
+                             "and the neurons of the best successes, the one that most often "
+                             "reaches --switch-target on its own terrain in --pattern-checks "
+                             "noisy walks (ties: the paper's order)")
+    parser.add_argument("--pattern-candidates", type=common.positive_int, default=8,
+                        help="'reliable': neurons tried per terrain")
+    parser.add_argument("--pattern-checks", type=common.positive_int, default=5,
+                        help="own-terrain walks per pattern (also measure the thresholds)")
     parser.add_argument("--ramp", type=float, default=1.0,
                         help="time over which the pattern blends from A to B (s)")
     parser.add_argument("--switch-target", type=float, default=2.0,
@@ -125,17 +156,24 @@ def switching_settings(args, quick: bool) -> dict:
         raise SystemExit(f"--init-noise {args.init_noise}: expected radians in [0, 0.2]")
     if not 0 < duration <= 3600:
         raise SystemExit(f"--switch-duration {duration}: expected seconds in (0, 3600]")
+    if not 0 <= args.threshold_margin <= 30:
+        raise SystemExit(f"--threshold-margin {args.threshold_margin}: expected deg in [0, 30]")
     detectors = {}
     for transition in TRANSITIONS:
         deg = getattr(args, f"threshold_{transition}")
-        d = DetectorConfig(threshold_rad=float(np.radians(deg)),
-                           direction="above" if deg > 0 else "below",
-                           filter_s=args.filter, hold_s=args.hold)
-        detectors[transition] = {"threshold_rad": d.threshold_rad, "direction": d.direction,
+        d = DetectorConfig(threshold_rad=0.0 if deg is None else float(np.radians(deg)),
+                           direction=DIRECTIONS[transition],
+                           filter_s=args.filter, hold_s=args.hold, arm_after_s=args.arm_after)
+        detectors[transition] = {"threshold_deg": deg, "direction": d.direction,
                                  "filter_s": d.filter_s, "hold_s": d.hold_s,
                                  "arm_after_s": d.arm_after_s}
+    candidates, checks = args.pattern_candidates, args.pattern_checks
+    if quick:
+        candidates, checks = min(candidates, 2), min(checks, 1)
     return {"repeats": repeats, "init_noise_rad": args.init_noise, "ramp_s": args.ramp,
-            "target_m": args.switch_target, "duration_s": duration, "detectors": detectors}
+            "target_m": args.switch_target, "duration_s": duration, "detectors": detectors,
+            "threshold_margin_deg": args.threshold_margin, "pattern": args.pattern,
+            "pattern_candidates": candidates, "pattern_checks": checks}
 
 
 def make_trial(cfg: dict, terrain: str) -> PatternTrial:
@@ -168,6 +206,123 @@ def terrain_pattern(terrain: str, result) -> dict:
             "ankle_offset_rad": slope_ankle_offset(SLOPES[terrain])}
 
 
+def candidate_params(result, best: list[float], limit: int) -> list[list[float]]:
+    """``best`` (the paper's neuron, §II-F) first, then the success-map neurons nearest to the
+    successful trials, best reward first, distinct, at most ``limit``."""
+    out = [list(best)]
+    learner = getattr(result.optimizer, "learner", None)
+    if learner is None:
+        return out
+    weights = learner.success_map.weights
+    successes = sorted((r for r in result.records if r["success"]),
+                       key=lambda r: -float(r["reward"]))
+    for record in successes:
+        if len(out) >= limit:
+            break
+        unit = weights[learner.success_map.winner(np.asarray(record["unit"], dtype=float))]
+        params = [float(v) for v in result.optimizer.to_physical(unit)]
+        if not any(np.allclose(params, p) for p in out):
+            out.append(params)
+    return out[:limit]
+
+
+def check_walks(sw: dict, terrain: str, params, detector: dict) -> list[dict]:
+    """``pattern_checks`` noisy walks of a pattern on its own terrain (the switching walks'
+    target, duration and noise, seeds CHECK_SEED0...): outcome and the filtered torso pitch's
+    extremes after arming (up to 0.5 s before a fall: the fall itself is not walking)."""
+    pattern = Pattern(tuple(params), slope_ankle_offset(SLOPES[terrain]))
+    cfg = DetectorConfig(**{k: detector[k] for k in ("filter_s", "hold_s", "arm_after_s")},
+                         threshold_rad=0.0, direction=detector["direction"])
+    walks = []
+    for i in range(sw["pattern_checks"]):
+        trial = TrialSpec(robot="nao", terrain=terrain, params=tuple(params), space="paper",
+                          duration_s=sw["duration_s"], target_m=sw["target_m"], lane_m=0.5,
+                          seed=CHECK_SEED0 + i, init_noise_rad=sw["init_noise_rad"])
+        out = run_switching_trial(SwitchingSpec(trial, pattern, detector=cfg))
+        r = out.result
+        until = r.survival_s - 0.5 if r.fell else None
+        low, high = (filtered_extreme(out.trace, d, cfg.arm_after_s, until)
+                     for d in ("below", "above"))
+        walks.append({"seed": trial.seed, "success": r.success, "fell": r.fell,
+                      "survival_s": r.survival_s, "distance_m": r.distance_m,
+                      "pitch_min_rad": low, "pitch_max_rad": high})
+    return walks
+
+
+def choose_pattern(sw: dict, terrain: str, result) -> dict:
+    """The terrain's switching pattern with its check walks: 'best' = the paper's neuron; else
+    the candidate with the most successful check walks (ties: candidate order)."""
+    best = terrain_pattern(terrain, result)
+    candidates = [best["params"]] if sw["pattern"] == "best" or best["source"] != "success_map" \
+        else candidate_params(result, best["params"], sw["pattern_candidates"])
+    detector = next(iter(sw["detectors"].values()))      # filter and arming are shared
+    tried = []
+    for params in candidates:
+        walks = check_walks(sw, terrain, params, detector)
+        tried.append({"params": params, "successes": sum(w["success"] for w in walks),
+                      "falls": sum(w["fell"] for w in walks), "walks": walks})
+        common.say(f"[slopes] pattern check on {terrain}: {np.round(params, 3).tolist()} "
+                   f"{tried[-1]['successes']}/{len(walks)} reach {sw['target_m']} m, "
+                   f"{tried[-1]['falls']} falls")
+    chosen = max(range(len(tried)), key=lambda i: (tried[i]["successes"], -i))
+    source = best["source"] if chosen == 0 else "success_map_reliable"
+    return {"params": tried[chosen]["params"], "source": source,
+            "ankle_offset_rad": best["ankle_offset_rad"], "check": tried[chosen],
+            "candidates": [{k: c[k] for k in ("params", "successes", "falls")} for c in tried]}
+
+
+def choose_patterns(sw: dict, results: dict, out: Path) -> dict:
+    """Per terrain, ``choose_pattern``; cached in patterns.json (reused on the same settings)."""
+    keys = ("pattern", "pattern_candidates", "pattern_checks", "target_m", "duration_s",
+            "init_noise_rad")
+    key = {k: sw[k] for k in keys} | {"filters": {t: {k: d[k] for k in ("filter_s", "arm_after_s")}
+                                                  for t, d in sw["detectors"].items()}}
+    cache = out / "patterns.json"
+    stored = json.loads(cache.read_text()) if cache.exists() else None
+    if stored is not None and stored.get("key") == key:
+        return stored["patterns"]
+    patterns = {t: choose_pattern(sw, t, results[f"{t}_adaptive"]) for t in SLOPES}
+    common.write_json(cache, {"key": key, "patterns": patterns})
+    return patterns
+
+
+def calibrate_detectors(sw: dict, patterns: dict) -> dict:
+    """Each transition's DetectorConfig fields. The direction is ``DIRECTIONS``'; the
+    threshold is the command line's, else measured: the extreme, towards that direction, of the
+    filtered torso pitch in the first pattern's own-terrain check walks, plus the margin.
+
+    Why (measured on the seed-0 maps, issue #8): the former fixed thresholds (+8 deg "above" on
+    flat -> up, -6 deg "below" on down -> flat) had both directions reversed. Stepping onto the
+    uphill tips the torso back (filtered pitch dips to about -3 deg for ~0.3 s, against >= 0 deg
+    on flat), then the NAO gait's ankle PI on the torso pitch (target 0.05 rad) saturates and
+    holds the pitch near +1.5 deg while the robot stalls at the slope's foot; walking off the
+    downhill tips it forward (filtered +5 deg -> +20 deg in 0.5 s, then the fall).
+    Signal against noise (6 noisy walks each, reliable patterns, extreme after arming): flat
+    own-terrain minimum / flat -> up minimum within 4 s of the slope, deg: filter 0.1 s
+    -3.3..-1.3 / -4.5..-1.8 (overlap); 0.3 s +0.3..+0.8 / -2.2..+0.2; 0.5 s +0.8..+1.3 /
+    -1.0..+0.4; 1 s +0.6..+1.6 / +0.3..+0.8. Down10 own-terrain maximum / down -> flat
+    maximum: 0.3 s +4.4..+5.6 / +3.2..+4.8: the forward tip before a fall off the downhill
+    is no larger than the downhill pattern's own wobble, which makes it fall on the downhill."""
+    margin = float(np.radians(sw["threshold_margin_deg"]))
+    detectors = {}
+    for transition, (first, _) in TRANSITIONS.items():
+        d = sw["detectors"][transition]
+        key = "pitch_min_rad" if d["direction"] == "below" else "pitch_max_rad"
+        seen = [w[key] for w in patterns[first]["check"]["walks"] if w[key] is not None]
+        extreme = None if not seen else (min(seen) if d["direction"] == "below" else max(seen))
+        if d["threshold_deg"] is not None:
+            threshold, source = float(np.radians(d["threshold_deg"])), "command line"
+        else:       # no armed walking sample (every check walk fell early): upright +- margin
+            base = 0.0 if extreme is None else extreme
+            threshold = base - margin if d["direction"] == "below" else base + margin
+            source = "measured" if extreme is not None else "unmeasured: upright +- margin"
+        fields = {k: d[k] for k in ("direction", "filter_s", "hold_s", "arm_after_s")}
+        DetectorConfig(threshold_rad=threshold, **fields)        # validates
+        detectors[transition] = {"threshold_rad": threshold, **fields,
+                                 "threshold_source": source, "own_terrain_extreme_rad": extreme}
+    return detectors
+
+
 def switching_spec(sw: dict, transition: str, patterns: dict, seed: int, switch: bool,
                    record: bool) -> SwitchingSpec:
     """Run ``seed`` of a transition; seed 0 is the nominal (noise-free) run, traced."""
@@ -178,8 +333,10 @@ def switching_spec(sw: dict, transition: str, patterns: dict, seed: int, switch:
                       seed=seed, record=record,
                       init_noise_rad=sw["init_noise_rad"] if seed > 0 else 0.0)
     after = Pattern(tuple(b["params"]), b["ankle_offset_rad"]) if switch else None
+    fields = ("threshold_rad", "direction", "filter_s", "hold_s", "arm_after_s")
+    detector = DetectorConfig(**{k: sw["calibrated"][transition][k] for k in fields})
     return SwitchingSpec(trial, Pattern(tuple(a["params"]), a["ankle_offset_rad"]), after,
-                         DetectorConfig(**sw["detectors"][transition]), sw["ramp_s"])
+                         detector, sw["ramp_s"])
 
 
 def _switch_run(spec: SwitchingSpec) -> dict:
@@ -188,7 +345,7 @@ def _switch_run(spec: SwitchingSpec) -> dict:
     return {"seed": spec.trial.seed, "success": r.success, "fell": r.fell,
             "failure_reason": r.failure_reason, "survival_s": r.survival_s,
             "distance_m": r.distance_m, "switch_time_s": out.switch_time_s,
-            "trace": out.trace if spec.trial.record else None}
+            "trace": out.trace}
 
 
 def switching_study(sw: dict, patterns: dict, out: Path, args) -> tuple[dict, list[Path]]:
@@ -211,19 +368,31 @@ def switching_study(sw: dict, patterns: dict, out: Path, args) -> tuple[dict, li
         without, with_ = runs[:sw["repeats"]], runs[sw["repeats"]:]
         summary[transition] = {
             "without": _fall_count(without), "with": _fall_count(with_),
-            "switch_times_s": [r["switch_time_s"] for r in with_]}
-        traced = {"without switching": without[0], "with switching": with_[0]}
+            "switch_times_s": [r["switch_time_s"] for r in with_],
+            "switched": sum(r["switch_time_s"] is not None for r in with_)}
+        shown = figure_seed(with_)
+        summary[transition]["figure_seed"] = shown
+        traced = {"without switching": without[shown], "with switching": with_[shown]}
         paths.append(figures.switching_pitch(
-            {label: {"t": r["trace"]["t"], "pitch": r["trace"]["pitch"],
+            {label: {"t": r["trace"]["t"], "pitch": r["trace"]["filtered"],
                      "switch_t": r["switch_time_s"],
                      "fell_t": r["survival_s"] if r["fell"] else None}
              for label, r in traced.items()},
             out / f"fig13_{transition}.png",
-            threshold=sw["detectors"][transition]["threshold_rad"],
-            title=f"{transition}: torso pitch with and without switching (paper Fig. 13)"))
+            threshold=sw["calibrated"][transition]["threshold_rad"],
+            title=f"{transition}, seed {shown}: filtered torso pitch (what the detector reads) "
+                  "with and without switching (paper Fig. 13)"))
+        for i, r in enumerate(without + with_):             # keep the drawn pair's traces only
+            if i % sw["repeats"] != shown:
+                r["trace"] = None
         common.write_json(cache, {"settings": sw, "patterns": patterns, "without": without,
                                   "with": with_})
     return summary, paths
+
+
+def figure_seed(with_runs: list[dict]) -> int:
+    """The run Fig. 13 draws: the first that switched (seed 0, the noise-free run, if none)."""
+    return next((i for i, r in enumerate(with_runs) if r["switch_time_s"] is not None), 0)
 
 
 def _spread(result) -> float | None:
@@ -263,7 +432,9 @@ def table_rows(summary: dict) -> list[dict]:
                      "ours": f"{s['without']['falls']}/{s['without']['runs']} / "
                              f"{s['with']['falls']}/{s['with']['runs']}",
                      "paper": f"{paper_without} / no fall",
-                     "note": f"successes {s['without']['successes']} / {s['with']['successes']}"})
+                     "note": f"reach the target {s['without']['successes']} / "
+                             f"{s['with']['successes']}; switched {s['switched']}/"
+                             f"{s['with']['runs']}"})
     return rows
 
 
@@ -305,15 +476,15 @@ def main(argv=None) -> int:
     common.say(f"slopes study (QARL paper §V-VI): {len(RUNS)} learning runs x {cfg['budget']} "
                f"trials, then switching walks -> {out}")
     results = {name: run_learning(name, cfg, out, args, resume) for name in RUNS}
-    patterns = {terrain: terrain_pattern(terrain, results[f"{terrain}_adaptive"])
-                for terrain in SLOPES}
+    sw = switching_settings(args, cfg["quick"])
+    patterns = choose_patterns(sw, results, out)
+    sw["calibrated"] = calibrate_detectors(sw, patterns)
     summary = {"study": "slopes", "settings": cfg,
                "runs": {name: {**pr.ratio_stats(r.records), "wall_s": r.wall_s,
                                "final_vigilance": r.optimizer.status().get("vigilance")}
                         for name, r in results.items()},
                "map_spread": {t: _spread(results[f"{t}_adaptive"]) for t in SLOPES},
                "patterns": patterns}
-    sw = switching_settings(args, cfg["quick"])
     summary["switching_settings"] = sw
     summary["switching"], switch_figs = switching_study(sw, patterns, out, args)
     figures = draw(cfg, results, out) + switch_figs
@@ -321,4 +492,7 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    # run the imported module, so classes stored in a run's identity are named studies.slopes.*
+    # whether the study was started with python -m or from Python (a resume then matches)
+    from studies import slopes as _study
+    sys.exit(_study.main())

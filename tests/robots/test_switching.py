@@ -7,8 +7,8 @@ from cpg.sensors import Sensors
 from robots import TrialSpec, run_trial
 from robots.nao import NAO
 from robots.switching import (DetectorConfig, Pattern, PitchDetector, SwitchingController,
-                              SwitchingSpec, blend, blend_weight, run_switching_trial,
-                              slope_ankle_offset, with_ankle_offset)
+                              SwitchingSpec, blend, blend_weight, filtered_extreme,
+                              run_switching_trial, slope_ankle_offset, with_ankle_offset)
 
 A = (0.2, 0.3, 0.5)
 B = (0.6, 0.1, 0.9)
@@ -29,6 +29,15 @@ def test_detector_fires_after_the_filter_lag_and_the_hold_time():
     # the filtered step crosses -0.1 after tau ln(3/2) ~ 0.04 s, then the 0.2 s hold
     assert 2.2 < first < 2.35
     assert all(fired[fired.index(True):])
+
+
+def test_detector_keeps_filtering_after_it_fired():
+    cfg = DetectorConfig(threshold_rad=0.1, direction="above", filter_s=0.0, hold_s=0.0,
+                         arm_after_s=0.0)
+    det = PitchDetector(cfg)
+    feed(det, [0.0, 0.1, 0.2], [0.0, 0.3, -0.4])
+    assert det.fired_at == pytest.approx(0.1)
+    assert det.filtered == pytest.approx(-0.4)           # not frozen at the firing sample
 
 
 def test_detector_ignores_spikes_shorter_than_the_hold_and_samples_before_arming():
@@ -56,6 +65,16 @@ def test_detector_direction_above():
 def test_detector_config_rejects_bad_values(field, value, match):
     with pytest.raises(ValueError, match=match):
         DetectorConfig(**{field: value})
+
+
+def test_filtered_extreme_reads_only_armed_samples_before_until():
+    trace = {"t": [0.0, 1.0, 2.0, 3.0, 4.0], "filtered": [-0.9, -0.1, 0.2, None, 0.8]}
+    assert filtered_extreme(trace, "below", arm_after_s=1.0) == pytest.approx(-0.1)
+    assert filtered_extreme(trace, "above", arm_after_s=1.0) == pytest.approx(0.8)
+    assert filtered_extreme(trace, "above", arm_after_s=1.0, until_s=3.5) == pytest.approx(0.2)
+    assert filtered_extreme(trace, "below", arm_after_s=5.0) is None
+    with pytest.raises(ValueError, match="direction"):
+        filtered_extreme(trace, "up", arm_after_s=0.0)
 
 
 # --------------------------------------------------------------------------------- blend

@@ -34,8 +34,16 @@ def test_quick_run_writes_the_summary_the_table_and_the_figures(quick_run):
         assert sw["without"]["runs"] == sw["with"]["runs"] == 2
         assert 0 <= sw["with"]["falls"] <= 2
         stored = json.loads((out / f"switching_{transition}.json").read_text())
-        assert stored["without"][0]["trace"]["pitch"]                  # the traced run
+        shown = sw["figure_seed"]
+        assert stored["without"][shown]["trace"]["filtered"]           # the drawn pair
+        assert stored["with"][shown]["trace"]["pitch"]
+        assert all(r["trace"] is None for i, r in enumerate(stored["with"]) if i != shown)
         assert all(r["switch_time_s"] is None for r in stored["without"])
+        assert sw["switched"] == sum(t is not None for t in sw["switch_times_s"])
+        cal = summary["switching_settings"]["calibrated"][transition]
+        assert cal["direction"] == slopes.DIRECTIONS[transition]
+    patterns_json = json.loads((out / "patterns.json").read_text())["patterns"]
+    assert all(len(p["check"]["walks"]) == 1 for p in patterns_json.values())
     assert set(summary["patterns"]) == set(slopes.SLOPES)
     for name in FIGURES:
         assert (out / name).stat().st_size > 1000
@@ -78,13 +86,50 @@ def test_bad_detector_options_are_refused(capsys):
         slopes.switching_settings(slopes.build_parser().parse_args(["--hold", "-1"]), False)
 
 
-def test_the_threshold_sign_gives_the_detector_direction():
+def test_detector_directions_are_the_measured_ones_whatever_the_threshold_sign():
     args = slopes.build_parser().parse_args(["--threshold-flat-to-up10", "7",
                                              "--threshold-down10-to-flat", "-4"])
     detectors = slopes.switching_settings(args, quick=False)["detectors"]
-    assert detectors["flat_to_up10"]["direction"] == "above"
-    assert detectors["flat_to_up10"]["threshold_rad"] == pytest.approx(np.radians(7))
-    assert detectors["down10_to_flat"]["direction"] == "below"
+    assert detectors["flat_to_up10"]["direction"] == "below"       # onto the uphill: back
+    assert detectors["down10_to_flat"]["direction"] == "above"     # off the downhill: forward
+    assert detectors["flat_to_up10"]["threshold_deg"] == 7
+    default = slopes.switching_settings(slopes.build_parser().parse_args([]), quick=False)
+    assert all(d["threshold_deg"] is None for d in default["detectors"].values())
+    assert default["pattern"] == "reliable"
+
+
+def _walks(lows, highs):
+    return {"check": {"walks": [{"pitch_min_rad": lo, "pitch_max_rad": hi}
+                                for lo, hi in zip(lows, highs)]}}
+
+
+def test_measured_thresholds_lie_beyond_the_own_terrain_extreme_by_the_margin():
+    sw = slopes.switching_settings(slopes.build_parser().parse_args(
+        ["--threshold-margin", "1"]), quick=False)
+    patterns = {"flat": _walks([0.02, -0.01, None], [0.09, 0.12, None]),
+                "down10": _walks([0.0, 0.01], [0.08, 0.11])}
+    cal = slopes.calibrate_detectors(sw, patterns)
+    margin = np.radians(1.0)
+    assert cal["flat_to_up10"]["threshold_rad"] == pytest.approx(-0.01 - margin)
+    assert cal["down10_to_flat"]["threshold_rad"] == pytest.approx(0.11 + margin)
+    assert cal["flat_to_up10"]["threshold_source"] == "measured"
+    # a command-line threshold wins; nothing measured falls back to upright +- margin
+    sw2 = slopes.switching_settings(slopes.build_parser().parse_args(
+        ["--threshold-flat-to-up10", "-3", "--threshold-margin", "1"]), quick=False)
+    cal2 = slopes.calibrate_detectors(sw2, {"flat": _walks([None], [None]),
+                                            "down10": _walks([None], [None])})
+    assert cal2["flat_to_up10"]["threshold_rad"] == pytest.approx(np.radians(-3))
+    assert cal2["flat_to_up10"]["threshold_source"] == "command line"
+    assert cal2["down10_to_flat"]["threshold_rad"] == pytest.approx(margin)
+    assert cal2["down10_to_flat"]["threshold_source"].startswith("unmeasured")
+
+
+def test_bad_switching_options_are_refused():
+    parser = slopes.build_parser()
+    with pytest.raises(SystemExit):
+        slopes.switching_settings(parser.parse_args(["--threshold-margin", "-1"]), False)
+    with pytest.raises(ValueError, match="arm_after_s"):
+        slopes.switching_settings(parser.parse_args(["--arm-after", "-2"]), False)
 
 
 def test_resume_with_other_switching_settings_reruns_only_the_switching(quick_run, tmp_path):
@@ -98,6 +143,13 @@ def test_resume_with_other_switching_settings_reruns_only_the_switching(quick_ru
     assert logs == {n: (copy / n / "trials.jsonl").read_text() for n in slopes.RUNS}
     stored = json.loads((copy / "switching_flat_to_up10.json").read_text())
     assert stored["settings"]["repeats"] == 1 and len(stored["with"]) == 1
+
+
+def test_the_figure_draws_the_first_run_that_switched():
+    runs = [{"switch_time_s": None}, {"switch_time_s": None}, {"switch_time_s": 4.2},
+            {"switch_time_s": 3.0}]
+    assert slopes.figure_seed(runs) == 2
+    assert slopes.figure_seed(runs[:2]) == 0
 
 
 def test_switching_figure_draws_synthetic_traces(tmp_path):

@@ -218,3 +218,30 @@ def test_the_robot_spawns_on_its_soles_on_every_terrain(client, terrain):
         client.stepSimulation()
     assert _loaded_feet(world, _ground_contacts(world)) == (True, True)
     assert abs(client.getBasePositionAndOrientation(world.body)[0][2] - z0) < 0.01   # no drop, no ejection
+
+
+CALLS = {"command": 0, "reflexes": 0}
+
+
+def _counting_compliant():
+    """The compliant robot with its command and reflex calls counted in CALLS."""
+    from robots.compliant import CompliantHumanoid
+
+    class Counting(CompliantHumanoid):
+        def command(self, *args):
+            CALLS["command"] += 1
+            return super().command(*args)
+
+        def reflexes(self, *args):
+            CALLS["reflexes"] += 1
+            return super().reflexes(*args)
+    return Counting()
+
+
+def test_a_joint_level_law_runs_every_physics_step_and_the_controller_every_10_ms(monkeypatch):
+    monkeypatch.setitem(registry.ROBOTS, "counting", _counting_compliant)
+    CALLS.update(command=0, reflexes=0)
+    res = run_trial(TrialSpec(robot="counting", space="report", params=(0.5,) * 4, duration_s=0.2,
+                              target_m=3.0, lane_m=1.0))
+    assert res.steps == 100 and res.dt == pytest.approx(0.002)      # 500 Hz physics
+    assert CALLS == {"command": 100, "reflexes": 20}

@@ -50,6 +50,7 @@ class World:
     def __post_init__(self) -> None:
         self.link_mass_list = [float(m) for m in self.link_masses]
         self.total_mass = float(sum(self.link_mass_list))
+        self.foot_rows = [self.link_ids.index(f) for f in self.foot_ids]   # in getLinkStates
 
 
 class CachedClient:
@@ -366,7 +367,7 @@ def sense(world: World, q: np.ndarray, quat, contacts: list | None = None):
     from cpg.sensors import Sensors
     links = world.client.getLinkStates(world.body, world.link_ids)   # one query for CoM and feet
     com = centre_of_mass(world, links)
-    feet = [links[world.link_ids.index(f)][0] for f in world.foot_ids]
+    feet = [links[row][0] for row in world.foot_rows]
     loaded = _loaded_feet(world, _ground_contacts(world) if contacts is None else contacts)
     support = _support_centre(feet, loaded)
     axis_x, axis_y = _torso_up(quat)[:2]

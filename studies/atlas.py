@@ -211,11 +211,7 @@ def draw(name: str, cfg: dict, result, out: Path, space) -> list[Path]:
 
 
 def main(argv=None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    common.check_backend_args(parser, args)
-    out, cfg, resume = common.open_study(args, "atlas", settings(args))
-    watch = common.Stopwatch()
+    args, out, cfg, resume, watch = common.begin_study(build_parser(), argv, "atlas", settings)
     trial = make_trial(cfg)
     space = _space(cfg)
     common.say(f"atlas study: {cfg['robot']} robot, {cfg['optimizer']}, budget {cfg['budget']}, "

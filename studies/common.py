@@ -114,6 +114,18 @@ def open_study(args, study: str, settings: dict) -> tuple[Path, dict, bool]:
     return out, settings, False
 
 
+def begin_study(parser: argparse.ArgumentParser, argv, study: str, settings) -> tuple:
+    """The opening every study's ``main`` shares: parse ``argv``, check the backend options,
+    open (or resume) the study folder with ``settings(args)``, start the clock.
+
+    Returns (args, output folder, settings, resuming?, Stopwatch).
+    """
+    args = parser.parse_args(argv)
+    check_backend_args(parser, args)
+    out, cfg, resume = open_study(args, study, settings(args))
+    return args, out, cfg, resume, Stopwatch()
+
+
 def effective_jobs(n_jobs: int) -> int:
     return (os.cpu_count() or 1) if n_jobs == -1 else n_jobs
 

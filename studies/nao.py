@@ -182,11 +182,7 @@ def draw(cfg: dict, results: dict, out: Path) -> list[Path]:
 
 
 def main(argv=None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    common.check_backend_args(parser, args)
-    out, cfg, resume = common.open_study(args, "nao", settings(args))
-    watch = common.Stopwatch()
+    args, out, cfg, resume, watch = common.begin_study(build_parser(), argv, "nao", settings)
     trial = make_trial(cfg)
     common.say(f"nao study (QARL paper §IV): 4 variants x {cfg['budget']} trials on flat ground, "
                f"target {cfg['target_m']} m in {cfg['duration_s']} s -> {out}")

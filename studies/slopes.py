@@ -468,11 +468,7 @@ def draw(cfg: dict, results: dict, out: Path) -> list[Path]:
 
 
 def main(argv=None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    common.check_backend_args(parser, args)
-    out, cfg, resume = common.open_study(args, "slopes", settings(args))
-    watch = common.Stopwatch()
+    args, out, cfg, resume, watch = common.begin_study(build_parser(), argv, "slopes", settings)
     common.say(f"slopes study (QARL paper §V-VI): {len(RUNS)} learning runs x {cfg['budget']} "
                f"trials, then switching walks -> {out}")
     results = {name: run_learning(name, cfg, out, args, resume) for name in RUNS}

@@ -66,8 +66,8 @@ class CachedClient:
         return value
 
 
-def _bullet_client():
-    """A fresh DIRECT client; PyBullet's C-level banner on stdout is swallowed (stdout stays JSON)."""
+def bullet_client():
+    """A fresh DIRECT client (method lookups cached); PyBullet's C-level banner on stdout is swallowed (stdout stays JSON)."""
     import os
     import sys
     import pybullet
@@ -231,7 +231,7 @@ def simulate(spec: TrialSpec, robot: RobotModel, controller, q0: np.ndarray) -> 
     if spec.init_noise_rad > 0:
         q0 = q0 + np.random.default_rng(spec.seed).normal(0.0, spec.init_noise_rad, q0.shape)
         q0 = np.clip(q0, [j.lower for j in robot.joints], [j.upper for j in robot.joints])
-    client = _bullet_client()
+    client = bullet_client()
     try:
         world = build_world(client, robot, terrain, spec.friction, q0)
         frames = [] if spec.render else None

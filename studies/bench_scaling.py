@@ -19,7 +19,8 @@ import numpy as np
 import hybrid
 from som import SOM
 from studies.bench_config import SpeedConfig
-from studies.bench_speed import WARMUP_STEPS, bullet_client
+from robots.trial import bullet_client
+from studies.bench_speed import WARMUP_STEPS
 
 CHAIN_LINK_LENGTH_M = 0.12
 CHAIN_LINK_MASS_KG = 0.3

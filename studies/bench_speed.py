@@ -31,7 +31,7 @@ from hybrid.runner import RunConfig, run
 from robots.registry import make_robot
 from robots.spec import SPACE_DIMS, TrialSpec
 from robots.terrain import make_terrain
-from robots.trial import build_world, cpg_for, positions_velocities, run_trial
+from robots.trial import bullet_client, build_world, cpg_for, positions_velocities, run_trial
 from studies.bench_config import ROBOT_SPACES, SpeedConfig
 from studies.trials import RobotTrial
 
@@ -43,22 +43,6 @@ PARALLEL_JITTER = 1e-4        # half-width of the box around the gait the parall
 
 def space_of(robot: str) -> str:
     return ROBOT_SPACES.get(robot, "paper")
-
-
-def bullet_client():
-    """A DIRECT client; PyBullet's C-level banner is kept off stdout (the table goes there)."""
-    import sys
-    import pybullet
-    from pybullet_utils.bullet_client import BulletClient
-    sys.stdout.flush()
-    saved = os.dup(1)
-    try:
-        with open(os.devnull, "w") as null:
-            os.dup2(null.fileno(), 1)
-            return BulletClient(connection_mode=pybullet.DIRECT)
-    finally:
-        os.dup2(saved, 1)
-        os.close(saved)
 
 
 def long_spec(robot: str, params, duration_s: float, **changes) -> TrialSpec:

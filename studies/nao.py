@@ -44,12 +44,7 @@ PAPER = {"best_gain": 0.60, "worst_gain": 0.40, "ratio_adaptive": 1.0, "ratio_fi
 
 def build_parser():
     parser = common.study_parser("python -m studies.nao", DESCRIPTION, budget=500)
-    parser.add_argument("--batch-size", type=common.positive_int, default=4,
-                        help="trials per batch; the maps learn after each batch (paper: 1)")
-    parser.add_argument("--duration", type=float, default=20.0, help="trial length in s")
-    parser.add_argument("--target", type=float, default=1.5,
-                        help="success distance in m (the paper: 1.5; other values are not the "
-                             "paper's task and the table says so)")
+    pr.add_paper_trial_options(parser)
     parser.add_argument("--neuron-eval", choices=NEURON_EVALS, default="trial",
                         help="evaluate every success-map neuron as a trial, or take the "
                              "efficiency of the nearest successful trial (cheaper proxy; --quick "

@@ -19,6 +19,16 @@ RATIO_AFTER = 100                    # "after 100 learning trials" (§IV-C)
 PAPER_DIM = 3
 
 
+def add_paper_trial_options(parser) -> None:
+    """The trial options the paper's NAO studies share: batch size, trial length, target."""
+    parser.add_argument("--batch-size", type=common.positive_int, default=4,
+                        help="trials per batch; the maps learn after each batch (paper: 1)")
+    parser.add_argument("--duration", type=float, default=20.0, help="trial length in s")
+    parser.add_argument("--target", type=float, default=1.5,
+                        help="success distance in m (the paper: 1.5; other values are not the "
+                             "paper's task and the table says so)")
+
+
 def qarl_options(*, qarl: bool, adaptive: bool) -> dict:
     """Options of the registered "qarl" optimizer for one of the paper's variants.
 

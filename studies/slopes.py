@@ -85,12 +85,7 @@ class PatternTrial(RobotTrial):
 
 def build_parser():
     parser = common.study_parser("python -m studies.slopes", DESCRIPTION, budget=300)
-    parser.add_argument("--batch-size", type=common.positive_int, default=4,
-                        help="trials per batch; the maps learn after each batch (paper: 1)")
-    parser.add_argument("--duration", type=float, default=20.0, help="trial length in s")
-    parser.add_argument("--target", type=float, default=1.5,
-                        help="success distance in m (the paper: 1.5; other values are not the "
-                             "paper's task and the table says so)")
+    pr.add_paper_trial_options(parser)
     parser.add_argument("--repeats", type=common.positive_int, default=10,
                         help="switching runs per transition and condition (falls are counted)")
     parser.add_argument("--init-noise", type=float, default=0.01,

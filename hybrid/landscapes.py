@@ -254,7 +254,7 @@ class Islands(Landscape):
 
 @dataclass(frozen=True)
 class ThinEllipsoid(Landscape):
-    """A prolate spheroid along a (seeded, signed) main diagonal of the box, centred at 0.5.
+    """A prolate spheroid along a (seeded, signed) main diagonal of the box, at a seeded centre.
 
     Semi-axes a (long) and a / aspect (the dim - 1 others); volume fraction exact. ``aspect=None``
     picks the largest aspect <= 20 whose ellipsoid extent stays within 0.45 of the centre along
@@ -284,7 +284,9 @@ class ThinEllipsoid(Landscape):
         rng = self._placement_rng()
         signs = np.where(rng.random(self.dim) < 0.5, -1.0, 1.0)
         axis = signs / math.sqrt(self.dim)
-        centre = np.full(self.dim, 0.5)
+        # The centre depends on the seed (anywhere the ellipsoid still fits in the box), so a
+        # method that starts at the box centre is not handed the region.
+        centre = rng.uniform(extent, 1.0 - extent, self.dim)
         self._set(long_axis=long_axis, thin_axis=long_axis / aspect, axis=axis, centre=centre,
                   best_x=centre + 0.5 * long_axis * axis, best_quality=float(self.peak),
                   success_fraction=fraction, aspect_used=float(aspect), length=long_axis / 2)

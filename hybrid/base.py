@@ -4,6 +4,15 @@ An optimizer is an object with ``ask`` / ``tell`` (in the spirit of pycma's
 ``CMAEvolutionStrategy`` and Nevergrad's ``Optimizer``). Subclasses work in the normalised box
 [0, 1]^dim and implement ``_ask_unit`` / ``_tell_unit`` / ``_state`` / ``_load_state``; this base
 class validates every input, maps between physical units and the box, and keeps the best success.
+
+Exact points. ``ask`` remembers the unit points it handed out (up to ``ASKED_MEMORY`` not yet
+told, in the state too); ``tell`` hands ``_tell_unit`` the exact unit point that was asked for
+every told point that matches an asked one within ``1e-9`` of the bound widths (recomputing it
+from the physical point would differ in the last bits), and ``to_unit(x)`` for any other point.
+
+The plan. ``configure(budget=, batch_size=)`` tells an optimizer the run's budget and batch size
+before its first ask (the runner calls it); ``planned_budget`` / ``planned_batch_size`` hold them
+(None when not told), and the state carries them.
 """
 from __future__ import annotations
 
@@ -14,6 +23,8 @@ from types import MappingProxyType
 from typing import Any, Mapping, Sequence
 
 import numpy as np
+
+ASKED_MEMORY = 10_000  # asked, not yet told unit points kept for exact tells (oldest dropped)
 
 
 @dataclass(frozen=True)
@@ -80,6 +91,22 @@ class Optimizer(ABC):
         self.dim = int(self.bounds.shape[0])
         self._best: tuple[np.ndarray, float] | None = None
         self.n_told = 0
+        self.planned_budget: int | None = None
+        self.planned_batch_size: int | None = None
+        self._asked: list[np.ndarray] = []   # unit points asked and not yet told, in ask order
+
+    def configure(self, *, budget: int | None = None, batch_size: int | None = None) -> None:
+        """The run's plan, told before the first ask: ``budget`` trials asked ``batch_size`` at a
+        time (None = not known). The runner calls it; an optimizer that sizes itself on the plan
+        (e.g. Nevergrad's budget and num_workers) reads ``planned_budget`` /
+        ``planned_batch_size`` when it first asks, later calls change nothing it has built.
+        Subclasses overriding it call ``super().configure(...)``."""
+        for what, value in (("budget", budget), ("batch_size", batch_size)):
+            if value is not None and (not isinstance(value, (int, np.integer))
+                                      or isinstance(value, bool) or value < 1):
+                raise ValueError(f"configure: {what}={value!r}: expected a positive int or None")
+        self.planned_budget = None if budget is None else int(budget)
+        self.planned_batch_size = None if batch_size is None else int(batch_size)
 
     # ----- the public API ----------------------------------------------------------------------
     def ask(self, n: int = 1) -> np.ndarray:
@@ -91,7 +118,10 @@ class Optimizer(ABC):
         if unit.shape != (n, self.dim):
             raise RuntimeError(f"{type(self).__name__}._ask_unit returned shape {unit.shape}, "
                                f"expected {(n, self.dim)}")
-        return self.to_physical(np.clip(unit, 0.0, 1.0))
+        unit = np.clip(unit, 0.0, 1.0)
+        self._asked.extend(u.copy() for u in unit)
+        del self._asked[:max(0, len(self._asked) - ASKED_MEMORY)]
+        return self.to_physical(unit)
 
     def tell(self, X, outcomes: Sequence[Outcome]) -> None:
         X = self._check_points(X)
@@ -101,7 +131,10 @@ class Optimizer(ABC):
         for i, o in enumerate(outcomes):
             if not isinstance(o, Outcome):
                 raise TypeError(f"tell: outcomes[{i}] must be a hybrid.Outcome, got {o!r}")
-        self._tell_unit(self.to_unit(X), outcomes)
+        U, matched = self._asked_units(X)
+        self._tell_unit(U, outcomes)
+        for j in sorted(matched, reverse=True):
+            del self._asked[j]
         for x, o in zip(X, outcomes):
             if o.success and (self._best is None or o.reward > self._best[1]):
                 self._best = (x.copy(), o.reward)
@@ -137,6 +170,8 @@ class Optimizer(ABC):
             "options": self.options(),
             "n_told": self.n_told,
             "best": best,
+            "plan": {"budget": self.planned_budget, "batch_size": self.planned_batch_size},
+            "asked": [u.tolist() for u in self._asked],
             "state": self._state(),
         }
 
@@ -144,6 +179,9 @@ class Optimizer(ABC):
         best = state.get("best")
         self._best = None if best is None else (np.asarray(best[0], dtype=float), float(best[1]))
         self.n_told = int(state["n_told"])
+        plan = state.get("plan") or {}
+        self.configure(budget=plan.get("budget"), batch_size=plan.get("batch_size"))
+        self._asked = [np.asarray(u, dtype=float) for u in state.get("asked", [])]
         self._load_state(state["state"])
 
     def options(self) -> dict:
@@ -158,6 +196,28 @@ class Optimizer(ABC):
     def to_physical(self, U) -> np.ndarray:
         lo, hi = self.bounds[:, 0], self.bounds[:, 1]
         return lo + np.asarray(U, dtype=float) * (hi - lo)
+
+    def _asked_units(self, X: np.ndarray) -> tuple[np.ndarray, list[int]]:
+        """Unit points for told physical points X: the asked ones where X matches an asked,
+        untold point (exactly, else within 1e-9 of the bound widths), ``to_unit`` elsewhere;
+        and the indices into ``self._asked`` used (nothing is changed here)."""
+        U = self.to_unit(X)
+        if not self._asked:
+            return U, []
+        asked = np.array(self._asked)
+        P = self.to_physical(asked)
+        tol = 1e-9 * (self.bounds[:, 1] - self.bounds[:, 0])
+        free = np.ones(len(asked), dtype=bool)
+        used = []
+        for i, x in enumerate(X):
+            exact = free & np.all(P == x, axis=1)
+            near = exact if exact.any() else free & np.all(np.abs(P - x) <= tol, axis=1)
+            hits = np.flatnonzero(near)
+            if hits.size:
+                j = int(hits[0])
+                U[i], free[j] = asked[j], False
+                used.append(j)
+        return U, used
 
     def _check_points(self, X) -> np.ndarray:
         X = np.asarray(X, dtype=float)

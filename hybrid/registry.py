@@ -2,10 +2,15 @@
 
 Built-ins register with ``@register("name")``; third-party packages add theirs through the
 ``importlib.metadata`` entry-point group ``hybrid.optimizers`` (``name = "package.module:Class"``).
+Adapters that need an optional library register lazily with ``register_lazy``: they are listed
+once the library is importable and their module is imported on first use (``hybrid.peers``).
 """
 from __future__ import annotations
 
+import importlib
+import importlib.util
 import inspect
+from dataclasses import dataclass
 from importlib.metadata import entry_points
 from typing import Mapping
 
@@ -15,6 +20,49 @@ ENTRY_POINT_GROUP = "hybrid.optimizers"
 
 _REGISTRY: dict[str, type[Optimizer]] = {}
 _entry_points_loaded = False
+
+
+@dataclass(frozen=True)
+class LazyEntry:
+    """An optimizer whose module is imported on first use, listed when ``requires`` import."""
+
+    module: str
+    requires: tuple[str, ...]
+    install: str  # how to get the requirements, for the error message
+
+    def missing(self) -> list[str]:
+        return [m for m in self.requires if importlib.util.find_spec(m) is None]
+
+
+_LAZY: dict[str, LazyEntry] = {}
+
+
+def register_lazy(name: str, module: str, requires: tuple[str, ...], install: str) -> None:
+    """Declare optimizer ``name``, registered by importing ``module``, which needs the
+    importable modules ``requires`` (``install`` says how to get them)."""
+    if name in _REGISTRY or name in _LAZY:
+        raise ValueError(f"optimizer {name!r} is already registered")
+    _LAZY[name] = LazyEntry(module, tuple(requires), install)
+
+
+def installed_lazy() -> list[str]:
+    """Sorted names of the lazily registered optimizers whose requirements are installed."""
+    return sorted(n for n, e in _LAZY.items() if n in _REGISTRY or not e.missing())
+
+
+def _load_lazy(name: str) -> None:
+    entry = _LAZY[name]
+    missing = entry.missing()
+    if missing:
+        raise ValueError(f"optimizer {name!r} needs {', '.join(missing)}, which is not "
+                         f"installed: {entry.install}")
+    try:
+        importlib.import_module(entry.module)
+    except ImportError as exc:
+        raise ValueError(f"optimizer {name!r}: importing {entry.module} failed ({exc}); "
+                         f"{entry.install}") from None
+    if name not in _REGISTRY:
+        raise RuntimeError(f"{entry.module} did not register optimizer {name!r}")
 
 
 def register(name: str):
@@ -51,18 +99,21 @@ def _load_entry_points() -> None:
 def available() -> list[str]:
     """Sorted names of every registered optimizer, built-in and plugin."""
     _load_entry_points()
-    return sorted(_REGISTRY)
+    return sorted(set(_REGISTRY) | set(installed_lazy()))
 
 
 def get(name: str) -> type[Optimizer]:
     _load_entry_points()
+    if name not in _REGISTRY and name in _LAZY:
+        _load_lazy(name)
     try:
         return _REGISTRY[name]
-    except KeyError:
+    except (KeyError, TypeError):
         raise ValueError(f"unknown optimizer {name!r}; valid: {', '.join(available())}") from None
 
 
 def accepted_options(cls: type[Optimizer]) -> list[str]:
+    """The option names of an optimizer class (its keyword-only ``__init__`` arguments)."""
     params = inspect.signature(cls.__init__).parameters.values()
     return [p.name for p in params if p.kind is inspect.Parameter.KEYWORD_ONLY]
 

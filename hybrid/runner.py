@@ -9,8 +9,9 @@ units.
                  RunConfig(budget=300, batch_size=8, n_jobs=-1, seed=0, out_dir="runs/a",
                            timeout_s=120))
 
-The loop: ask the optimizer for a batch of ``batch_size`` points (fewer for the last batch),
-run the trials in parallel, tell the outcomes in trial order, log and checkpoint, repeat until
+The loop: tell the optimizer the plan (``opt.configure(budget=, batch_size=)``, before its first
+ask), ask it for a batch of ``batch_size`` points (fewer for the last batch), run the trials in
+parallel, tell the outcomes in trial order, log and checkpoint, repeat until
 ``budget`` trials are done or the optimizer stops.
 
 Determinism. The seed of trial ``i`` is drawn from ``SeedSequence([config.seed, i])`` only, and
@@ -413,6 +414,7 @@ def run(optimizer, trial: Callable, config: RunConfig, *, resume: bool = False,
         raise TypeError(f"run: trial must be callable, got {trial!r}")
     started = time.perf_counter()
     opt = _as_optimizer(optimizer)
+    opt.configure(budget=config.budget, batch_size=config.batch_size)
     store = None if config.out_dir is None else RunStore(config.out_dir)
     state = _Run(opt, trial, config, physical, store)
     _start(state, run_identity(config, opt, trial, physical), resume)

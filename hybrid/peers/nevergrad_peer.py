@@ -1,0 +1,80 @@
+"""``nevergrad``: any parallel Nevergrad optimizer through ask/tell (option ``optimizer``).
+
+The parametrization is ``ng.p.Array(shape=(dim,), lower=0, upper=1)`` whose ``random_state`` is a
+``RandomState(MT19937(library_seed(seed)))``: the run is a function of the seed. The library is
+built at the first ask with ``budget`` = the planned budget (``configure``; None = not known) and
+``num_workers`` = the batch size (the planned one, else the size of the first ask), so a batch is
+asked from an optimizer that expects that many pending points. Nevergrad minimises: it is told
+``-rank_score(outcome)``.
+
+The default, ``TwoPointsDE``, works under numpy 2.x and never blocks. ``NGOpt`` (Nevergrad's
+portfolio) fails inside Nevergrad 1.0.12 with numpy >= 2.3 on these problems (its MetaModel
+choice raises "only 0-dimensional arrays can be converted to Python scalars"); ``CMA``, ``PSO``
+and ``DE`` work. Sequential optimizers (``no_parallelization``, e.g. Cobyla, SQP: they run in a
+background thread and block when asked a second point before the first is told) are refused.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+import nevergrad as ng
+
+from ..adapters import HandleOptimizer
+from ..registry import register
+
+DEFAULT_OPTIMIZER = "TwoPointsDE"
+
+
+def _sequential(opt) -> bool:
+    """True if ``opt`` (or the optimizer a portfolio such as NGOpt chose) runs sequentially."""
+    seen = 0
+    while opt is not None and seen < 10:
+        if getattr(opt, "no_parallelization", False):
+            return True
+        opt, seen = getattr(opt, "optim", None), seen + 1
+    return False
+
+
+@register("nevergrad")
+class Nevergrad(HandleOptimizer):
+    """A Nevergrad optimizer. Option: ``optimizer``, a name of ``nevergrad.optimizers.registry``
+    (default ``TwoPointsDE``)."""
+
+    def __init__(self, bounds, seed: int = 0, *, optimizer: str = DEFAULT_OPTIMIZER):
+        super().__init__(bounds, seed)
+        if not isinstance(optimizer, str) or optimizer not in ng.optimizers.registry:
+            raise ValueError(f"optimizer={optimizer!r} is not a Nevergrad optimizer; expected a "
+                             "name of nevergrad.optimizers.registry, e.g. TwoPointsDE, CMA, PSO, "
+                             "DE")
+        self.optimizer = optimizer
+
+    def options(self) -> dict:
+        return {"optimizer": self.optimizer}
+
+    def status(self) -> dict:
+        return {**super().status(), "optimizer": self.optimizer}
+
+    def _new_library(self):
+        param = ng.p.Array(shape=(self.dim,), lower=0.0, upper=1.0)
+        param.random_state = np.random.RandomState(np.random.MT19937(self.library_seed))
+        refusal = (f"nevergrad optimizer {self.optimizer!r} runs sequentially (it blocks when "
+                   "asked for a point before the last one is told); choose a parallel one such "
+                   f"as {DEFAULT_OPTIMIZER}, CMA, PSO or DE")
+        try:
+            opt = ng.optimizers.registry[self.optimizer](parametrization=param,
+                                                         budget=self.planned_budget,
+                                                         num_workers=self.batch_size)
+        except ValueError as exc:
+            if "does not support parallelization" in str(exc):
+                raise ValueError(refusal) from None
+            raise
+        if _sequential(opt):
+            raise ValueError(refusal)
+        return opt
+
+    def _library_ask(self, opt):
+        candidate = opt.ask()
+        return candidate, candidate.value
+
+    def _library_tell(self, opt, candidate, score: float) -> None:
+        opt.tell(candidate, -score)

@@ -15,8 +15,9 @@ import numpy as np
 import cpg
 from robots.spec import TrialSpec
 from studies import common, figures
-from studies.learning import (LearningRun, best_success, execute, first_success, handoff_trial,
-                              phase_records, success_maps)
+from studies.learning import (LearningRun, best_success, checked_options, compared_optimizers,
+                              execute, first_success, handoff_trial, option_arg, phase_records,
+                              success_maps)
 from studies.trials import FAILURE_REWARDS, QUALITIES, RobotTrial
 
 DESCRIPTION = __doc__.split("\n\n")[0] + (
@@ -27,7 +28,6 @@ ROBOT_DEFAULTS = {
     "compliant": ("report", 3.0, 1.0),
     "nao": ("paper", 1.5, 0.5),
 }
-COMPARED = ("cmaes", "qarl", "random")
 
 
 def build_parser():
@@ -36,9 +36,20 @@ def build_parser():
                         help="the compliant Atlas-sized humanoid (the report) or the NAO")
     parser.add_argument("--optimizer", default="hybrid",
                         help="optimizer from the registry (see hybrid.available())")
+    parser.add_argument("--optimizer-option", type=option_arg, action="append", default=[],
+                        metavar="KEY=VALUE",
+                        help="an option of --optimizer (repeatable), VALUE a JSON literal "
+                             "(0.3, true, null) or a string, e.g. --optimizer nevergrad "
+                             "--optimizer-option optimizer=CMA; checked against the optimizer's "
+                             "declared options")
+    parser.add_argument("--batch-size", type=common.positive_int, default=8,
+                        help="trials asked and run per batch (the optimizer is told the budget "
+                             "and this batch size before its first ask)")
     parser.add_argument("--compare", action="store_true",
-                        help="also run cmaes, qarl and random with the same budget and seed; "
-                             "curves side by side and a comparison table")
+                        help="also run hybrid, cmaes, qarl, random and every installed peer "
+                             "(optuna_tpe, optuna_cmaes, nevergrad: pip install "
+                             "\"hybrid-qarl[peers]\") with the same budget and seed, with their "
+                             "default options; curves side by side and a comparison table")
     parser.add_argument("--probe", type=common.non_negative_int, default=100,
                         help="uniform random parameter vectors tried to measure the share of the "
                              "box that succeeds (0 = skip)")
@@ -75,6 +86,9 @@ def settings(args) -> dict:
         "duration_s": duration, "budget": budget, "seed": args.seed, "probe": probe,
         "settle_s": duration if args.settle is None else args.settle,
         "optimizer": args.optimizer, "quality": args.quality, "compare": bool(args.compare),
+        "optimizer_options": checked_options(args.optimizer, args.optimizer_option,
+                                             len(_space({"space": space}).names)),
+        "batch_size": args.batch_size,
         "failure_reward": args.failure_reward,
         "handoff_successes": args.handoff_successes, "quick": bool(args.quick),
     }
@@ -96,9 +110,11 @@ def _space(cfg: dict):
 
 
 def optimizer_options(name: str, cfg: dict) -> dict:
-    if name == "hybrid":
-        return {"handoff_successes": cfg["handoff_successes"]}
-    return {}
+    """``--handoff-successes`` for the hybrid, then ``--optimizer-option`` for --optimizer."""
+    options = {"handoff_successes": cfg["handoff_successes"]} if name == "hybrid" else {}
+    if name == cfg["optimizer"]:
+        options.update(cfg.get("optimizer_options") or {})
+    return options
 
 
 def physical_of(cfg: dict):
@@ -119,7 +135,7 @@ class _Physical:
 
 def run_one(name: str, cfg: dict, trial: RobotTrial, out: Path, args, resume: bool):
     plan = LearningRun(optimizer=name, dim=_dim(cfg), budget=cfg["budget"], seed=cfg["seed"],
-                       options=optimizer_options(name, cfg))
+                       batch_size=cfg.get("batch_size", 8), options=optimizer_options(name, cfg))
     describe = {**cfg, "run_optimizer": name}
     return execute(plan, trial, out, args, describe=describe, resume=resume,
                    physical=physical_of(cfg))
@@ -211,7 +227,15 @@ def draw(name: str, cfg: dict, result, out: Path, space) -> list[Path]:
 
 
 def main(argv=None) -> int:
-    args, out, cfg, resume, watch = common.begin_study(build_parser(), argv, "atlas", settings)
+    parser = build_parser()
+
+    def checked_settings(args) -> dict:
+        try:
+            return settings(args)
+        except ValueError as exc:
+            parser.error(str(exc))
+
+    args, out, cfg, resume, watch = common.begin_study(parser, argv, "atlas", checked_settings)
     trial = make_trial(cfg)
     space = _space(cfg)
     common.say(f"atlas study: {cfg['robot']} robot, {cfg['optimizer']}, budget {cfg['budget']}, "
@@ -244,9 +268,7 @@ def main(argv=None) -> int:
 def compare(cfg, trial, out: Path, args, resume: bool, main_result) -> dict:
     runs = {cfg["optimizer"]: main_result.records}
     rows = {cfg["optimizer"]: summarise(cfg["optimizer"], cfg, main_result, _space(cfg))}
-    for name in COMPARED:
-        if name == cfg["optimizer"]:
-            continue
+    for name in compared_optimizers(cfg["optimizer"])[1:]:
         result = run_one(name, cfg, trial, out / "compare" / name, args, resume)
         runs[name] = result.records
         rows[name] = summarise(name, cfg, result, _space(cfg))

@@ -9,7 +9,8 @@ QARL decision throughput against 125-neuron maps, the SOM update cost, and how c
 against joints, decision cost against map size and dimension). See ``studies.bench_speed`` and
 ``studies.bench_scaling`` for what each figure measures.
 
-``--suite learning``: hybrid, qarl, cmaes and random on the toy landscapes (``hybrid.landscapes``)
+``--suite learning``: hybrid, qarl, cmaes, random and the installed peers (optuna_tpe,
+optuna_cmaes, nevergrad; ``--optimizers`` picks others) on the toy landscapes (``hybrid.landscapes``)
 at a fixed budget: trials to first success, failure share, best and recommended quality; a table
 and a plot. See ``studies.bench_learning``.
 
@@ -64,6 +65,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="learning: seeds per optimizer, landscape and dim (default 10; quick 2)")
     p.add_argument("--budget", type=common.positive_int, default=None,
                    help="learning: trials per run (default 300; quick 48)")
+    p.add_argument("--optimizers", type=_name_list, default=None,
+                   help="learning: comma-separated optimizers (default the built-ins hybrid, "
+                        "qarl, cmaes, random and the installed peers)")
     p.add_argument("--robots", type=_name_list, default=None,
                    help="speed: comma-separated robots (default nao,compliant)")
     p.add_argument("--landscapes", type=_name_list, default=None,
@@ -89,7 +93,8 @@ def make_configs(args) -> tuple[SpeedConfig | None, LearningConfig | None]:
         speed = preset(**_changes(robots=args.robots, seed=args.seed))
     if args.suite in ("learning", "all"):
         preset = LearningConfig.quick if args.quick else LearningConfig.full
-        learning = preset(**_changes(seeds=args.seeds, budget=args.budget, dims=args.dims,
+        learning = preset(**_changes(optimizers=args.optimizers, seeds=args.seeds,
+                                     budget=args.budget, dims=args.dims,
                                      landscapes=args.landscapes, seed=args.seed,
                                      n_jobs=args.n_jobs))
     return speed, learning

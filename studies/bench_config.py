@@ -7,7 +7,7 @@ the quick ones (for CI) in well under a minute.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 SUITES = ("speed", "learning", "all")
 
@@ -16,6 +16,13 @@ SUITES = ("speed", "learning", "all")
 ROBOT_SPACES = {"nao": "paper", "compliant": "report"}
 DEFAULT_ROBOTS = ("nao", "compliant")
 DEFAULT_OPTIMIZERS = ("hybrid", "qarl", "cmaes", "random")
+
+
+def default_optimizers() -> tuple[str, ...]:
+    """The built-ins above, then every installed peer (``hybrid.peers``: optuna_tpe,
+    optuna_cmaes, nevergrad once ``pip install "hybrid-qarl[peers]"``)."""
+    import hybrid
+    return DEFAULT_OPTIMIZERS + tuple(hybrid.peers.installed())
 DEFAULT_LANDSCAPES = ("ball", "band", "ellipsoid", "islands")
 DEFAULT_DIMS = (2, 3, 5, 10)
 
@@ -141,13 +148,14 @@ class SpeedConfig:
 class LearningConfig:
     """Learning-efficiency benchmarks on the toy landscapes (``--suite learning``).
 
-    Every optimizer x landscape x dim x seed is one run of ``budget`` trials through the
+    ``optimizers`` defaults to the built-ins and the installed peers. Every optimizer x
+    landscape x dim x seed is one run of ``budget`` trials through the
     project's runner (backend "sequential", batches of ``batch_size``); run ``s`` uses seed
     ``seed + s`` for the optimizer, the run and the landscape's placement. ``n_jobs`` processes
     share the runs (-1 = all cores); the results do not depend on it.
     """
 
-    optimizers: tuple[str, ...] = DEFAULT_OPTIMIZERS
+    optimizers: tuple[str, ...] = field(default_factory=default_optimizers)
     landscapes: tuple[str, ...] = DEFAULT_LANDSCAPES
     dims: tuple[int, ...] = DEFAULT_DIMS
     seeds: int = 10

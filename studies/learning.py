@@ -1,6 +1,8 @@
 """One learning run of a study: an optimizer from the registry, a robot trial, the runner."""
 from __future__ import annotations
 
+import argparse
+import json
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Mapping, Sequence
@@ -27,6 +29,48 @@ class LearningRun:
     def make_optimizer(self) -> hybrid.Optimizer:
         return hybrid.make(self.optimizer, bounds=[(0.0, 1.0)] * self.dim, seed=self.seed,
                            **dict(self.options))
+
+
+def option_arg(text: str) -> tuple[str, object]:
+    """argparse type of ``--optimizer-option KEY=VALUE``: VALUE as a JSON literal (``0.3``,
+    ``true``, ``null``, ``"CMA"``), else as the plain string."""
+    key, sep, raw = text.partition("=")
+    key = key.strip()
+    if not sep or not key.isidentifier():
+        raise argparse.ArgumentTypeError(f"expected KEY=VALUE (e.g. sigma0=0.3), got {text!r}")
+    try:
+        value = json.loads(raw)
+    except ValueError:
+        value = raw
+    return key, value
+
+
+def checked_options(name: str, pairs, dim: int) -> dict:
+    """``--optimizer-option`` pairs as a dict, checked against optimizer ``name``'s declared
+    options and values (by building it once); ValueError with a one-line reason otherwise."""
+    options = {}
+    for key, value in pairs or ():
+        if key in options:
+            raise ValueError(f"--optimizer-option {key} given twice")
+        options[key] = value
+    cls = hybrid.registry.get(name)   # ValueError naming the valid optimizers
+    valid = hybrid.registry.accepted_options(cls)
+    unknown = sorted(set(options) - set(valid))
+    if unknown:
+        raise ValueError(f"--optimizer-option {unknown[0]}: not an option of {name!r}; valid: "
+                         f"{', '.join(valid) or '(none)'}")
+    try:
+        hybrid.make(name, bounds=[(0.0, 1.0)] * dim, seed=0, **options)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"--optimizer-option for {name!r}: {exc}") from None
+    return options
+
+
+def compared_optimizers(chosen: str) -> list[str]:
+    """What ``--compare`` runs: the chosen optimizer, ``hybrid``, the other built-ins and every
+    installed peer (``hybrid.peers``), each once."""
+    names = [chosen, "hybrid", "cmaes", "qarl", "random", *hybrid.peers.installed()]
+    return list(dict.fromkeys(names))
 
 
 def execute(plan: LearningRun, trial, out_dir: Path | None, args, *, describe: Mapping,

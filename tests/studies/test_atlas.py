@@ -53,3 +53,54 @@ def test_scheduler_without_dask_is_refused(capsys):
 def test_resume_of_a_missing_folder_is_refused(tmp_path):
     with pytest.raises(SystemExit, match="no such study folder"):
         atlas.main(["--resume", str(tmp_path / "nowhere")])
+
+
+def test_optimizer_option_values_are_json_literals_else_strings():
+    from studies.learning import option_arg
+    assert option_arg("sigma0=0.3") == ("sigma0", 0.3)
+    assert option_arg("multivariate=true") == ("multivariate", True)
+    assert option_arg("popsize=null") == ("popsize", None)
+    assert option_arg("optimizer=CMA") == ("optimizer", "CMA")
+    assert option_arg("x0=\"center\"") == ("x0", "center")
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--optimizer-option", "sigma0"], "expected KEY=VALUE (e.g. sigma0=0.3), got 'sigma0'"),
+    (["--optimizer", "cmaes", "--optimizer-option", "sigma=0.3"],
+     "--optimizer-option sigma: not an option of 'cmaes'; valid: sigma0, popsize, x0"),
+    (["--optimizer", "cmaes", "--optimizer-option", "sigma0=2"],
+     "--optimizer-option for 'cmaes': sigma0=2: expected a number in (0, 1]"),
+    (["--optimizer", "cmaes", "--optimizer-option", "x0=left"],
+     "x0='left' is not valid; expected one of ['random', 'center']"),
+    (["--optimizer", "nope"], "unknown optimizer 'nope'; valid: "),
+])
+def test_bad_optimizer_options_get_a_one_line_error(tmp_path, capsys, argv, message):
+    with pytest.raises(SystemExit):
+        atlas.main(["--quick", "--out", str(tmp_path / "run"), *argv])
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert message in err
+    assert not (tmp_path / "run").exists()
+
+
+def test_compare_runs_hybrid_the_chosen_optimizer_and_the_installed_peers():
+    import hybrid
+    from studies.learning import compared_optimizers
+    names = compared_optimizers("optuna_tpe" if "optuna_tpe" in hybrid.available() else "random")
+    assert names[0] in ("optuna_tpe", "random") and "hybrid" in names
+    assert set(hybrid.peers.installed()) <= set(names) and len(set(names)) == len(names)
+
+
+def test_options_reach_the_optimizer_and_the_plan_reaches_it_too(tmp_path):
+    pytest.importorskip("nevergrad")
+    out = tmp_path / "ng"
+    code = atlas.main(["--quick", "--out", str(out), "--n-jobs", "1", "--no-progress",
+                       "--probe", "0", "--optimizer", "nevergrad", "--batch-size", "4",
+                       "--optimizer-option", "optimizer=CMA"])
+    assert code == 0
+    study = json.loads((out / "study.json").read_text())
+    assert study["optimizer_options"] == {"optimizer": "CMA"} and study["batch_size"] == 4
+    checkpoint = json.loads((out / "checkpoint.json").read_text())["optimizer"]
+    assert checkpoint["options"] == {"optimizer": "CMA"}
+    assert checkpoint["plan"] == {"budget": 8, "batch_size": 4}
+    assert [json.loads(line)["batch"] for line in (out / "trials.jsonl").read_text()
+            .splitlines()] == [0] * 4 + [1] * 4

@@ -5,12 +5,12 @@ from dataclasses import replace
 import pytest
 
 from studies import bench
-from studies.bench_config import LearningConfig, SpeedConfig
+from studies.bench_config import DEFAULT_OPTIMIZERS, LearningConfig, SpeedConfig, default_optimizers
 from studies.bench_learning import (RunSummary, all_runs, censored_median, learning_run,
                                     summarise)
 from studies.bench_targets import learning_verdicts, speed_verdicts
 
-OPTIMIZERS = ("hybrid", "qarl", "cmaes", "random")
+OPTIMIZERS = default_optimizers()   # the built-ins and the installed peers
 LEARNING_KEYS = {"first_success_median", "failure_share", "best_quality_median",
                  "recommendation_quality_median"}
 POSITIVE_PER_ROBOT = ("physics_steps_per_s", "trial_steps_per_s", "trial_vs_physics",
@@ -178,3 +178,23 @@ def test_cli_applies_seeds_and_budget_to_the_learning_suite():
     speed, learning = bench.make_configs(args)
     assert speed is None
     assert (learning.seeds, learning.budget, learning.dims) == (12, 100, (2, 10))
+
+
+def test_the_learning_suite_includes_the_installed_peers():
+    import hybrid
+    assert LearningConfig().optimizers == DEFAULT_OPTIMIZERS + tuple(hybrid.peers.installed())
+    for module, name in (("optuna", "optuna_tpe"), ("nevergrad", "nevergrad")):
+        try:
+            __import__(module)
+        except ImportError:
+            continue
+        assert name in LearningConfig().optimizers
+
+
+def test_cli_picks_the_learning_optimizers():
+    args = bench.build_parser().parse_args(["--suite", "learning", "--optimizers",
+                                            "hybrid,random"])
+    assert bench.make_configs(args)[1].optimizers == ("hybrid", "random")
+    args = bench.build_parser().parse_args(["--suite", "learning", "--optimizers", "sgd"])
+    with pytest.raises(ValueError, match="unknown name 'sgd'"):
+        bench.make_configs(args)

@@ -15,9 +15,8 @@ background thread and block when asked a second point before the first is told) 
 """
 from __future__ import annotations
 
-import numpy as np
-
 import nevergrad as ng
+import numpy as np
 
 from ..adapters import HandleOptimizer
 from ..registry import register

@@ -2,7 +2,6 @@
 import json
 import time
 
-import numpy as np
 import pytest
 
 import hybrid

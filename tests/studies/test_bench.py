@@ -5,7 +5,8 @@ from dataclasses import replace
 import pytest
 
 from studies import bench
-from studies.bench_config import DEFAULT_OPTIMIZERS, LearningConfig, SpeedConfig, default_optimizers
+from studies.bench_config import (DEFAULT_OPTIMIZERS, LearningConfig, SpeedConfig,
+                                  default_optimizers)
 from studies.bench_learning import (RunSummary, all_runs, censored_median, learning_run,
                                     summarise)
 from studies.bench_targets import learning_verdicts, speed_verdicts

@@ -7,10 +7,13 @@ built at the first ask with ``budget`` = the planned budget (``configure``; None
 asked from an optimizer that expects that many pending points. Nevergrad minimises: it is told
 ``-rank_score(outcome)``.
 
-The default, ``TwoPointsDE``, works under numpy 2.x and never blocks. ``NGOpt`` (Nevergrad's
-portfolio) fails inside Nevergrad 1.0.12 with numpy >= 2.3 on these problems (its MetaModel
-choice raises "only 0-dimensional arrays can be converted to Python scalars"); ``CMA``, ``PSO``
-and ``DE`` work. Sequential optimizers (``no_parallelization``, e.g. Cobyla, SQP: they run in a
+The default, ``CMA`` (Nevergrad's pycma wrapper, drawing from the parametrization's
+random_state, never numpy's global RNG), works under numpy 2.x and never blocks. ``NGOpt``
+(Nevergrad's portfolio; on these problems it picks a MetaModel over CMA) fails inside Nevergrad
+1.0.12 with numpy >= 2.3 (the MetaModel raises "only 0-dimensional arrays can be converted to
+Python scalars"). ``TwoPointsDE``, ``DE`` and ``PSO`` work too; on the learning suite (dims 3
+and 5, 5 seeds, budget 300) CMA failed least (share 0.39-0.46 against 0.90-0.99) and found
+its first success first (median 33-40 trials against 42-149). Sequential optimizers (``no_parallelization``, e.g. Cobyla, SQP: they run in a
 background thread and block when asked a second point before the first is told) are refused.
 """
 from __future__ import annotations
@@ -21,7 +24,7 @@ import numpy as np
 from ..adapters import HandleOptimizer
 from ..registry import register
 
-DEFAULT_OPTIMIZER = "TwoPointsDE"
+DEFAULT_OPTIMIZER = "CMA"
 
 
 def _sequential(opt) -> bool:
@@ -37,14 +40,14 @@ def _sequential(opt) -> bool:
 @register("nevergrad")
 class Nevergrad(HandleOptimizer):
     """A Nevergrad optimizer. Option: ``optimizer``, a name of ``nevergrad.optimizers.registry``
-    (default ``TwoPointsDE``)."""
+    (default ``CMA``)."""
 
     def __init__(self, bounds, seed: int = 0, *, optimizer: str = DEFAULT_OPTIMIZER):
         super().__init__(bounds, seed)
         if not isinstance(optimizer, str) or optimizer not in ng.optimizers.registry:
             raise ValueError(f"optimizer={optimizer!r} is not a Nevergrad optimizer; expected a "
-                             "name of nevergrad.optimizers.registry, e.g. TwoPointsDE, CMA, PSO, "
-                             "DE")
+                             "name of nevergrad.optimizers.registry, e.g. CMA, TwoPointsDE, DE, "
+                             "PSO")
         self.optimizer = optimizer
 
     def options(self) -> dict:
@@ -58,7 +61,7 @@ class Nevergrad(HandleOptimizer):
         param.random_state = np.random.RandomState(np.random.MT19937(self.library_seed))
         refusal = (f"nevergrad optimizer {self.optimizer!r} runs sequentially (it blocks when "
                    "asked for a point before the last one is told); choose a parallel one such "
-                   f"as {DEFAULT_OPTIMIZER}, CMA, PSO or DE")
+                   "as CMA, TwoPointsDE, DE or PSO")
         try:
             opt = ng.optimizers.registry[self.optimizer](parametrization=param,
                                                          budget=self.planned_budget,

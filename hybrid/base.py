@@ -41,6 +41,10 @@ class Outcome:
         object.__setattr__(self, "reward", reward)
         object.__setattr__(self, "metrics", MappingProxyType(dict(self.metrics)))
 
+    def __reduce__(self):
+        # MappingProxyType cannot be pickled or deep-copied: rebuild from a plain dict
+        return (type(self), (self.success, self.reward, dict(self.metrics)))
+
     def to_dict(self) -> dict:
         return {"success": self.success, "reward": self.reward, "metrics": dict(self.metrics)}
 
@@ -49,8 +53,14 @@ class Outcome:
         return cls(bool(data["success"]), float(data["reward"]), dict(data.get("metrics", {})))
 
 
+MAX_BOUND = 1e12          # |lo|, |hi| above this leave no precision for unit-box steps
+MIN_SPAN_REL = 1e-9       # hi - lo below this fraction of the bounds' magnitude: no steps
+MAX_ASK = 100_000         # points per ask(n): beyond it, ask in several calls
+
+
 def validate_bounds(bounds) -> np.ndarray:
-    """Return bounds as a float array (dim, 2), refusing bad shapes, non-finite or lo >= hi."""
+    """Return bounds as a float array (dim, 2), refusing bad shapes, non-finite values,
+    lo >= hi, magnitudes above MAX_BOUND and spans too small to sample."""
     arr = np.asarray(bounds, dtype=float)
     if arr.ndim != 2 or arr.shape[1] != 2 or arr.shape[0] < 1:
         raise ValueError(f"bounds must be a sequence of (lo, hi) pairs, got {bounds!r}")
@@ -60,6 +70,14 @@ def validate_bounds(bounds) -> np.ndarray:
     if bad.size:
         i = int(bad[0])
         raise ValueError(f"bounds[{i}] = {tuple(arr[i])}: expected lo < hi")
+    for i, (lo, hi) in enumerate(arr):
+        if max(abs(lo), abs(hi)) > MAX_BOUND:
+            raise ValueError(f"bounds[{i}] = {(float(lo), float(hi))}: expected values within "
+                             f"+-{MAX_BOUND:g}")
+        if hi - lo < MIN_SPAN_REL * max(1.0, abs(lo), abs(hi)):
+            raise ValueError(f"bounds[{i}] = {(float(lo), float(hi))}: the span {hi - lo:g} is "
+                             f"too small to sample (expected at least {MIN_SPAN_REL:g} of the "
+                             "bounds' magnitude)")
     return arr
 
 
@@ -85,6 +103,9 @@ class Optimizer(ABC):
     def ask(self, n: int = 1) -> np.ndarray:
         if not isinstance(n, (int, np.integer)) or isinstance(n, bool) or n < 1:
             raise ValueError(f"ask(n): n must be a positive int, got {n!r}")
+        if n > MAX_ASK:
+            raise ValueError(f"ask(n): n={n} is more than {MAX_ASK} points per call; ask in "
+                             "batches of at most that many")
         if self.stopped:
             raise RuntimeError(f"{self.name or type(self).__name__} has stopped; nothing to ask")
         unit = np.asarray(self._ask_unit(int(n)), dtype=float)
@@ -141,10 +162,38 @@ class Optimizer(ABC):
         }
 
     def load_state_dict(self, state: Mapping) -> None:
-        best = state.get("best")
-        self._best = None if best is None else (np.asarray(best[0], dtype=float), float(best[1]))
-        self.n_told = int(state["n_told"])
+        """Load ``state_dict()`` output; a malformed field raises ValueError naming it."""
+        if not isinstance(state, Mapping):
+            raise ValueError(f"state must be a mapping, got {type(state).__name__}")
+        missing = [k for k in ("n_told", "best", "state") if k not in state]
+        if missing:
+            raise ValueError(f"state: missing field(s) {missing}")
+        n_told = state["n_told"]
+        if type(n_told) is not int or n_told < 0:
+            raise ValueError(f"state n_told={n_told!r}: expected an int >= 0")
+        best = self._checked_best(state["best"])
+        if not isinstance(state["state"], Mapping):
+            raise ValueError(f"state.state must be a mapping, got {type(state['state']).__name__}")
         self._load_state(state["state"])
+        self._best, self.n_told = best, n_told
+
+    def _checked_best(self, best) -> tuple[np.ndarray, float] | None:
+        if best is None:
+            return None
+        ok = isinstance(best, (list, tuple)) and len(best) == 2 \
+            and isinstance(best[0], (list, tuple)) and len(best[0]) == self.dim \
+            and all(type(v) in (int, float) for v in best[0]) and type(best[1]) in (int, float)
+        if not ok:
+            raise ValueError(f"state best={best!r}: expected None or [x ({self.dim} numbers), "
+                             "reward]")
+        x, reward = np.asarray(best[0], dtype=float), float(best[1])
+        if not (np.all(np.isfinite(x)) and math.isfinite(reward)):
+            raise ValueError(f"state best={best!r}: x and reward must be finite")
+        lo, hi = self.bounds[:, 0], self.bounds[:, 1]
+        tol = 1e-9 * (hi - lo)
+        if np.any(x < lo - tol) or np.any(x > hi + tol):
+            raise ValueError(f"state best x={best[0]!r} lies outside the bounds")
+        return x, reward
 
     def options(self) -> dict:
         """The keyword options this optimizer was made with (JSON-serialisable)."""
@@ -197,7 +246,18 @@ def rng_state(rng: np.random.Generator) -> dict:
     return rng.bit_generator.state
 
 
+BIT_GENERATORS = ("PCG64", "PCG64DXSM", "MT19937", "Philox", "SFC64")
+
+
 def rng_from_state(state: Mapping) -> np.random.Generator:
-    bit_generator = getattr(np.random, state["bit_generator"])()
-    bit_generator.state = dict(state)
+    """The Generator of ``rng_state``; a malformed state raises ValueError (nothing else runs)."""
+    name = state.get("bit_generator") if isinstance(state, Mapping) else None
+    if name not in BIT_GENERATORS:
+        raise ValueError(f"RNG state: bit_generator {name!r}; expected one of "
+                         f"{list(BIT_GENERATORS)}")
+    bit_generator = getattr(np.random, name)()
+    try:
+        bit_generator.state = dict(state)
+    except (TypeError, ValueError, KeyError, OverflowError) as exc:
+        raise ValueError(f"RNG state for {name} is malformed ({exc})") from None
     return np.random.Generator(bit_generator)

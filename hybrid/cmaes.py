@@ -9,9 +9,10 @@ equally).
 
 Determinism: pycma's ``seed`` option seeds numpy's *global* RNG, so it is set to NaN ("do
 nothing") and ``randn`` draws from the optimizer's own ``np.random.Generator``; the global RNG is
-never touched. The state is ``base64(pickle.dumps((es, randn)))`` -- one pickle so that the
-strategy and its random source stay linked -- plus the buffers of handed-out and told points.
-A state is therefore only portable between installations with compatible pycma/numpy versions.
+never touched. The state is plain JSON data (``hybrid.cma_state``: pycma's mean, sigma, C/B/D,
+paths, histories and counters; the Generator's state; the buffers of handed-out and told
+points), loaded onto a freshly built strategy with validation, never unpickled; it is meant for
+the pycma version that wrote it (``state["es"]["pycma"]``).
 
 Batches: pycma's population is buffered and handed out across ``ask`` calls; ``es.tell`` is
 called once every point of the generation has been told (points must be told in the order they
@@ -21,15 +22,14 @@ tell with more than ``popsize`` solutions).
 """
 from __future__ import annotations
 
-import base64
 import math
-import pickle
 from dataclasses import asdict, dataclass
 from typing import Mapping, Sequence
 
 import numpy as np
 
-from .base import Optimizer, Outcome
+from .base import Optimizer, Outcome, rng_from_state, rng_state
+from .cma_state import es_state, load_es_state
 from .registry import register
 
 DEFAULT_SIGMA0 = 0.25
@@ -77,6 +77,40 @@ class CMAConfig:
             raise ValueError(f"popsize={p!r}: expected None (pycma's default) or an int >= 2")
         if self.x0 not in X0_CHOICES:
             raise ValueError(f"x0={self.x0!r} is not valid; expected one of {list(X0_CHOICES)}")
+
+
+ENGINE_KEYS = ("es", "rng", "generation", "handed", "told")
+
+
+def _checked_engine_state(state, dim: int) -> Mapping:
+    """Refuse an engine state that is not this module's plain data (naming the field)."""
+    if not isinstance(state, Mapping):
+        raise ValueError(f"CMA-ES state must be a mapping, got {type(state).__name__}")
+    if "pickle" in state:
+        raise ValueError("CMA-ES state holds a 'pickle' field (an older format that could run "
+                         "code on load); it is refused: states are plain data")
+    if set(state) != set(ENGINE_KEYS):
+        raise ValueError(f"CMA-ES state: keys {sorted(state)}, expected {sorted(ENGINE_KEYS)}")
+    generation = state["generation"]
+    arr = np.asarray(generation, dtype=float) if isinstance(generation, list) and all(
+        isinstance(x, list) and len(x) == dim and all(type(v) in (int, float) for v in x)
+        for x in generation) else None
+    if arr is None or not np.all(np.isfinite(arr)):
+        raise ValueError(f"CMA-ES state: generation must be a list of {dim} finite numbers "
+                         "per point")
+    handed, told = state["handed"], state["told"]
+    if type(handed) is not int or not 0 <= handed <= len(generation):
+        raise ValueError(f"CMA-ES state: handed={handed!r}, expected an int in "
+                         f"[0, {len(generation)}]")
+    if not isinstance(told, list) or len(told) > handed:
+        raise ValueError(f"CMA-ES state: told must be a list of at most handed={handed} "
+                         "outcomes")
+    for i, o in enumerate(told):
+        if not isinstance(o, Mapping) or set(o) != {"success", "reward", "metrics"} \
+                or type(o["success"]) is not bool or not isinstance(o["metrics"], Mapping):
+            raise ValueError(f"CMA-ES state: told[{i}] is not an outcome "
+                             "{success: bool, reward, metrics}")
+    return state
 
 
 class CMAEngine:
@@ -141,14 +175,25 @@ class CMAEngine:
             self.generation, self.handed, self.told = [], 0, []
 
     def state(self) -> dict:
-        blob = base64.b64encode(pickle.dumps((self.es, self.randn))).decode("ascii")
-        return {"pickle": blob, "generation": [x.tolist() for x in self.generation],
+        """Plain JSON data: pycma's strategy (``hybrid.cma_state``), the Generator behind its
+        ``randn`` and the population buffer. No pickle: loading it can only set numbers."""
+        return {"es": es_state(self.es), "rng": rng_state(self.rng),
+                "generation": [x.tolist() for x in self.generation],
                 "handed": self.handed, "told": [o.to_dict() for o in self.told]}
 
     def load_state(self, state: Mapping) -> None:
-        self.es, self.randn = pickle.loads(base64.b64decode(state["pickle"]))
+        """Inverse of ``state``, validated: a fresh strategy built with this engine's options
+        receives the stored data; a malformed or foreign state raises ValueError."""
+        state = _checked_engine_state(state, int(self.es.N))
+        import cma
+
+        rng = rng_from_state(state["rng"])
+        fresh = cma.CMAEvolutionStrategy(self.es.x0, self.es.sigma0, dict(self.es.inopts))
+        load_es_state(fresh, state["es"])
+        self.randn.rng = rng        # the fresh strategy draws through this engine's randn
+        self.es = fresh
         self.generation = [np.asarray(x, dtype=float) for x in state["generation"]]
-        self.handed = int(state["handed"])
+        self.handed = state["handed"]
         self.told = [Outcome.from_dict(o) for o in state["told"]]
 
     def status(self) -> dict:

@@ -62,10 +62,13 @@ trial rather than through joblib's dask backend, which never reports a task whos
 """
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import functools
 import json
 import math
+import signal
+import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -77,11 +80,34 @@ import numpy as np
 from .base import Optimizer, Outcome
 from .runner_exec import BACKENDS, TrialLimits, make_executor
 from .runner_progress import Progress
-from .runner_store import RunDirectoryError, RunStore, read_log, read_log_lines
+from .runner_store import (CHECKPOINT_REMEDY, FolderLockedError, RunDirectoryError, RunStore,
+                           read_log, read_log_lines)
 from .runner_worker import STATUSES, to_json_value
 
-__all__ = ["RunConfig", "RunResult", "RunDirectoryError", "run", "trial_seed", "read_log",
-           "record_outcome", "BACKENDS", "STATUSES"]
+__all__ = ["RunConfig", "RunResult", "RunDirectoryError", "FolderLockedError", "RunTerminated",
+           "run", "trial_seed", "read_log", "record_outcome", "BACKENDS", "STATUSES"]
+
+
+class RunTerminated(BaseException):
+    """SIGTERM reached the runner: raised in its main thread so the workers are shut down (a
+    BaseException, like KeyboardInterrupt, so no ``except Exception`` swallows it)."""
+
+
+@contextlib.contextmanager
+def terminate_on_sigterm():
+    """Turn SIGTERM into ``RunTerminated`` while the block runs (main thread only)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def handler(signum, frame):
+        raise RunTerminated(f"terminated by signal {signum}")
+
+    previous = signal.signal(signal.SIGTERM, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def _positive_int(name: str, value) -> None:
@@ -344,13 +370,10 @@ def _resume(state: _Run, identity: dict) -> None:
     checkpoint = store.read_checkpoint()
     done = 0
     if checkpoint is not None:
-        opt.load_state_dict(checkpoint["optimizer"])
-        done, state.batches_done = int(checkpoint["trials_done"]), int(checkpoint["batches_done"])
+        done, state.batches_done = _load_checkpoint(store, opt, checkpoint)
     records, ends = read_log_lines(store.log_path)
     for i, r in enumerate(records):
-        if r.get("index") != i:
-            raise RunDirectoryError(f"{store.log_path}: record {i} has index {r.get('index')!r}; "
-                                    "the log is not consecutive")
+        _check_record(store, i, r)
     if len(records) < done:
         raise RunDirectoryError(f"{store.log_path} holds {len(records)} trials but the checkpoint "
                                 f"says {done}; the run directory is inconsistent")
@@ -364,6 +387,44 @@ def _resume(state: _Run, identity: dict) -> None:
     kept = ends[len(state.records) - 1] if state.records else 0
     if store.log_path.stat().st_size != kept:
         store.truncate_log(kept)  # an incomplete batch or a torn line: it runs again
+
+
+def _load_checkpoint(store: RunStore, opt: Optimizer, checkpoint: dict) -> tuple[int, int]:
+    """Load the optimizer from a checkpoint; anything malformed names the file and the remedy."""
+    where = store.checkpoint_path
+    try:
+        done, batches = checkpoint["trials_done"], checkpoint["batches_done"]
+        if type(done) is not int or type(batches) is not int or done < 0 or batches < 0:
+            raise ValueError(f"trials_done={done!r}, batches_done={batches!r}: expected ints >= 0")
+        opt.load_state_dict(checkpoint["optimizer"])
+    except KeyError as exc:
+        raise RunDirectoryError(f"{where}: field {exc} is missing; {CHECKPOINT_REMEDY}") from None
+    except (TypeError, ValueError) as exc:
+        raise RunDirectoryError(f"{where}: {exc}; {CHECKPOINT_REMEDY}") from None
+    if opt.n_told != done:
+        raise RunDirectoryError(f"{where}: the optimizer was told {opt.n_told} trials but "
+                                f"trials_done is {done}; {CHECKPOINT_REMEDY}")
+    return done, batches
+
+
+_RECORD_TYPES = {"index": int, "batch": int, "seed": int, "x": list, "success": bool,
+                 "reward": (int, float), "status": str}
+
+
+def _check_record(store: RunStore, i: int, record: dict) -> None:
+    """A logged trial the resume can replay: consecutive index, the fields it reads."""
+    fix = ("cut the log back before that line to resume from the trials before it, or start a "
+           "new run elsewhere")
+    if record.get("index") != i:
+        raise RunDirectoryError(f"{store.log_path}: record {i} has index {record.get('index')!r}; "
+                                f"the log is not consecutive: {fix}")
+    for key, kind in _RECORD_TYPES.items():
+        if not isinstance(record.get(key), kind) or (kind is int and isinstance(record[key], bool)):
+            raise RunDirectoryError(f"{store.log_path}: record {i} has {key}="
+                                    f"{record.get(key)!r:.60}; {fix}")
+    if record["status"] not in STATUSES:
+        raise RunDirectoryError(f"{store.log_path}: record {i} has status "
+                                f"{record['status']!r:.60}; {fix}")
 
 
 def _replay(state: _Run, logged: list[dict]) -> None:
@@ -398,6 +459,31 @@ def _start(state: _Run, identity: dict, resume: bool) -> None:
     state.checkpoint()
 
 
+def _run_batches(state: _Run, progress: bool) -> list[float]:
+    config = state.config
+    n_batches = math.ceil(config.budget / config.batch_size)
+    bar = Progress(config.budget, enabled=progress,
+                   every=config.progress_every or max(1, round(n_batches / 20)))
+    bar.begin(len(state.records))
+    batch_wall_s: list[float] = []
+    if state.finished():
+        return batch_wall_s
+    limits = TrialLimits(config.timeout_s, config.kill_grace_s)
+    executor = make_executor(config.backend, config.n_jobs, config.scheduler, limits)
+    ended = False
+    try:
+        while not state.finished():
+            batch_start = time.perf_counter()
+            state.run_batch(executor)
+            batch_wall_s.append(time.perf_counter() - batch_start)
+            bar.update(final=state.finished(), **state.progress_fields())
+        ended = True
+    finally:
+        # an interrupted run (SIGTERM, Ctrl-C, an error) ends its workers with it
+        executor.close(kill_workers=not ended)
+    return batch_wall_s
+
+
 def run(optimizer, trial: Callable, config: RunConfig, *, resume: bool = False,
         progress: bool = True, physical: Callable | None = None) -> RunResult:
     """Run trials proposed by ``optimizer`` until ``config.budget`` is spent or it stops.
@@ -414,24 +500,11 @@ def run(optimizer, trial: Callable, config: RunConfig, *, resume: bool = False,
     started = time.perf_counter()
     opt = _as_optimizer(optimizer)
     store = None if config.out_dir is None else RunStore(config.out_dir)
-    state = _Run(opt, trial, config, physical, store)
-    _start(state, run_identity(config, opt, trial, physical), resume)
-    n_batches = math.ceil(config.budget / config.batch_size)
-    bar = Progress(config.budget, enabled=progress,
-                   every=config.progress_every or max(1, round(n_batches / 20)))
-    bar.begin(len(state.records))
-    batch_wall_s: list[float] = []
-    if not state.finished():
-        limits = TrialLimits(config.timeout_s, config.kill_grace_s)
-        executor = make_executor(config.backend, config.n_jobs, config.scheduler, limits)
-        try:
-            while not state.finished():
-                batch_start = time.perf_counter()
-                state.run_batch(executor)
-                batch_wall_s.append(time.perf_counter() - batch_start)
-                bar.update(final=state.finished(), **state.progress_fields())
-        finally:
-            executor.close()
+    lock = contextlib.nullcontext() if store is None else store.lock()
+    with lock, terminate_on_sigterm():
+        state = _Run(opt, trial, config, physical, store)
+        _start(state, run_identity(config, opt, trial, physical), resume)
+        batch_wall_s = _run_batches(state, progress)
     ended_by = "budget" if len(state.records) >= config.budget else "optimizer-stopped"
     return RunResult(optimizer=opt, records=state.records, out_dir=config.out_dir,
                      wall_s=time.perf_counter() - started, counts=count_records(state.records),

@@ -44,6 +44,10 @@ from joblib.externals.loky.process_executor import TerminatedWorkerError
 from .runner_worker import execute_indexed, execute_trial
 
 BACKENDS = ("loky", "dask", "ray", "threading", "sequential")
+# A loky worker waiting this long for a task exits (respawned when needed). Workers also end
+# within a second of their runner's death (``runner_worker``); this covers one that never ran a
+# trial, so no worker outlives a SIGKILLed runner by more than this.
+WORKER_IDLE_TIMEOUT_S = 30
 
 # A task: (trial, x as a list, trial seed).
 Task = tuple
@@ -122,8 +126,8 @@ class BatchExecutor:
     def run_batch(self, tasks: Sequence[Task]) -> list[dict]:
         raise NotImplementedError
 
-    def close(self) -> None:
-        pass
+    def close(self, kill_workers: bool = False) -> None:
+        """Release the backend; ``kill_workers`` (an interrupted run) ends running trials too."""
 
     def _args(self, task: Task) -> tuple:
         trial, x, seed = task
@@ -151,7 +155,7 @@ class SingleWorkerExecutor(BatchExecutor):
 
     def _run_one(self, task):
         if self._executor is None:
-            self._executor = ProcessPoolExecutor(max_workers=1)
+            self._executor = ProcessPoolExecutor(max_workers=1, timeout=WORKER_IDLE_TIMEOUT_S)
         start = time.perf_counter()
         future = self._executor.submit(execute_trial, *self._args(task))
         try:
@@ -160,7 +164,7 @@ class SingleWorkerExecutor(BatchExecutor):
             self.close()
             return crash_result(exc, time.perf_counter() - start, self.limits)
 
-    def close(self):
+    def close(self, kill_workers: bool = True):
         if self._executor is not None:
             self._executor.shutdown(wait=False, kill_workers=True)
             self._executor = None
@@ -217,7 +221,8 @@ class LokyExecutor(JoblibExecutor):
     each further crash costs one worker restart, not a restart of the whole pool."""
 
     def __init__(self, limits: TrialLimits, n_jobs: int):
-        super().__init__(limits, "loky", n_jobs, {"max_nbytes": None})
+        super().__init__(limits, "loky", n_jobs,
+                         {"max_nbytes": None, "idle_worker_timeout": WORKER_IDLE_TIMEOUT_S})
         self._single = SingleWorkerExecutor(limits)
 
     def _run_isolated(self, tasks):
@@ -226,8 +231,15 @@ class LokyExecutor(JoblibExecutor):
         finally:
             self._single.close()
 
-    def close(self):
+    def close(self, kill_workers: bool = False):
+        """Kept for the next run of the process (joblib reuses its pool) unless interrupted:
+        then the pool's workers are ended with their trials."""
         self._single.close()
+        if kill_workers:
+            from joblib.externals.loky import reusable_executor
+            pool = reusable_executor._executor
+            if pool is not None:
+                pool.shutdown(wait=False, kill_workers=True)
 
 
 class DaskExecutor(BatchExecutor):
@@ -296,7 +308,8 @@ class DaskExecutor(BatchExecutor):
                 failed[0], time.perf_counter() - start, self.limits)
         return [results[p] for p in range(len(tasks))]
 
-    def close(self):
+    def close(self, kill_workers: bool = False):
+        # a closed client releases its futures; a local cluster's close ends its workers
         self.client.close()
         if self.cluster is not None:
             self.cluster.close()

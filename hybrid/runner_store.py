@@ -6,14 +6,25 @@ Layout of ``out_dir``::
     trials.jsonl      one JSON object per trial, appended batch by batch, flushed and fsync'd
     checkpoint.json   the optimizer state after the last complete batch (temp file + os.replace)
 
+    .lock             held (``fcntl.flock``) by the process using the folder; holds its PID
+
 Write order per batch: the batch's trial lines (flush + fsync), then the checkpoint. So after a
 crash the log holds every trial of the checkpoint, possibly followed by one more batch (killed
 between the two writes) and possibly by a torn last line (killed during the write).
+
+One process at a time: ``FolderLock`` takes an exclusive ``flock`` on ``.lock`` for the whole
+run (a study holds its folder's lock too); a second process on the same folder is refused with
+``FolderLockedError`` naming the holder's PID. The kernel releases a flock when its holder dies,
+so a SIGKILLed run never leaves a stale lock behind. Within one process the lock is re-entrant
+(a study and its run may share a folder).
 """
 from __future__ import annotations
 
+import fcntl
 import json
 import os
+import socket
+import threading
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -21,11 +32,77 @@ from typing import Any
 MANIFEST = "manifest.json"
 LOG = "trials.jsonl"
 CHECKPOINT = "checkpoint.json"
+LOCK = ".lock"
 FORMAT = 1
+CHECKPOINT_REMEDY = (f"delete it to resume from the log ({LOG}: every logged batch is re-asked "
+                     "and checked, none is run again)")
 
 
 class RunDirectoryError(RuntimeError):
     """The run directory cannot be used for this run (another configuration, or inconsistent)."""
+
+
+class FolderLockedError(RunDirectoryError):
+    """Another process holds the folder's lock."""
+
+
+class FolderLock:
+    """An exclusive, re-entrant (per process) ``flock`` on ``folder/.lock``.
+
+        with FolderLock(folder):      # FolderLockedError if another process holds it
+            ...
+    """
+
+    _held: dict[str, list] = {}       # real path -> [file object, depth]
+    _guard = threading.Lock()
+
+    def __init__(self, folder):
+        self.folder = Path(folder)
+        self.path = self.folder / LOCK
+
+    def acquire(self) -> "FolderLock":
+        key = os.path.realpath(self.path)
+        with self._guard:
+            held = self._held.get(key)
+            if held is not None:
+                held[1] += 1
+                return self
+            f = open(self.path, "a+", encoding="utf-8")
+            try:
+                fcntl.flock(f.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                f.seek(0)
+                holder = f.read().strip() or "unknown"
+                f.close()
+                raise FolderLockedError(
+                    f"{self.folder} is in use by process {holder} (it holds {self.path}); wait "
+                    "for it to end or choose another folder") from None
+            except BaseException:
+                f.close()
+                raise
+            f.seek(0)
+            f.truncate()
+            f.write(f"{os.getpid()} on {socket.gethostname()}\n")
+            f.flush()
+            self._held[key] = [f, 1]
+        return self
+
+    def release(self) -> None:
+        key = os.path.realpath(self.path)
+        with self._guard:
+            held = self._held.get(key)
+            if held is None:
+                return
+            held[1] -= 1
+            if held[1] == 0:
+                del self._held[key]
+                held[0].close()          # closing the file releases the flock
+
+    def __enter__(self) -> "FolderLock":
+        return self.acquire()
+
+    def __exit__(self, *exc) -> None:
+        self.release()
 
 
 def _fsync_dir(path: Path) -> None:
@@ -50,9 +127,14 @@ def write_json_atomic(path: Path, data: Any) -> None:
     _fsync_dir(path.parent)
 
 
-def read_json(path: Path) -> Any:
-    with open(path, encoding="utf-8") as f:
-        return json.load(f)
+def read_json(path: Path, remedy: str = "restore it or use another folder") -> Any:
+    """Parse a JSON file; a file that does not parse raises RunDirectoryError naming it and
+    ``remedy``."""
+    try:
+        with open(path, encoding="utf-8") as f:
+            return json.load(f)
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise RunDirectoryError(f"{path} is not valid JSON ({exc}); {remedy}") from None
 
 
 def read_log_lines(path: Path) -> tuple[list[dict], list[int]]:
@@ -70,10 +152,17 @@ def read_log_lines(path: Path) -> tuple[list[dict], list[int]]:
         line = data[pos:nl]
         if line.strip():
             try:
-                records.append(json.loads(line))
-            except json.JSONDecodeError as exc:
-                raise RunDirectoryError(f"{path}: line {len(records) + 1} is not valid JSON "
-                                        f"({exc}); the log is corrupt") from None
+                record = json.loads(line)
+            except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+                raise RunDirectoryError(
+                    f"{path}: line {len(records) + 1} is not valid JSON ({exc}); the log is "
+                    f"corrupt: cut it back before that line (the run resumes from the trials "
+                    "before it) or start a new run elsewhere") from None
+            if not isinstance(record, dict):
+                raise RunDirectoryError(
+                    f"{path}: line {len(records) + 1} is not a trial record (a JSON object); "
+                    "cut the log back before that line to resume from the trials before it")
+            records.append(record)
             ends.append(nl + 1)
         pos = nl + 1
     return records, ends
@@ -123,7 +212,11 @@ class RunStore:
         if not self.manifest_path.exists():
             raise RunDirectoryError(f"{self.out_dir} has trial files but no {MANIFEST}; "
                                     "it is not a run directory of hybrid.runner")
-        stored = read_json(self.manifest_path)
+        stored = read_json(self.manifest_path, "the run's identity is lost: restore the file "
+                                                "or start a new run in another folder")
+        if not isinstance(stored, dict) or not isinstance(stored.get("identity", {}), dict):
+            raise RunDirectoryError(f"{self.manifest_path} is not a run manifest; restore it "
+                                    "or start a new run in another folder")
         if stored.get("format") != FORMAT:
             raise RunDirectoryError(f"{self.manifest_path}: format {stored.get('format')!r}, "
                                     f"expected {FORMAT}")
@@ -156,4 +249,15 @@ class RunStore:
         write_json_atomic(self.checkpoint_path, checkpoint)
 
     def read_checkpoint(self) -> dict | None:
-        return read_json(self.checkpoint_path) if self.checkpoint_path.exists() else None
+        if not self.checkpoint_path.exists():
+            return None
+        checkpoint = read_json(self.checkpoint_path, CHECKPOINT_REMEDY)
+        if not isinstance(checkpoint, dict):
+            raise RunDirectoryError(f"{self.checkpoint_path} is not a checkpoint (a JSON "
+                                    f"object); {CHECKPOINT_REMEDY}")
+        return checkpoint
+
+    def lock(self) -> FolderLock:
+        """The folder's lock (created with the folder); use as ``with store.lock(): ...``."""
+        self.out_dir.mkdir(parents=True, exist_ok=True)
+        return FolderLock(self.out_dir)

@@ -109,6 +109,40 @@ def _arm_watchdog(kill_after_s: float) -> bool:
     return False
 
 
+_watched_runner: int | None = None
+
+
+def _runner_alive(pid: int, parent_at_start: int) -> bool:
+    if parent_at_start == pid:            # loky: the runner is this worker's parent
+        return os.getppid() == pid
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        pass
+    return True
+
+
+def watch_runner(pid: int, every_s: float = 0.5) -> None:
+    """End this worker process (exit status 1) within ``every_s`` of the runner's death.
+
+    Without it, loky workers of a SIGKILLed runner wait for their next task until the pool's idle
+    timeout and go on with a running trial meanwhile. Started once per worker process."""
+    global _watched_runner
+    if _watched_runner == pid:
+        return
+    _watched_runner = pid
+    parent_at_start = os.getppid()
+
+    def watch():
+        while _runner_alive(pid, parent_at_start):
+            time.sleep(every_s)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="hybrid-runner-watch", daemon=True).start()
+
+
 def _raised_by_outcome_validation(exc: BaseException) -> bool:
     """True when the trial tried to build an Outcome with a non-finite reward."""
     if not isinstance(exc, ValueError):
@@ -148,6 +182,8 @@ def execute_trial(trial: Callable, x, seed: int, timeout_s: float | None = None,
     """
     worker = worker_identity()
     in_runner = runner is None or (worker["host"], worker["pid"]) == tuple(runner)
+    if not in_runner and worker["host"] == runner[0]:
+        watch_runner(int(runner[1]))
     start = time.perf_counter()
     try:
         with _hard_watchdog(None if in_runner else kill_after_s):

@@ -4,8 +4,11 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
+from pathlib import Path
 
+from hybrid.errors import UsageError, add_debug_option, cli_main
 from robots.registry import ROBOTS
 from robots.spec import SPACES, Perturbations, TrialSpec
 from robots.terrain import TERRAINS
@@ -41,6 +44,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--robust", action="store_true", help="re-run under the default Perturbations")
     p.add_argument("--record", action="store_true", help="include the per-step torso trace")
     p.add_argument("--render", default=None, metavar="PNG", help="write a filmstrip (TinyRenderer)")
+    add_debug_option(p)
     return p
 
 
@@ -59,20 +63,35 @@ TARGET_AND_LANE = {"nao": (1.5, 0.5), "compliant": (3.0, 1.0)}
 
 
 def main(argv: list[str] | None = None) -> int:
+    return cli_main(_main, argv, "python -m robots")
+
+
+def _check_render_path(path: str | None) -> None:
+    """A filmstrip is written after the trial: refuse a path it cannot be written to first."""
+    if path is None:
+        return
+    target = Path(path)
+    if target.is_dir():
+        raise UsageError(f"--render {path} is a folder; give a PNG file name")
+    folder = target.parent
+    if not folder.is_dir():
+        raise UsageError(f"--render {path}: no folder {folder}; create it or choose another path")
+    if not os.access(folder, os.W_OK):
+        raise UsageError(f"--render {path}: cannot write into {folder}; choose another path")
+
+
+def _main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     target, lane = TARGET_AND_LANE.get(args.robot, (1.5, 0.5))
-    try:
-        spec = TrialSpec(robot=args.robot, terrain=args.terrain, params=args.params, space=args.space,
-                         duration_s=args.duration,
-                         target_m=target if args.target is None else args.target,
-                         lane_m=lane if args.lane is None else args.lane, settle_s=args.settle,
-                         seed=args.seed, friction=args.friction, dt=args.dt,
-                         robust=Perturbations() if args.robust else None, record=args.record,
-                         render=args.render)
-    except ValueError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    spec = TrialSpec(robot=args.robot, terrain=args.terrain, params=args.params, space=args.space,
+                     duration_s=args.duration,
+                     target_m=target if args.target is None else args.target,
+                     lane_m=lane if args.lane is None else args.lane, settle_s=args.settle,
+                     seed=args.seed, friction=args.friction, dt=args.dt,
+                     robust=Perturbations() if args.robust else None, record=args.record,
+                     render=args.render)
+    _check_render_path(args.render)
     from robots.trial import run_trial
     result = run_trial(spec).to_dict()
     if not args.record:

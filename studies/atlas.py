@@ -42,10 +42,11 @@ def build_parser():
     parser.add_argument("--probe", type=common.non_negative_int, default=100,
                         help="uniform random parameter vectors tried to measure the share of the "
                              "box that succeeds (0 = skip)")
-    parser.add_argument("--target", type=float, default=None,
+    parser.add_argument("--target", type=common.finite_float, default=None,
                         help="success distance in m (default 3 for compliant, 1.5 for nao)")
-    parser.add_argument("--duration", type=float, default=20.0, help="trial length in s")
-    parser.add_argument("--settle", type=float, default=None,
+    parser.add_argument("--duration", type=common.finite_float, default=20.0,
+                        help="trial length in s, in (0, 3600]")
+    parser.add_argument("--settle", type=common.finite_float, default=None,
                         help="a success must still be up this many s after the finish line "
                              "(default: to the end of the trial, i.e. no fall within the trial "
                              "time; a walk that crosses the line in a forward runaway and falls "
@@ -78,6 +79,17 @@ def settings(args) -> dict:
         "failure_reward": args.failure_reward,
         "handoff_successes": args.handoff_successes, "quick": bool(args.quick),
     }
+
+
+def check_settings(cfg: dict) -> None:
+    """A dry build of everything the study will run: its trial and its optimizers (raises
+    ValueError naming a bad value), so bad settings fail before the folder is written."""
+    make_trial(cfg)
+    names = [cfg["optimizer"], *(COMPARED if cfg["compare"] else ()), "random"]
+    for name in names:
+        plan = LearningRun(optimizer=name, dim=_dim(cfg), budget=cfg["budget"],
+                           seed=cfg["seed"], options=optimizer_options(name, cfg))
+        plan.make_optimizer()
 
 
 def make_trial(cfg: dict) -> RobotTrial:
@@ -211,7 +223,12 @@ def draw(name: str, cfg: dict, result, out: Path, space) -> list[Path]:
 
 
 def main(argv=None) -> int:
-    args, out, cfg, resume, watch = common.begin_study(build_parser(), argv, "atlas", settings)
+    return common.run_study(_main, argv, "python -m studies.atlas")
+
+
+def _main(argv=None) -> int:
+    args, out, cfg, resume, watch = common.begin_study(build_parser(), argv, "atlas", settings,
+                                                       check=check_settings)
     trial = make_trial(cfg)
     space = _space(cfg)
     common.say(f"atlas study: {cfg['robot']} robot, {cfg['optimizer']}, budget {cfg['budget']}, "

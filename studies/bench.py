@@ -28,6 +28,7 @@ import sys
 from datetime import datetime
 from pathlib import Path
 
+from hybrid.errors import UsageError, add_debug_option, cli_main
 from studies import bench_tables, common
 from studies.bench_config import SUITES, LearningConfig, SpeedConfig
 from studies.bench_targets import all_verdicts
@@ -74,6 +75,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="learning: processes sharing the runs (-1 = all cores; results do not "
                         "depend on it). The speed suite always measures 1 and all cores")
     p.add_argument("--seed", type=common.non_negative_int, default=0, help="base seed")
+    add_debug_option(p)
     return p
 
 
@@ -142,12 +144,31 @@ def _meta(args, speed, learning) -> dict:
 
 
 def main(argv: list[str] | None = None) -> int:
+    return cli_main(_main, argv, "python -m studies.bench")
+
+
+def _check_writable(path: Path | None, option: str) -> None:
+    """Refuse an output file whose folder cannot be made, before the benchmarks run."""
+    if path is None:
+        return
+    folder = path.parent
+    while not folder.exists() and folder != folder.parent:
+        folder = folder.parent
+    if not folder.is_dir() or not os.access(folder, os.W_OK):
+        raise UsageError(f"{option} {path}: cannot write into {folder}; choose another path")
+    if path.is_dir():
+        raise UsageError(f"{option} {path} is a folder; give a file name")
+
+
+def _main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
         speed, learning = make_configs(args)
     except ValueError as exc:
         parser.error(str(exc))
+    _check_writable(args.json, "--json")
+    _check_writable(args.plot, "--plot")
     watch = common.Stopwatch()
     report = {"meta": _meta(args, speed, learning)}
     if speed is not None:

@@ -3,16 +3,24 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import sys
 import time
 from datetime import datetime
 from pathlib import Path
-from typing import Iterable, Sequence
+from typing import Callable, Iterable, Sequence
 
 import numpy as np
 
+from hybrid.errors import UsageError, add_debug_option, cli_main
+from hybrid.runner_store import LOCK, FolderLock
+
 BACKENDS = ("loky", "dask", "sequential")
+STUDY_FILE = "study.json"
+# options a resume may give: how the trials run, not which trials
+EXECUTION_OPTIONS = ("n_jobs", "backend", "scheduler", "no_progress")
+_NOT_SETTINGS = EXECUTION_OPTIONS + ("resume", "out", "debug")
 
 
 def positive_int(text: str) -> int:
@@ -32,6 +40,17 @@ def non_negative_int(text: str) -> int:
         raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
     if value < 0:
         raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}")
+    return value
+
+
+def finite_float(text: str) -> float:
+    """A finite number (its range is checked by a dry build of the study's trial)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
     return value
 
 
@@ -65,11 +84,13 @@ def study_parser(prog: str, description: str, budget: int) -> argparse.ArgumentP
                         help="output folder (default: a new timestamped folder under runs/)")
     parser.add_argument("--resume", type=Path, default=None, metavar="DIR",
                         help="continue the study in folder DIR after its last complete batch, "
-                             "with the settings stored there (only --n-jobs, --backend and "
-                             "--scheduler may differ from the original run)")
+                             "with the settings stored there (only --n-jobs, --backend, "
+                             "--scheduler and --no-progress may differ from the original run; "
+                             "other options are refused unless they equal the stored ones)")
     parser.add_argument("--quick", action="store_true",
                         help="a smoke run of a few short trials (for CI)")
     parser.add_argument("--no-progress", action="store_true", help="no live progress line")
+    add_debug_option(parser)
     return parser
 
 
@@ -77,13 +98,16 @@ def check_backend_args(parser: argparse.ArgumentParser, args) -> None:
     if args.scheduler is not None and args.backend != "dask":
         parser.error(f"--scheduler {args.scheduler!r} needs --backend dask "
                      f"(got --backend {args.backend})")
+    if args.resume is not None and args.out is not None:
+        parser.error(f"--out {args.out} with --resume {args.resume}: a resume writes to the "
+                     "folder it continues; drop --out")
 
 
 def output_dir(args, study: str) -> Path:
     """The folder a study writes to: --resume DIR, --out, or runs/<timestamp>-<study>."""
     if args.resume is not None:
         if not args.resume.is_dir():
-            raise SystemExit(f"--resume {args.resume}: no such study folder")
+            raise UsageError(f"--resume {args.resume}: no such study folder")
         return args.resume
     if args.out is not None:
         return args.out
@@ -91,30 +115,134 @@ def output_dir(args, study: str) -> Path:
     return Path("runs") / f"{stamp}-{study}"
 
 
-def open_study(args, study: str, settings: dict) -> tuple[Path, dict, bool]:
+def given_options(parser: argparse.ArgumentParser, argv) -> dict[str, str]:
+    """{dest: option string} of the options ``argv`` gives explicitly."""
+    saved = [(action, action.default) for action in parser._actions]
+    try:
+        for action, _ in saved:
+            action.default = argparse.SUPPRESS
+        given = vars(parser.parse_args(argv))
+    finally:
+        for action, default in saved:
+            action.default = default
+    names = {a.dest: a.option_strings[0] for a in parser._actions if a.option_strings}
+    return {dest: names.get(dest, dest) for dest in given}
+
+
+def _arguments(args) -> dict:
+    """The command line's settings options as JSON data (what a resume compares against)."""
+    return json.loads(json.dumps({k: v for k, v in vars(args).items() if k not in _NOT_SETTINGS},
+                                 default=_json_default))
+
+
+def _foreign_files(out: Path) -> list[str]:
+    return sorted(p.name for p in out.iterdir() if p.name != LOCK) if out.is_dir() else []
+
+
+def _check_new_folder(out: Path) -> None:
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"--out {out} is a file, not a folder; choose another --out")
+    if (out / STUDY_FILE).exists():
+        raise UsageError(f"{out} already holds a study; use --resume {out} to continue it or "
+                         "choose another --out (a study folder is never overwritten)")
+    foreign = _foreign_files(out)
+    if foreign:
+        shown = ", ".join(foreign[:3]) + (", ..." if len(foreign) > 3 else "")
+        raise UsageError(f"--out {out} is not empty ({shown}) and holds no study; a study "
+                         "writes only into a new or empty folder: choose another --out")
+
+
+_study_locks: list[FolderLock] = []
+
+
+def _lock(out: Path) -> None:
+    _study_locks.append(FolderLock(out).acquire())
+
+
+def release_study_locks() -> None:
+    while _study_locks:
+        _study_locks.pop().release()
+
+
+def _read_study(out: Path, study: str) -> dict:
+    path = out / STUDY_FILE
+    if not path.exists():
+        raise UsageError(f"--resume {out}: no {STUDY_FILE}, not a {study} study folder")
+    try:
+        stored = json.loads(path.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise UsageError(f"{path} is not valid JSON ({exc}); the study's settings are lost: "
+                         "restore the file or start the study again in a new folder") from None
+    if not isinstance(stored, dict):
+        raise UsageError(f"{path} is not a study's settings (a JSON object); restore it or "
+                         "start the study again in a new folder")
+    if stored.get("study") != study:
+        raise UsageError(f"--resume {out}: holds a {stored.get('study')!r} study, not {study}")
+    return stored
+
+
+def _check_resume_options(out: Path, stored_args: dict | None, args, given: dict,
+                          may_change: Sequence[str]) -> None:
+    conflicts = []
+    current = _arguments(args)
+    for dest, option in given.items():
+        if dest in _NOT_SETTINGS or dest in may_change:
+            continue
+        if stored_args is None:
+            conflicts.append(f"{option} (this folder does not store its options)")
+        elif stored_args.get(dest) != current.get(dest):
+            conflicts.append(f"{option} {current.get(dest)} (the study has "
+                             f"{stored_args.get(dest)})")
+    if conflicts:
+        allowed = ", ".join("--" + d.replace("_", "-") for d in (*EXECUTION_OPTIONS, *may_change))
+        raise UsageError(f"--resume {out} continues with its stored settings; refusing "
+                         f"{'; '.join(conflicts)}. Only {allowed} may be given")
+
+
+def open_study(args, study: str, settings: Callable[[object], dict], *, given: dict,
+               check: Callable[[dict], None] | None = None,
+               resume_may_change: Sequence[str] = ()) -> tuple[Path, dict, bool]:
     """(output folder, the study's settings, resuming?) for a study's ``main``.
 
-    A resume takes the settings stored in the folder's ``study.json``; a new study refuses a
-    folder that already holds one (a study folder is never overwritten) and stores its own.
+    A resume takes the settings stored in the folder's ``study.json`` and refuses options that
+    differ from them (other than how the trials run and ``resume_may_change``); a new study
+    refuses a folder that holds anything (a study folder is never overwritten, a user's folder
+    never written into) and validates its settings (``settings(args)``, then ``check(cfg)``, a
+    dry build of its trial and optimizer) before it writes anything. The folder's lock is held
+    until the study ends (``run_study``).
     """
     out = output_dir(args, study)
-    path = out / "study.json"
     if args.resume is not None:
-        if not path.exists():
-            raise SystemExit(f"--resume {out}: no study.json, not a {study} study folder")
-        stored = json.loads(path.read_text())
-        if stored.get("study") != study:
-            raise SystemExit(f"--resume {out}: holds a {stored.get('study')!r} study, not {study}")
+        _lock(out)
+        stored = _read_study(out, study)
+        stored_args = stored.pop("arguments", None)
+        _check_resume_options(out, stored_args, args, given, resume_may_change)
+        _validated(check, stored, out / STUDY_FILE)
         return out, stored, True
-    if path.exists():
-        raise SystemExit(f"{out} already holds a study; use --resume {out} to continue it or "
-                         f"choose another --out (a study folder is never overwritten)")
+    cfg = settings(args)
+    _validated(check, cfg, None)
+    _check_new_folder(out)
     out.mkdir(parents=True, exist_ok=True)
-    write_json(path, settings)
-    return out, settings, False
+    _lock(out)
+    _check_new_folder(out)       # again under the lock: another study may have started here
+    write_json(out / STUDY_FILE, {**cfg, "arguments": _arguments(args)})
+    return out, cfg, False
 
 
-def begin_study(parser: argparse.ArgumentParser, argv, study: str, settings) -> tuple:
+def _validated(check, cfg: dict, path: Path | None) -> None:
+    if check is None:
+        return
+    try:
+        check(cfg)
+    except (ValueError, TypeError, KeyError) as exc:
+        where = f"{path}: " if path is not None else ""
+        text = str(exc) if not isinstance(exc, KeyError) else f"field {exc} is missing"
+        raise UsageError(f"{where}bad settings: {text}") from None
+
+
+def begin_study(parser: argparse.ArgumentParser, argv, study: str, settings, *,
+                check: Callable[[dict], None] | None = None,
+                resume_may_change: Sequence[str] = ()) -> tuple:
     """The opening every study's ``main`` shares: parse ``argv``, check the backend options,
     open (or resume) the study folder with ``settings(args)``, start the clock.
 
@@ -122,8 +250,19 @@ def begin_study(parser: argparse.ArgumentParser, argv, study: str, settings) -> 
     """
     args = parser.parse_args(argv)
     check_backend_args(parser, args)
-    out, cfg, resume = open_study(args, study, settings(args))
+    given = given_options(parser, argv)
+    out, cfg, resume = open_study(args, study, settings, given=given, check=check,
+                                  resume_may_change=resume_may_change)
     return args, out, cfg, resume, Stopwatch()
+
+
+def run_study(main: Callable[[list[str] | None], int], argv, prog: str) -> int:
+    """A study's ``main``: expected errors as one line and exit code 2 (``hybrid.errors``), the
+    study folder's lock released at the end."""
+    try:
+        return cli_main(main, argv, prog, stop_hint="; continue it with --resume DIR")
+    finally:
+        release_study_locks()
 
 
 def effective_jobs(n_jobs: int) -> int:

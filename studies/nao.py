@@ -56,14 +56,21 @@ def settings(args) -> dict:
     budget, duration, neuron_eval = args.budget, args.duration, args.neuron_eval
     if args.quick:
         budget, duration, neuron_eval = min(budget, 6), min(duration, 3.0), "nearest"
-    if not 0 < duration <= 3600:
-        raise SystemExit(f"--duration {duration}: expected a number of seconds in (0, 3600]")
-    if not 0 < args.target <= 1000:
-        raise SystemExit(f"--target {args.target}: expected a distance in m in (0, 1000]")
     return {"study": "nao", "robot": "nao", "space": "paper", "terrain": "flat",
             "target_m": args.target, "lane_m": 0.5, "duration_s": duration, "budget": budget,
             "batch_size": args.batch_size, "seed": args.seed, "quality": "efficiency",
             "neuron_eval": neuron_eval, "quick": bool(args.quick)}
+
+
+def check_settings(cfg: dict) -> None:
+    """A dry build of the trial and of every variant's optimizer (ValueError names a bad value)."""
+    make_trial(cfg)
+    if cfg["neuron_eval"] not in NEURON_EVALS:
+        raise ValueError(f"neuron_eval={cfg['neuron_eval']!r}; expected one of {NEURON_EVALS}")
+    for qarl, adaptive in VARIANTS.values():
+        LearningRun(optimizer="qarl", dim=pr.PAPER_DIM, budget=cfg["budget"], seed=cfg["seed"],
+                    batch_size=cfg["batch_size"],
+                    options=pr.qarl_options(qarl=qarl, adaptive=adaptive)).make_optimizer()
 
 
 def make_trial(cfg: dict) -> RobotTrial:
@@ -177,7 +184,12 @@ def draw(cfg: dict, results: dict, out: Path) -> list[Path]:
 
 
 def main(argv=None) -> int:
-    args, out, cfg, resume, watch = common.begin_study(build_parser(), argv, "nao", settings)
+    return common.run_study(_main, argv, "python -m studies.nao")
+
+
+def _main(argv=None) -> int:
+    args, out, cfg, resume, watch = common.begin_study(build_parser(), argv, "nao", settings,
+                                                       check=check_settings)
     trial = make_trial(cfg)
     common.say(f"nao study (QARL paper §IV): 4 variants x {cfg['budget']} trials on flat ground, "
                f"target {cfg['target_m']} m in {cfg['duration_s']} s -> {out}")

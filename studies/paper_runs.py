@@ -23,8 +23,9 @@ def add_paper_trial_options(parser) -> None:
     """The trial options the paper's NAO studies share: batch size, trial length, target."""
     parser.add_argument("--batch-size", type=common.positive_int, default=4,
                         help="trials per batch; the maps learn after each batch (paper: 1)")
-    parser.add_argument("--duration", type=float, default=20.0, help="trial length in s")
-    parser.add_argument("--target", type=float, default=1.5,
+    parser.add_argument("--duration", type=common.finite_float, default=20.0,
+                        help="trial length in s, in (0, 3600]")
+    parser.add_argument("--target", type=common.finite_float, default=1.5,
                         help="success distance in m (the paper: 1.5; other values are not the "
                              "paper's task and the table says so)")
 

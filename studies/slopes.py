@@ -37,6 +37,7 @@ import numpy as np
 from robots.spec import TrialResult, TrialSpec
 from robots.switching import (DetectorConfig, Pattern, SwitchingSpec, filtered_extreme,
                               run_switching_trial, slope_ankle_offset)
+from hybrid.errors import UsageError
 from studies import common, figures
 from studies import paper_runs as pr
 from studies.atlas import physical_of
@@ -88,23 +89,23 @@ def build_parser():
     pr.add_paper_trial_options(parser)
     parser.add_argument("--repeats", type=common.positive_int, default=10,
                         help="switching runs per transition and condition (falls are counted)")
-    parser.add_argument("--init-noise", type=float, default=0.01,
+    parser.add_argument("--init-noise", type=common.finite_float, default=0.01,
                         help="initial joint noise (rad) of the repeated switching runs")
     for transition, default in DEFAULT_THRESHOLDS_DEG.items():
-        parser.add_argument(f"--threshold-{transition.replace('_', '-')}", type=float,
+        parser.add_argument(f"--threshold-{transition.replace('_', '-')}", type=common.finite_float,
                             default=default, dest=f"threshold_{transition}",
                             help=f"detector threshold on {transition} (deg of torso pitch, + "
                                  "forward); default: measured on the first terrain (the "
                                  "extreme of its own-terrain walks beyond --threshold-margin). "
                                  f"Fires {DIRECTIONS[transition]} it (measured direction)")
-    parser.add_argument("--threshold-margin", type=float, default=0.5,
+    parser.add_argument("--threshold-margin", type=common.finite_float, default=0.5,
                         help="measured thresholds: deg beyond the own-terrain extreme")
-    parser.add_argument("--hold", type=float, default=0.1, help="detector hold time (s)")
-    parser.add_argument("--filter", type=float, default=0.3,
+    parser.add_argument("--hold", type=common.finite_float, default=0.1, help="detector hold time (s)")
+    parser.add_argument("--filter", type=common.finite_float, default=0.3,
                         help="detector low-pass time constant (s); 0.3 s averages out the "
                              "step's sway (measured: at 0.1 s the flat walk's own dips reach "
                              "the uphill's, see calibrate_detectors)")
-    parser.add_argument("--arm-after", type=float, default=1.5,
+    parser.add_argument("--arm-after", type=common.finite_float, default=1.5,
                         help="detector ignores the first ARM_AFTER s (start-up transient)")
     parser.add_argument("--pattern", choices=PATTERN_CHOICES, default="reliable",
                         help="switching patterns: 'best' = the paper's best success-map neuron "
@@ -116,12 +117,12 @@ def build_parser():
                         help="'reliable': neurons tried per terrain")
     parser.add_argument("--pattern-checks", type=common.positive_int, default=5,
                         help="own-terrain walks per pattern (also measure the thresholds)")
-    parser.add_argument("--ramp", type=float, default=1.0,
+    parser.add_argument("--ramp", type=common.finite_float, default=1.0,
                         help="time over which the pattern blends from A to B (s)")
-    parser.add_argument("--switch-target", type=float, default=2.0,
+    parser.add_argument("--switch-target", type=common.finite_float, default=2.0,
                         help="distance (m) of the switching walks: 0.5 m before the transition, "
                              "the rest after it")
-    parser.add_argument("--switch-duration", type=float, default=40.0,
+    parser.add_argument("--switch-duration", type=common.finite_float, default=40.0,
                         help="length of the switching walks (s)")
     return parser
 
@@ -131,10 +132,7 @@ def settings(args) -> dict:
     budget, duration = args.budget, args.duration
     if args.quick:
         budget, duration = min(budget, 4), min(duration, 3.0)
-    if not 0 < duration <= 3600:
-        raise SystemExit(f"--duration {duration}: expected a number of seconds in (0, 3600]")
-    if not 0 < args.target <= 1000:
-        raise SystemExit(f"--target {args.target}: expected a distance in m in (0, 1000]")
+    switching_settings(args, bool(args.quick))      # validates the switching options too
     return {"study": "slopes", "robot": "nao", "space": "paper", "target_m": args.target,
             "lane_m": 0.5, "duration_s": duration, "budget": budget,
             "batch_size": args.batch_size, "seed": args.seed, "quality": "efficiency",
@@ -148,11 +146,11 @@ def switching_settings(args, quick: bool) -> dict:
     if quick:
         repeats, duration = min(repeats, 2), min(duration, 3.0)
     if not 0 <= args.init_noise <= 0.2:
-        raise SystemExit(f"--init-noise {args.init_noise}: expected radians in [0, 0.2]")
+        raise UsageError(f"--init-noise {args.init_noise}: expected radians in [0, 0.2]")
     if not 0 < duration <= 3600:
-        raise SystemExit(f"--switch-duration {duration}: expected seconds in (0, 3600]")
+        raise UsageError(f"--switch-duration {duration}: expected seconds in (0, 3600]")
     if not 0 <= args.threshold_margin <= 30:
-        raise SystemExit(f"--threshold-margin {args.threshold_margin}: expected deg in [0, 30]")
+        raise UsageError(f"--threshold-margin {args.threshold_margin}: expected deg in [0, 30]")
     detectors = {}
     for transition in TRANSITIONS:
         deg = getattr(args, f"threshold_{transition}")
@@ -169,6 +167,15 @@ def switching_settings(args, quick: bool) -> dict:
             "target_m": args.switch_target, "duration_s": duration, "detectors": detectors,
             "threshold_margin_deg": args.threshold_margin, "pattern": args.pattern,
             "pattern_candidates": candidates, "pattern_checks": checks}
+
+
+def check_settings(cfg: dict) -> None:
+    """A dry build of every learning run's trial and optimizer (ValueError names a bad value)."""
+    for name, (terrain, adaptive) in RUNS.items():
+        make_trial(cfg, terrain)
+        LearningRun(optimizer="qarl", dim=pr.PAPER_DIM, budget=cfg["budget"], seed=cfg["seed"],
+                    batch_size=cfg["batch_size"],
+                    options=pr.qarl_options(qarl=True, adaptive=adaptive)).make_optimizer()
 
 
 def make_trial(cfg: dict, terrain: str) -> PatternTrial:
@@ -462,8 +469,22 @@ def draw(cfg: dict, results: dict, out: Path) -> list[Path]:
     return paths
 
 
+# options a resume may change: the switching experiment after the learnt maps (module docstring)
+SWITCHING_OPTIONS = ("repeats", "init_noise", *(f"threshold_{t}" for t in TRANSITIONS),
+                     "threshold_margin", "hold", "filter", "arm_after", "pattern",
+                     "pattern_candidates", "pattern_checks", "ramp", "switch_target",
+                     "switch_duration")
+
+
 def main(argv=None) -> int:
-    args, out, cfg, resume, watch = common.begin_study(build_parser(), argv, "slopes", settings)
+    return common.run_study(_main, argv, "python -m studies.slopes")
+
+
+def _main(argv=None) -> int:
+    args, out, cfg, resume, watch = common.begin_study(build_parser(), argv, "slopes", settings,
+                                                       check=check_settings,
+                                                       resume_may_change=SWITCHING_OPTIONS)
+    switching_settings(args, cfg["quick"])      # a resume's switching options, checked first
     common.say(f"slopes study (QARL paper §V-VI): {len(RUNS)} learning runs x {cfg['budget']} "
                f"trials, then switching walks -> {out}")
     results = {name: run_learning(name, cfg, out, args, resume) for name in RUNS}

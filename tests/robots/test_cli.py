@@ -27,7 +27,8 @@ def test_cli_prints_one_json_object(capsys):
 def test_cli_bad_input_exits_2_with_a_clear_message(capsys, argv, message):
     assert main(argv) == 2
     err = capsys.readouterr().err
-    assert err.startswith("error:") and message in err
+    assert err.startswith("python -m robots: error:") and message in err
+    assert len(err.strip().splitlines()) == 1
 
 
 def test_cli_unparsable_params_exit_2(capsys):

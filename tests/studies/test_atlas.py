@@ -36,11 +36,11 @@ def test_resume_of_a_finished_study_runs_no_new_trial(quick_run, capsys):
     assert (out / "trials.jsonl").read_text() == before
 
 
-def test_a_run_folder_is_never_overwritten(quick_run):
+def test_a_run_folder_is_never_overwritten(quick_run, capsys):
     _, out = quick_run
     before = (out / "study.json").read_text()
-    with pytest.raises(SystemExit, match="already holds a study"):
-        atlas.main(["--quick", "--out", str(out), "--n-jobs", "1", "--no-progress"])
+    assert atlas.main(["--quick", "--out", str(out), "--n-jobs", "1", "--no-progress"]) == 2
+    assert "already holds a study" in capsys.readouterr().err
     assert (out / "study.json").read_text() == before
 
 
@@ -50,6 +50,6 @@ def test_scheduler_without_dask_is_refused(capsys):
     assert "--backend dask" in capsys.readouterr().err
 
 
-def test_resume_of_a_missing_folder_is_refused(tmp_path):
-    with pytest.raises(SystemExit, match="no such study folder"):
-        atlas.main(["--resume", str(tmp_path / "nowhere")])
+def test_resume_of_a_missing_folder_is_refused(tmp_path, capsys):
+    assert atlas.main(["--resume", str(tmp_path / "nowhere")]) == 2
+    assert "no such study folder" in capsys.readouterr().err

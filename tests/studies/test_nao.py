@@ -66,18 +66,19 @@ def test_resume_of_a_finished_study_runs_no_new_trial(quick_run):
     assert before == {n: (out / n / "trials.jsonl").read_text() for n in nao.VARIANTS}
 
 
-def test_resume_refuses_another_study(tmp_path):
+def test_resume_refuses_another_study(tmp_path, capsys):
     (tmp_path / "study.json").write_text(json.dumps({"study": "atlas"}))
-    with pytest.raises(SystemExit, match="not nao"):
-        nao.main(["--resume", str(tmp_path)])
+    assert nao.main(["--resume", str(tmp_path)]) == 2
+    assert "not nao" in capsys.readouterr().err
 
 
 def test_bad_options_are_refused(capsys):
     with pytest.raises(SystemExit):
         nao.main(["--neuron-eval", "guess"])
     assert "trial" in capsys.readouterr().err
-    with pytest.raises(SystemExit, match="duration"):
-        nao.main(["--duration", "-1", "--out", "unused"])
+    assert nao.main(["--duration", "-1", "--out", "unused"]) == 2
+    assert "duration_s must be a finite number > 0" in capsys.readouterr().err
+    assert not __import__("pathlib").Path("unused").exists()
 
 
 # ------------------------------------------------------------- the statistics, synthetic

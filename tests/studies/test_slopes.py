@@ -4,6 +4,7 @@ import pickle
 import numpy as np
 import pytest
 
+from hybrid.errors import UsageError
 from robots.switching import slope_ankle_offset
 from studies import figures, slopes
 
@@ -81,7 +82,7 @@ def test_pattern_trial_is_picklable_and_uses_the_terrain_posture():
 def test_bad_detector_options_are_refused(capsys):
     with pytest.raises(SystemExit):
         slopes.main(["--threshold-flat-to-up10", "steep"])
-    assert "float" in capsys.readouterr().err
+    assert "expected a number, got 'steep'" in capsys.readouterr().err
     with pytest.raises(ValueError, match="hold_s"):
         slopes.switching_settings(slopes.build_parser().parse_args(["--hold", "-1"]), False)
 
@@ -126,7 +127,7 @@ def test_measured_thresholds_lie_beyond_the_own_terrain_extreme_by_the_margin():
 
 def test_bad_switching_options_are_refused():
     parser = slopes.build_parser()
-    with pytest.raises(SystemExit):
+    with pytest.raises(UsageError, match="threshold-margin"):
         slopes.switching_settings(parser.parse_args(["--threshold-margin", "-1"]), False)
     with pytest.raises(ValueError, match="arm_after_s"):
         slopes.switching_settings(parser.parse_args(["--arm-after", "-2"]), False)

@@ -1,0 +1,86 @@
+"""Expected errors of the command lines, as one line each (``python -m studies.*``, ``robots``).
+
+    def main(argv=None) -> int:
+        return cli_main(_main, argv, "python -m studies.atlas")
+
+An expected error (a bad folder or file, a permission, a bad setting: ``UsageError``,
+``RunDirectoryError``, ``OSError``, ``ValueError``) prints one line, ``<prog>: error: <message>``,
+to stderr and returns exit code 2; SIGTERM and Ctrl-C end the command with one line too (exit
+143 / 130) after the runner has shut its workers down. ``--debug`` (declared by
+``add_debug_option``) or the environment variable ``HYBRID_DEBUG=1`` shows the traceback instead.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import signal
+import sys
+from typing import Callable, Sequence
+
+DEBUG_ENV = "HYBRID_DEBUG"
+DEBUG_FLAG = "--debug"
+
+
+class UsageError(Exception):
+    """An expected error whose message names the value or file and the remedy."""
+
+
+def add_debug_option(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(DEBUG_FLAG, action="store_true",
+                        help=f"show the traceback of an error (also: {DEBUG_ENV}=1)")
+
+
+def debug_requested(argv: Sequence[str] | None) -> bool:
+    args = sys.argv[1:] if argv is None else argv
+    return DEBUG_FLAG in args or os.environ.get(DEBUG_ENV, "") not in ("", "0")
+
+
+_REMEDIES = {
+    PermissionError: "check the permissions or choose another folder",
+    FileExistsError: "choose another path",
+    IsADirectoryError: "give a file, not a folder",
+    NotADirectoryError: "a part of the path is a file, not a folder",
+    FileNotFoundError: "check the path",
+}
+
+
+def one_line(exc: BaseException) -> str:
+    """The error as one line; an OSError gets its file and a remedy."""
+    if isinstance(exc, OSError) and not isinstance(exc, UsageError):
+        name = f"{exc.filename}: " if exc.filename else ""
+        remedy = next((r for t, r in _REMEDIES.items() if isinstance(exc, t)), None)
+        text = f"{name}{exc.strerror or exc}" + (f"; {remedy}" if remedy else "")
+    else:
+        text = str(exc) or type(exc).__name__
+    return " ".join(text.split())
+
+
+def expected_errors() -> tuple[type[BaseException], ...]:
+    from .runner_store import RunDirectoryError
+    return (UsageError, RunDirectoryError, OSError, ValueError)
+
+
+def cli_main(main: Callable[[list[str] | None], int], argv: list[str] | None, prog: str,
+             stop_hint: str = "") -> int:
+    """Run ``main(argv)``; expected errors become one line and exit code 2 (see the module).
+    ``stop_hint`` is appended to the line of a SIGTERM or Ctrl-C (e.g. how to resume)."""
+    from .runner import RunTerminated, terminate_on_sigterm
+    debug = debug_requested(argv)
+    try:
+        with terminate_on_sigterm():
+            return main(argv)
+    except RunTerminated:
+        if debug:
+            raise
+        print(f"{prog}: terminated (SIGTERM){stop_hint}", file=sys.stderr)
+        return 128 + signal.SIGTERM
+    except KeyboardInterrupt:
+        if debug:
+            raise
+        print(f"{prog}: interrupted{stop_hint}", file=sys.stderr)
+        return 130
+    except expected_errors() as exc:
+        if debug:
+            raise
+        print(f"{prog}: error: {one_line(exc)} (--debug shows the traceback)", file=sys.stderr)
+        return 2

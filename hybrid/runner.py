@@ -80,7 +80,7 @@ import numpy as np
 from .base import Optimizer, Outcome
 from .runner_exec import BACKENDS, TrialLimits, make_executor
 from .runner_progress import Progress
-from .runner_store import (CHECKPOINT_REMEDY, FolderLockedError, RunDirectoryError, RunStore,
+from .runner_store import (CHECKPOINT_REMEDY, LOG_REMEDY, FolderLockedError, RunDirectoryError, RunStore,
                            read_log, read_log_lines)
 from .runner_worker import STATUSES, to_json_value
 
@@ -413,8 +413,7 @@ _RECORD_TYPES = {"index": int, "batch": int, "seed": int, "x": list, "success": 
 
 def _check_record(store: RunStore, i: int, record: dict) -> None:
     """A logged trial the resume can replay: consecutive index, the fields it reads."""
-    fix = ("cut the log back before that line to resume from the trials before it, or start a "
-           "new run elsewhere")
+    fix = LOG_REMEDY
     if record.get("index") != i:
         raise RunDirectoryError(f"{store.log_path}: record {i} has index {record.get('index')!r}; "
                                 f"the log is not consecutive: {fix}")

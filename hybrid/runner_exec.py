@@ -238,7 +238,8 @@ class LokyExecutor(JoblibExecutor):
         if kill_workers:
             from joblib.externals.loky import reusable_executor
             pool = reusable_executor._executor
-            if pool is not None:
+            # joblib already ended the pool if the interruption came while it waited for results
+            if pool is not None and not getattr(getattr(pool, "_flags", None), "shutdown", False):
                 pool.shutdown(wait=False, kill_workers=True)
 
 

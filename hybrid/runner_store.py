@@ -34,6 +34,8 @@ LOG = "trials.jsonl"
 CHECKPOINT = "checkpoint.json"
 LOCK = ".lock"
 FORMAT = 1
+LOG_REMEDY = ("cut the log back before that line to resume from the trials before it, or start "
+              "a new run elsewhere")
 CHECKPOINT_REMEDY = (f"delete it to resume from the log ({LOG}: every logged batch is re-asked "
                      "and checked, none is run again)")
 
@@ -156,12 +158,11 @@ def read_log_lines(path: Path) -> tuple[list[dict], list[int]]:
             except (json.JSONDecodeError, UnicodeDecodeError) as exc:
                 raise RunDirectoryError(
                     f"{path}: line {len(records) + 1} is not valid JSON ({exc}); the log is "
-                    f"corrupt: cut it back before that line (the run resumes from the trials "
-                    "before it) or start a new run elsewhere") from None
+                    f"corrupt: {LOG_REMEDY}") from None
             if not isinstance(record, dict):
                 raise RunDirectoryError(
                     f"{path}: line {len(records) + 1} is not a trial record (a JSON object); "
-                    "cut the log back before that line to resume from the trials before it")
+                    f"{LOG_REMEDY}")
             records.append(record)
             ends.append(nl + 1)
         pos = nl + 1

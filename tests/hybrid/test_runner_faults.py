@@ -1,0 +1,236 @@
+"""Fault injection at the runner: concurrent runs on one folder, SIGTERM and SIGKILL of the runner
+(its workers must end with it), garbage and tampered checkpoints, logs and manifests."""
+import base64
+import functools
+import json
+import os
+import pickle
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+import hybrid
+from hybrid.landscapes import make_landscape
+from hybrid.runner import RunConfig, RunDirectoryError, read_log, run
+from hybrid.runner_store import LOCK, FolderLock, FolderLockedError
+
+import runner_helpers as h
+from conftest import checkout_env, process_group, wait_for
+from test_runner import comparable
+
+SCRIPT = Path(__file__).with_name("runner_script.py")
+DELAY = 0.05
+
+
+def start_script(out, budget=40, n_jobs=2, delay=DELAY):
+    return subprocess.Popen([sys.executable, str(SCRIPT), str(out), str(budget), "4", str(n_jobs),
+                             str(delay)], start_new_session=True, env=checkout_env(),
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+
+
+def kill_group(proc):
+    for pid in process_group(proc.pid):
+        try:
+            os.kill(pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+
+
+def config_for(out, **overrides):
+    values = dict(budget=40, batch_size=4, seed=7, backend="sequential", out_dir=out,
+                  describe={"script": "runner_script"})
+    values.update(overrides)
+    return RunConfig(**values)
+
+
+def reference(tmp_path, budget=40):
+    trial = functools.partial(h.slow_trial, delay_s=DELAY)
+    return run(h.make_optimizer(3), trial, config_for(tmp_path / "reference", budget=budget),
+               progress=False).records
+
+
+def resume_here(out, budget=40, delay=DELAY, **overrides):
+    trial = functools.partial(h.slow_trial, delay_s=delay)
+    return run(h.make_optimizer(3), trial, config_for(out, budget=budget, **overrides),
+               resume=True, progress=False)
+
+
+def holder_pid(out):
+    text = (out / LOCK).read_text() if (out / LOCK).exists() else ""
+    return int(text.split()[0]) if text.strip() else None
+
+
+# ----- the lock -----------------------------------------------------------------------------
+def test_a_second_run_on_a_folder_is_refused_naming_the_holder(tmp_path):
+    out = tmp_path / "run"
+    first = start_script(out)
+    try:
+        wait_for(lambda: holder_pid(out) == first.pid, 30, "the first run to take the lock")
+        second = start_script(out)
+        _, err = second.communicate(timeout=60)
+        assert second.returncode != 0
+        assert f"is in use by process {first.pid} on" in err and "FolderLockedError" in err
+        _, err = first.communicate(timeout=120)
+        assert first.returncode == 0, err
+    finally:
+        kill_group(first)
+    records = read_log(out)
+    assert [r["index"] for r in records] == list(range(40))
+    assert comparable(records) == comparable(reference(tmp_path))
+
+
+def test_the_lock_is_reentrant_in_a_process_and_exclusive_between_processes(tmp_path):
+    probe = ("import sys; from hybrid.runner_store import FolderLock\n"
+             "try:\n    FolderLock(sys.argv[1]).acquire()\nexcept Exception as e:\n"
+             "    print(e); sys.exit(3)\n")
+
+    def other_process():
+        return subprocess.run([sys.executable, "-c", probe, str(tmp_path)], env=checkout_env(),
+                              capture_output=True, text=True, timeout=60)
+
+    with FolderLock(tmp_path):
+        with FolderLock(tmp_path):            # the same process: re-entrant
+            pass
+        refused = other_process()             # still held after the inner release
+        assert refused.returncode == 3 and f"process {os.getpid()} on" in refused.stdout
+    assert other_process().returncode == 0    # released
+
+
+def test_a_stale_lock_file_of_a_dead_process_does_not_block(tmp_path):
+    out = tmp_path / "run"
+    proc = start_script(out)
+    try:
+        wait_for(lambda: (out / "trials.jsonl").exists() and len(read_log(out)) >= 8, 60,
+                 "8 trials")
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=10)
+    finally:
+        kill_group(proc)
+    assert holder_pid(out) == proc.pid            # its PID stays in the file, the flock does not
+    resumed = resume_here(out)
+    assert comparable(resumed.records) == comparable(reference(tmp_path))
+
+
+# ----- signals: the workers end with the runner ---------------------------------------------
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGKILL])
+def test_workers_end_with_the_runner_and_the_run_resumes(tmp_path, sig):
+    out, budget, delay = tmp_path / "run", 60, 0.2
+    proc = start_script(out, budget=budget, delay=delay)
+    try:
+        wait_for(lambda: (out / "trials.jsonl").exists() and len(read_log(out)) >= 12, 60,
+                 "12 trials")
+        workers = [p for p in process_group(proc.pid) if p != proc.pid]
+        assert workers, "the run should have started loky workers"
+        os.kill(proc.pid, sig)
+        _, err = proc.communicate(timeout=30)
+        start = time.monotonic()
+        wait_for(lambda: not process_group(proc.pid), 15, "the workers to end")
+        lingered = time.monotonic() - start
+    finally:
+        kill_group(proc)
+    assert lingered < 15
+    if sig == signal.SIGTERM:
+        assert "RunTerminated" in err
+    logged = read_log(out)
+    assert 12 <= len(logged) < budget
+    resumed = resume_here(out, budget=budget, delay=delay, backend="loky", n_jobs=2)
+    assert [r["index"] for r in resumed.records] == list(range(budget))
+    assert comparable(resumed.records[:len(logged)]) == comparable(logged)
+
+
+# ----- torn and garbage files ---------------------------------------------------------------
+@pytest.fixture
+def finished(tmp_path):
+    out = tmp_path / "run"
+    resume_here(out, budget=20)
+    return out
+
+
+def resume_finished(out):
+    return resume_here(out, budget=20)
+
+
+def test_a_garbage_checkpoint_names_the_file_and_deleting_it_recovers(finished, tmp_path):
+    log = (finished / "trials.jsonl").read_text()
+    (finished / "checkpoint.json").write_text('{"trials_done": 12, "batch')
+    with pytest.raises(RunDirectoryError, match=r"checkpoint.json is not valid JSON .*delete it "
+                                                r"to resume from the log"):
+        resume_finished(finished)
+    (finished / "checkpoint.json").unlink()
+    resumed = resume_finished(finished)
+    assert (finished / "trials.jsonl").read_text() == log      # replayed, nothing re-run
+    assert comparable(resumed.records) == comparable(reference(tmp_path, budget=20))
+
+
+@pytest.mark.parametrize("content,match", [
+    ("[1, 2]", "is not a checkpoint"),
+    ('{"trials_done": 4, "batches_done": 1}', "field 'optimizer' is missing"),
+    ('{"trials_done": -4, "batches_done": 1, "optimizer": {}}', "trials_done=-4"),
+    ('{"trials_done": 4, "batches_done": 1, "optimizer": {"n_told": 4, "best": null, '
+     '"state": {}}}', "rng"),
+])
+def test_a_malformed_checkpoint_is_refused_with_the_remedy(finished, content, match):
+    (finished / "checkpoint.json").write_text(content)
+    with pytest.raises(RunDirectoryError, match=match) as info:
+        resume_finished(finished)
+    assert "delete it to resume from the log" in str(info.value)
+
+
+def test_a_leftover_temporary_checkpoint_is_ignored(finished, tmp_path):
+    (finished / ".checkpoint.json.tmp").write_text("garbage from a kill mid-write")
+    assert comparable(resume_finished(finished).records) == \
+        comparable(reference(tmp_path, budget=20))
+
+
+@pytest.mark.parametrize("line,match", [
+    ("not json", "line 3 is not valid JSON"),
+    ("[1, 2, 3]", "line 3 is not a trial record"),
+    ('{"index": 2}', "record 2 has batch=None"),
+])
+def test_a_garbage_log_line_names_the_line_and_the_remedy(finished, line, match):
+    log = finished / "trials.jsonl"
+    lines = log.read_text().splitlines(keepends=True)
+    lines[2] = line + "\n"
+    log.write_text("".join(lines))
+    with pytest.raises(RunDirectoryError, match=match) as info:
+        resume_finished(finished)
+    assert "trials.jsonl" in str(info.value) and "cut the log back before that line" in \
+        str(info.value)
+
+
+def test_a_garbage_manifest_is_refused_naming_it(finished):
+    (finished / "manifest.json").write_text("{{{")
+    with pytest.raises(RunDirectoryError, match="manifest.json is not valid JSON"):
+        resume_finished(finished)
+
+
+def test_a_checkpoint_with_a_pickle_payload_cannot_run_code(tmp_path):
+    class Payload:
+        def __reduce__(self):
+            return (os.system, (f"touch {tmp_path / 'ran'}",))
+
+    trial = make_landscape("ball", dim=3, seed=0)
+    config = RunConfig(budget=16, batch_size=4, seed=0, backend="sequential",
+                       out_dir=tmp_path / "run")
+    run(hybrid.make("cmaes", bounds=trial.bounds, seed=0), trial, config, progress=False)
+    path = tmp_path / "run" / "checkpoint.json"
+    checkpoint = json.loads(path.read_text())
+    checkpoint["optimizer"]["state"] = {"pickle": base64.b64encode(pickle.dumps(Payload()))
+                                        .decode(), "generation": [], "handed": 0, "told": []}
+    path.write_text(json.dumps(checkpoint))
+    with pytest.raises(RunDirectoryError, match="pickle.*refused.*delete it to resume"):
+        run(hybrid.make("cmaes", bounds=trial.bounds, seed=0), trial, config, resume=True,
+            progress=False)
+    assert not (tmp_path / "ran").exists()
+    path.unlink()                                  # the remedy: the log replays the run
+    resumed = run(hybrid.make("cmaes", bounds=trial.bounds, seed=0), trial, config, resume=True,
+                  progress=False)
+    assert [r["index"] for r in resumed.records] == list(range(16))
+
+
+def test_folder_locked_error_is_a_run_directory_error():
+    assert issubclass(FolderLockedError, RunDirectoryError)

@@ -1,0 +1,255 @@
+"""Fault injection at the study command lines: a SIGKILLed study resumed twice at once, foreign
+folders, changed settings on --resume, bad settings, garbage files, --debug, and one-line errors
+(exit code 2) from every CLI."""
+import json
+import os
+import shutil
+import signal
+import time
+from pathlib import Path
+
+import pytest
+
+from hybrid.errors import UsageError, one_line
+from hybrid.runner import RunDirectoryError
+from hybrid.runner_store import LOCK
+from robots import __main__ as robots_cli
+from studies import atlas, bench, nao, slopes
+
+from conftest import process_group, wait_for
+
+# a NAO study of short trials: 24 trials in 3 batches, no probe
+STUDY = ("--robot", "nao", "--budget", "24", "--duration", "2", "--probe", "0", "--no-progress")
+
+
+def one_error_line(err: str, *needles) -> str:
+    lines = [line for line in err.strip().splitlines() if line.strip()]
+    assert len(lines) == 1, f"expected one line, got:\n{err}"
+    for needle in needles:
+        assert needle in lines[0], f"{needle!r} not in {lines[0]!r}"
+    return lines[0]
+
+
+def lock_holder(folder: Path):
+    text = (folder / LOCK).read_text() if (folder / LOCK).exists() else ""
+    return int(text.split()[0]) if text.strip() else None
+
+
+@pytest.fixture(scope="module")
+def killed_then_resumed_twice(tmp_path_factory):
+    """SIGKILL a study after its first batch, then two resumes at once; and an uninterrupted run
+    of the same study for comparison."""
+    from subprocess import PIPE, Popen
+    import sys
+
+    from conftest import checkout_env
+    base = tmp_path_factory.mktemp("concurrent")
+    out, whole = base / "study", base / "whole"
+
+    def start(*args):
+        return Popen([sys.executable, "-m", "studies.atlas", *map(str, args)], cwd=base,
+                     env=checkout_env(), start_new_session=True, stdout=PIPE, stderr=PIPE,
+                     text=True)
+
+    procs = []
+    try:
+        first = start(*STUDY, "--n-jobs", "2", "--out", out)
+        procs.append(first)
+        wait_for(lambda: (out / "trials.jsonl").exists()
+                 and len((out / "trials.jsonl").read_text().splitlines()) >= 8, 120, "8 trials")
+        os.kill(first.pid, signal.SIGKILL)
+        first.communicate(timeout=30)
+        wait_for(lambda: not process_group(first.pid), 15, "the killed study's workers to end")
+        a = start("--resume", out, "--n-jobs", "1", "--no-progress")
+        procs.append(a)
+        wait_for(lambda: lock_holder(out) == a.pid, 60, "the first resume to take the lock")
+        b = start("--resume", out, "--n-jobs", "1", "--no-progress")
+        procs.append(b)
+        b_out, b_err = b.communicate(timeout=120)
+        a_out, a_err = a.communicate(timeout=300)
+        w = start(*STUDY, "--n-jobs", "2", "--out", whole)
+        procs.append(w)
+        w.communicate(timeout=300)
+    finally:
+        for proc in procs:
+            for pid in process_group(proc.pid):
+                try:
+                    os.kill(pid, signal.SIGKILL)
+                except ProcessLookupError:
+                    pass
+    return {"out": out, "whole": whole, "a": (a.returncode, a_err, a.pid),
+            "b": (b.returncode, b_err), "whole_rc": w.returncode}
+
+
+def _log(folder):
+    return [json.loads(line) for line in (folder / "trials.jsonl").read_text().splitlines()]
+
+
+def test_two_concurrent_resumes_one_runs_the_other_exits_2_naming_its_pid(
+        killed_then_resumed_twice):
+    r = killed_then_resumed_twice
+    a_rc, a_err, a_pid = r["a"]
+    b_rc, b_err = r["b"]
+    assert a_rc == 0, a_err
+    assert b_rc == 2
+    one_error_line(b_err, "python -m studies.atlas: error:", f"in use by process {a_pid}",
+                   str(r["out"]))
+    log = _log(r["out"])
+    assert [rec["index"] for rec in log] == list(range(24))       # no trial twice, none lost
+    whole = _log(r["whole"])
+    keys = ("index", "seed", "x", "success", "reward", "status")
+    assert [{k: rec[k] for k in keys} for rec in log] == [{k: rec[k] for k in keys}
+                                                         for rec in whole]
+
+
+@pytest.fixture
+def study(killed_then_resumed_twice, tmp_path):
+    """A copy of the finished study folder, free to damage."""
+    copy = tmp_path / "study"
+    shutil.copytree(killed_then_resumed_twice["out"], copy)
+    (copy / LOCK).unlink(missing_ok=True)
+    return copy
+
+
+def test_resume_refuses_changed_settings_in_one_line(study, capsys):
+    code = atlas.main(["--resume", str(study), "--budget", "48", "--seed", "5",
+                       "--optimizer", "cmaes", "--n-jobs", "1"])
+    assert code == 2
+    one_error_line(capsys.readouterr().err, "--budget 48 (the study has 24)",
+                   "--seed 5 (the study has 0)", "--optimizer cmaes (the study has hybrid)",
+                   "Only --n-jobs, --backend, --scheduler, --no-progress may be given")
+
+
+def test_resume_accepts_execution_options_and_unchanged_settings(study, capsys):
+    log = (study / "trials.jsonl").read_text()
+    assert atlas.main(["--resume", str(study), "--n-jobs", "1", "--no-progress", "--robot",
+                       "nao", "--budget", "24"]) == 0
+    assert (study / "trials.jsonl").read_text() == log
+
+
+def test_a_garbage_checkpoint_gives_one_line_and_deleting_it_recovers(study, capsys):
+    log = (study / "trials.jsonl").read_text()
+    (study / "checkpoint.json").write_text('{"trials_done": 8, "optim')
+    assert atlas.main(["--resume", str(study), "--no-progress"]) == 2
+    one_error_line(capsys.readouterr().err, str(study / "checkpoint.json"),
+                   "delete it to resume from the log")
+    (study / "checkpoint.json").unlink()
+    assert atlas.main(["--resume", str(study), "--no-progress", "--n-jobs", "1"]) == 0
+    assert (study / "trials.jsonl").read_text() == log            # replayed, none run again
+
+
+@pytest.mark.parametrize("name,content,needle", [
+    ("trials.jsonl", "garbage\n", "line 1 is not valid JSON"),
+    ("study.json", "{not json", "study.json is not valid JSON"),
+    ("study.json", "[]", "is not a study's settings"),
+    ("manifest.json", "", "manifest.json is not valid JSON"),
+])
+def test_a_garbage_file_gives_one_line_naming_it(study, capsys, name, content, needle):
+    (study / name).write_text(content)
+    assert atlas.main(["--resume", str(study), "--no-progress"]) == 2
+    one_error_line(capsys.readouterr().err, needle, str(study))
+
+
+def test_tampered_stored_settings_are_refused_before_a_trial_runs(study, capsys):
+    stored = json.loads((study / "study.json").read_text())
+    stored["duration_s"] = 1e9
+    (study / "study.json").write_text(json.dumps(stored))
+    assert atlas.main(["--resume", str(study), "--no-progress"]) == 2
+    one_error_line(capsys.readouterr().err, "study.json: bad settings", "duration_s")
+
+
+def test_debug_shows_the_traceback(study, capsys, monkeypatch):
+    (study / "checkpoint.json").write_text("garbage")
+    with pytest.raises(RunDirectoryError, match="delete it to resume from the log"):
+        atlas.main(["--resume", str(study), "--no-progress", "--debug"])
+    monkeypatch.setenv("HYBRID_DEBUG", "1")
+    with pytest.raises(RunDirectoryError):
+        atlas.main(["--resume", str(study), "--no-progress"])
+
+
+def test_debug_in_a_child_process_prints_the_traceback(study, cli):
+    (study / "checkpoint.json").write_text("garbage")
+    quiet = cli("studies.atlas", "--resume", study, "--no-progress")
+    assert quiet.returncode == 2 and "Traceback" not in quiet.stderr
+    one_error_line(quiet.stderr, "(--debug shows the traceback)")
+    loud = cli("studies.atlas", "--resume", study, "--no-progress", "--debug")
+    assert loud.returncode != 0 and "Traceback" in loud.stderr and "RunDirectoryError" in \
+        loud.stderr
+
+
+# ----- new folders ---------------------------------------------------------------------------
+def test_out_into_a_users_folder_is_refused_and_nothing_written(tmp_path, capsys):
+    folder = tmp_path / "mine"
+    folder.mkdir()
+    (folder / "summary.json").write_text('{"mine": 1}')
+    assert atlas.main([*STUDY, "--out", str(folder)]) == 2
+    one_error_line(capsys.readouterr().err, f"--out {folder} is not empty (summary.json)")
+    assert sorted(p.name for p in folder.iterdir()) == ["summary.json"]
+    assert (folder / "summary.json").read_text() == '{"mine": 1}'
+
+
+def test_out_under_a_file_is_one_line(tmp_path, capsys):
+    (tmp_path / "file").write_text("x")
+    assert atlas.main([*STUDY, "--out", str(tmp_path / "file" / "sub")]) == 2
+    one_error_line(capsys.readouterr().err, str(tmp_path / "file"))
+
+
+@pytest.mark.parametrize("argv,needle", [
+    (["--optimizer", "nope"], "unknown optimizer 'nope'"),
+    (["--duration", "-1"], "duration_s must be a finite number > 0"),
+    (["--duration", "1e9"], "duration_s must be a finite number > 0 and <= 3600"),
+    (["--target", "-2"], "target_m must be a finite number > 0"),
+    (["--settle", "-1"], "settle_s must be in [0, 3600]"),
+])
+def test_bad_settings_fail_before_anything_is_written(tmp_path, capsys, argv, needle):
+    out = tmp_path / "study"
+    assert atlas.main([*STUDY, *argv, "--out", str(out)]) == 2
+    one_error_line(capsys.readouterr().err, needle)
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("argv", [["--duration", "nan"], ["--target", "nan"],
+                                  ["--settle", "inf"], ["--duration", "abc"]])
+def test_non_finite_numbers_are_refused_by_the_parser(tmp_path, capsys, argv):
+    out = tmp_path / "study"
+    with pytest.raises(SystemExit) as info:
+        atlas.main([*STUDY, *argv, "--out", str(out)])
+    assert info.value.code == 2
+    assert "expected a" in capsys.readouterr().err and not out.exists()
+
+
+@pytest.mark.parametrize("module,argv,needle", [
+    (nao, ["--duration", "1e9"], "duration_s"),
+    (nao, ["--target", "-1"], "target_m"),
+    (slopes, ["--duration", "-1"], "duration_s"),
+    (slopes, ["--init-noise", "5"], "--init-noise 5.0"),
+    (slopes, ["--arm-after", "-2"], "arm_after_s"),
+])
+def test_the_paper_studies_validate_before_writing(tmp_path, capsys, module, argv, needle):
+    out = tmp_path / "study"
+    assert module.main([*argv, "--out", str(out), "--no-progress"]) == 2
+    one_error_line(capsys.readouterr().err, needle)
+    assert not out.exists()
+
+
+def test_the_robots_cli_checks_the_render_folder_before_the_trial(tmp_path, capsys):
+    start = time.perf_counter()
+    code = robots_cli.main(["--robot", "nao", "--params", "0.5,0.3,0.8", "--duration", "20",
+                            "--render", str(tmp_path / "missing" / "film.png")])
+    assert code == 2 and time.perf_counter() - start < 5       # a 20 s trial never ran
+    one_error_line(capsys.readouterr().err, "python -m robots: error:", "no folder",
+                   str(tmp_path / "missing"))
+
+
+def test_the_bench_cli_checks_its_output_path_first(tmp_path, capsys):
+    (tmp_path / "file").write_text("x")
+    assert bench.main(["--suite", "learning", "--quick", "--json",
+                       str(tmp_path / "file" / "report.json")]) == 2
+    one_error_line(capsys.readouterr().err, "python -m studies.bench: error:", "--json")
+
+
+def test_os_errors_become_one_line_with_the_file_and_a_remedy():
+    text = one_line(PermissionError(13, "Permission denied", "/x/study.json"))
+    assert text == "/x/study.json: Permission denied; check the permissions or choose another " \
+                   "folder"
+    assert one_line(UsageError("a\nb")) == "a b"

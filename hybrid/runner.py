@@ -34,7 +34,15 @@ incomplete batch or a torn last line is cut off and run again. A resume whose id
 names, ``describe``) differs from the stored one is refused with ``RunDirectoryError``; a new run
 into a directory that holds a run is refused too. Nothing is ever overwritten. ``n_jobs``,
 ``backend`` and ``scheduler`` may differ between sessions of the same run. ``resume=True`` on an
-empty or missing directory starts the run.
+empty or missing directory starts the run. The run holds the directory's lock from start to end
+(``runner_store.FolderLock``): a second process on it gets ``FolderLockedError`` naming the
+holder's PID. A damaged checkpoint, log line or manifest raises ``RunDirectoryError`` naming the
+file and the remedy (a garbage checkpoint: delete it, the log replays the run).
+
+Signals. While ``run`` runs, SIGTERM raises ``RunTerminated`` in it, so the executor is closed
+with its workers killed before the exception leaves ``run`` (the log and checkpoint are consistent
+at every instant, so the run resumes). Loky and local Dask workers also exit within a second of
+their runner's death (``runner_worker.watch_runner``), e.g. after a SIGKILL.
 
 Crash policy. A trial that raises (``error``), returns a non-finite value or builds an Outcome
 with one (``nonfinite``), exceeds ``timeout_s`` (``timeout``) or kills its worker process

@@ -128,9 +128,10 @@ def watch_runner(pid: int, every_s: float = 0.5) -> None:
     """End this worker process (exit status 1) within ``every_s`` of the runner's death.
 
     Without it, loky workers of a SIGKILLed runner wait for their next task until the pool's idle
-    timeout and go on with a running trial meanwhile. Started once per worker process."""
+    timeout and go on with a running trial meanwhile. Started once per worker process; nothing
+    in the runner's own process."""
     global _watched_runner
-    if _watched_runner == pid:
+    if _watched_runner == pid or pid == os.getpid():
         return
     _watched_runner = pid
     parent_at_start = os.getppid()
@@ -141,6 +142,13 @@ def watch_runner(pid: int, every_s: float = 0.5) -> None:
         os._exit(1)
 
     threading.Thread(target=watch, name="hybrid-runner-watch", daemon=True).start()
+
+
+def watched(fn: Callable, runner_pid: int, *args):
+    """``fn(*args)`` in a worker that ends with the process ``runner_pid`` (for joblib jobs a
+    study runs outside the runner: ``delayed(watched)(fn, os.getpid(), ...)``)."""
+    watch_runner(runner_pid)
+    return fn(*args)
 
 
 def _raised_by_outcome_validation(exc: BaseException) -> bool:

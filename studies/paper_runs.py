@@ -4,11 +4,13 @@ table."""
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
+from hybrid.runner_worker import watched
 from som import AdaptiveReward
 from studies import common
 
@@ -125,7 +127,7 @@ def evaluate_points(trial_result: Callable, points, seed: int, n_jobs: int, back
     from joblib import Parallel, delayed
     jobs = 1 if backend == "sequential" else n_jobs
     results = Parallel(n_jobs=jobs, backend="loky" if jobs != 1 else "sequential")(
-        delayed(_point_result)(trial_result, x, seed) for x in points)
+        delayed(watched)(_point_result, os.getpid(), trial_result, x, seed) for x in points)
     if cache is not None:
         common.write_json(cache, {"points": points.tolist(), "results": results})
     return results

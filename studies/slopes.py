@@ -28,16 +28,18 @@ The filmstrips of Fig. 13 (b, d) are not drawn.
 from __future__ import annotations
 
 import json
+import os
 import sys
 from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
+from hybrid.errors import UsageError
+from hybrid.runner_worker import watched
 from robots.spec import TrialResult, TrialSpec
 from robots.switching import (DetectorConfig, Pattern, SwitchingSpec, filtered_extreme,
                               run_switching_trial, slope_ankle_offset)
-from hybrid.errors import UsageError
 from studies import common, figures
 from studies import paper_runs as pr
 from studies.atlas import physical_of
@@ -366,7 +368,7 @@ def switching_study(sw: dict, patterns: dict, out: Path, args) -> tuple[dict, li
                 and stored.get("patterns") == patterns:     # finished before: not repeated
             runs = stored["without"] + stored["with"]
         else:
-            runs = parallel(delayed(_switch_run)(s) for s in specs)
+            runs = parallel(delayed(watched)(_switch_run, os.getpid(), s) for s in specs)
         without, with_ = runs[:sw["repeats"]], runs[sw["repeats"]:]
         summary[transition] = {
             "without": _fall_count(without), "with": _fall_count(with_),

@@ -19,7 +19,7 @@ from hybrid.runner import RunConfig, RunDirectoryError, read_log, run
 from hybrid.runner_store import LOCK, FolderLock, FolderLockedError
 
 import runner_helpers as h
-from conftest import checkout_env, process_group, wait_for
+from fault_helpers import checkout_env, process_group, wait_for
 from test_runner import comparable
 
 SCRIPT = Path(__file__).with_name("runner_script.py")

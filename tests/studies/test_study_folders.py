@@ -16,7 +16,7 @@ from hybrid.runner_store import LOCK
 from robots import __main__ as robots_cli
 from studies import atlas, bench, nao, slopes
 
-from conftest import process_group, wait_for
+from fault_helpers import checkout_env, process_group, wait_for
 
 # a NAO study of short trials: 24 trials in 3 batches, no probe
 STUDY = ("--robot", "nao", "--budget", "24", "--duration", "2", "--probe", "0", "--no-progress")
@@ -42,7 +42,7 @@ def killed_then_resumed_twice(tmp_path_factory):
     from subprocess import PIPE, Popen
     import sys
 
-    from conftest import checkout_env
+
     base = tmp_path_factory.mktemp("concurrent")
     out, whole = base / "study", base / "whole"
 

@@ -20,7 +20,7 @@ numbers, never run code. Aliases (``es.C`` is ``es.sm.C``) are kept through ``{"
 from __future__ import annotations
 
 import math
-from typing import Any, Mapping
+from typing import Mapping
 
 import numpy as np
 
@@ -295,6 +295,11 @@ def load_es_state(fresh, state: Mapping) -> None:
     if set(state) != {"format", "pycma", "es"}:
         raise ValueError(f"CMA-ES state: keys {sorted(state)}, expected ['es', 'format', "
                          "'pycma']")
+    import cma
+    if state["pycma"] != cma.__version__:
+        raise ValueError(f"CMA-ES state written by pycma {state['pycma']!r}, this is pycma "
+                         f"{cma.__version__}: its internals may differ; resume with "
+                         f"cma=={state['pycma']}")
     es = state["es"]
     if not isinstance(es, dict) or "object" not in es:
         raise ValueError("CMA-ES state: 'es' must be the stored strategy object")
@@ -327,18 +332,36 @@ def _check_core(es) -> None:
                          f"{es.countiter!r}/{es.countevals!r}")
 
 
-def check_json_data(value: Any, path: str) -> None:
-    """Refuse anything but JSON data (no objects smuggled in by a caller's own dicts)."""
-    if value is None or isinstance(value, (bool, int, float, str)):
-        return
-    if isinstance(value, list):
-        for i, v in enumerate(value):
-            check_json_data(v, f"{path}[{i}]")
-        return
-    if isinstance(value, dict):
-        for k, v in value.items():
-            if not isinstance(k, str):
-                raise ValueError(f"{path}: key {k!r} is not a string")
-            check_json_data(v, f"{path}.{k}")
-        return
-    raise ValueError(f"{path}: {type(value).__qualname__} is not JSON data")
+ENGINE_KEYS = ("es", "rng", "generation", "handed", "told")
+
+
+def check_engine_state(state, dim: int) -> Mapping:
+    """Refuse a ``CMAEngine.state()`` that is not plain data of this shape (naming the
+    field); the pycma part is checked by ``load_es_state``."""
+    if not isinstance(state, Mapping):
+        raise ValueError(f"CMA-ES state must be a mapping, got {type(state).__name__}")
+    if "pickle" in state:
+        raise ValueError("CMA-ES state holds a 'pickle' field (an older format that could run "
+                         "code on load); it is refused: states are plain data")
+    if set(state) != set(ENGINE_KEYS):
+        raise ValueError(f"CMA-ES state: keys {sorted(state)}, expected {sorted(ENGINE_KEYS)}")
+    generation = state["generation"]
+    arr = np.asarray(generation, dtype=float) if isinstance(generation, list) and all(
+        isinstance(x, list) and len(x) == dim and all(type(v) in (int, float) for v in x)
+        for x in generation) else None
+    if arr is None or not np.all(np.isfinite(arr)):
+        raise ValueError(f"CMA-ES state: generation must be a list of {dim} finite numbers "
+                         "per point")
+    handed, told = state["handed"], state["told"]
+    if type(handed) is not int or not 0 <= handed <= len(generation):
+        raise ValueError(f"CMA-ES state: handed={handed!r}, expected an int in "
+                         f"[0, {len(generation)}]")
+    if not isinstance(told, list) or len(told) > handed:
+        raise ValueError(f"CMA-ES state: told must be a list of at most handed={handed} "
+                         "outcomes")
+    for i, o in enumerate(told):
+        if not isinstance(o, Mapping) or set(o) != {"success", "reward", "metrics"} \
+                or type(o["success"]) is not bool or not isinstance(o["metrics"], Mapping):
+            raise ValueError(f"CMA-ES state: told[{i}] is not an outcome "
+                             "{success: bool, reward, metrics}")
+    return state

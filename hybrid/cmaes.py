@@ -29,7 +29,7 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from .base import Optimizer, Outcome, rng_from_state, rng_state
-from .cma_state import es_state, load_es_state
+from .cma_state import check_engine_state, es_state, load_es_state
 from .registry import register
 
 DEFAULT_SIGMA0 = 0.25
@@ -77,40 +77,6 @@ class CMAConfig:
             raise ValueError(f"popsize={p!r}: expected None (pycma's default) or an int >= 2")
         if self.x0 not in X0_CHOICES:
             raise ValueError(f"x0={self.x0!r} is not valid; expected one of {list(X0_CHOICES)}")
-
-
-ENGINE_KEYS = ("es", "rng", "generation", "handed", "told")
-
-
-def _checked_engine_state(state, dim: int) -> Mapping:
-    """Refuse an engine state that is not this module's plain data (naming the field)."""
-    if not isinstance(state, Mapping):
-        raise ValueError(f"CMA-ES state must be a mapping, got {type(state).__name__}")
-    if "pickle" in state:
-        raise ValueError("CMA-ES state holds a 'pickle' field (an older format that could run "
-                         "code on load); it is refused: states are plain data")
-    if set(state) != set(ENGINE_KEYS):
-        raise ValueError(f"CMA-ES state: keys {sorted(state)}, expected {sorted(ENGINE_KEYS)}")
-    generation = state["generation"]
-    arr = np.asarray(generation, dtype=float) if isinstance(generation, list) and all(
-        isinstance(x, list) and len(x) == dim and all(type(v) in (int, float) for v in x)
-        for x in generation) else None
-    if arr is None or not np.all(np.isfinite(arr)):
-        raise ValueError(f"CMA-ES state: generation must be a list of {dim} finite numbers "
-                         "per point")
-    handed, told = state["handed"], state["told"]
-    if type(handed) is not int or not 0 <= handed <= len(generation):
-        raise ValueError(f"CMA-ES state: handed={handed!r}, expected an int in "
-                         f"[0, {len(generation)}]")
-    if not isinstance(told, list) or len(told) > handed:
-        raise ValueError(f"CMA-ES state: told must be a list of at most handed={handed} "
-                         "outcomes")
-    for i, o in enumerate(told):
-        if not isinstance(o, Mapping) or set(o) != {"success", "reward", "metrics"} \
-                or type(o["success"]) is not bool or not isinstance(o["metrics"], Mapping):
-            raise ValueError(f"CMA-ES state: told[{i}] is not an outcome "
-                             "{success: bool, reward, metrics}")
-    return state
 
 
 class CMAEngine:
@@ -184,7 +150,7 @@ class CMAEngine:
     def load_state(self, state: Mapping) -> None:
         """Inverse of ``state``, validated: a fresh strategy built with this engine's options
         receives the stored data; a malformed or foreign state raises ValueError."""
-        state = _checked_engine_state(state, int(self.es.N))
+        state = check_engine_state(state, int(self.es.N))
         import cma
 
         rng = rng_from_state(state["rng"])

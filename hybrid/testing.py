@@ -8,8 +8,10 @@ or one check at a time (``CHECKS`` lists them), e.g. parametrised in pytest as i
 """
 from __future__ import annotations
 
+import copy
 import json
 import math
+import pickle
 from typing import Callable
 
 import numpy as np
@@ -106,6 +108,22 @@ def check_state_dict_round_trip(factory: Factory) -> None:
         assert np.array_equal(half.ask(2), twin.ask(2)), "round trip mid-batch changed the ask"
 
 
+def check_pickle_and_deepcopy(factory: Factory) -> None:
+    """An optimizer pickles and deep-copies mid-batch, and the copies ask the same next points
+    (so it can cross process boundaries and be snapshotted)."""
+    opt = factory(CONTRACT_BOUNDS, 2)
+    _run(opt, rounds=4, batch=3)
+    X = opt.ask(2)
+    opt.tell(X[:1], contract_trial(opt, X[:1]))
+    twins = [pickle.loads(pickle.dumps(opt)), copy.deepcopy(opt)]
+    for twin in twins:
+        twin.tell(X[1:], contract_trial(twin, X[1:]))
+    opt.tell(X[1:], contract_trial(opt, X[1:]))
+    expected = opt.ask(3)
+    for twin, how in zip(twins, ("pickle round trip", "deepcopy")):
+        assert np.array_equal(twin.ask(3), expected), f"the {how} asked different points"
+
+
 def check_seed_determinism(factory: Factory) -> None:
     runs = [_run(factory(CONTRACT_BOUNDS, seed), rounds=12, batch=3) for seed in (5, 5, 6)]
     same = all(np.array_equal(a, b) for a, b in zip(runs[0], runs[1]))
@@ -132,7 +150,7 @@ def check_best_and_status(factory: Factory) -> None:
 
 
 CHECKS = (check_ask_shape_and_bounds, check_tell_validation, check_state_dict_round_trip,
-          check_seed_determinism, check_best_and_status)
+          check_pickle_and_deepcopy, check_seed_determinism, check_best_and_status)
 
 
 def check_optimizer(factory: Factory) -> None:

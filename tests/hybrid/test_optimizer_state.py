@@ -158,6 +158,7 @@ BAD_EDITS = {
     "told not an outcome": (lambda s: s.update({"handed": 1, "told": [{"success": "yes"}],
                                                 "generation": [[0.5] * 3]}), "told"),
     "other format": (lambda s: s["es"].update({"format": "pycma-attributes-0"}), "format"),
+    "other pycma": (lambda s: s["es"].update({"pycma": "3.0.0"}), "pycma '3.0.0'"),
 }
 
 

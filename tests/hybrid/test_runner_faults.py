@@ -12,15 +12,14 @@ import time
 from pathlib import Path
 
 import pytest
+import runner_helpers as h
+from fault_helpers import checkout_env, process_group, wait_for
+from test_runner import comparable
 
 import hybrid
 from hybrid.landscapes import make_landscape
 from hybrid.runner import RunConfig, RunDirectoryError, read_log, run
 from hybrid.runner_store import LOCK, FolderLock, FolderLockedError
-
-import runner_helpers as h
-from fault_helpers import checkout_env, process_group, wait_for
-from test_runner import comparable
 
 SCRIPT = Path(__file__).with_name("runner_script.py")
 DELAY = 0.05

@@ -9,14 +9,13 @@ import time
 from pathlib import Path
 
 import pytest
+from fault_helpers import checkout_env, process_group, wait_for
 
 from hybrid.errors import UsageError, one_line
 from hybrid.runner import RunDirectoryError
 from hybrid.runner_store import LOCK
 from robots import __main__ as robots_cli
 from studies import atlas, bench, nao, slopes
-
-from fault_helpers import checkout_env, process_group, wait_for
 
 # a NAO study of short trials: 24 trials in 3 batches, no probe
 STUDY = ("--robot", "nao", "--budget", "24", "--duration", "2", "--probe", "0", "--no-progress")
@@ -39,8 +38,8 @@ def lock_holder(folder: Path):
 def killed_then_resumed_twice(tmp_path_factory):
     """SIGKILL a study after its first batch, then two resumes at once; and an uninterrupted run
     of the same study for comparison."""
-    from subprocess import PIPE, Popen
     import sys
+    from subprocess import PIPE, Popen
 
 
     base = tmp_path_factory.mktemp("concurrent")
@@ -65,8 +64,8 @@ def killed_then_resumed_twice(tmp_path_factory):
         wait_for(lambda: lock_holder(out) == a.pid, 60, "the first resume to take the lock")
         b = start("--resume", out, "--n-jobs", "1", "--no-progress")
         procs.append(b)
-        b_out, b_err = b.communicate(timeout=120)
-        a_out, a_err = a.communicate(timeout=300)
+        _, b_err = b.communicate(timeout=120)
+        _, a_err = a.communicate(timeout=300)
         w = start(*STUDY, "--n-jobs", "2", "--out", whole)
         procs.append(w)
         w.communicate(timeout=300)

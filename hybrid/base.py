@@ -174,7 +174,12 @@ class Optimizer(ABC):
         best = self._checked_best(state["best"])
         if not isinstance(state["state"], Mapping):
             raise ValueError(f"state.state must be a mapping, got {type(state['state']).__name__}")
-        self._load_state(state["state"])
+        try:
+            self._load_state(state["state"])
+        except KeyError as exc:
+            raise ValueError(f"state.state: field {exc} is missing") from None
+        except (TypeError, AttributeError, IndexError) as exc:
+            raise ValueError(f"state.state is malformed ({type(exc).__name__}: {exc})") from None
         self._best, self.n_told = best, n_told
 
     def _checked_best(self, best) -> tuple[np.ndarray, float] | None:

@@ -188,6 +188,16 @@ def test_restore_validates_the_base_fields(name, field, value, match):
         hybrid.restore(state)
 
 
+@pytest.mark.parametrize("name", ["random", "cmaes", "qarl", "hybrid"])
+@pytest.mark.parametrize("inner", [{}, {"rng": 5}, [1, 2]])
+def test_a_malformed_inner_state_is_a_value_error(name, inner):
+    state = json.loads(json.dumps(hybrid.make(name, bounds=[(0.0, 1.0)] * 2, seed=0)
+                                  .state_dict()))
+    state["state"] = inner
+    with pytest.raises(ValueError, match="state"):
+        hybrid.restore(state)
+
+
 def test_outcome_pickles_and_deep_copies():
     o = Outcome(True, 0.5, {"speed": 1.0, "nested": {"a": [1, 2]}})
     for twin in (pickle.loads(pickle.dumps(o)), copy.deepcopy(o), copy.copy(o)):

@@ -5,8 +5,10 @@ import json
 import os
 import shutil
 import signal
+import sys
 import time
 from pathlib import Path
+from subprocess import PIPE, Popen
 
 import pytest
 from fault_helpers import checkout_env, process_group, wait_for
@@ -38,10 +40,6 @@ def lock_holder(folder: Path):
 def killed_then_resumed_twice(tmp_path_factory):
     """SIGKILL a study after its first batch, then two resumes at once; and an uninterrupted run
     of the same study for comparison."""
-    import sys
-    from subprocess import PIPE, Popen
-
-
     base = tmp_path_factory.mktemp("concurrent")
     out, whole = base / "study", base / "whole"
 
@@ -99,6 +97,31 @@ def test_two_concurrent_resumes_one_runs_the_other_exits_2_naming_its_pid(
     keys = ("index", "seed", "x", "success", "reward", "status")
     assert [{k: rec[k] for k in keys} for rec in log] == [{k: rec[k] for k in keys}
                                                          for rec in whole]
+
+
+def test_sigterm_ends_the_study_with_its_workers_and_it_resumes(killed_then_resumed_twice,
+                                                                 tmp_path):
+    out = tmp_path / "study"
+    proc = Popen([sys.executable, "-m", "studies.atlas", *STUDY, "--n-jobs", "2", "--out",
+                  str(out)], cwd=tmp_path, env=checkout_env(), start_new_session=True,
+                 stdout=PIPE, stderr=PIPE, text=True)
+    try:
+        wait_for(lambda: (out / "trials.jsonl").exists()
+                 and len((out / "trials.jsonl").read_text().splitlines()) >= 8, 120, "8 trials")
+        os.kill(proc.pid, signal.SIGTERM)
+        _, err = proc.communicate(timeout=60)
+        wait_for(lambda: not process_group(proc.pid), 15, "the workers to end with the study")
+    finally:
+        for pid in process_group(proc.pid):
+            os.kill(pid, signal.SIGKILL)
+    assert proc.returncode == 128 + signal.SIGTERM
+    assert err.strip().splitlines()[-1] == ("python -m studies.atlas: terminated (SIGTERM); "
+                                            "continue it with --resume DIR")
+    assert len(_log(out)) < 24
+    assert atlas.main(["--resume", str(out), "--no-progress", "--n-jobs", "2"]) == 0
+    keys = ("index", "seed", "x", "success", "reward", "status")
+    assert [{k: r[k] for k in keys} for r in _log(out)] == \
+        [{k: r[k] for k in keys} for r in _log(killed_then_resumed_twice["whole"])]
 
 
 @pytest.fixture

@@ -14,8 +14,9 @@ the same options. It builds no object (apart from pycma's two plain attribute ho
 lazily, made with ``__new__``): a stored pycma object must already exist at the same place in
 ``fresh`` and be of the same class, and it only receives data attributes; a name that is
 a method or a property of its class, an unknown tag, an object dtype or a stored callable is
-refused with ``ValueError`` naming the attribute path. So a tampered state can give pycma wrong
-numbers, never run code. Aliases (``es.C`` is ``es.sm.C``) are kept through ``{"ref": n}``.
+refused with ``ValueError`` naming the attribute path, and pycma's options (whose strings pycma
+evaluates) are never written or loaded. So a tampered state can give pycma wrong numbers, never
+run code. Aliases (``es.C`` is ``es.sm.C``) are kept through ``{"ref": n}``.
 """
 from __future__ import annotations
 
@@ -36,6 +37,11 @@ class _NotData(TypeError):
 
 def _is_pycma_object(value) -> bool:
     return type(value).__module__.split(".")[0] == "cma" and hasattr(value, "__dict__")
+
+
+def _is_options(value) -> bool:
+    """pycma's options dict (``CMAOptions``): pycma ``eval``s its string values."""
+    return any(c.__name__ == "CMAOptions" for c in type(value).__mro__)
 
 
 def _class_name(value) -> str:
@@ -87,6 +93,8 @@ class _Encoder:
                                         "order": "F" if fortran else "C",
                                         "data": _array_data(value)}
         if _is_pycma_object(value):
+            if _is_options(value):        # configuration, and pycma evaluates its strings
+                raise _NotData(f"{path}: pycma options are not state")
             return self._ref(value) or self.object(value, path)
         if type(value) is tuple:
             return {"tuple": [self.value(v, f"{path}[{i}]") for i, v in enumerate(value)]}
@@ -209,6 +217,8 @@ class _Decoder:
             if fresh is None or not _is_pycma_object(fresh):
                 raise ValueError(f"{path}: a stored {enc['object']!r} where the new strategy "
                                  "holds no pycma object; objects are never created from a state")
+            if _is_options(fresh):
+                raise ValueError(f"{path}: pycma options are never loaded from a state")
             self._register(fresh)
             self.fill(fresh, enc, path)
             return fresh

@@ -145,6 +145,8 @@ BAD_EDITS = {
         "countiter"),
     "method name": (lambda s: s["es"]["es"]["attrs"].update({"ask": 3}), "method"),
     "dunder": (lambda s: s["es"]["es"]["attrs"].update({"__class__": 3}), "__class__"),
+    "pycma options (it evaluates their strings)": (lambda s: s["es"]["es"]["attrs"].update(
+        {"opts": {"dict": [["popsize", "__import__('os').system('true')"]]}}), "es.opts"),
     "object dtype": (lambda s: s["es"]["es"]["attrs"]["mean"].update({"ndarray": "|O"}), "dtype"),
     "unknown tag": (lambda s: s["es"]["es"]["attrs"].update({"sigma": {"eval": "1"}}), "sigma"),
     "bad bit generator": (lambda s: s["rng"].update({"bit_generator": "RandomState"}),

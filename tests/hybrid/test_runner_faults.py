@@ -46,10 +46,10 @@ def config_for(out, **overrides):
     return RunConfig(**values)
 
 
-def reference(tmp_path, budget=40):
-    trial = functools.partial(h.slow_trial, delay_s=DELAY)
-    return run(h.make_optimizer(3), trial, config_for(tmp_path / "reference", budget=budget),
-               progress=False).records
+def reference(tmp_path, budget=40, delay=DELAY, **overrides):
+    trial = functools.partial(h.slow_trial, delay_s=delay)
+    config = config_for(tmp_path / "reference", budget=budget, **overrides)
+    return run(h.make_optimizer(3), trial, config, progress=False).records
 
 
 def resume_here(out, budget=40, delay=DELAY, **overrides):
@@ -65,11 +65,11 @@ def holder_pid(out):
 
 # ----- the lock -----------------------------------------------------------------------------
 def test_a_second_run_on_a_folder_is_refused_naming_the_holder(tmp_path):
-    out = tmp_path / "run"
-    first = start_script(out)
+    out, budget, delay = tmp_path / "run", 24, 0.25        # the first run lasts a few seconds
+    first = start_script(out, budget=budget, delay=delay)
     try:
         wait_for(lambda: holder_pid(out) == first.pid, 30, "the first run to take the lock")
-        second = start_script(out)
+        second = start_script(out, budget=budget, delay=delay)
         _, err = second.communicate(timeout=60)
         assert second.returncode != 0
         assert f"is in use by process {first.pid} on" in err and "FolderLockedError" in err
@@ -78,8 +78,9 @@ def test_a_second_run_on_a_folder_is_refused_naming_the_holder(tmp_path):
     finally:
         kill_group(first)
     records = read_log(out)
-    assert [r["index"] for r in records] == list(range(40))
-    assert comparable(records) == comparable(reference(tmp_path))
+    assert [r["index"] for r in records] == list(range(budget))
+    assert comparable(records) == comparable(reference(tmp_path, budget, delay, backend="loky",
+                                                       n_jobs=2))
 
 
 def test_the_lock_is_reentrant_in_a_process_and_exclusive_between_processes(tmp_path):
@@ -100,8 +101,8 @@ def test_the_lock_is_reentrant_in_a_process_and_exclusive_between_processes(tmp_
 
 
 def test_a_stale_lock_file_of_a_dead_process_does_not_block(tmp_path):
-    out = tmp_path / "run"
-    proc = start_script(out)
+    out, budget, delay = tmp_path / "run", 24, 0.2
+    proc = start_script(out, budget=budget, delay=delay)
     try:
         wait_for(lambda: (out / "trials.jsonl").exists() and len(read_log(out)) >= 8, 60,
                  "8 trials")
@@ -110,8 +111,10 @@ def test_a_stale_lock_file_of_a_dead_process_does_not_block(tmp_path):
     finally:
         kill_group(proc)
     assert holder_pid(out) == proc.pid            # its PID stays in the file, the flock does not
-    resumed = resume_here(out)
-    assert comparable(resumed.records) == comparable(reference(tmp_path))
+    assert len(read_log(out)) < budget
+    resumed = resume_here(out, budget, delay, backend="loky", n_jobs=2)
+    assert comparable(resumed.records) == comparable(reference(tmp_path, budget, delay,
+                                                               backend="loky", n_jobs=2))
 
 
 # ----- signals: the workers end with the runner ---------------------------------------------

@@ -101,6 +101,19 @@ class RunTerminated(BaseException):
     BaseException, like KeyboardInterrupt, so no ``except Exception`` swallows it)."""
 
 
+def _quiet_pool_threads() -> None:
+    """Drop exceptions of loky's executor-manager thread from here on: killing a pool with
+    queued tasks races in loky (its manager thread raises a KeyError for a cancelled task) and
+    would print a traceback after the run's one line; the process is ending anyway."""
+    previous = threading.excepthook
+
+    def hook(args):
+        if args.thread is None or args.thread.name != "ExecutorManagerThread":
+            previous(args)
+
+    threading.excepthook = hook
+
+
 @contextlib.contextmanager
 def terminate_on_sigterm():
     """Turn SIGTERM into ``RunTerminated`` while the block runs (main thread only)."""
@@ -109,6 +122,7 @@ def terminate_on_sigterm():
         return
 
     def handler(signum, frame):
+        _quiet_pool_threads()
         raise RunTerminated(f"terminated by signal {signum}")
 
     previous = signal.signal(signal.SIGTERM, handler)

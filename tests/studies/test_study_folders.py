@@ -115,8 +115,8 @@ def test_sigterm_ends_the_study_with_its_workers_and_it_resumes(killed_then_resu
         for pid in process_group(proc.pid):
             os.kill(pid, signal.SIGKILL)
     assert proc.returncode == 128 + signal.SIGTERM
-    assert err.strip().splitlines()[-1] == ("python -m studies.atlas: terminated (SIGTERM); "
-                                            "continue it with --resume DIR")
+    lines = [line for line in err.splitlines() if not line.startswith("pybullet build time")]
+    assert lines == ["python -m studies.atlas: terminated (SIGTERM); continue it with --resume DIR"]
     assert len(_log(out)) < 24
     assert atlas.main(["--resume", str(out), "--no-progress", "--n-jobs", "2"]) == 0
     keys = ("index", "seed", "x", "success", "reward", "status")

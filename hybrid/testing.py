@@ -30,8 +30,10 @@ The rules checked (the README's plugin section lists the same):
 """
 from __future__ import annotations
 
+import copy
 import json
 import math
+import pickle
 import threading
 import time
 from dataclasses import dataclass
@@ -168,6 +170,22 @@ def check_state_dict_round_trip(factory: Factory) -> None:
             "telling the points pending at the round trip changed the next ask"
 
 
+def check_pickle_and_deepcopy(factory: Factory) -> None:
+    """An optimizer pickles and deep-copies mid-batch, and the copies ask the same next points
+    (so it can cross process boundaries and be snapshotted)."""
+    opt = factory(CONTRACT_BOUNDS, 2)
+    _run(opt, rounds=4, batch=3)
+    X = opt.ask(2)
+    opt.tell(X[:1], contract_trial(opt, X[:1]))
+    twins = [pickle.loads(pickle.dumps(opt)), copy.deepcopy(opt)]
+    for twin in twins:
+        twin.tell(X[1:], contract_trial(twin, X[1:]))
+    opt.tell(X[1:], contract_trial(opt, X[1:]))
+    expected = opt.ask(3)
+    for twin, how in zip(twins, ("pickle round trip", "deepcopy")):
+        assert np.array_equal(twin.ask(3), expected), f"the {how} asked different points"
+
+
 def check_seed_determinism(factory: Factory) -> None:
     runs = [_run(factory(CONTRACT_BOUNDS, seed), rounds=12, batch=3) for seed in (5, 5, 6)]
     same = all(np.array_equal(a, b) for a, b in zip(runs[0], runs[1]))
@@ -206,7 +224,8 @@ def check_configure(factory: Factory) -> None:
 
 
 CHECKS = (check_ask_shape_and_bounds, check_tell_validation, check_state_dict_round_trip,
-          check_seed_determinism, check_best_and_status, check_configure)
+          check_pickle_and_deepcopy, check_seed_determinism, check_best_and_status,
+          check_configure)
 
 DEFAULT_TIMEOUT_S = 60.0
 

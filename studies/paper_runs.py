@@ -4,11 +4,13 @@ table."""
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
+from hybrid.runner_worker import watched
 from som import AdaptiveReward
 from studies import common
 
@@ -23,8 +25,9 @@ def add_paper_trial_options(parser) -> None:
     """The trial options the paper's NAO studies share: batch size, trial length, target."""
     parser.add_argument("--batch-size", type=common.positive_int, default=4,
                         help="trials per batch; the maps learn after each batch (paper: 1)")
-    parser.add_argument("--duration", type=float, default=20.0, help="trial length in s")
-    parser.add_argument("--target", type=float, default=1.5,
+    parser.add_argument("--duration", type=common.finite_float, default=20.0,
+                        help="trial length in s, in (0, 3600]")
+    parser.add_argument("--target", type=common.finite_float, default=1.5,
                         help="success distance in m (the paper: 1.5; other values are not the "
                              "paper's task and the table says so)")
 
@@ -124,7 +127,7 @@ def evaluate_points(trial_result: Callable, points, seed: int, n_jobs: int, back
     from joblib import Parallel, delayed
     jobs = 1 if backend == "sequential" else n_jobs
     results = Parallel(n_jobs=jobs, backend="loky" if jobs != 1 else "sequential")(
-        delayed(_point_result)(trial_result, x, seed) for x in points)
+        delayed(watched)(_point_result, os.getpid(), trial_result, x, seed) for x in points)
     if cache is not None:
         common.write_json(cache, {"points": points.tolist(), "results": results})
     return results

@@ -197,7 +197,7 @@ def test_report_names_every_failed_check_and_runs_them_all(monkeypatch):
     assert set(failed) == {"check_state_dict_round_trip", "check_configure"}
     assert "must be JSON data" in failed["check_state_dict_round_trip"]
     assert "state['state']['rng'] is a builtins.bytes" in failed["check_state_dict_round_trip"]
-    with pytest.raises(AssertionError, match="2 of 6 contract checks failed"):
+    with pytest.raises(AssertionError, match=f"2 of {len(CHECKS)} contract checks failed"):
         report.raise_if_failed()
 
 

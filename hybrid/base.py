@@ -197,7 +197,14 @@ class Optimizer(ABC):
         }
 
     def load_state_dict(self, state: Mapping) -> None:
-        """Load ``state_dict()`` output; a malformed field raises ValueError naming it."""
+        """Load ``state_dict()`` output; a malformed field raises ValueError naming it.
+
+        Every field is validated before anything is loaded, and the plan is restored before
+        ``_load_state`` runs: an optimizer whose state is a replay (``HandleOptimizer``) rebuilds
+        its library from the plan, as the original did at its first ask. A load that fails
+        puts the plan back and sets neither ``best``, ``n_told`` nor the asked points (the
+        subclass's own state may be partly replaced: discard such an optimizer, as ``restore``
+        does)."""
         if not isinstance(state, Mapping):
             raise ValueError(f"state must be a mapping, got {type(state).__name__}")
         missing = [k for k in ("n_told", "best", "state") if k not in state]
@@ -209,21 +216,32 @@ class Optimizer(ABC):
         best = self._checked_best(state["best"])
         if not isinstance(state["state"], Mapping):
             raise ValueError(f"state.state must be a mapping, got {type(state['state']).__name__}")
-        try:
-            self._load_state(state["state"])
-        except KeyError as exc:
-            raise ValueError(f"state.state: field {exc} is missing") from None
-        except (TypeError, AttributeError, IndexError) as exc:
-            raise ValueError(f"state.state is malformed ({type(exc).__name__}: {exc})") from None
-        self._best, self.n_told = best, n_told
         plan = state.get("plan") or {}
         if not isinstance(plan, Mapping):
             raise ValueError(f"state plan={plan!r}: expected a mapping")
-        self.configure(budget=plan.get("budget"), batch_size=plan.get("batch_size"))
         asked = state.get("asked", [])
         if not isinstance(asked, list) or any(
-                not isinstance(u, list) or len(u) != self.dim for u in asked):
-            raise ValueError(f"state asked: expected a list of points with {self.dim} numbers")
+                not isinstance(u, list) or len(u) != self.dim
+                or any(type(v) not in (int, float) or not math.isfinite(v) for v in u)
+                for u in asked):
+            raise ValueError(f"state asked: expected a list of points with {self.dim} finite "
+                             "numbers")
+        previous_plan = (self.planned_budget, self.planned_batch_size)
+        try:
+            self.configure(budget=plan.get("budget"), batch_size=plan.get("batch_size"))
+        except ValueError as exc:
+            raise ValueError(f"state plan={dict(plan)!r}: {exc}") from None
+        try:
+            self._load_state(state["state"])
+        except BaseException as exc:
+            self.planned_budget, self.planned_batch_size = previous_plan
+            if isinstance(exc, KeyError):
+                raise ValueError(f"state.state: field {exc} is missing") from None
+            if isinstance(exc, (TypeError, AttributeError, IndexError)):
+                raise ValueError(f"state.state is malformed ({type(exc).__name__}: {exc})") \
+                    from None
+            raise
+        self._best, self.n_told = best, n_told
         self._asked = [np.asarray(u, dtype=float) for u in asked]
 
     def _checked_best(self, best) -> tuple[np.ndarray, float] | None:

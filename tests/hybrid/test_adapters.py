@@ -95,6 +95,43 @@ def test_replay_that_diverges_is_reported(tickets):
         hybrid.restore(state)
 
 
+class PlannedTickets(Tickets):
+    """A library sized by the plan, as Nevergrad's budget and num_workers size it."""
+
+    def _new_library(self):
+        return TicketLibrary(self.dim, [self.library_seed, self.planned_budget or 0,
+                                        self.batch_size])
+
+
+def test_a_library_sized_by_the_plan_replays_from_the_state(monkeypatch):
+    monkeypatch.setattr(registry, "_REGISTRY", dict(registry._REGISTRY))
+    hybrid.register("planned_tickets")(PlannedTickets)
+    opt = hybrid.make("planned_tickets", bounds=[(0.0, 1.0)] * 2, seed=3)
+    opt.configure(budget=24, batch_size=6)
+    X = opt.ask(6)
+    opt.tell(X, contract_trial(opt, X))
+    twin = hybrid.restore(json.loads(json.dumps(opt.state_dict())))  # the plan comes first
+    assert (twin.planned_budget, twin.planned_batch_size) == (24, 6)
+    assert np.array_equal(twin.ask(6), opt.ask(6))
+
+
+@pytest.mark.parametrize("field,value,needle", [
+    ("plan", {"budget": 0}, "state plan="), ("asked", [[0.5, "x"]], "state asked"),
+    ("state", {"points": [], "events": [["dance"]], "batch_size": 1}, "unknown event")])
+def test_a_bad_state_leaves_the_plan_and_counts_as_they_were(field, value, needle):
+    opt = (Tickets if field == "state" else RandomSearch)([(0.0, 1.0)] * 2, seed=0)
+    X = opt.ask(2)
+    opt.tell(X, contract_trial(opt, X))
+    state = json.loads(json.dumps(opt.state_dict()))
+    state[field] = value
+    fresh = type(opt)([(0.0, 1.0)] * 2, seed=0)
+    fresh.configure(budget=7, batch_size=2)
+    with pytest.raises(ValueError, match=needle):
+        fresh.load_state_dict(state)
+    assert (fresh.planned_budget, fresh.planned_batch_size, fresh.n_told, fresh.best) == \
+        (7, 2, 0, None)
+
+
 class Spy(RandomSearch):
     def __init__(self, bounds, seed=0):
         super().__init__(bounds, seed)

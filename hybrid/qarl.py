@@ -38,11 +38,16 @@ import numpy as np
 from som import SOM, AdaptiveReward, SOMConfig
 
 from .base import Optimizer, Outcome, rng_from_state, rng_state
+from .presets import apply_preset
 from .registry import register
 
 FAILURE_REWARDS = ("constant", "adaptive")
 SAMPLINGS = ("uniform", "near_success")
 SUCCESS_MAP_INITS = ("omega", "first_success")
+EXPLORES = ("maps", "best_failures")
+KEPT_FAILURES = 8   # the best failures kept for explore="best_failures"
+# preset="paper": the paper's QARL (Fig. 5) for the options whose defaults here depart from it.
+PAPER_PRESET = {"sampling": "uniform", "explore": "maps", "success_map_init": "omega"}
 DECAYS = ("inverse", "exponential", "linear")
 FIRST_BLOCK = 64  # candidates per asked point in an ask's first screening block; then doubling
 
@@ -86,6 +91,9 @@ class QARLConfig:
     sampling: str = "uniform"
     near_success_share: float = 0.5
     near_success_sigma: float = 0.05
+    explore: str = "maps"                        # before the first success; see the docstring
+    explore_sigma: float = 0.1
+    target_success_ratio: float = 1.0            # Algorithm 1's N_s / N_f (the paper: 1)
     candidate_block: int = 4096
     success_map_init: str = "omega"
     first_success_spread: float = 0.02
@@ -116,6 +124,9 @@ class QARLConfig:
         _check_choice("sampling", self.sampling, SAMPLINGS)
         _check_number("near_success_share", self.near_success_share, 0.0, 1.0)
         _check_number("near_success_sigma", self.near_success_sigma, 0.0, 1.0, low_open=True)
+        _check_choice("explore", self.explore, EXPLORES)
+        _check_number("explore_sigma", self.explore_sigma, 0.0, 1.0, low_open=True)
+        _check_number("target_success_ratio", self.target_success_ratio, 0.0, low_open=True)
         _check_int("candidate_block", self.candidate_block, 1)
         _check_choice("success_map_init", self.success_map_init, SUCCESS_MAP_INITS)
         _check_number("first_success_spread", self.first_success_spread, 0.0, 1.0)
@@ -163,14 +174,25 @@ class SuccessFailureLearner:
         self.saturations = 0
         self.best_unit: np.ndarray | None = None   # the success with the maximal reward
         self.best_reward = -math.inf
+        self.best_failures: list[tuple[float, np.ndarray]] = []   # (reward, unit), best first
 
     # ----- evaluation and decision, eqs. (1)-(3) --------------------------------------------
     def margin(self, V: np.ndarray) -> np.ndarray:
-        """d_f - d_s for each row of V (eqs. (1)-(2))."""
-        return self.failure_map.distance(V) - self.success_map.distance(V)
+        """d_f - d_s for each row of V (eqs. (1)-(2)).
+
+        With ``success_map_init="first_success"`` the success map holds nothing before the first
+        success (its neurons are placed there), so until then d_s = 0: the decision is d_f > s_vig,
+        keep away from the failures -- a space-filling search instead of one drawn to the
+        untrained neurons' random places."""
+        d_f = self.failure_map.distance(V)
+        if self.n_success == 0 and self.config.success_map_init == "first_success":
+            return d_f
+        return d_f - self.success_map.distance(V)
 
     def screen(self, n: int) -> np.ndarray:
         """The next n "go" vectors of eq. (3), screening candidates a block at a time."""
+        if self._exploring():
+            return self._explore(n)
         accepted: list[np.ndarray] = []
         block = min(self.config.candidate_block, FIRST_BLOCK * n)
         while len(accepted) < n:
@@ -201,6 +223,22 @@ class SuccessFailureLearner:
         self.vigilance = max(-self.diagonal, self.vigilance - self.config.vigilance_step)
         self.rejections = 0
         self.saturations += 1
+
+    def _exploring(self) -> bool:
+        return self.config.explore == "best_failures" and self.n_success == 0
+
+    def _explore(self, n: int) -> np.ndarray:
+        """explore="best_failures", before any success: no map can warn yet, so every vector
+        goes; a share near_success_share is drawn around the best failures (by reward, i.e.
+        survival: the ones that came nearest to succeeding), the rest uniformly."""
+        points = self.rng.random((n, self.dim))
+        if self.best_failures:
+            near = self.rng.random(n) < self.config.near_success_share
+            picks = self.rng.integers(0, len(self.best_failures), size=n)
+            centres = np.array([self.best_failures[i][1] for i in picks])
+            jitter = self.config.explore_sigma * self.rng.standard_normal((n, self.dim))
+            points = np.where(near[:, None], np.clip(centres + jitter, 0.0, 1.0), points)
+        return points
 
     def _candidates(self, block: int) -> np.ndarray:
         uniform = self.rng.random((block, self.dim))
@@ -245,13 +283,17 @@ class SuccessFailureLearner:
         rho = self.failure_reward(reward) if adaptive else 1.0
         self.failure_map.update(u, rho)  # eq. (4)
         self.n_failure += 1
+        self.best_failures.append((float(reward), u.copy()))
+        self.best_failures.sort(key=lambda item: -item[0])
+        del self.best_failures[KEPT_FAILURES:]
 
     def adapt_vigilance(self) -> None:
         """Algorithm 1: take risks when N_s > N_f, avoid them when N_s < N_f."""
         step = self.config.vigilance_step
-        if self.n_success > self.n_failure:
+        target = self.config.target_success_ratio * self.n_failure
+        if self.n_success > target:
             self.vigilance = max(-self.diagonal, self.vigilance - step)
-        elif self.n_success < self.n_failure:
+        elif self.n_success < target:
             self.vigilance = min(self.diagonal, self.vigilance + step)
 
     def recommend_unit(self) -> np.ndarray | None:
@@ -280,6 +322,7 @@ class SuccessFailureLearner:
             "saturations": self.saturations,
             "best_unit": None if self.best_unit is None else self.best_unit.tolist(),
             "best_reward": None if self.best_unit is None else self.best_reward,
+            "best_failures": [[r, u.tolist()] for r, u in self.best_failures],
         }
 
     def load_state(self, state: Mapping) -> None:
@@ -291,6 +334,8 @@ class SuccessFailureLearner:
         self.vigilance = float(state["vigilance"])
         for key in ("n_success", "n_failure", "rejections", "saturations"):
             setattr(self, key, int(state[key]))
+        self.best_failures = [(float(r), np.asarray(u, dtype=float))
+                              for r, u in state.get("best_failures", [])]
         if state["best_unit"] is None:
             self.best_unit, self.best_reward = None, -math.inf
         else:
@@ -306,17 +351,27 @@ class QARL(Optimizer):
     closest to the trial with the maximal reward (Sec. II-F), None before the first success.
     """
 
-    def __init__(self, bounds, seed: int = 0, *, map_shape=None, vigilance: float = 0.0,
+    def __init__(self, bounds, seed: int = 0, *, preset: str = "default", map_shape=None,
+                 vigilance: float = 0.0,
                  adaptive_vigilance: bool = True, vigilance_step: float = 0.01,
                  max_rejections: int = 1000, qarl: bool = True, rho_min: float = 0.1,
                  rho_max: float = 2.5, failure_reward: str = "constant",
-                 sampling: str = "uniform", near_success_share: float = 0.5,
-                 near_success_sigma: float = 0.05, candidate_block: int = 4096,
-                 success_map_init: str = "omega", first_success_spread: float = 0.02,
+                 sampling: str = "near_success", near_success_share: float = 0.5,
+                 near_success_sigma: float = 0.05, explore: str = "best_failures",
+                 explore_sigma: float = 0.1, target_success_ratio: float = 1.0,
+                 candidate_block: int = 4096,
+                 success_map_init: str = "first_success", first_success_spread: float = 0.02,
                  som_learning_rate: float = 0.5, som_decay_steps: float = 100.0,
                  som_decay: str = "inverse", som_radius: float | None = None):
         super().__init__(bounds, seed)
-        self.config = QARLConfig(
+        self.preset = preset
+        chosen = apply_preset(type(self), preset, dict(
+            sampling=sampling, explore=explore, success_map_init=success_map_init),
+            PAPER_PRESET)
+        sampling, explore = chosen["sampling"], chosen["explore"]
+        success_map_init = chosen["success_map_init"]
+        self.config = QARLConfig(explore=explore, explore_sigma=explore_sigma,
+            target_success_ratio=target_success_ratio,
             map_shape=map_shape, vigilance=vigilance, adaptive_vigilance=adaptive_vigilance,
             vigilance_step=vigilance_step, max_rejections=max_rejections, qarl=qarl,
             rho_min=rho_min, rho_max=rho_max, failure_reward=failure_reward, sampling=sampling,
@@ -328,7 +383,7 @@ class QARL(Optimizer):
                                              self.config)
 
     def options(self) -> dict:
-        return self.config.to_options()
+        return {"preset": self.preset, **self.config.to_options()}
 
     def status(self) -> dict:
         return {"phase": "qarl", **self.learner.status()}

@@ -23,6 +23,7 @@ Timings depend on the machine's load: the load average before and after is recor
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import platform
 import sys
@@ -43,6 +44,18 @@ def _name_list(text: str) -> tuple[str, ...]:
     if not names:
         raise argparse.ArgumentTypeError(f"expected comma-separated names, got {text!r}")
     return names
+
+
+def _instances(text: str) -> tuple[int, ...]:
+    """COCO instance ids: "2-6" or "2,3,4"."""
+    try:
+        if "-" in text:
+            low, high = (int(v) for v in text.split("-"))
+            return tuple(range(low, high + 1))
+        return tuple(int(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected instances like 2-6 or 2,3,4, got {text!r}") \
+            from None
 
 
 def _int_list(text: str) -> tuple[int, ...]:
@@ -78,6 +91,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--n-jobs", type=common.n_jobs_arg, default=-1,
                    help="learning: processes sharing the runs (-1 = all cores; results do not "
                         "depend on it). The speed suite always measures 1 and all cores")
+    p.add_argument("--instances", type=_instances, default=None,
+                   help="coco: COCO instance ids, e.g. 2-6 (default 2-6; quick 2)")
+    p.add_argument("--problems-per-dim", type=common.positive_int, default=None,
+                   help="coco: narrow problems per dimension (default 15; quick 2)")
     p.add_argument("--seed", type=common.non_negative_int, default=0, help="base seed")
     add_debug_option(p)
     return p
@@ -85,6 +102,28 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _changes(**values) -> dict:
     return {k: v for k, v in values.items() if v is not None}
+
+
+def coco_config(args):
+    """The COCO suite's configuration from the command line, or None when not asked for."""
+    if args.suite != "coco":
+        return None
+    from studies.bench_coco import CocoConfig, default_coco_optimizers
+    preset = CocoConfig.quick if args.quick else CocoConfig.full
+    return preset(**_changes(optimizers=args.optimizers or default_coco_optimizers(),
+                             seeds=args.seeds, budget=args.budget, dims=args.dims,
+                             instances=args.instances, problems_per_dim=args.problems_per_dim,
+                             seed=args.seed, n_jobs=args.n_jobs))
+
+
+def coco_report(config, plot_path: Path) -> dict:
+    from studies.bench_coco import coco_benchmarks, plot_coco, render_coco
+    common.say(f"coco: {len(config.optimizers)} optimizers x dims {list(config.dims)} x "
+               f"{config.problems_per_dim} narrow problems x {config.seeds} seeds ...")
+    report = coco_benchmarks(config)
+    report["coco_plot"] = str(plot_coco(report["coco"], plot_path))
+    common.say(render_coco(report["coco"]))
+    return report
 
 
 def make_configs(args) -> tuple[SpeedConfig | None, LearningConfig | None]:
@@ -174,6 +213,8 @@ def _main(argv: list[str] | None = None) -> int:
         parser.error(str(exc))
     _check_writable(args.json, "--json")
     _check_writable(args.plot, "--plot")
+    if args.suite == "coco":
+        return _coco_main(args, parser)
     watch = common.Stopwatch()
     report = {"meta": _meta(args, speed, learning)}
     if speed is not None:
@@ -188,6 +229,32 @@ def _main(argv: list[str] | None = None) -> int:
     verdicts = all_verdicts(report)
     report["targets"] = [v.to_dict() for v in verdicts]
     common.say(bench_tables.render(report, verdicts))
+    if args.json is not None:
+        common.write_json(args.json, report)
+        common.say(f"wrote {args.json}")
+    return 0
+
+
+def _coco_main(args, parser) -> int:
+    from studies.bench_coco import coco_available
+    if not coco_available():
+        common.say('coco: skipped -- COCO is not installed (pip install "hybrid-qarl[coco]", '
+                   "which brings the coco-experiment package, import name cocoex)")
+        return 0
+    try:
+        config = coco_config(args)
+    except ValueError as exc:
+        parser.error(str(exc))
+    watch = common.Stopwatch()
+    report = {"meta": {"started": datetime.now().isoformat(timespec="seconds"), "suite": "coco",
+                       "quick": bool(args.quick), "cores": os.cpu_count(),
+                       "loadavg_before": list(os.getloadavg()),
+                       "coco_config": dataclasses.asdict(config)}}
+    plot = args.plot or (args.json.with_name(args.json.stem + "_coco.png") if args.json else
+                         Path("runs") / f"{datetime.now():%Y%m%d-%H%M%S}-bench" / "coco.png")
+    report.update(coco_report(config, plot))
+    report["meta"].update(wall_s=watch.elapsed, loadavg_after=list(os.getloadavg()))
+    common.say(f"coco: {watch.elapsed:.0f} s; plot {plot}")
     if args.json is not None:
         common.write_json(args.json, report)
         common.say(f"wrote {args.json}")

@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, replace
 
-SUITES = ("speed", "learning", "all")
+SUITES = ("speed", "learning", "all", "coco")
 
 # The parameter space a robot's trials use (as in studies.atlas): NAO the paper's 3-D space,
 # the compliant humanoid the report's 4-D one.

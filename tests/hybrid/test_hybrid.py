@@ -14,9 +14,12 @@ def run(opt, land, trials, batch=1):
         opt.tell(X, land.evaluate(X))
 
 
-def test_phase_switches_after_handoff_successes_and_stays():
+@pytest.mark.parametrize("region_search, region_phase", [("qarl", "qarl"),
+                                                         ("screened_cma", "region")])
+def test_phase_switches_after_handoff_successes_and_stays(region_search, region_phase):
     land = make_landscape("band", 3, seed=0, fraction=0.2)
-    opt = hybrid.make("hybrid", bounds=land.bounds, seed=0, handoff_successes=3)
+    opt = hybrid.make("hybrid", bounds=land.bounds, seed=0, handoff_successes=3,
+                      region_search=region_search)
     assert opt.status()["phase"] == "cmaes" and opt.status()["handoff_trial"] is None
     successes = 0
     while opt.status()["phase"] == "cmaes":
@@ -29,7 +32,7 @@ def test_phase_switches_after_handoff_successes_and_stays():
     assert status["handoff_trial"] == opt.n_told
     run(opt, land, 20)
     later = opt.status()
-    assert later["phase"] == "qarl" and later["handoff_trial"] == status["handoff_trial"]
+    assert later["phase"] == region_phase and later["handoff_trial"] == status["handoff_trial"]
 
 
 def test_handoff_when_cmaes_stops():
@@ -67,16 +70,19 @@ def test_cma_phase_refuses_points_it_did_not_ask():
         opt.tell(np.full((2, 2), 0.5), [hybrid.Outcome(False, 0.1)] * 2)
 
 
-def test_restore_across_the_handoff_is_exact():
+@pytest.mark.parametrize("region_search, region_phase", [("qarl", "qarl"),
+                                                         ("screened_cma", "region")])
+def test_restore_across_the_handoff_is_exact(region_search, region_phase):
     land = make_landscape("band", 3, seed=1, fraction=0.2)
-    opt = hybrid.make("hybrid", bounds=land.bounds, seed=1, handoff_successes=2)
+    opt = hybrid.make("hybrid", bounds=land.bounds, seed=1, handoff_successes=2,
+                      region_search=region_search)
     states = []
     for _ in range(30):
         states.append(json.dumps(opt.state_dict()))
         run(opt, land, 2, batch=2)
-    assert opt.status()["phase"] == "qarl"
+    assert opt.status()["phase"] == region_phase
     phases = {json.loads(s)["state"]["phase"] for s in states}
-    assert phases == {"cmaes", "qarl"}
+    assert phases == {"cmaes", region_phase}
     for state in (states[1], states[-1]):
         a, b = hybrid.restore(json.loads(state)), hybrid.restore(json.loads(state))
         for _ in range(3):

@@ -13,6 +13,8 @@ FAIL, WIN = hybrid.Outcome(False, 0.2), hybrid.Outcome(True, 0.7)
 
 
 def make(dim=3, **options):
+    """The paper's QARL (these tests check its mechanics) unless another preset is asked for."""
+    options.setdefault("preset", "paper")
     return hybrid.make("qarl", bounds=[(0, 1)] * dim, seed=0, **options)
 
 
@@ -100,7 +102,7 @@ def test_recommend_is_the_success_neuron_closest_to_the_best_trial():
 
 
 def test_first_success_option_moves_the_success_map_next_to_it():
-    opt = make(success_map_init="first_success", first_success_spread=0.01)
+    opt = make(preset="default", first_success_spread=0.01)   # first_success: the default
     X = opt.ask(1)
     opt.tell(X, [WIN])
     dist = np.linalg.norm(opt.learner.success_map.weights - X[0], axis=1)
@@ -130,3 +132,22 @@ def test_bad_options_are_refused(options, message):
 def test_config_is_frozen():
     with pytest.raises(AttributeError):
         QARLConfig().vigilance = 1.0
+
+
+def test_before_the_first_success_qarl_explores_around_the_best_failures():
+    land = make_landscape("ball", 3, seed=1, fraction=0.001)
+    opt = make(preset="default")
+    X = opt.ask(8)
+    opt.tell(X, land.evaluate(X))
+    best = max(opt.learner.best_failures, key=lambda item: item[0])[1]
+    Y = opt.to_unit(opt.ask(200))
+    near = np.linalg.norm(Y - best, axis=1) < 3 * opt.learner.config.explore_sigma * np.sqrt(3)
+    assert 0.2 < near.mean() < 0.9   # about half drawn around the best failures, the rest uniform
+
+
+def test_preset_paper_restores_the_papers_qarl():
+    opt = make(preset="paper")
+    config = opt.learner.config
+    assert (config.sampling, config.explore, config.success_map_init) == \
+        ("uniform", "maps", "omega")
+    assert config.target_success_ratio == 1.0

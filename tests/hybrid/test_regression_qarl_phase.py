@@ -57,7 +57,8 @@ def test_qarl_phase_fails_less_than_cmaes_over_the_same_trials(runs):
     "s_vig until the saturation rule lowers it, so it tries the best 1-in-1000 uniform candidates, "
     "~40 % of which still fail"))
 def test_uniform_sampling_qarl_phase_fails_less_than_cmaes():
-    runs = [trace("hybrid", "ball", seed, BUDGET, sampling="uniform") for seed in SEEDS]
+    runs = [trace("hybrid", "ball", seed, BUDGET, sampling="uniform", region_search="qarl")
+            for seed in SEEDS]
     mine, cmaes = qarl_phase_failure_shares(runs, "cmaes")
     assert mine < cmaes, (mine, cmaes)
 
@@ -68,7 +69,8 @@ def test_near_success_sampling_keeps_the_qarl_phase_safe_in_dim_10():
     for sampling in ("near_success", "uniform"):
         shares[sampling] = []
         for seed in range(5):
-            opt, successes, _ = trace("hybrid", "ball", seed, 200, dim=10, sampling=sampling)
+            opt, successes, _ = trace("hybrid", "ball", seed, 200, dim=10, sampling=sampling,
+                                      region_search="qarl")
             start = opt.status()["handoff_trial"]
             assert start is not None
             shares[sampling].append(1.0 - successes[start:].mean())

@@ -1,4 +1,4 @@
-"""Regression: the paper's Fig. 10 effect and seed determinism."""
+"""Regression: the paper's Fig. 10 effect (the paper's QARL) and seed determinism."""
 import numpy as np
 import pytest
 
@@ -13,7 +13,8 @@ BAND = {"fraction": 0.2}  # a wide band: a success share like the NAO's (FINDING
 def ratio_medians(**options):
     ratios = []
     for seed in SEEDS:
-        _, successes, _ = trace("qarl", "band", seed, max(CHECKPOINTS), BAND, **options)
+        _, successes, _ = trace("qarl", "band", seed, max(CHECKPOINTS), BAND, preset="paper",
+                                **options)
         ratios.append([successes[:k].sum() / (k - successes[:k].sum()) for k in CHECKPOINTS])
     return np.median(ratios, axis=0)
 
@@ -39,4 +40,4 @@ def test_same_seed_gives_the_same_asked_points(name):
     (a, phase), (b, _), (c, _) = asked(4), asked(4), asked(5)
     assert np.array_equal(a, b) and not np.array_equal(a, c)
     if name == "hybrid":
-        assert phase == "qarl"  # the sequence crossed the handoff
+        assert phase == "region"  # the sequence crossed the handoff

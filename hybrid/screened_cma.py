@@ -1,0 +1,283 @@
+"""CMA-ES inside the success region, every sample screened by the go/no-go decision first.
+
+The hybrid's region phase (``region_search="screened_cma"``, the default; the report's pure QARL
+phase is ``"qarl"``). It continues the CMA-ES of the search phase, but before a sample becomes a
+trial it is judged by the early-warning decision of eq. (3) — go when d_f - d_s > s_vig — with
+two changes that make the decision sharp where CMA-ES samples:
+
+* the memory: d_s / d_f are the distances to the nearest success / failure among every trial
+  evaluated so far (``memory="trials"``: the limit of a map with one neuron per trial), or to
+  the nearest success / failure map neuron (``memory="maps"``: the paper's two SOMs);
+* the metric: distances are measured in the coordinates of the current CMA-ES distribution,
+  z = D^-1 B^T (x - y) / sigma (pycma's C = B D^2 B^T), so "near" means near on the scale
+  CMA-ES is searching at, along each of its axes.
+
+A no-go sample is not evaluated: it is told to pycma as a *virtual failure*, ranked below every
+evaluated outcome of its generation and, among the virtual ones, by its margin d_f - d_s. So
+CMA-ES learns to move away from predicted falls for free, and its step-size and covariance
+adaptation see the whole generation instead of a resampled, centre-biased one.
+
+Vigilance. Algorithm 1 with a target: after every region-phase trial, s_vig falls by
+``vigilance_step`` when N_s > r N_f and rises when N_s < r N_f, where N_s / N_f count the
+region phase's trials and r = ``target_success_ratio`` (the paper's Algorithm 1 is r = 1, which
+steers the failure share to one half). The saturation rule of Sec. IV-C stays: after
+``max_rejections`` consecutive no-go samples s_vig falls by one step.
+
+Batches. A generation holds pycma's samples; its go samples are handed out in order and, when an
+``ask`` needs more go samples than the generation has, more are drawn from the same distribution
+(pycma accepts a tell with more solutions than its popsize). Go samples an ``ask`` did not hand
+out are dropped from the generation, so a generation is told as soon as its handed samples are.
+When pycma's termination criteria hold (or its covariance degenerates) CMA-ES is restarted at the
+best success with step size ``restart_sigma``.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable, Mapping
+
+import numpy as np
+
+from .base import Outcome
+from .cmaes import MATCH_TOLERANCE, CMAEngine, outcome_costs
+
+MEMORIES = ("trials", "maps")
+REAL, VIRTUAL = "real", "virtual"
+
+
+def _check_positive(name, value, allow_zero=False):
+    ok = not isinstance(value, bool) and isinstance(value, (int, float)) \
+        and math.isfinite(value) and (value >= 0 if allow_zero else value > 0)
+    if not ok:
+        bound = ">= 0" if allow_zero else "> 0"
+        raise ValueError(f"{name}={value!r}: expected a finite number {bound}")
+
+
+@dataclass(frozen=True)
+class ScreenConfig:
+    """Options of the screened region search (see the module docstring)."""
+
+    target_success_ratio: float = 4.0   # r of Algorithm 1: N_s / N_f aimed at (paper: 1)
+    vigilance_step: float = 0.02        # in units of the CMA-ES step (whitened distance)
+    max_rejections: int = 1000          # saturation rule, in consecutive no-go samples
+    memory: str = "trials"
+    restart_sigma: float = 0.05         # unit-box step size of a restart at the best success
+
+    def __post_init__(self):
+        _check_positive("target_success_ratio", self.target_success_ratio)
+        _check_positive("vigilance_step", self.vigilance_step)
+        if isinstance(self.max_rejections, bool) or not isinstance(self.max_rejections, int) \
+                or self.max_rejections < 1:
+            raise ValueError(f"max_rejections={self.max_rejections!r}: expected an int >= 1")
+        if self.memory not in MEMORIES:
+            raise ValueError(f"memory={self.memory!r} is not valid; expected one of "
+                             f"{list(MEMORIES)}")
+        _check_positive("restart_sigma", self.restart_sigma)
+        if self.restart_sigma > 1.0:
+            raise ValueError(f"restart_sigma={self.restart_sigma!r}: expected a number in (0, 1]")
+
+
+Memory = Callable[[], tuple[np.ndarray, np.ndarray]]   # () -> (points (m, dim), success (m,))
+
+
+class ScreenedCMA:
+    """The region phase's sampler: ``ask(n)`` go samples, ``tell`` their outcomes in order.
+
+    ``engine`` is the search phase's CMA-ES (its distribution and random stream continue);
+    ``memory()`` returns the points the decision measures against and whether each is a success;
+    ``best_point()`` the best success's unit point (where a restart begins).
+    """
+
+    def __init__(self, engine: CMAEngine, config: ScreenConfig, memory: Memory,
+                 best_point: Callable[[], np.ndarray]):
+        self.engine, self.config, self.memory = engine, config, memory
+        self.best_point = best_point   # the best success's unit point: where a restart begins
+        self.vigilance = 0.0
+        self.n_success = self.n_failure = 0
+        self.rejections = 0
+        self.restarts = 0
+        self.virtual_told = 0
+        # The generation: [unit point, kind, Outcome (real, once told) or margin (virtual)].
+        self.generation: list[list] = []
+        self.handed: list[int] = []   # generation indices asked and not yet told, in ask order
+        self._adopt(engine)
+
+    @property
+    def es(self):
+        return self.engine.es
+
+    def _adopt(self, engine: CMAEngine) -> None:
+        """Take over the search phase's generation: told points stay real, unasked ones are
+        screened (the engine's buffer is left empty)."""
+        told = len(engine.told)
+        for x, outcome in zip(engine.generation[:told], engine.told):
+            self.generation.append([x, REAL, outcome])
+        rest = engine.generation[engine.handed:]
+        engine.generation, engine.handed, engine.told = [], 0, []
+        if rest:
+            self._screen_into_generation(np.array(rest), hand_out=False)
+
+    # ----- the decision ---------------------------------------------------------------------
+    def margins(self, X: np.ndarray) -> np.ndarray:
+        """d_f - d_s of eq. (3) for each row of X, in the whitened CMA-ES metric."""
+        points, success = self.memory()
+        if not success.any():
+            return np.full(len(X), -math.inf)
+        transform = self.es.sm.B / (self.es.sm.D * self.es.sigma)   # columns: B D^-1 / sigma
+        Z = X @ transform
+        P = points @ transform
+        sq = (np.sum(Z * Z, axis=1)[:, None] + np.sum(P * P, axis=1)[None, :]
+              - 2.0 * Z @ P.T)
+        dist = np.sqrt(np.maximum(sq, 0.0))
+        d_s = dist[:, success].min(axis=1)
+        d_f = dist[:, ~success].min(axis=1) if (~success).any() else np.full(len(X), math.inf)
+        return d_f - d_s
+
+    # ----- ask ------------------------------------------------------------------------------
+    def ask(self, n: int) -> np.ndarray:
+        out: list[np.ndarray] = []
+        queue: list[int] = []
+        while len(out) < n:
+            if queue:
+                i = queue.pop(0)
+                self.handed.append(i)
+                out.append(self.generation[i][0])
+                continue
+            if self._complete():
+                self._tell_generation()
+            count = None if not self.generation else max(2, n - len(out))
+            X = np.array([np.asarray(x, dtype=float) for x in
+                          (self.es.ask() if count is None else self.es.ask(count))])
+            queue = self._screen_into_generation(X, hand_out=True)
+        self._drop(queue)
+        return np.array(out)
+
+    def _screen_into_generation(self, X: np.ndarray, hand_out: bool) -> list[int]:
+        margins = self.margins(X)
+        go = margins > self.vigilance            # eq. (3): EWS = 0
+        queue = []
+        for x, g, m in zip(X, go, margins):
+            if g and hand_out:
+                queue.append(len(self.generation))
+                self.generation.append([x, REAL, None])
+            elif not g:
+                self.generation.append([x, VIRTUAL, float(m)])
+        if go.any():
+            self.rejections = 0
+        else:
+            self.rejections += len(X)
+            if self.rejections >= self.config.max_rejections:   # Sec. IV-C saturation rule
+                self.vigilance -= self.config.vigilance_step
+                self.rejections = 0
+        return queue
+
+    def _drop(self, unused: list[int]) -> None:
+        """Go samples an ask did not hand out leave the generation (never sampled, for pycma)."""
+        if not unused:
+            return
+        drop = set(unused)
+        new_index, kept = {}, []
+        for j, entry in enumerate(self.generation):
+            if j not in drop:
+                new_index[j] = len(kept)
+                kept.append(entry)
+        self.generation = kept
+        self.handed = [new_index[j] for j in self.handed]
+
+    # ----- tell -----------------------------------------------------------------------------
+    def check_told(self, U: np.ndarray) -> None:
+        if U.shape[0] > len(self.handed):
+            raise ValueError(f"tell: {U.shape[0]} points told but only {len(self.handed)} "
+                             "asked and not yet told")
+        expected = np.array([self.generation[i][0] for i in self.handed[:U.shape[0]]])
+        if not np.allclose(U, expected, rtol=0.0, atol=MATCH_TOLERANCE):
+            raise ValueError("tell: the points do not match the asked points; tell the asked "
+                             "points in the order they were asked")
+
+    def tell(self, U: np.ndarray, outcomes: list[Outcome]) -> None:
+        self.check_told(U)
+        for outcome in outcomes:
+            self.generation[self.handed.pop(0)][2] = outcome
+            self._adapt_vigilance(outcome.success)
+        if self._complete():
+            self._tell_generation()
+
+    def _adapt_vigilance(self, success: bool) -> None:
+        """Algorithm 1 aiming at N_s / N_f = target_success_ratio over the region phase."""
+        self.n_success += success
+        self.n_failure += not success
+        target = self.config.target_success_ratio * self.n_failure
+        if self.n_success > target:
+            self.vigilance -= self.config.vigilance_step
+        elif self.n_success < target:
+            self.vigilance += self.config.vigilance_step
+
+    def _complete(self) -> bool:
+        return len(self.generation) >= self.es.popsize and not self.handed \
+            and all(e[2] is not None for e in self.generation)
+
+    def _tell_generation(self) -> None:
+        real = [e[2] for e in self.generation if e[1] == REAL]
+        real_costs = outcome_costs(real)
+        below = max(real_costs, default=0.0) + 1.0          # below every evaluated outcome
+        virtual = [e[2] for e in self.generation if e[1] == VIRTUAL]
+        best_margin = max((m for m in virtual if math.isfinite(m)), default=0.0)
+        costs, next_real = [], iter(real_costs)
+        for _, kind, value in self.generation:
+            if kind == REAL:
+                costs.append(next(next_real))
+            else:   # virtual failures rank by their margin: nearer "go" is better
+                gap = best_margin - value if math.isfinite(value) else 1e6
+                costs.append(below + gap)
+        self.virtual_told += len(virtual)
+        self.es.tell([e[0] for e in self.generation], costs)
+        self.generation, self.handed = [], []
+        if self.es.stop() or not np.all(np.isfinite(self.es.sm.D)):
+            self._restart()
+
+    def _restart(self) -> None:
+        """CMA-ES again at the best success so far, with step size ``restart_sigma``."""
+        import cma
+        self.engine.es = cma.CMAEvolutionStrategy(np.clip(self.best_point(), 0.0, 1.0),
+                                                  self.config.restart_sigma,
+                                                  dict(self.engine.es.inopts))
+        self.restarts += 1
+
+    # ----- state ----------------------------------------------------------------------------
+    def status(self) -> dict:
+        return {"vigilance": self.vigilance, "region_successes": self.n_success,
+                "region_failures": self.n_failure, "virtual_told": self.virtual_told,
+                "region_restarts": self.restarts, "sigma": float(self.es.sigma)}
+
+    def state(self) -> dict:
+        def entry(e):
+            value = e[2].to_dict() if isinstance(e[2], Outcome) else e[2]
+            return [e[0].tolist(), e[1], value]
+        return {"engine": self.engine.state(), "vigilance": self.vigilance,
+                "n_success": self.n_success, "n_failure": self.n_failure,
+                "rejections": self.rejections, "restarts": self.restarts,
+                "virtual_told": self.virtual_told,
+                "generation": [entry(e) for e in self.generation], "handed": list(self.handed)}
+
+    def load_state(self, state: Mapping) -> None:
+        self.engine.load_state(state["engine"])
+        self.vigilance = float(state["vigilance"])
+        for key in ("n_success", "n_failure", "rejections", "restarts", "virtual_told"):
+            value = state[key]
+            if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+                raise ValueError(f"state {key}={value!r}: expected an int >= 0")
+            setattr(self, key, value)
+        generation = []
+        for x, kind, value in state["generation"]:
+            if kind not in (REAL, VIRTUAL):
+                raise ValueError(f"state generation kind={kind!r}: expected 'real' or 'virtual'")
+            if kind == REAL and value is not None:
+                value = Outcome.from_dict(value)
+            elif kind == VIRTUAL:
+                value = float(value)
+            generation.append([np.asarray(x, dtype=float), kind, value])
+        handed = [int(i) for i in state["handed"]]
+        if any(not 0 <= i < len(generation) for i in handed):
+            raise ValueError("state handed: an index outside the generation")
+        self.generation, self.handed = generation, handed
+

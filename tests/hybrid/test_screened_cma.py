@@ -1,0 +1,106 @@
+"""The hybrid's region phase: CMA-ES screened by eq. (3) on the trial memory."""
+import json
+
+import numpy as np
+import pytest
+
+import hybrid
+from hybrid.landscapes import make_landscape
+from hybrid.screened_cma import ScreenConfig
+
+
+def into_region(dim=3, seed=0, **options):
+    land = make_landscape("ball", dim, seed=seed, fraction=0.05)
+    opt = hybrid.make("hybrid", bounds=land.bounds, seed=seed, **options)
+    while opt.status()["phase"] == "cmaes":
+        X = opt.ask(4)
+        opt.tell(X, land.evaluate(X))
+    return opt, land
+
+
+@pytest.mark.parametrize("memory", ["trials", "maps"])
+def test_every_region_trial_is_a_go_decision_of_eq3(memory):
+    opt, land = into_region(screen_memory=memory)
+    for _ in range(15):
+        region = opt.region
+        vigilance = region.vigilance
+        X = opt.ask(4)
+        margins = region.margins(opt.to_unit(X))
+        assert np.all(margins > vigilance - 1e-9), (margins, vigilance)   # eq. (3): go
+        opt.tell(X, land.evaluate(X))
+    assert opt.status()["virtual_told"] > 0   # no-go samples were told, not evaluated
+
+
+def test_region_phase_fails_rarely_and_keeps_improving():
+    opt, land = into_region()
+    start_best = opt.best[1]
+    outcomes = []
+    for _ in range(25):
+        X = opt.ask(8)
+        out = land.evaluate(X)
+        opt.tell(X, out)
+        outcomes += out
+    failure_share = np.mean([not o.success for o in outcomes])
+    assert failure_share < 0.25, failure_share
+    assert opt.best[1] >= start_best
+
+
+def test_the_state_round_trips_mid_batch_in_the_region_phase():
+    opt, land = into_region(dim=4, seed=3)
+    for _ in range(3):
+        X = opt.ask(5)
+        opt.tell(X, land.evaluate(X))
+    pending = opt.ask(3)
+    twin = hybrid.restore(json.loads(json.dumps(opt.state_dict())))
+    for o in (opt, twin):
+        o.tell(pending, land.evaluate(pending))
+    for _ in range(4):
+        X, Y = opt.ask(6), twin.ask(6)
+        assert np.array_equal(X, Y)
+        opt.tell(X, land.evaluate(X))
+        twin.tell(Y, land.evaluate(Y))
+
+
+def test_algorithm_1_with_a_target_ratio_moves_the_vigilance_both_ways():
+    opt, _ = into_region(target_success_ratio=4.0)
+    region = opt.region
+    before = region.vigilance
+    region._adapt_vigilance(False)    # N_s < 4 N_f: avoid risks
+    assert region.vigilance > before
+    region.n_success += 100
+    up = region.vigilance
+    region._adapt_vigilance(True)     # N_s > 4 N_f: take risks
+    assert region.vigilance < up
+
+
+@pytest.mark.parametrize("field, value, message", [
+    ("target_success_ratio", 0.0, "target_success_ratio=0.0"),
+    ("memory", "both", "memory='both' is not valid"),
+    ("restart_sigma", 2.0, "restart_sigma=2.0"),
+    ("max_rejections", True, "max_rejections=True"),
+])
+def test_bad_screen_options_are_refused_in_one_line(field, value, message):
+    with pytest.raises(ValueError, match=message.replace("(", r"\(").replace(")", r"\)")):
+        ScreenConfig(**{field: value})
+
+
+def test_preset_paper_is_the_reports_hybrid():
+    land = make_landscape("ball", 3, seed=0, fraction=0.05)
+    opt = hybrid.make("hybrid", bounds=land.bounds, seed=0, preset="paper")
+    assert opt.region_search == "qarl" and opt.handoff_successes == 3
+    assert opt.qarl_config.sampling == "uniform" and opt.qarl_config.success_map_init == "omega"
+    assert opt.qarl_config.target_success_ratio == 1.0
+    explicit = hybrid.make("hybrid", bounds=land.bounds, seed=0, preset="paper",
+                           handoff_successes=7)
+    assert explicit.handoff_successes == 7          # an explicit value wins over the preset
+    paper = hybrid.make("hybrid", bounds=land.bounds, seed=0, region_search="qarl",
+                        handoff_successes=3, restart_without_success=False, sampling="uniform",
+                        success_map_init="omega", target_success_ratio=1.0)
+    for a, b in ((opt, paper),):
+        for _ in range(30):
+            X, Y = a.ask(4), b.ask(4)
+            assert np.array_equal(X, Y)
+            a.tell(X, land.evaluate(X))
+            b.tell(Y, land.evaluate(Y))
+    with pytest.raises(ValueError, match="preset='nope' is not valid"):
+        hybrid.make("hybrid", bounds=land.bounds, preset="nope")

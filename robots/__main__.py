@@ -35,6 +35,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--settle", type=float, default=1.0,
                    help="a success must still be up this long after the target (s; the Atlas "
                         "study uses the whole trial: --settle 20)")
+    p.add_argument("--whole", action="store_true",
+                   help="walk the whole --duration: no stop at the target, and a success must "
+                        "stay up to the end (settle = duration); the stride report (n_strides, "
+                        "stride_time_cv, stride_length_cv, steady) then judges the long walk")
+    p.add_argument("--push", type=float, default=0.0, metavar="MPS",
+                   help="lateral push on the torso at --push-at s: a +y velocity change of the "
+                        "whole robot in m/s, applied over 0.1 s (0 = none)")
+    p.add_argument("--push-at", type=float, default=5.0, metavar="S", help="time of --push (s)")
+    p.add_argument("--stride-plot", default=None, metavar="PNG",
+                   help="write the stride times and lengths against time (matplotlib)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--friction", type=float, default=None, help="ground friction (default: terrain's)")
     p.add_argument("--dt", type=float, default=None, help="physics step (default: the robot's)")
@@ -66,7 +76,9 @@ def main(argv: list[str] | None = None) -> int:
         spec = TrialSpec(robot=args.robot, terrain=args.terrain, params=args.params, space=args.space,
                          duration_s=args.duration,
                          target_m=target if args.target is None else args.target,
-                         lane_m=lane if args.lane is None else args.lane, settle_s=args.settle,
+                         lane_m=lane if args.lane is None else args.lane,
+                         settle_s=args.duration if args.whole else args.settle,
+                         stop_at_target=not args.whole, push_mps=args.push, push_at_s=args.push_at,
                          seed=args.seed, friction=args.friction, dt=args.dt,
                          robust=Perturbations() if args.robust else None, record=args.record,
                          render=args.render)
@@ -74,7 +86,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     from robots.trial import run_trial
-    result = run_trial(spec).to_dict()
+    res = run_trial(spec)
+    if args.stride_plot:
+        from robots.strides import plot_strides
+        plot_strides(res, args.stride_plot, title=f"{spec.robot} {spec.terrain} {spec.params}")
+    result = res.to_dict()
     if not args.record:
         result.pop("trace", None)
     print(json.dumps(_json_safe(result)))

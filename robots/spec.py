@@ -83,6 +83,8 @@ class TrialSpec:
     init_noise_rad: float = 0.0
     ramp_s: float = 1.0           # the CPG's swing is blended in from the stance over this time
     settle_s: float = 1.0         # still standing this long after the finish line
+    push_mps: float = 0.0         # lateral (+y) push on the torso: velocity change of the whole
+    push_at_s: float = 5.0        # robot's mass, applied over 0.1 s from push_at_s (0 = none)
 
     def __post_init__(self) -> None:
         from robots.registry import ROBOTS
@@ -109,6 +111,13 @@ class TrialSpec:
         if isinstance(self.settle_s, bool) or not isinstance(self.settle_s, (int, float)) \
                 or not math.isfinite(self.settle_s) or not 0 <= self.settle_s <= 3600.0:
             raise ValueError(f"settle_s must be in [0, 3600] s, got {self.settle_s!r}")
+        for name, high in (("push_mps", 5.0), ("push_at_s", 3600.0)):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) \
+                    or not math.isfinite(value) or not -high <= value <= high \
+                    or (name == "push_at_s" and value < 0):
+                low = 0 if name == "push_at_s" else -high
+                raise ValueError(f"{name} must be a number in [{low}, {high}], got {value!r}")
         if not (isinstance(self.init_noise_rad, (int, float)) and 0 <= self.init_noise_rad <= 0.2):
             raise ValueError(f"init_noise_rad must be in [0, 0.2], got {self.init_noise_rad!r}")
 
@@ -167,6 +176,18 @@ class TrialResult:
     robust_total: int | None = None
     robust_runs: tuple[dict, ...] | None = None
     trace: dict | None = field(default=None, repr=False)
+    # the walk's strides from foot touch-downs and the steadiness judgement (robots.strides)
+    n_strides: int = 0
+    stride_times_s: tuple[float, ...] = field(default=(), repr=False)
+    stride_lengths_m: tuple[float, ...] = field(default=(), repr=False)
+    stride_feet: tuple[int, ...] = field(default=(), repr=False)         # 0 left, 1 right
+    stride_end_s: tuple[float, ...] = field(default=(), repr=False)
+    stride_time_cv: float | None = None          # over the last robots.strides.STEADY_STRIDES
+    stride_length_cv: float | None = None
+    stride_time_mean_s: float | None = None
+    stride_length_mean_m: float | None = None
+    steady: bool = False
+    simulations: int = 1          # simulations run for this result (1 + robust re-runs)
 
     def to_dict(self) -> dict:
         d = asdict(self)

@@ -25,6 +25,7 @@ import numpy as np
 from robots.base import RobotModel
 from robots.registry import make_robot
 from robots.spec import Perturbations, TrialResult, TrialSpec
+from robots.strides import StrideLog, judge
 from robots.terrain import Terrain
 
 MAX_JOINT_SPEED = 100.0           # rad/s: beyond this the simulation is numerically unstable
@@ -32,6 +33,7 @@ MAX_BASE_SPEED = 20.0             # m/s
 SPAWN_CLEARANCE_M = 0.002         # sole above the ground at spawn
 RENDER_PERIOD_S = 0.25            # filmstrip frame interval (at least)
 MAX_FRAMES = 24                   # longer trials space their frames out to this many
+PUSH_S = 0.1                      # a lateral push (spec.push_mps) lasts this long
 
 
 # ------------------------------------------------------------------------------------- world
@@ -281,6 +283,10 @@ def _simulate(world: World, terrain: Terrain, network, spec: TrialSpec, frames, 
     period = max(RENDER_PERIOD_S, spec.duration_s / MAX_FRAMES)
     render_every = max(1, int(round(period / dt))) if frames is not None else 0
     fall_reason, failure, step = "", "", 0
+    strides = StrideLog(len(world.foot_ids))
+    push_from = int(round(spec.push_at_s / dt))
+    push_to = push_from + int(round(PUSH_S / dt)) if spec.push_mps else -1
+    push_force = (0.0, world.total_mass * spec.push_mps / PUSH_S, 0.0)   # +y, Δv = push_mps
     settle_steps = int(round(spec.settle_s / dt))
     settle_end = n_steps + 1                      # the step by which a success has settled
     power = 0.0                                   # copper power of the commanded torques
@@ -322,6 +328,9 @@ def _simulate(world: World, terrain: Terrain, network, spec: TrialSpec, frames, 
         if control:
             q, qd = positions_velocities(states)
             sensors = sense(world, q, quat, contacts)
+            strides.update(step * dt, (sensors.left_contact > 0, sensors.right_contact > 0),
+                           lambda i: terrain.surface_position(
+                               c.getLinkState(body, world.foot_ids[i])[0][0]))
             q_cpg = network.step(control_dt, sensors)
             if step < ramp_steps:      # blend from the initial posture into the CPG's output
                 q_cpg = start_posture + (step / ramp_steps) * (q_cpg - start_posture)
@@ -334,6 +343,8 @@ def _simulate(world: World, terrain: Terrain, network, spec: TrialSpec, frames, 
             commanded = robot.command(c, body, ids, q_target, q, qd)
             if not readback:
                 power = float(np.dot(coef, np.square(commanded)))
+        if push_from <= step < push_to:     # external forces last one step: re-apply each
+            c.applyExternalForce(body, -1, push_force, pos, c.WORLD_FRAME)
         c.stepSimulation()
         step += 1
     else:   # ran the full duration: account the last step, then read the final pose
@@ -347,7 +358,7 @@ def _simulate(world: World, terrain: Terrain, network, spec: TrialSpec, frames, 
     return {"steps": step, "fall_reason": fall_reason, "failure": failure, "tally": tally,
             "settled": settled,
             "distance": terrain.surface_position(x) - start_s, "lateral": y - start_y,
-            "heading": heading, "trace": trace}
+            "heading": heading, "trace": trace, "strides": strides.strides()}
 
 
 def positions_velocities(states) -> tuple[np.ndarray, np.ndarray]:
@@ -438,6 +449,7 @@ def _result(spec: TrialSpec, robot: RobotModel, terrain: Terrain, out: dict, wal
     if not success and not out["failure"]:
         out["failure"] = "short"
     fell = out["failure"] in ("fell", "unstable")
+    gait = judge(out["strides"], walked_through=out["failure"] in ("", "short"))
     survival = steps * dt
     window = tally.time_to_target if reached else survival
     energy = tally.energy_at_target if reached else tally.energy
@@ -453,4 +465,9 @@ def _result(spec: TrialSpec, robot: RobotModel, terrain: Terrain, out: dict, wal
         heading_rad=float(out["heading"]), energy_J=float(energy), kinetic_J=float(kinetic),
         efficiency=float(efficiency), robot=spec.robot, terrain=terrain.name, params=spec.params,
         space=spec.space, seed=spec.seed, dt=dt, steps=steps, wall_s=wall, cpu_s=cpu,
-        steps_per_s=steps / wall if wall > 0 else 0.0, trace=out["trace"])
+        steps_per_s=steps / wall if wall > 0 else 0.0, trace=out["trace"],
+        n_strides=gait["n_strides"], stride_times_s=tuple(gait["stride_times_s"]),
+        stride_lengths_m=tuple(gait["stride_lengths_m"]), stride_feet=tuple(gait["stride_feet"]),
+        stride_end_s=tuple(gait["stride_end_s"]), stride_time_cv=gait["stride_time_cv"],
+        stride_length_cv=gait["stride_length_cv"], stride_time_mean_s=gait["stride_time_mean_s"],
+        stride_length_mean_m=gait["stride_length_mean_m"], steady=gait["steady"])

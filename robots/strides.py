@@ -1,0 +1,118 @@
+"""Strides from foot touch-downs, and whether a walk settled into a steady rhythm.
+
+A foot *touches down* when it carries load (a ground contact with a positive normal force, the
+same contact test the CPG's sensors use) after at least ``MIN_SWING_S`` without any: shorter
+losses of contact are contact chatter, not a step. A *stride* of a foot is the time from one of
+its touch-downs to the next, and its length is how far that foot moved along the surface in +x
+between them. Both feet's strides are listed, ordered by the time they end.
+
+The rule for ``steady`` (``judge``): the walk did not fall, leave the lane or turn unstable, it
+holds at least ``STEADY_STRIDES`` strides, and over its last ``STEADY_STRIDES`` strides the
+coefficient of variation (std / mean) of the stride times is at most ``STEADY_TIME_CV`` and that
+of the stride lengths at most ``STEADY_LENGTH_CV``, with a mean stride length of at least
+``MIN_STRIDE_M`` (stepping in place is not a walk).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+MIN_SWING_S = 0.05          # a foot unloaded for less than this did not take a step
+STEADY_STRIDES = 10         # the last strides judged (5 per foot)
+STEADY_TIME_CV = 0.10
+STEADY_LENGTH_CV = 0.15
+MIN_STRIDE_M = 0.05
+
+
+class StrideLog:
+    """Touch-downs of each foot, fed once per control step by the trial loop."""
+
+    def __init__(self, n_feet: int = 2) -> None:
+        self.unloaded_since: list[float | None] = [None] * n_feet
+        self.touchdowns: list[list[tuple[float, float]]] = [[] for _ in range(n_feet)]
+
+    def update(self, t: float, loaded: tuple, foot_position) -> None:
+        """``loaded[i]``: foot i carries load at time t; ``foot_position(i)``: its surface position
+        along +x (called only at a touch-down)."""
+        for i, on in enumerate(loaded):
+            since = self.unloaded_since[i]
+            if not on:
+                if since is None:
+                    self.unloaded_since[i] = t
+            elif since is not None:
+                if t - since >= MIN_SWING_S:
+                    self.touchdowns[i].append((t, float(foot_position(i))))
+                self.unloaded_since[i] = None
+
+    def strides(self) -> list[tuple[int, float, float, float]]:
+        """(foot, end time s, duration s, length m) of every stride, ordered by end time."""
+        rows = []
+        for foot, events in enumerate(self.touchdowns):
+            for (t0, x0), (t1, x1) in zip(events, events[1:]):
+                rows.append((foot, t1, t1 - t0, x1 - x0))
+        rows.sort(key=lambda r: r[1])
+        return rows
+
+
+def _cv(values: np.ndarray) -> float | None:
+    mean = float(np.mean(values))
+    if mean <= 0:
+        return None
+    return float(np.std(values) / mean)
+
+
+def judge(strides: list, walked_through: bool) -> dict:
+    """The stride report: ``stride_times_s``, ``stride_lengths_m``, their CVs over the last
+    ``STEADY_STRIDES`` strides, the mean stride over those, and ``steady`` (module docstring)."""
+    times = np.array([s[2] for s in strides], dtype=float)
+    lengths = np.array([s[3] for s in strides], dtype=float)
+    report = {"n_strides": len(strides), "stride_times_s": [round(float(v), 4) for v in times],
+              "stride_lengths_m": [round(float(v), 4) for v in lengths],
+              "stride_feet": [int(s[0]) for s in strides],
+              "stride_end_s": [round(float(s[1]), 4) for s in strides],
+              "stride_time_cv": None, "stride_length_cv": None,
+              "stride_time_mean_s": None, "stride_length_mean_m": None, "steady": False}
+    if len(strides) < STEADY_STRIDES:
+        return report
+    last_t, last_l = times[-STEADY_STRIDES:], lengths[-STEADY_STRIDES:]
+    time_cv, length_cv = _cv(last_t), _cv(last_l)
+    report.update(stride_time_cv=time_cv, stride_length_cv=length_cv,
+                  stride_time_mean_s=float(np.mean(last_t)),
+                  stride_length_mean_m=float(np.mean(last_l)))
+    report["steady"] = bool(walked_through and time_cv is not None and length_cv is not None
+                            and time_cv <= STEADY_TIME_CV and length_cv <= STEADY_LENGTH_CV
+                            and float(np.mean(last_l)) >= MIN_STRIDE_M)
+    return report
+
+
+def plot_strides(result, path: str, title: str = "") -> str:
+    """Stride times and lengths against the time each stride ended, per foot (PNG at ``path``)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, (ax_t, ax_l) = plt.subplots(2, 1, figsize=(7.0, 4.8), sharex=True)
+    feet = np.array(result.stride_feet, dtype=int)
+    ends = np.array(result.stride_end_s, dtype=float)
+    for foot, (name, marker) in enumerate((("left", "o"), ("right", "s"))):
+        chosen = feet == foot
+        ax_t.plot(ends[chosen], np.array(result.stride_times_s)[chosen], marker, ms=3,
+                  label=f"{name} foot")
+        ax_l.plot(ends[chosen], np.array(result.stride_lengths_m)[chosen], marker, ms=3)
+    ax_t.set_ylabel("stride time (s)")
+    ax_l.set_ylabel("stride length (m)")
+    ax_l.set_xlabel("time the stride ended (s)")
+    ax_t.legend(fontsize=8)
+    cv = (f"CV of the last {STEADY_STRIDES}: time {_fmt(result.stride_time_cv)}, "
+          f"length {_fmt(result.stride_length_cv)}")
+    verdict = "steady" if result.steady else "not steady"
+    fall = f", fell at {result.survival_s:.1f} s" if result.fell else ""
+    fig.suptitle(f"{title}\n{result.n_strides} strides, {verdict}{fall}; {cv}".strip(), fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
+
+
+def _fmt(value) -> str:
+    return "-" if value is None or not math.isfinite(value) else f"{value:.3f}"

@@ -1,0 +1,91 @@
+"""Strides from foot touch-downs and the steadiness rule (robots/strides.py)."""
+import pytest
+
+from robots import TrialSpec, run_trial
+from robots.__main__ import main
+from robots.strides import MIN_SWING_S, STEADY_STRIDES, StrideLog, judge, plot_strides
+
+WALKER = (0.16817794095601424, 0.09467207905932151, 0.26307656905915433, 0.17081585541086208)
+
+
+def _alternating_log(period=0.6, length=0.12, n=30, chatter=False):
+    log = StrideLog()
+    dt, t, k = 0.01, 0.0, 0
+    while t < n * period / 2:
+        phase = (t % period) / period
+        left, right = phase >= 0.3, not 0.5 <= phase < 0.8     # each foot off for 0.3 period
+        if chatter and k % 60 == 6:
+            right = False                                       # a 10 ms contact loss: no step
+        log.update(t, (left, right), lambda i, t=t: t / period * length)
+        t, k = t + dt, k + 1
+    return log
+
+
+def test_a_regular_walk_gives_regular_strides_and_is_steady():
+    strides = _alternating_log().strides()
+    assert len(strides) >= STEADY_STRIDES
+    assert all(s[2] == pytest.approx(0.6, abs=0.011) for s in strides)
+    assert all(s[3] == pytest.approx(0.12, abs=0.003) for s in strides)
+    report = judge(strides, walked_through=True)
+    assert report["steady"] and report["stride_time_cv"] < 0.02
+    assert not judge(strides, walked_through=False)["steady"]      # a fall is never steady
+
+
+def test_contact_chatter_shorter_than_a_swing_is_not_a_step():
+    assert MIN_SWING_S > 0.01
+    lost = StrideLog()
+    lost.update(0.0, (True, True), float)
+    lost.update(0.01, (True, False), float)
+    lost.update(0.02, (True, True), float)
+    assert lost.touchdowns == [[], []]
+    assert len(_alternating_log(chatter=True).strides()) == len(_alternating_log().strides())
+
+
+def test_irregular_or_too_few_strides_are_not_steady():
+    few = [(0, 0.6 * k, 0.6, 0.12) for k in range(STEADY_STRIDES - 1)]
+    assert not judge(few, walked_through=True)["steady"]
+    irregular = [(k % 2, 0.6 * k, 0.3 + 0.4 * (k % 2), 0.12) for k in range(20)]
+    assert not judge(irregular, walked_through=True)["steady"]
+    in_place = [(k % 2, 0.6 * k, 0.6, 0.01) for k in range(20)]
+    assert not judge(in_place, walked_through=True)["steady"]
+
+
+def test_the_compliant_walker_walks_with_a_steady_rhythm(tmp_path):
+    res = run_trial(TrialSpec(robot="compliant", space="report", params=WALKER, duration_s=8.0,
+                              target_m=3.0, lane_m=1.0, settle_s=8.0))
+    assert not res.fell and res.n_strides >= STEADY_STRIDES and res.steady
+    assert 0.4 < res.stride_time_mean_s < 0.8 and 0.05 < res.stride_length_mean_m < 0.2
+    assert len(res.stride_times_s) == res.n_strides == len(res.stride_feet)
+    path = plot_strides(res, str(tmp_path / "strides.png"))
+    assert (tmp_path / "strides.png").stat().st_size > 1000 and path
+
+
+def test_standing_still_takes_no_stride():
+    res = run_trial(TrialSpec(robot="compliant", space="report", params=(0.0,) * 4,
+                              duration_s=2.0, target_m=3.0, lane_m=1.0))
+    assert res.n_strides == 0 and not res.steady and res.stride_time_cv is None
+
+
+def test_cli_whole_walk_runs_past_the_target_and_plots_strides(tmp_path, capsys):
+    import json
+    path = tmp_path / "s.png"
+    assert main(["--robot", "nao", "--params", "0.0287,0.1479,0.9282", "--duration", "12",
+                 "--whole", "--stride-plot", str(path)]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["time_to_target_s"] is not None and out["survival_s"] == pytest.approx(12.0, abs=0.01)
+    assert out["n_strides"] > 10 and "steady" in out and path.stat().st_size > 1000
+
+
+def test_bad_push_is_refused_naming_the_value():
+    with pytest.raises(ValueError, match="push_mps must be a number in"):
+        TrialSpec(push_mps=float("nan"))
+    with pytest.raises(ValueError, match="push_at_s"):
+        TrialSpec(push_at_s=-1.0)
+
+
+def test_a_lateral_push_moves_the_robot_sideways():
+    base = dict(robot="compliant", space="report", params=(0.0,) * 4, duration_s=2.0,
+                target_m=3.0, lane_m=1.0, push_at_s=1.0)
+    still, pushed = run_trial(TrialSpec(**base)), run_trial(TrialSpec(**base, push_mps=0.1))
+    assert not pushed.fell
+    assert pushed.max_lateral_m > still.max_lateral_m + 0.01

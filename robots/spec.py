@@ -22,30 +22,68 @@ def _finite_positive(name: str, value: Any, upper: float | None = None) -> None:
 class Perturbations:
     """The re-runs of a robust trial; success only if the nominal run and all of these succeed.
 
-    jitter_sigma: std of Gaussian parameter jitter in normalised units (clipped to [0, 1]),
-    n_jitter draws of it (seeded by the trial seed); dts: other physics steps; friction_scales:
-    ground-friction multipliers.
+    The default set, run in this order (cheap and likely failures first):
+
+    - ``friction_scales``: ground friction x0.8 and x1.2;
+    - ``n_jitter`` (2) parameter vectors jittered by a Gaussian of std ``jitter_sigma`` (0.005)
+      in normalised units, clipped to [0, 1];
+    - ``n_init_noise`` (2) starts with Gaussian joint noise of std ``init_noise_rad`` (0.01 rad)
+      on the initial posture;
+    - ``push_mps`` (0.1): a lateral (+y) push on the torso that changes the whole robot's speed by
+      0.1 m/s over 0.1 s (a force of mass x 1 m/s^2), at ``push_at`` (0.25) of the trial duration;
+    - ``dts``: other physics steps (1/1000 s: half the compliant robot's 1/500, a quarter of the
+      NAO's 1/240);
+    - ``walk_factor`` (3): a walk of 3x the trial duration that must not stop at the target and
+      must stay up, in the lane, to its end (``settle_s`` = its duration).
+
+    Random draws are seeded by the trial seed. ``stop_at_failure``: stop at the first failing
+    run (the nominal one included), as a robust study does to save simulations; the report then
+    lists only the runs made. 0 / empty / None switches a kind off.
     """
 
-    jitter_sigma: float = 0.01
+    jitter_sigma: float = 0.005
     n_jitter: int = 2
-    dts: tuple[float, ...] = (1.0 / 500.0,)
-    friction_scales: tuple[float, ...] = (0.7, 1.3)
+    dts: tuple[float, ...] = (1.0 / 1000.0,)
+    friction_scales: tuple[float, ...] = (0.8, 1.2)
+    init_noise_rad: float = 0.01
+    n_init_noise: int = 2
+    push_mps: float = 0.1
+    push_at: float = 0.25
+    walk_factor: float | None = 3.0
+    stop_at_failure: bool = False
 
     def __post_init__(self) -> None:
         if not (isinstance(self.jitter_sigma, (int, float)) and 0 <= self.jitter_sigma <= 0.5):
             raise ValueError(f"jitter_sigma must be in [0, 0.5], got {self.jitter_sigma!r}")
-        if isinstance(self.n_jitter, bool) or not isinstance(self.n_jitter, int) or self.n_jitter < 0:
-            raise ValueError(f"n_jitter must be an int >= 0, got {self.n_jitter!r}")
+        for name in ("n_jitter", "n_init_noise"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+                raise ValueError(f"{name} must be an int >= 0, got {value!r}")
         object.__setattr__(self, "dts", tuple(self.dts))
         object.__setattr__(self, "friction_scales", tuple(self.friction_scales))
         for dt in self.dts:
             _finite_positive("Perturbations.dts[i]", dt, 0.02)
         for s in self.friction_scales:
             _finite_positive("Perturbations.friction_scales[i]", s, 10.0)
+        if not (isinstance(self.init_noise_rad, (int, float)) and 0 <= self.init_noise_rad <= 0.2):
+            raise ValueError(f"init_noise_rad must be in [0, 0.2], got {self.init_noise_rad!r}")
+        if isinstance(self.push_mps, bool) or not isinstance(self.push_mps, (int, float)) \
+                or not -5.0 <= self.push_mps <= 5.0:
+            raise ValueError(f"push_mps must be a number in [-5, 5] m/s, got {self.push_mps!r}")
+        if not (isinstance(self.push_at, (int, float)) and 0 <= self.push_at < 1):
+            raise ValueError(f"push_at must be a fraction of the duration in [0, 1), "
+                             f"got {self.push_at!r}")
+        if self.walk_factor is not None:
+            _finite_positive("walk_factor", self.walk_factor, 100.0)
+        if not isinstance(self.stop_at_failure, bool):
+            raise ValueError(f"stop_at_failure must be True or False, got {self.stop_at_failure!r}")
 
     def count(self) -> int:
-        return self.n_jitter + len(self.dts) + len(self.friction_scales)
+        """The number of perturbed runs (the nominal run not included)."""
+        return (len(self.friction_scales) + self.n_jitter
+                + (self.n_init_noise if self.init_noise_rad > 0 else 0)
+                + (1 if self.push_mps else 0) + len(self.dts)
+                + (1 if self.walk_factor else 0))
 
 
 @dataclass(frozen=True)

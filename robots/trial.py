@@ -187,29 +187,46 @@ def run_trial(spec: TrialSpec) -> TrialResult:
     if spec.robust is None:
         return nominal
     runs = [_summary("nominal", nominal)]
-    for label, variant in _perturbed_specs(spec, spec.robust):
-        runs.append(_summary(label, _run_single(variant)))
+    if nominal.success or not spec.robust.stop_at_failure:
+        for label, variant in perturbed_specs(spec, spec.robust):
+            runs.append(_summary(label, _run_single(variant)))
+            if spec.robust.stop_at_failure and not runs[-1]["success"]:
+                break
     passed = sum(r["success"] for r in runs)
-    return replace(nominal, robust_success=passed == len(runs), robust_passed=passed,
-                   robust_total=len(runs), robust_runs=tuple(runs))
+    complete = len(runs) == spec.robust.count() + 1
+    return replace(nominal, robust_success=complete and passed == len(runs), robust_passed=passed,
+                   robust_total=len(runs), robust_runs=tuple(runs), simulations=len(runs))
 
 
 def _summary(label: str, res: TrialResult) -> dict:
     return {"variant": label, "success": res.success, "failure_reason": res.failure_reason,
-            "distance_m": res.distance_m, "survival_s": res.survival_s}
+            "fall_reason": res.fall_reason, "distance_m": res.distance_m,
+            "survival_s": res.survival_s, "steady": res.steady}
 
 
-def _perturbed_specs(spec: TrialSpec, p: Perturbations):
+def perturbed_specs(spec: TrialSpec, p: Perturbations):
+    """(label, spec) of every perturbed run of ``spec``, in the order of ``Perturbations``."""
     base = replace(spec, robust=None, record=False, render=None)
     rng = np.random.default_rng(spec.seed)
-    for k in range(p.n_jitter):
-        jittered = np.clip(np.array(spec.params) + rng.normal(0.0, p.jitter_sigma, len(spec.params)), 0, 1)
-        yield f"jitter{k}", replace(base, params=tuple(float(v) for v in jittered))
-    for dt in p.dts:
-        yield f"dt={dt:.6g}", replace(base, dt=dt)
     mu = spec.friction if spec.friction is not None else spec.resolved_terrain().friction
     for s in p.friction_scales:
         yield f"friction x{s:g}", replace(base, friction=mu * s)
+    for k in range(p.n_jitter):
+        jittered = np.clip(np.array(spec.params) + rng.normal(0.0, p.jitter_sigma, len(spec.params)), 0, 1)
+        yield f"jitter{k}", replace(base, params=tuple(float(v) for v in jittered))
+    if p.init_noise_rad > 0:
+        for k in range(p.n_init_noise):
+            yield f"noise{k}", replace(base, init_noise_rad=p.init_noise_rad,
+                                       seed=int(rng.integers(0, 2**31)))
+    if p.push_mps:
+        yield f"push {p.push_mps:g} m/s", replace(base, push_mps=p.push_mps,
+                                                  push_at_s=p.push_at * spec.duration_s)
+    for dt in p.dts:
+        yield f"dt={dt:.6g}", replace(base, dt=dt)
+    if p.walk_factor:
+        long = spec.duration_s * p.walk_factor
+        yield f"walk x{p.walk_factor:g}", replace(base, duration_s=long, settle_s=long,
+                                                 stop_at_target=False)
 
 
 def _run_single(spec: TrialSpec) -> TrialResult:

@@ -14,7 +14,7 @@ import numpy as np
 
 import cpg
 from robots.spec import TrialSpec
-from studies import common, figures
+from studies import common, figures, robustness
 from studies.learning import (LearningRun, best_success, execute, first_success, handoff_trial,
                               phase_records, success_maps)
 from studies.trials import FAILURE_REWARDS, QUALITIES, RobotTrial
@@ -60,6 +60,7 @@ def build_parser():
                              "target in [0, 1] (so walking ranks above standing still; default)")
     parser.add_argument("--handoff-successes", type=common.positive_int, default=3,
                         help="successes after which the hybrid switches CMA-ES off")
+    robustness.add_option(parser)
     return parser
 
 
@@ -77,13 +78,15 @@ def settings(args) -> dict:
         "optimizer": args.optimizer, "quality": args.quality, "compare": bool(args.compare),
         "failure_reward": args.failure_reward,
         "handoff_successes": args.handoff_successes, "quick": bool(args.quick),
+        "robust": bool(args.robust),
     }
 
 
 def make_trial(cfg: dict) -> RobotTrial:
     spec = TrialSpec(robot=cfg["robot"], terrain="flat", params=(0.5,) * _dim(cfg),
                      space=cfg["space"], duration_s=cfg["duration_s"], target_m=cfg["target_m"],
-                     lane_m=cfg["lane_m"], seed=0, settle_s=cfg["settle_s"])
+                     lane_m=cfg["lane_m"], seed=0, settle_s=cfg["settle_s"],
+                     robust=robustness.perturbations(cfg.get("robust", False)))
     return RobotTrial(spec=spec, quality=cfg["quality"], failure_reward=cfg["failure_reward"])
 
 
@@ -133,7 +136,8 @@ def probe_share(cfg: dict, trial: RobotTrial, out: Path, args, resume: bool):
                      resume=resume, physical=physical_of(cfg))
     n = len(result.records)
     successes = sum(r["success"] for r in result.records)
-    return {"draws": n, "successes": successes, "share": successes / n if n else None}
+    return {"draws": n, "successes": successes, "share": successes / n if n else None,
+            "simulations": robustness.simulations(result.records)}
 
 
 def best_gait(trial: RobotTrial, record: dict, out: Path) -> dict:
@@ -152,6 +156,7 @@ def summarise(name: str, cfg: dict, result, space) -> dict:
     handoff = handoff_trial(records)
     summary = {
         "robot": cfg["robot"], "optimizer": name, "trials": len(records),
+        "simulations": robustness.simulations(records),
         "successes": sum(r["success"] for r in records),
         "failures": sum(not r["success"] for r in records),
         "crashed": sum(r.get("status", "ok") != "ok" for r in records),
@@ -232,6 +237,8 @@ def main(argv=None) -> int:
         summary["compare"] = compare(cfg, trial, out, args, resume, result)
         figs.append(out / "compare.png")
 
+    summary["robustness"] = check_robustness(trial, summary)
+    summary["simulations_total"] = total_simulations(summary)
     summary["wall_s"] = watch.elapsed
     summary["figures"] = [str(p) for p in figs]
     common.write_json(out / "summary.json", summary)
@@ -239,6 +246,24 @@ def main(argv=None) -> int:
     common.say(report(summary))
     common.say(f"\nfigures, trials.jsonl and summary.json are in {out}/")
     return 0
+
+
+def check_robustness(trial: RobotTrial, summary: dict) -> dict:
+    """The best trial and the recommendation re-run under the whole perturbation set."""
+    best = summary["best"]["params"] if summary["best"] else None
+    common.say("re-running the best trial and the recommendation under the perturbation set")
+    return robustness.check(trial, {"best": best, "recommendation": summary["recommendation"]})
+
+
+def total_simulations(summary: dict) -> int:
+    """Every simulation the study ran: learning trials (with their robust re-runs), the random
+    probe, the compared optimizers, the best-gait re-run and the robustness check."""
+    total = summary["simulations"] + summary["robustness"]["simulations"]
+    total += 1 if "best_gait" in summary else 0
+    total += (summary.get("random_probe") or {}).get("simulations", 0)
+    total += sum(c.get("simulations", 0) for n, c in (summary.get("compare") or {}).items()
+                 if n != summary["optimizer"])
+    return total
 
 
 def compare(cfg, trial, out: Path, args, resume: bool, main_result) -> dict:
@@ -253,7 +278,7 @@ def compare(cfg, trial, out: Path, args, resume: bool, main_result) -> dict:
     figures.comparison_curves(runs, out / "compare.png",
                               title=f"{cfg['robot']}: optimizers at budget {cfg['budget']}")
     return {name: {"first_success_trial": s["first_success_trial"], "successes": s["successes"],
-                   "failures": s["failures"],
+                   "failures": s["failures"], "simulations": s["simulations"],
                    "best_speed_mps": s["best"]["speed_mps"] if s["best"] else None,
                    "best_reward": s["best"]["reward"] if s["best"] else None}
             for name, s in rows.items()}
@@ -263,7 +288,9 @@ def report(summary: dict) -> str:
     best = summary.get("best") or {}
     rows = [
         ("robot", summary["robot"]), ("optimizer", summary["optimizer"]),
-        ("trials", summary["trials"]), ("successes", summary["successes"]),
+        ("trials", summary["trials"]), ("simulations of those trials", summary["simulations"]),
+        ("simulations in all (probe, re-runs, check)", summary.get("simulations_total")),
+        ("successes", summary["successes"]),
         ("failures", summary["failures"]),
         ("first success (trial)", summary["first_success_trial"]),
         ("handoff (trial)", summary["handoff_trial"]),
@@ -281,6 +308,11 @@ def report(summary: dict) -> str:
         rows.append((f"{phase} phase: trials / successes / best reward",
                      f"{p['trials']} / {p['successes']} / {common._cell(p['best_reward'])}"))
     text = common.format_table(("quantity", "value"), rows)
+    rob = summary.get("robustness")
+    if rob and rob["runs"]:
+        text += ("\n\nrobustness: best " + str(rob["best"]) + ", recommendation "
+                 + str(rob["recommendation"]) + "\n"
+                 + common.format_table(robustness.headers(rob), robustness.table(rob)))
     if "compare" in summary:
         comp = [(n, c["first_success_trial"], c["successes"], c["failures"], c["best_speed_mps"])
                 for n, c in summary["compare"].items()]

@@ -19,7 +19,7 @@ import sys
 from pathlib import Path
 
 from robots.spec import TrialSpec
-from studies import common, figures
+from studies import common, figures, robustness
 from studies import paper_runs as pr
 from studies.atlas import physical_of
 from studies.learning import LearningRun, best_success, execute, success_maps
@@ -49,6 +49,7 @@ def build_parser():
                         help="evaluate every success-map neuron as a trial, or take the "
                              "efficiency of the nearest successful trial (cheaper proxy; --quick "
                              "uses it)")
+    robustness.add_option(parser)
     return parser
 
 
@@ -63,13 +64,14 @@ def settings(args) -> dict:
     return {"study": "nao", "robot": "nao", "space": "paper", "terrain": "flat",
             "target_m": args.target, "lane_m": 0.5, "duration_s": duration, "budget": budget,
             "batch_size": args.batch_size, "seed": args.seed, "quality": "efficiency",
-            "neuron_eval": neuron_eval, "quick": bool(args.quick)}
+            "neuron_eval": neuron_eval, "quick": bool(args.quick), "robust": bool(args.robust)}
 
 
 def make_trial(cfg: dict) -> RobotTrial:
     spec = TrialSpec(robot="nao", terrain=cfg["terrain"], params=(0.5, 0.5, 0.5), space="paper",
                      duration_s=cfg["duration_s"], target_m=cfg["target_m"],
-                     lane_m=cfg["lane_m"], seed=0)
+                     lane_m=cfg["lane_m"], seed=0,
+                     robust=robustness.perturbations(cfg.get("robust", False)))
     return RobotTrial(spec=spec, quality="efficiency")
 
 
@@ -90,10 +92,25 @@ def variant_summary(result) -> dict:
     status = result.optimizer.status()
     rec = result.optimizer.recommend()
     return {**pr.ratio_stats(records), "wall_s": result.wall_s,
+            "trials": len(records), "simulations": robustness.simulations(records),
             "final_vigilance": status.get("vigilance"), "saturations": status.get("saturations"),
             "best_efficiency": None if best is None else best["metrics"].get("efficiency"),
             "best_trial": None if best is None else best["index"],
             "recommendation": None if rec is None else [float(v) for v in rec]}
+
+
+CHECKED = "qarl_adaptive"    # the variant whose best trial and recommendation are re-run
+
+
+def check_robustness(trial, result) -> dict:
+    """The best trial and the recommendation of the ``CHECKED`` run under the perturbation set."""
+    best = best_success(result.records)
+    rec = result.optimizer.recommend()
+    common.say(f"[nao] re-running the best trial and the recommendation of {CHECKED} under the "
+               f"perturbation set")
+    return {"run": CHECKED, **robustness.check(
+        trial, {"best": None if best is None else best["x"],
+                "recommendation": None if rec is None else [float(v) for v in rec]})}
 
 
 def neuron_study(cfg: dict, trial, results: dict, out: Path, args) -> dict:
@@ -185,6 +202,9 @@ def main(argv=None) -> int:
     summary = {"study": "nao", "settings": cfg,
                "variants": {name: variant_summary(r) for name, r in results.items()}}
     summary["neurons"] = neuron_study(cfg, trial, results, out, args)
+    summary["robustness"] = check_robustness(trial, results[CHECKED])
+    summary["simulations"] = (sum(v["simulations"] for v in summary["variants"].values())
+                              + summary["robustness"]["simulations"])
     figures = draw(cfg, results, out)
     return pr.finish(summary, cfg, table_rows(summary), PAPER, figures, out, watch)
 

@@ -220,6 +220,12 @@ def finish(summary: dict, cfg: Mapping, table: list, paper: Mapping, figures: Se
     common.write_json(out / "summary.json", summary)
     common.say()
     common.say(comparison_table(summary["table"]))
+    rob = summary.get("robustness")
+    if rob and rob.get("runs"):
+        from studies import robustness
+        common.say(f"\nrobustness of {rob.get('run', 'the run')}: best {rob['best']}, "
+                   f"recommendation {rob['recommendation']}")
+        common.say(common.format_table(robustness.headers(rob), robustness.table(rob)))
     for note in summary["departures"]:
         common.say(f"NOTE: {note}")
     common.say(f"\nwall time {summary['wall_s']:.0f} s; figures, trial logs and summary.json "

@@ -81,7 +81,7 @@ METRIC_KEYS = (
     "success", "fell", "fall_reason", "failure_reason", "survival_s", "distance_m",
     "time_to_target_s", "speed_mps", "lateral_m", "max_lateral_m", "heading_rad", "energy_J",
     "kinetic_J", "efficiency", "steps", "wall_s", "cpu_s", "robust_success", "robust_passed",
-    "robust_total",
+    "robust_total", "simulations", "n_strides", "steady",
 )
 
 

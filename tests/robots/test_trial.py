@@ -58,11 +58,19 @@ def test_bad_spec_fields_name_the_value_and_the_choices(field, value, match):
 
 
 def test_perturbations_are_validated_and_counted():
-    assert Perturbations().count() == 2 + 1 + 2
+    assert Perturbations().count() == 2 + 2 + 2 + 1 + 1 + 1
+    assert Perturbations(n_jitter=0, dts=(), friction_scales=(), init_noise_rad=0.0, push_mps=0.0,
+                         walk_factor=None).count() == 0
     with pytest.raises(ValueError, match="n_jitter"):
         Perturbations(n_jitter=-1)
     with pytest.raises(ValueError, match="dts"):
         Perturbations(dts=(0.0,))
+    with pytest.raises(ValueError, match="push_at must be a fraction"):
+        Perturbations(push_at=1.5)
+    with pytest.raises(ValueError, match="walk_factor"):
+        Perturbations(walk_factor=-3.0)
+    with pytest.raises(ValueError, match="stop_at_failure"):
+        Perturbations(stop_at_failure="yes")
 
 
 # ----------------------------------------------------------------------------------- results
@@ -180,14 +188,42 @@ def test_leaving_the_lane_ends_the_trial():
 
 
 def test_robust_trial_reports_every_variant():
-    spec = TrialSpec(params=(0.4, 0.3, 0.6), robust=Perturbations(n_jitter=1, dts=(1 / 500,),
+    spec = TrialSpec(params=(0.4, 0.3, 0.6), robust=Perturbations(n_jitter=1, n_init_noise=1,
+                                                                  dts=(1 / 500,),
                                                                   friction_scales=(0.7,)), **SHORT)
     res = run_trial(spec)
-    assert res.robust_total == 4
-    assert [r["variant"] for r in res.robust_runs] == ["nominal", "jitter0", "dt=0.002", "friction x0.7"]
+    assert res.robust_total == res.simulations == 7
+    assert [r["variant"] for r in res.robust_runs] == [
+        "nominal", "friction x0.7", "jitter0", "noise0", "push 0.1 m/s", "dt=0.002", "walk x3"]
     assert res.robust_passed == sum(r["success"] for r in res.robust_runs)
     assert res.robust_success is False                 # none of these short runs reach 1.5 m
     json.dumps(res.to_dict())
+
+
+def test_a_robust_trial_stops_at_the_first_failure_and_counts_its_simulations():
+    spec = TrialSpec(params=(0.4, 0.3, 0.6), robust=Perturbations(stop_at_failure=True), **SHORT)
+    res = run_trial(spec)                               # the nominal run falls short of 1.5 m
+    assert not res.success and res.robust_total == res.simulations == 1
+    assert res.robust_success is False
+
+
+def test_the_perturbed_runs_are_the_documented_set():
+    from robots.trial import perturbed_specs
+    spec = TrialSpec(robot="compliant", space="report", params=(0.5,) * 4, duration_s=20.0,
+                     target_m=3.0, lane_m=1.0, settle_s=20.0, seed=3)
+    runs = dict(perturbed_specs(spec, Perturbations()))
+    assert len(runs) == Perturbations().count()
+    mu = spec.resolved_terrain().friction
+    assert runs["friction x0.8"].friction == pytest.approx(0.8 * mu)
+    assert runs["friction x1.2"].friction == pytest.approx(1.2 * mu)
+    assert runs["jitter0"].params != spec.params != runs["jitter1"].params
+    assert runs["noise0"].init_noise_rad == 0.01 and runs["noise0"].seed != runs["noise1"].seed
+    assert runs["push 0.1 m/s"].push_mps == 0.1 and runs["push 0.1 m/s"].push_at_s == 5.0
+    assert runs["dt=0.001"].dt == 0.001
+    walk = runs["walk x3"]
+    assert walk.duration_s == walk.settle_s == 60.0 and not walk.stop_at_target
+    again = dict(perturbed_specs(spec, Perturbations()))
+    assert again == runs                                # seeded by the trial seed
 
 
 def test_render_writes_a_filmstrip(tmp_path):

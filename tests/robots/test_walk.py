@@ -18,7 +18,6 @@ def test_nao_walks_the_papers_distance_on_flat_ground():
 @pytest.mark.slow
 def test_the_walk_survives_the_default_perturbations():
     res = run_trial(TrialSpec(params=WALKER, duration_s=20.0, robust=Perturbations()))
-    # Measured with settle_s = 1 s: the nominal run and 4 of the 5 perturbed runs hold; with
-    # friction x1.3 the robot falls within a second of the line.
-    assert res.success and res.robust_total == 6
-    assert res.robust_passed >= 5, res.robust_runs
+    # Measured with settle_s = 1 s: see the README; the 3x walk (60 s) falls at 26.7 s.
+    assert res.success and res.robust_total == 1 + Perturbations().count()
+    assert res.robust_passed >= 6, res.robust_runs

@@ -1,0 +1,79 @@
+"""Robust successes and the robustness check every study ends with.
+
+``--robust`` (``add_option``): a trial succeeds only if its nominal run and every run of the
+perturbation set (``robots.spec.Perturbations``, the default set: friction x0.8 and x1.2, two
+parameter jitters of std 0.005, two starts with 0.01 rad joint noise, a 0.1 m/s lateral push on
+the torso at a quarter of the trial, a physics step of 1/1000 s and a walk of 3x the trial
+length) succeed. The re-runs stop at the first failing run, so a failure costs little; every
+simulation is counted (``simulations``) and the study summary reports trials *and* simulations.
+
+``check``: the best trial and the recommendation re-run under the whole perturbation set (no
+early stop), as ``{"best": "k/n", "recommendation": "k/n", "variants": {...}}``.
+"""
+from __future__ import annotations
+
+from typing import Mapping, Sequence
+
+from robots.spec import Perturbations
+
+STUDY_SET = Perturbations(stop_at_failure=True)   # --robust: stop at the first failing run
+CHECK_SET = Perturbations()                       # the final check: every run, for the table
+
+
+def add_option(parser) -> None:
+    parser.add_argument("--robust", action="store_true",
+                        help="a trial succeeds only if its nominal run and the perturbation set "
+                             "succeed (friction x0.8 and x1.2, 2 parameter jitters of std 0.005, "
+                             "2 starts with 0.01 rad joint noise, a 0.1 m/s lateral push, dt "
+                             "1/1000 s, a walk of 3x the trial length), stopping at the first "
+                             "failing run; the summary counts every simulation")
+
+
+def perturbations(robust: bool) -> Perturbations | None:
+    """The trial's ``robust`` field for a study run with or without ``--robust``."""
+    return STUDY_SET if robust else None
+
+
+def simulations(records: Sequence[Mapping]) -> int:
+    """Simulations behind a run's trials (a robust trial holds 1 to 1 + count() of them)."""
+    return int(sum(int(r.get("metrics", {}).get("simulations") or 1) for r in records))
+
+
+def check(trial, points: Mapping[str, Sequence[float] | None], seed: int = 0) -> dict:
+    """Re-run each named point (e.g. best, recommendation) under the whole perturbation set.
+
+    ``trial`` is a ``studies.trials.RobotTrial``; a None point is skipped (reported as None).
+    Returns {name: "k/n", ..., "variants": {variant: {name: passed}}, "runs": {name: [...]},
+    "simulations": n}.
+    """
+    out: dict = {"variants": {}, "runs": {}, "simulations": 0}
+    for name, x in points.items():
+        if x is None:
+            out[name] = None
+            continue
+        res = trial.result(x, seed=seed, robust=CHECK_SET)
+        out[name] = f"{res.robust_passed}/{res.robust_total}"
+        out["runs"][name] = [dict(r) for r in res.robust_runs]
+        out["simulations"] += res.simulations
+        for run in res.robust_runs:
+            out["variants"].setdefault(run["variant"], {})[name] = bool(run["success"])
+    return out
+
+
+def table(robustness: Mapping) -> list[tuple]:
+    """Rows (variant, passed per point...) for ``common.format_table``."""
+    names = [n for n in robustness["runs"]]
+    rows = []
+    for variant, passed in robustness["variants"].items():
+        cells = []
+        for n in names:
+            run = next(r for r in robustness["runs"][n] if r["variant"] == variant)
+            cells.append("ok" if run["success"] else
+                         f"{run['failure_reason']} at {run['survival_s']:.1f} s")
+        rows.append((variant, *cells))
+    rows.append(("held", *(robustness[n] for n in names)))
+    return rows
+
+
+def headers(robustness: Mapping) -> tuple:
+    return ("variant", *robustness["runs"])

@@ -1,0 +1,51 @@
+"""Robust successes in the studies and the final robustness check (studies/robustness.py)."""
+import json
+from dataclasses import replace
+
+from robots import Perturbations, TrialSpec
+from studies import atlas, robustness
+from studies.trials import RobotTrial
+
+WALKER = (0.0287, 0.1479, 0.9282)          # the NAO walker of tests/robots/test_walk.py
+
+
+def _easy_trial(**kw):
+    # 2 cm in 1.5 s: every perturbed run of the NAO walker gets there (cheap, ~1 s in all)
+    spec = TrialSpec(robot="nao", params=WALKER, duration_s=1.5, target_m=0.02, settle_s=0.2, **kw)
+    return RobotTrial(spec=spec, quality="speed")
+
+
+def test_the_check_reruns_each_point_under_the_whole_set():
+    out = robustness.check(_easy_trial(), {"best": WALKER, "recommendation": None})
+    n = 1 + Perturbations().count()
+    assert out["recommendation"] is None and out["best"].endswith(f"/{n}")
+    assert out["simulations"] == n == len(out["runs"]["best"]) == len(out["variants"])
+    passed = sum(r["success"] for r in out["runs"]["best"])
+    assert out["best"] == f"{passed}/{n}" and passed >= n - 2
+    rows = robustness.table(out)
+    assert rows[-1] == ("held", out["best"]) and robustness.headers(out) == ("variant", "best")
+
+
+def test_a_robust_trial_counts_its_simulations_and_stops_at_the_first_failure():
+    trial = _easy_trial(robust=robustness.perturbations(True))
+    ok = trial(WALKER, seed=0)
+    assert ok.metrics["simulations"] == ok.metrics["robust_total"]
+    assert ok.success == (ok.metrics["robust_passed"] == 1 + Perturbations().count())
+    far = RobotTrial(spec=replace(trial.spec, target_m=5.0), quality="speed")
+    standing = far(WALKER, seed=0)                  # 5 m in 1.5 s: the nominal run fails
+    assert not standing.success and standing.metrics["simulations"] == 1
+    records = [{"metrics": ok.metrics}, {"metrics": standing.metrics}, {"metrics": {}}]
+    assert robustness.simulations(records) == ok.metrics["simulations"] + 2
+
+
+def test_atlas_quick_robust_reports_trials_and_simulations(tmp_path):
+    out = tmp_path / "run"
+    assert atlas.main(["--quick", "--robust", "--out", str(out), "--n-jobs", "1",
+                       "--no-progress"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert json.loads((out / "study.json").read_text())["robust"] is True
+    lines = [json.loads(line) for line in (out / "trials.jsonl").read_text().splitlines()]
+    assert summary["simulations"] == sum(r["metrics"]["simulations"] for r in lines)
+    assert summary["simulations"] >= summary["trials"] == len(lines)
+    assert summary["simulations_total"] >= summary["simulations"] + summary["random_probe"]["draws"]
+    assert set(summary["robustness"]) >= {"best", "recommendation", "variants"}

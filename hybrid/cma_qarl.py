@@ -66,7 +66,8 @@ class HybridCMAQARL(Optimizer):
                  near_success_sigma: float = 0.05, candidate_block: int = 4096,
                  success_map_init: str = "first_success", first_success_spread: float = 0.02,
                  som_learning_rate: float = 0.5, som_decay_steps: float = 100.0,
-                 som_decay: str = "inverse", som_radius: float | None = None):
+                 som_decay: str = "inverse", som_radius: float | None = None,
+                 recommendation: str = "best"):
         super().__init__(bounds, seed)
         if isinstance(handoff_successes, bool) or not isinstance(handoff_successes, int) \
                 or handoff_successes < 1:
@@ -82,7 +83,7 @@ class HybridCMAQARL(Optimizer):
         self.cma_restarts = 0
         self.cma_config = CMAConfig(sigma0, popsize, x0)
         self.qarl_config = QARLConfig(
-            map_shape=map_shape, vigilance=vigilance, adaptive_vigilance=adaptive_vigilance,
+            recommendation=recommendation, map_shape=map_shape, vigilance=vigilance, adaptive_vigilance=adaptive_vigilance,
             vigilance_step=vigilance_step, max_rejections=max_rejections, qarl=qarl,
             rho_min=rho_min, rho_max=rho_max, failure_reward=failure_reward, sampling=sampling,
             near_success_share=near_success_share, near_success_sigma=near_success_sigma,

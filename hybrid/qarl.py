@@ -23,6 +23,12 @@ Departures from the strictly sequential loop of the paper, all documented choice
 * Failure map reward. ``failure_reward="constant"`` (the paper: the failure map learns every
   failure alike, rho = 1) or ``"adaptive"`` (the Atlas report, Sec. 2.3.2 / 3.5.2.2: eq. (5)
   applied to the failure's reward, i.e. its survival time).
+* Recommendation. ``recommendation="best"`` is Sec. II-F (the success-map neuron closest to the
+  trial with the maximal reward). ``"deepest"`` (not in the seeds) is the told success deepest
+  inside the success region: the one farthest from every told failure (unit-box distance to the
+  nearest failure), among the successes with another success closer to them than that failure
+  (an isolated lucky success is not a region); ties go to the higher reward. Without any failure
+  it falls back to ``"best"``. It needs the told points, which the learner keeps for it.
 * Sampling. ``sampling="uniform"`` is the paper. ``"near_success"`` (an improvement for higher
   dimensions, not in the seeds) draws a share ``near_success_share`` of the candidates from a
   Gaussian of width ``near_success_sigma`` around success-map neurons once a success exists.
@@ -43,6 +49,7 @@ from .registry import register
 FAILURE_REWARDS = ("constant", "adaptive")
 SAMPLINGS = ("uniform", "near_success")
 SUCCESS_MAP_INITS = ("omega", "first_success")
+RECOMMENDATIONS = ("best", "deepest")
 DECAYS = ("inverse", "exponential", "linear")
 FIRST_BLOCK = 64  # candidates per asked point in an ask's first screening block; then doubling
 
@@ -93,6 +100,7 @@ class QARLConfig:
     som_decay_steps: float = 100.0
     som_decay: str = "inverse"
     som_radius: float | None = None              # None: half the largest grid side
+    recommendation: str = "best"                 # Sec. II-F, or "deepest" (module docstring)
 
     def __post_init__(self):
         if self.map_shape is not None:
@@ -118,6 +126,7 @@ class QARLConfig:
         _check_number("near_success_sigma", self.near_success_sigma, 0.0, 1.0, low_open=True)
         _check_int("candidate_block", self.candidate_block, 1)
         _check_choice("success_map_init", self.success_map_init, SUCCESS_MAP_INITS)
+        _check_choice("recommendation", self.recommendation, RECOMMENDATIONS)
         _check_number("first_success_spread", self.first_success_spread, 0.0, 1.0)
         _check_number("som_learning_rate", self.som_learning_rate, 0.0, 1.0, low_open=True)
         _check_number("som_decay_steps", self.som_decay_steps, 0.0, low_open=True)
@@ -163,6 +172,7 @@ class SuccessFailureLearner:
         self.saturations = 0
         self.best_unit: np.ndarray | None = None   # the success with the maximal reward
         self.best_reward = -math.inf
+        self.told: list = []       # [unit point, success, reward] of every trial ("deepest")
 
     # ----- evaluation and decision, eqs. (1)-(3) --------------------------------------------
     def margin(self, V: np.ndarray) -> np.ndarray:
@@ -216,6 +226,9 @@ class SuccessFailureLearner:
     # ----- learning, eqs. (4)-(6), and Algorithm 1 -----------------------------------------
     def learn(self, U: np.ndarray, outcomes: list[Outcome], adapt_vigilance: bool) -> None:
         for u, outcome in zip(U, outcomes):
+            if self.config.recommendation == "deepest":
+                self.told.append([np.asarray(u, dtype=float).tolist(), bool(outcome.success),
+                                  float(outcome.reward)])
             if outcome.success:
                 self._learn_success(u, outcome.reward)
             else:
@@ -255,10 +268,34 @@ class SuccessFailureLearner:
             self.vigilance = min(self.diagonal, self.vigilance + step)
 
     def recommend_unit(self) -> np.ndarray | None:
-        """Sec. II-F: the success-map neuron closest to the trial with the maximal reward."""
+        """Sec. II-F: the success-map neuron closest to the trial with the maximal reward;
+        with ``recommendation="deepest"`` the success deepest inside the region."""
         if self.best_unit is None:
             return None
+        if self.config.recommendation == "deepest":
+            deepest = self.deepest_success()
+            if deepest is not None:
+                return deepest
         return self.success_map.weights[self.success_map.winner(self.best_unit)].copy()
+
+    def deepest_success(self) -> np.ndarray | None:
+        """The told success farthest from every told failure, among the successes that have
+        another success closer than their nearest failure; None without failures."""
+        points = np.array([t[0] for t in self.told], dtype=float).reshape(-1, self.dim)
+        success = np.array([t[1] for t in self.told], dtype=bool)
+        reward = np.array([t[2] for t in self.told], dtype=float)
+        S, F = points[success], points[~success]
+        if len(S) == 0 or len(F) == 0:
+            return None
+        clearance = np.sqrt(((S[:, None, :] - F[None, :, :]) ** 2).sum(-1)).min(axis=1)
+        between = np.sqrt(((S[:, None, :] - S[None, :, :]) ** 2).sum(-1))
+        np.fill_diagonal(between, np.inf)
+        supported = between.min(axis=1) < clearance
+        if not supported.any():
+            supported[:] = True
+        order = np.lexsort((reward[success], clearance))            # clearance, then reward
+        chosen = next(i for i in order[::-1] if supported[i])
+        return S[chosen].copy()
 
     # ----- status and state ----------------------------------------------------------------
     def status(self) -> dict:
@@ -280,6 +317,7 @@ class SuccessFailureLearner:
             "saturations": self.saturations,
             "best_unit": None if self.best_unit is None else self.best_unit.tolist(),
             "best_reward": None if self.best_unit is None else self.best_reward,
+            **({"told": self.told} if self.config.recommendation == "deepest" else {}),
         }
 
     def load_state(self, state: Mapping) -> None:
@@ -296,6 +334,7 @@ class SuccessFailureLearner:
         else:
             self.best_unit = np.asarray(state["best_unit"], dtype=float)
             self.best_reward = float(state["best_reward"])
+        self.told = [list(t) for t in state.get("told", [])]
 
 
 @register("qarl")
@@ -303,7 +342,8 @@ class QARL(Optimizer):
     """Success-failure learning with qualitative adaptive reward (the paper, Fig. 5).
 
     Every option of ``QARLConfig`` is a keyword option. ``recommend()`` is the success-map neuron
-    closest to the trial with the maximal reward (Sec. II-F), None before the first success.
+    closest to the trial with the maximal reward (Sec. II-F), None before the first success;
+    ``recommendation="deepest"``: the told success deepest inside the success region.
     """
 
     def __init__(self, bounds, seed: int = 0, *, map_shape=None, vigilance: float = 0.0,
@@ -314,9 +354,10 @@ class QARL(Optimizer):
                  near_success_sigma: float = 0.05, candidate_block: int = 4096,
                  success_map_init: str = "omega", first_success_spread: float = 0.02,
                  som_learning_rate: float = 0.5, som_decay_steps: float = 100.0,
-                 som_decay: str = "inverse", som_radius: float | None = None):
+                 som_decay: str = "inverse", som_radius: float | None = None,
+                 recommendation: str = "best"):
         super().__init__(bounds, seed)
-        self.config = QARLConfig(
+        self.config = QARLConfig(recommendation=recommendation,
             map_shape=map_shape, vigilance=vigilance, adaptive_vigilance=adaptive_vigilance,
             vigilance_step=vigilance_step, max_rejections=max_rejections, qarl=qarl,
             rho_min=rho_min, rho_max=rho_max, failure_reward=failure_reward, sampling=sampling,

@@ -51,6 +51,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--robust", action="store_true", help="re-run under the default Perturbations")
     p.add_argument("--record", action="store_true", help="include the per-step torso trace")
     p.add_argument("--render", default=None, metavar="PNG", help="write a filmstrip (TinyRenderer)")
+    p.add_argument("--animate", default=None, metavar="GIF",
+                   help="write an animated GIF of the walk, the camera following the robot")
     return p
 
 
@@ -81,7 +83,7 @@ def main(argv: list[str] | None = None) -> int:
                          stop_at_target=not args.whole, push_mps=args.push, push_at_s=args.push_at,
                          seed=args.seed, friction=args.friction, dt=args.dt,
                          robust=Perturbations() if args.robust else None, record=args.record,
-                         render=args.render)
+                         render=args.render, animate=args.animate)
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -1,4 +1,5 @@
-"""Headless filmstrips through PyBullet's TinyRenderer, tiled with matplotlib (Agg)."""
+"""Headless filmstrips through PyBullet's TinyRenderer, tiled with matplotlib (Agg), and
+animated GIFs of the same frames (Pillow, which matplotlib already requires)."""
 from __future__ import annotations
 
 import numpy as np
@@ -44,3 +45,28 @@ def save_filmstrip(frames: list, path: str, title: str = "", columns: int = 6) -
     fig.tight_layout()
     fig.savefig(path, dpi=80)
     plt.close(fig)
+
+
+GIF_PERIOD_S = 0.1                # animation frame interval (at least)
+MAX_GIF_FRAMES = 200              # longer walks space their frames out to this many
+GIF_COLOURS = 64                  # palette size per frame: keeps a 20 s walk near 1-2 MB
+
+
+def gif_period(duration_s: float) -> float:
+    """The frame interval of an animation of a ``duration_s`` walk."""
+    return max(GIF_PERIOD_S, duration_s / MAX_GIF_FRAMES)
+
+
+def save_gif(frames: list, path: str, period_s: float) -> None:
+    """Write ``frames`` [(t, image, x), ...] as an animated GIF at ``path``, played in real time,
+    each frame captioned with its time and the torso's forward position x."""
+    from PIL import Image, ImageDraw
+    if not frames:
+        raise ValueError("no frames to animate (the trial ended before the first frame)")
+    images = []
+    for t, image, x in frames:
+        frame = Image.fromarray(image)
+        ImageDraw.Draw(frame).text((6, 4), f"t = {t:5.1f} s   x = {x:5.2f} m", fill=(0, 0, 0))
+        images.append(frame.convert("P", palette=Image.Palette.ADAPTIVE, colors=GIF_COLOURS))
+    images[0].save(path, save_all=True, append_images=images[1:],
+                   duration=max(20, int(round(1000 * period_s))), loop=0, optimize=True)

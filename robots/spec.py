@@ -117,6 +117,7 @@ class TrialSpec:
     robust: Perturbations | None = None
     record: bool = False
     render: str | None = None
+    animate: str | None = None    # an animated GIF of the walk, camera following the torso
     stop_at_target: bool = True
     init_noise_rad: float = 0.0
     ramp_s: float = 1.0           # the CPG's swing is blended in from the stance over this time

@@ -206,7 +206,7 @@ def _summary(label: str, res: TrialResult) -> dict:
 
 def perturbed_specs(spec: TrialSpec, p: Perturbations):
     """(label, spec) of every perturbed run of ``spec``, in the order of ``Perturbations``."""
-    base = replace(spec, robust=None, record=False, render=None)
+    base = replace(spec, robust=None, record=False, render=None, animate=None)
     rng = np.random.default_rng(spec.seed)
     mu = spec.friction if spec.friction is not None else spec.resolved_terrain().friction
     for s in p.friction_scales:
@@ -254,12 +254,16 @@ def simulate(spec: TrialSpec, robot: RobotModel, controller, q0: np.ndarray) -> 
     try:
         world = build_world(client, robot, terrain, spec.friction, q0)
         frames = [] if spec.render else None
+        gif = [] if spec.animate else None
         t0, cpu0 = time.perf_counter(), time.process_time()
-        outcome = _simulate(world, terrain, controller, spec, frames, q0)
+        outcome = _simulate(world, terrain, controller, spec, frames, q0, gif)
         wall, cpu = time.perf_counter() - t0, time.process_time() - cpu0
         if spec.render:
             from robots.render import save_filmstrip
             save_filmstrip(frames, spec.render, title=f"{spec.robot} {terrain.name} {spec.params}")
+        if spec.animate:
+            from robots.render import gif_period, save_gif
+            save_gif(gif, spec.animate, gif_period(spec.duration_s))
     finally:
         client.disconnect()
     return _result(spec, robot, terrain, outcome, wall, cpu)
@@ -278,7 +282,8 @@ def initial_posture(robot: RobotModel, terrain: Terrain) -> np.ndarray:
     return q0
 
 
-def _simulate(world: World, terrain: Terrain, network, spec: TrialSpec, frames, q0: np.ndarray) -> dict:
+def _simulate(world: World, terrain: Terrain, network, spec: TrialSpec, frames, q0: np.ndarray,
+              gif: list | None = None) -> dict:
     c, robot, body, ids = world.client, world.robot, world.body, world.joint_ids
     dt = robot.dt
     n_steps = int(round(spec.duration_s / dt))
@@ -299,6 +304,9 @@ def _simulate(world: World, terrain: Terrain, network, spec: TrialSpec, frames, 
     trace = {"t": [], "x": [], "y": [], "z": [], "roll": [], "pitch": [], "yaw": []} if spec.record else None
     period = max(RENDER_PERIOD_S, spec.duration_s / MAX_FRAMES)
     render_every = max(1, int(round(period / dt))) if frames is not None else 0
+    if gif is not None:
+        from robots.render import gif_period
+        gif_every = max(1, int(round(gif_period(spec.duration_s) / dt)))
     fall_reason, failure, step = "", "", 0
     strides = StrideLog(len(world.foot_ids))
     push_from = int(round(spec.push_at_s / dt))
@@ -342,6 +350,9 @@ def _simulate(world: World, terrain: Terrain, network, spec: TrialSpec, frames, 
         if frames is not None and step % render_every == 0:
             from robots.render import camera_frame
             frames.append((step * dt, camera_frame(c, pos, robot.height_m)))
+        if gif is not None and step % gif_every == 0:
+            from robots.render import camera_frame
+            gif.append((step * dt, camera_frame(c, pos, robot.height_m), pos[0]))
         if control:
             q, qd = positions_velocities(states)
             sensors = sense(world, q, quat, contacts)

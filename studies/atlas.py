@@ -141,13 +141,21 @@ def probe_share(cfg: dict, trial: RobotTrial, out: Path, args, resume: bool):
 
 
 def best_gait(trial: RobotTrial, record: dict, out: Path) -> dict:
-    """Re-run the best success with a trace and a filmstrip (the report's Fig. 13, forward)."""
-    filmstrip = out / "best_gait_filmstrip.png"
-    res = trial.result(record["x"], seed=0, record=True, render=str(filmstrip))
+    """Re-run the best success with a trace, a filmstrip (the report's Fig. 13, forward), an
+    animated GIF with the camera following the robot and a stride plot."""
+    from robots.strides import plot_strides
+    filmstrip, gif = out / "best_gait_filmstrip.png", out / "best_gait.gif"
+    res = trial.result(record["x"], seed=0, record=True, render=str(filmstrip), animate=str(gif),
+                       robust=None)
     figures.torso_trajectory(res.trace, out / "best_gait_torso.png",
                              title=f"best gait: {res.distance_m:.2f} m at {res.speed_mps:.2f} m/s")
+    plot_strides(res, str(out / "best_gait_strides.png"),
+                 title=f"best gait (trial {record['index']}): strides")
     return {"reproduced": bool(res.success), "filmstrip": str(filmstrip),
-            "torso": str(out / "best_gait_torso.png")}
+            "torso": str(out / "best_gait_torso.png"), "animation": str(gif),
+            "strides": str(out / "best_gait_strides.png"), "n_strides": res.n_strides,
+            "stride_time_cv": res.stride_time_cv, "stride_length_cv": res.stride_length_cv,
+            "steady": res.steady}
 
 
 def summarise(name: str, cfg: dict, result, space) -> dict:
@@ -228,7 +236,8 @@ def main(argv=None) -> int:
     best = best_success(result.records)
     if best is not None:
         summary["best_gait"] = best_gait(trial, best, out)
-        figs += [Path(summary["best_gait"]["filmstrip"]), Path(summary["best_gait"]["torso"])]
+        figs += [Path(summary["best_gait"][k]) for k in ("filmstrip", "torso", "animation",
+                                                         "strides")]
 
     if cfg["probe"]:
         summary["random_probe"] = probe_share(cfg, trial, out / "probe", args, resume)

@@ -49,3 +49,12 @@ def test_atlas_quick_robust_reports_trials_and_simulations(tmp_path):
     assert summary["simulations"] >= summary["trials"] == len(lines)
     assert summary["simulations_total"] >= summary["simulations"] + summary["random_probe"]["draws"]
     assert set(summary["robustness"]) >= {"best", "recommendation", "variants"}
+
+
+def test_the_best_gait_rerun_writes_filmstrip_animation_and_stride_plot(tmp_path):
+    trial = _easy_trial(robust=robustness.perturbations(True))
+    gait = atlas.best_gait(trial, {"x": list(WALKER), "index": 7}, tmp_path)
+    assert gait["reproduced"]
+    for key in ("filmstrip", "torso", "animation", "strides"):
+        assert (tmp_path / gait[key].split("/")[-1]).stat().st_size > 1000
+    assert gait["animation"].endswith(".gif") and "steady" in gait

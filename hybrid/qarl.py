@@ -24,11 +24,15 @@ Departures from the strictly sequential loop of the paper, all documented choice
   failure alike, rho = 1) or ``"adaptive"`` (the Atlas report, Sec. 2.3.2 / 3.5.2.2: eq. (5)
   applied to the failure's reward, i.e. its survival time).
 * Recommendation. ``recommendation="best"`` is Sec. II-F (the success-map neuron closest to the
-  trial with the maximal reward). ``"deepest"`` (not in the seeds) is the told success deepest
-  inside the success region: the one farthest from every told failure (unit-box distance to the
-  nearest failure), among the successes with another success closer to them than that failure
-  (an isolated lucky success is not a region); ties go to the higher reward. Without any failure
-  it falls back to ``"best"``. It needs the told points, which the learner keeps for it.
+  trial with the maximal reward). Two options not in the seeds return a told success inside the
+  success region instead, for a point that survives perturbations: ``"medoid"``, the most
+  central success (the smallest summed unit-box distance to all other successes), and
+  ``"deepest"``, the success farthest from every told failure, among the successes with another
+  success closer to them than that failure (an isolated lucky success is not a region), ties to
+  the higher reward. ``"deepest"`` falls back to ``"best"`` without any failure. Both keep the
+  told points in the learner (and its state). Measured on the flagship (``studies.atlas``, seed
+  0, its 154 successes re-run under ``robots.spec.Perturbations()``): best trial 4/10, Sec. II-F
+  6/10, "deepest" 8/10, "medoid" 10/10 (README).
 * Sampling. ``sampling="uniform"`` is the paper. ``"near_success"`` (an improvement for higher
   dimensions, not in the seeds) draws a share ``near_success_share`` of the candidates from a
   Gaussian of width ``near_success_sigma`` around success-map neurons once a success exists.
@@ -49,7 +53,8 @@ from .registry import register
 FAILURE_REWARDS = ("constant", "adaptive")
 SAMPLINGS = ("uniform", "near_success")
 SUCCESS_MAP_INITS = ("omega", "first_success")
-RECOMMENDATIONS = ("best", "deepest")
+RECOMMENDATIONS = ("best", "medoid", "deepest")
+PAIRWISE_ROWS = 256   # rows per block of the recommendations' pairwise distances (bounded memory)
 DECAYS = ("inverse", "exponential", "linear")
 FIRST_BLOCK = 64  # candidates per asked point in an ask's first screening block; then doubling
 
@@ -100,7 +105,7 @@ class QARLConfig:
     som_decay_steps: float = 100.0
     som_decay: str = "inverse"
     som_radius: float | None = None              # None: half the largest grid side
-    recommendation: str = "best"                 # Sec. II-F, or "deepest" (module docstring)
+    recommendation: str = "best"                 # Sec. II-F, "medoid" or "deepest" (docstring)
 
     def __post_init__(self):
         if self.map_shape is not None:
@@ -172,7 +177,7 @@ class SuccessFailureLearner:
         self.saturations = 0
         self.best_unit: np.ndarray | None = None   # the success with the maximal reward
         self.best_reward = -math.inf
-        self.told: list = []       # [unit point, success, reward] of every trial ("deepest")
+        self.told: list = []       # [unit point, success, reward] of every trial (not for "best")
 
     # ----- evaluation and decision, eqs. (1)-(3) --------------------------------------------
     def margin(self, V: np.ndarray) -> np.ndarray:
@@ -226,7 +231,7 @@ class SuccessFailureLearner:
     # ----- learning, eqs. (4)-(6), and Algorithm 1 -----------------------------------------
     def learn(self, U: np.ndarray, outcomes: list[Outcome], adapt_vigilance: bool) -> None:
         for u, outcome in zip(U, outcomes):
-            if self.config.recommendation == "deepest":
+            if self.config.recommendation != "best":
                 self.told.append([np.asarray(u, dtype=float).tolist(), bool(outcome.success),
                                   float(outcome.reward)])
             if outcome.success:
@@ -269,31 +274,43 @@ class SuccessFailureLearner:
 
     def recommend_unit(self) -> np.ndarray | None:
         """Sec. II-F: the success-map neuron closest to the trial with the maximal reward;
-        with ``recommendation="deepest"`` the success deepest inside the region."""
+        "medoid" / "deepest": a told success inside the region (module docstring)."""
         if self.best_unit is None:
             return None
+        if self.config.recommendation == "medoid":
+            return self.medoid_success()
         if self.config.recommendation == "deepest":
             deepest = self.deepest_success()
             if deepest is not None:
                 return deepest
         return self.success_map.weights[self.success_map.winner(self.best_unit)].copy()
 
-    def deepest_success(self) -> np.ndarray | None:
-        """The told success farthest from every told failure, among the successes that have
-        another success closer than their nearest failure; None without failures."""
+    def _told_points(self):
         points = np.array([t[0] for t in self.told], dtype=float).reshape(-1, self.dim)
         success = np.array([t[1] for t in self.told], dtype=bool)
         reward = np.array([t[2] for t in self.told], dtype=float)
-        S, F = points[success], points[~success]
+        return points[success], points[~success], reward[success]
+
+    def medoid_success(self) -> np.ndarray | None:
+        """The told success with the smallest summed distance to all other successes."""
+        S, _, _ = self._told_points()
+        if len(S) == 0:
+            return None
+        total = _pairwise(S, S, lambda d: d.sum(axis=1))
+        return S[int(np.argmin(total))].copy()
+
+    def deepest_success(self) -> np.ndarray | None:
+        """The told success farthest from every told failure, among the successes that have
+        another success closer than their nearest failure; None without failures."""
+        S, F, reward = self._told_points()
         if len(S) == 0 or len(F) == 0:
             return None
-        clearance = np.sqrt(((S[:, None, :] - F[None, :, :]) ** 2).sum(-1)).min(axis=1)
-        between = np.sqrt(((S[:, None, :] - S[None, :, :]) ** 2).sum(-1))
-        np.fill_diagonal(between, np.inf)
-        supported = between.min(axis=1) < clearance
+        clearance = _pairwise(S, F, lambda d: d.min(axis=1))
+        nearest = _pairwise(S, S, lambda d: np.where(d > 0, d, np.inf).min(axis=1))
+        supported = nearest < clearance
         if not supported.any():
             supported[:] = True
-        order = np.lexsort((reward[success], clearance))            # clearance, then reward
+        order = np.lexsort((reward, clearance))                      # clearance, then reward
         chosen = next(i for i in order[::-1] if supported[i])
         return S[chosen].copy()
 
@@ -317,7 +334,7 @@ class SuccessFailureLearner:
             "saturations": self.saturations,
             "best_unit": None if self.best_unit is None else self.best_unit.tolist(),
             "best_reward": None if self.best_unit is None else self.best_reward,
-            **({"told": self.told} if self.config.recommendation == "deepest" else {}),
+            **({"told": self.told} if self.config.recommendation != "best" else {}),
         }
 
     def load_state(self, state: Mapping) -> None:
@@ -337,13 +354,21 @@ class SuccessFailureLearner:
         self.told = [list(t) for t in state.get("told", [])]
 
 
+def _pairwise(A: np.ndarray, B: np.ndarray, reduce) -> np.ndarray:
+    """``reduce`` (row-wise) of the Euclidean distances from each row of A to all rows of B,
+    a block of PAIRWISE_ROWS rows of A at a time."""
+    out = [reduce(np.sqrt(((A[i:i + PAIRWISE_ROWS, None, :] - B[None, :, :]) ** 2).sum(-1)))
+           for i in range(0, len(A), PAIRWISE_ROWS)]
+    return np.concatenate(out)
+
+
 @register("qarl")
 class QARL(Optimizer):
     """Success-failure learning with qualitative adaptive reward (the paper, Fig. 5).
 
     Every option of ``QARLConfig`` is a keyword option. ``recommend()`` is the success-map neuron
     closest to the trial with the maximal reward (Sec. II-F), None before the first success;
-    ``recommendation="deepest"``: the told success deepest inside the success region.
+    ``recommendation="medoid"`` / ``"deepest"``: a told success inside the success region.
     """
 
     def __init__(self, bounds, seed: int = 0, *, map_shape=None, vigilance: float = 0.0,

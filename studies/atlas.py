@@ -28,6 +28,7 @@ ROBOT_DEFAULTS = {
     "nao": ("paper", 1.5, 0.5),
 }
 COMPARED = ("cmaes", "qarl", "random")
+RECOMMENDATIONS = ("medoid", "deepest", "best")
 
 
 def build_parser():
@@ -60,6 +61,12 @@ def build_parser():
                              "target in [0, 1] (so walking ranks above standing still; default)")
     parser.add_argument("--handoff-successes", type=common.positive_int, default=3,
                         help="successes after which the hybrid switches CMA-ES off")
+    parser.add_argument("--recommendation", choices=RECOMMENDATIONS, default="medoid",
+                        help="what recommend() of qarl / hybrid returns: the most central told "
+                             "success (medoid) or the one farthest from every failure "
+                             "(deepest) -- departures from the seeds, for a gait that survives "
+                             "perturbations -- or the paper's Sec. II-F neuron nearest the best "
+                             "trial (best); see hybrid/qarl.py")
     robustness.add_option(parser)
     return parser
 
@@ -78,7 +85,7 @@ def settings(args) -> dict:
         "optimizer": args.optimizer, "quality": args.quality, "compare": bool(args.compare),
         "failure_reward": args.failure_reward,
         "handoff_successes": args.handoff_successes, "quick": bool(args.quick),
-        "robust": bool(args.robust),
+        "robust": bool(args.robust), "recommendation": args.recommendation,
     }
 
 
@@ -99,9 +106,11 @@ def _space(cfg: dict):
 
 
 def optimizer_options(name: str, cfg: dict) -> dict:
+    # a study stored before --recommendation existed used the paper's recommendation
+    rec = {"recommendation": cfg.get("recommendation", "best")} if name in ("hybrid", "qarl") else {}
     if name == "hybrid":
-        return {"handoff_successes": cfg["handoff_successes"]}
-    return {}
+        return {"handoff_successes": cfg["handoff_successes"], **rec}
+    return rec
 
 
 def physical_of(cfg: dict):

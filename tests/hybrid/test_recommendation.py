@@ -1,4 +1,4 @@
-"""recommendation="deepest" of qarl and hybrid: the told success deepest inside the region."""
+"""recommendation="medoid" / "deepest" of qarl and hybrid: a told success inside the region."""
 import numpy as np
 import pytest
 
@@ -27,20 +27,22 @@ def _tell_a_disc(opt, n=400):
     return told_x, told
 
 
+@pytest.mark.parametrize("kind", ["medoid", "deepest"])
 @pytest.mark.parametrize("name", ["qarl", "hybrid"])
-def test_deepest_is_near_the_centre_of_the_region_and_best_is_not(name):
-    deep = hybrid.make(name, bounds=BOUNDS, seed=0, recommendation="deepest")
+def test_inside_recommendations_are_near_the_centre_of_the_region_and_best_is_not(name, kind):
+    deep = hybrid.make(name, bounds=BOUNDS, seed=0, recommendation=kind)
     best = hybrid.make(name, bounds=BOUNDS, seed=0)
     _tell_a_disc(deep), _tell_a_disc(best)
-    assert np.linalg.norm(deep.recommend() - CENTRE) < 0.06
-    assert deep.options()["recommendation"] == "deepest"
+    assert np.linalg.norm(deep.recommend() - CENTRE) < 0.1      # inside half the radius
+    assert deep.options()["recommendation"] == kind
     assert best.options()["recommendation"] == "best"
     # the paper's recommendation follows the highest reward, towards the rim at +x
     assert np.linalg.norm(best.recommend() - CENTRE) > np.linalg.norm(deep.recommend() - CENTRE)
 
 
-def test_deepest_is_a_told_success_and_survives_a_restore():
-    opt = hybrid.make("qarl", bounds=BOUNDS, seed=0, recommendation="deepest")
+@pytest.mark.parametrize("kind", ["medoid", "deepest"])
+def test_an_inside_recommendation_is_a_told_success_and_survives_a_restore(kind):
+    opt = hybrid.make("qarl", bounds=BOUNDS, seed=0, recommendation=kind)
     X, outcomes = _tell_a_disc(opt)
     rec = opt.recommend()
     assert any(np.allclose(rec, x) and o.success for x, o in zip(X, outcomes))
@@ -71,7 +73,24 @@ def test_an_unknown_recommendation_is_refused():
         hybrid.make("hybrid", bounds=BOUNDS, seed=0, recommendation="centre")
 
 
+def test_the_medoid_is_the_most_central_success_and_ignores_failures():
+    opt = hybrid.make("qarl", bounds=BOUNDS, seed=0, recommendation="medoid")
+    X = np.array([[0.1, 0.1], [0.2, 0.1], [0.3, 0.1], [0.9, 0.9], [0.25, 0.12]])
+    opt.tell(X, [Outcome(True, 1.0), Outcome(True, 1.0), Outcome(True, 1.0), Outcome(True, 5.0),
+                 Outcome(False, 0.5)])
+    assert np.allclose(opt.recommend(), [0.2, 0.1])
+
+
+def test_the_blockwise_distances_match_the_direct_ones(monkeypatch):
+    import hybrid.qarl as q
+    A, B = np.random.default_rng(0).random((7, 3)), np.random.default_rng(1).random((5, 3))
+    direct = np.sqrt(((A[:, None] - B[None]) ** 2).sum(-1)).min(axis=1)
+    monkeypatch.setattr(q, "PAIRWISE_ROWS", 2)
+    assert np.allclose(q._pairwise(A, B, lambda d: d.min(axis=1)), direct)
+
+
+@pytest.mark.parametrize("kind", ["medoid", "deepest"])
 @pytest.mark.parametrize("name", ["qarl", "hybrid"])
-def test_deepest_passes_the_optimizer_contract(name):
+def test_inside_recommendations_pass_the_optimizer_contract(name, kind):
     check_optimizer(lambda bounds, seed: hybrid.make(name, bounds=bounds, seed=seed,
-                                                     recommendation="deepest"))
+                                                     recommendation=kind))

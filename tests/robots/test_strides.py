@@ -89,3 +89,18 @@ def test_a_lateral_push_moves_the_robot_sideways():
     still, pushed = run_trial(TrialSpec(**base)), run_trial(TrialSpec(**base, push_mps=0.1))
     assert not pushed.fell
     assert pushed.max_lateral_m > still.max_lateral_m + 0.01
+
+
+# the recommendation (medoid) of python -m studies.atlas, seed 0 (README: long walks)
+RECOMMENDED = (0.10343090969376337, 0.12845319269687844, 0.10028198203494834, 0.0)
+
+
+@pytest.mark.slow
+def test_the_flagships_recommended_gait_walks_120_s_steadily_and_holds_the_whole_set():
+    from robots import Perturbations
+    base = dict(robot="compliant", space="report", params=RECOMMENDED, target_m=3.0, lane_m=1.0)
+    long = run_trial(TrialSpec(**base, duration_s=120.0, settle_s=120.0, stop_at_target=False))
+    assert long.success and not long.fell and long.steady, (long.failure_reason, long.survival_s)
+    assert long.distance_m > 30.0
+    robust = run_trial(TrialSpec(**base, duration_s=20.0, settle_s=20.0, robust=Perturbations()))
+    assert robust.robust_passed == robust.robust_total == 1 + Perturbations().count()

@@ -8,6 +8,10 @@ CPG and lets the robot apply its commands.
 The walk starts from the initial posture (soles flat on the ground, torso upright), the CPG's
 output blended in over ``spec.ramp_s``.
 
+Every control step the loaded feet also feed ``robots.strides.StrideLog`` (touch-downs, strides,
+``steady``); ``spec.push_mps`` pushes the torso sideways for 0.1 s from ``spec.push_at_s``;
+``spec.animate`` writes an animated GIF (camera following the torso).
+
 Fall: torso CoM below ``robot.torso_fall_height_m`` above the ground under it, torso tilt from the
 vertical above ``robot.max_tilt_rad``, or a link other than ``robot.foot_links`` touching the
 ground.  Non-finite or huge states end the trial as

@@ -32,7 +32,8 @@ Departures from the strictly sequential loop of the paper, all documented choice
   the higher reward. ``"deepest"`` falls back to ``"best"`` without any failure. Both keep the
   told points in the learner (and its state). Measured on the flagship (``studies.atlas``, seed
   0, re-run under ``robots.spec.Perturbations()``): best trial 4/10, Sec. II-F 6/10, "deepest"
-  8/10, "medoid" 10/10; seed 1: best trial 6/10, "deepest" 7/10, "medoid" 7/10 (README).
+  8/10, "medoid" 10/10; seed 1: best trial 6/10, "deepest" 7/10, "medoid" 7/10; seed 2: best
+  trial 5/10, "medoid" 8/10 (README).
 * Sampling. ``sampling="uniform"`` is the paper. ``"near_success"`` (an improvement for higher
   dimensions, not in the seeds) draws a share ``near_success_share`` of the candidates from a
   Gaussian of width ``near_success_sigma`` around success-map neurons once a success exists.

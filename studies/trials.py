@@ -12,6 +12,11 @@ This is the one place where the robot side (``robots.run_trial``) meets the lear
   whole trial one that walked 2 m ranks above one that stood still; with survival alone all of
   them tie at the trial's duration and standing still is as good as walking.
 - a success's reward is its quality, chosen by name (``QUALITIES``).
+- a robust trial (``spec.robust``, a study's ``--robust``) whose nominal run succeeded but a
+  perturbed run failed is a failure rewarded above every nominal failure: its nominal reward as
+  a failure, plus 1, plus the share of perturbed runs it held (``robust_failure_bonus``). Without it a walk that holds 9 of 10 runs ranks below a robot that
+  stood for the whole trial and stepped 2 m (the survival-progress reward), and the learner walks
+  away from the success region. A documented departure (the seeds have no robust trials).
 """
 from __future__ import annotations
 
@@ -85,6 +90,14 @@ METRIC_KEYS = (
 )
 
 
+def robust_failure_bonus(res: TrialResult, spec: TrialSpec) -> float:
+    """1 + the share of perturbed runs held, for a robust failure whose nominal run succeeded
+    (it then ranks above every nominal failure); 0 otherwise."""
+    if not res.success or res.robust_passed is None or spec.robust is None:
+        return 0.0
+    return 1.0 + (res.robust_passed - 1) / max(1, spec.robust.count())
+
+
 @dataclass(frozen=True)
 class RobotTrial:
     """A picklable trial function over the normalised parameter box of ``spec.space``.
@@ -118,6 +131,7 @@ class RobotTrial:
             reward = QUALITIES[self.quality](res, self.mass_kg)
         else:
             reward = FAILURE_REWARDS[self.failure_reward](res, self.spec.target_m)
+            reward += robust_failure_bonus(res, self.spec)
         if not math.isfinite(reward):
             raise ValueError(f"trial gave a non-finite reward {reward!r} for {res.params}")
         data = res.to_dict()

@@ -58,3 +58,26 @@ def test_the_best_gait_rerun_writes_filmstrip_animation_and_stride_plot(tmp_path
     for key in ("filmstrip", "torso", "animation", "strides"):
         assert (tmp_path / gait[key].split("/")[-1]).stat().st_size > 1000
     assert gait["animation"].endswith(".gif") and "steady" in gait
+
+
+def test_a_robust_failure_whose_nominal_run_succeeded_ranks_above_every_nominal_failure():
+    from robots.spec import TrialResult
+    from studies.trials import FAILURE_REWARDS, robust_failure_bonus
+    spec = replace(_easy_trial().spec, robust=robustness.perturbations(True))
+    base = {f: None for f in TrialResult.__dataclass_fields__}
+    base.update(fell=False, fall_reason="", survival_s=1.5, distance_m=0.5, speed_mps=0.3,
+                energy_J=1.0, kinetic_J=0.1, efficiency=0.1, robot="nao", terrain="flat",
+                params=WALKER, space="paper", seed=0, dt=0.004, steps=1, wall_s=1.0,
+                steps_per_s=1.0, cpu_s=1.0, lateral_m=0.0, max_lateral_m=0.0, heading_rad=0.0,
+                time_to_target_s=0.1)
+    fragile = TrialResult(**{**base, "success": True, "failure_reason": "",
+                             "robust_success": False, "robust_passed": 4, "robust_total": 5})
+    standing = TrialResult(**{**base, "success": False, "failure_reason": "short",
+                              "robust_success": False, "robust_passed": 0, "robust_total": 1})
+    n = Perturbations().count()
+    assert robust_failure_bonus(fragile, spec) == 1.0 + 3 / n
+    assert robust_failure_bonus(standing, spec) == 0.0
+    trial = RobotTrial(spec=spec, quality="speed", failure_reward="survival_progress")
+    assert not trial.outcome(fragile).success
+    best_nominal_failure = FAILURE_REWARDS["survival_progress"](standing, 0.02) + 0.0
+    assert trial.outcome(fragile).reward > max(best_nominal_failure, spec.duration_s + 1.0)

@@ -14,9 +14,9 @@ This is the one place where the robot side (``robots.run_trial``) meets the lear
 - a success's reward is its quality, chosen by name (``QUALITIES``).
 - a robust trial (``spec.robust``, a study's ``--robust``) whose nominal run succeeded but a
   perturbed run failed is a failure rewarded above every nominal failure: its nominal reward as
-  a failure, plus 1, plus the share of perturbed runs it held (``robust_failure_bonus``). Without it a walk that holds 9 of 10 runs ranks below a robot that
-  stood for the whole trial and stepped 2 m (the survival-progress reward), and the learner walks
-  away from the success region. A documented departure (the seeds have no robust trials).
+  a failure, plus 1, plus the share of perturbed runs it held (``robust_failure_bonus``).
+  Without it a walk that holds 9 of 10 runs ranks below a robot that stood for the whole trial
+  and stepped 2 m (the survival-progress reward), and the learner walks away from the region. A documented departure (the seeds have no robust trials).
 """
 from __future__ import annotations
 

@@ -16,7 +16,8 @@ This is the one place where the robot side (``robots.run_trial``) meets the lear
   perturbed run failed is a failure rewarded above every nominal failure: its nominal reward as
   a failure, plus 1, plus the share of perturbed runs it held (``robust_failure_bonus``).
   Without it a walk that holds 9 of 10 runs ranks below a robot that stood for the whole trial
-  and stepped 2 m (the survival-progress reward), and the learner walks away from the region. A documented departure (the seeds have no robust trials).
+  and stepped 2 m (the survival-progress reward), and the learner walks away from the region.
+  A documented departure (the seeds have no robust trials).
 """
 from __future__ import annotations
 

@@ -23,6 +23,17 @@ Departures from the strictly sequential loop of the paper, all documented choice
 * Failure map reward. ``failure_reward="constant"`` (the paper: the failure map learns every
   failure alike, rho = 1) or ``"adaptive"`` (the Atlas report, Sec. 2.3.2 / 3.5.2.2: eq. (5)
   applied to the failure's reward, i.e. its survival time).
+* Recommendation. ``recommendation="best"`` is Sec. II-F (the success-map neuron closest to the
+  trial with the maximal reward). Two options not in the seeds return a told success inside the
+  success region instead, for a point that survives perturbations: ``"medoid"``, the most
+  central success (the smallest summed unit-box distance to all other successes), and
+  ``"deepest"``, the success farthest from every told failure, among the successes with another
+  success closer to them than that failure (an isolated lucky success is not a region), ties to
+  the higher reward. ``"deepest"`` falls back to ``"best"`` without any failure. Both keep the
+  told points in the learner (and its state). Measured on the flagship (``studies.atlas``, seed
+  0, re-run under ``robots.spec.Perturbations()``): best trial 4/10, Sec. II-F 6/10, "deepest"
+  8/10, "medoid" 10/10; seed 1: best trial 6/10, "deepest" 7/10, "medoid" 7/10; seed 2: best
+  trial 5/10, "medoid" 8/10 (README).
 * Sampling. ``sampling="uniform"`` is the paper. ``"near_success"`` (an improvement for higher
   dimensions, not in the seeds) draws a share ``near_success_share`` of the candidates from a
   Gaussian of width ``near_success_sigma`` around success-map neurons once a success exists.
@@ -48,6 +59,8 @@ EXPLORES = ("maps", "best_failures")
 KEPT_FAILURES = 8   # the best failures kept for explore="best_failures"
 # preset="paper": the paper's QARL (Fig. 5) for the options whose defaults here depart from it.
 PAPER_PRESET = {"sampling": "uniform", "explore": "maps", "success_map_init": "omega"}
+RECOMMENDATIONS = ("best", "medoid", "deepest")
+PAIRWISE_ROWS = 256   # rows per block of the recommendations' pairwise distances (bounded memory)
 DECAYS = ("inverse", "exponential", "linear")
 FIRST_BLOCK = 64  # candidates per asked point in an ask's first screening block; then doubling
 
@@ -101,6 +114,7 @@ class QARLConfig:
     som_decay_steps: float = 100.0
     som_decay: str = "inverse"
     som_radius: float | None = None              # None: half the largest grid side
+    recommendation: str = "best"                 # Sec. II-F, "medoid" or "deepest" (docstring)
 
     def __post_init__(self):
         if self.map_shape is not None:
@@ -129,6 +143,7 @@ class QARLConfig:
         _check_number("target_success_ratio", self.target_success_ratio, 0.0, low_open=True)
         _check_int("candidate_block", self.candidate_block, 1)
         _check_choice("success_map_init", self.success_map_init, SUCCESS_MAP_INITS)
+        _check_choice("recommendation", self.recommendation, RECOMMENDATIONS)
         _check_number("first_success_spread", self.first_success_spread, 0.0, 1.0)
         _check_number("som_learning_rate", self.som_learning_rate, 0.0, 1.0, low_open=True)
         _check_number("som_decay_steps", self.som_decay_steps, 0.0, low_open=True)
@@ -175,6 +190,7 @@ class SuccessFailureLearner:
         self.best_unit: np.ndarray | None = None   # the success with the maximal reward
         self.best_reward = -math.inf
         self.best_failures: list[tuple[float, np.ndarray]] = []   # (reward, unit), best first
+        self.told: list = []       # [unit point, success, reward] of every trial (not for "best")
 
     # ----- evaluation and decision, eqs. (1)-(3) --------------------------------------------
     def margin(self, V: np.ndarray) -> np.ndarray:
@@ -254,6 +270,9 @@ class SuccessFailureLearner:
     # ----- learning, eqs. (4)-(6), and Algorithm 1 -----------------------------------------
     def learn(self, U: np.ndarray, outcomes: list[Outcome], adapt_vigilance: bool) -> None:
         for u, outcome in zip(U, outcomes):
+            if self.config.recommendation != "best":
+                self.told.append([np.asarray(u, dtype=float).tolist(), bool(outcome.success),
+                                  float(outcome.reward)])
             if outcome.success:
                 self._learn_success(u, outcome.reward)
             else:
@@ -297,10 +316,46 @@ class SuccessFailureLearner:
             self.vigilance = min(self.diagonal, self.vigilance + step)
 
     def recommend_unit(self) -> np.ndarray | None:
-        """Sec. II-F: the success-map neuron closest to the trial with the maximal reward."""
+        """Sec. II-F: the success-map neuron closest to the trial with the maximal reward;
+        "medoid" / "deepest": a told success inside the region (module docstring)."""
         if self.best_unit is None:
             return None
+        if self.config.recommendation == "medoid":
+            return self.medoid_success()
+        if self.config.recommendation == "deepest":
+            deepest = self.deepest_success()
+            if deepest is not None:
+                return deepest
         return self.success_map.weights[self.success_map.winner(self.best_unit)].copy()
+
+    def _told_points(self):
+        points = np.array([t[0] for t in self.told], dtype=float).reshape(-1, self.dim)
+        success = np.array([t[1] for t in self.told], dtype=bool)
+        reward = np.array([t[2] for t in self.told], dtype=float)
+        return points[success], points[~success], reward[success]
+
+    def medoid_success(self) -> np.ndarray | None:
+        """The told success with the smallest summed distance to all other successes."""
+        S, _, _ = self._told_points()
+        if len(S) == 0:
+            return None
+        total = _pairwise(S, S, lambda d: d.sum(axis=1))
+        return S[int(np.argmin(total))].copy()
+
+    def deepest_success(self) -> np.ndarray | None:
+        """The told success farthest from every told failure, among the successes that have
+        another success closer than their nearest failure; None without failures."""
+        S, F, reward = self._told_points()
+        if len(S) == 0 or len(F) == 0:
+            return None
+        clearance = _pairwise(S, F, lambda d: d.min(axis=1))
+        nearest = _pairwise(S, S, lambda d: np.where(d > 0, d, np.inf).min(axis=1))
+        supported = nearest < clearance
+        if not supported.any():
+            supported[:] = True
+        order = np.lexsort((reward, clearance))                      # clearance, then reward
+        chosen = next(i for i in order[::-1] if supported[i])
+        return S[chosen].copy()
 
     # ----- status and state ----------------------------------------------------------------
     def status(self) -> dict:
@@ -323,6 +378,7 @@ class SuccessFailureLearner:
             "best_unit": None if self.best_unit is None else self.best_unit.tolist(),
             "best_reward": None if self.best_unit is None else self.best_reward,
             "best_failures": [[r, u.tolist()] for r, u in self.best_failures],
+            **({"told": self.told} if self.config.recommendation != "best" else {}),
         }
 
     def load_state(self, state: Mapping) -> None:
@@ -341,6 +397,15 @@ class SuccessFailureLearner:
         else:
             self.best_unit = np.asarray(state["best_unit"], dtype=float)
             self.best_reward = float(state["best_reward"])
+        self.told = [list(t) for t in state.get("told", [])]
+
+
+def _pairwise(A: np.ndarray, B: np.ndarray, reduce) -> np.ndarray:
+    """``reduce`` (row-wise) of the Euclidean distances from each row of A to all rows of B,
+    a block of PAIRWISE_ROWS rows of A at a time."""
+    out = [reduce(np.sqrt(((A[i:i + PAIRWISE_ROWS, None, :] - B[None, :, :]) ** 2).sum(-1)))
+           for i in range(0, len(A), PAIRWISE_ROWS)]
+    return np.concatenate(out)
 
 
 @register("qarl")
@@ -348,7 +413,8 @@ class QARL(Optimizer):
     """Success-failure learning with qualitative adaptive reward (the paper, Fig. 5).
 
     Every option of ``QARLConfig`` is a keyword option. ``recommend()`` is the success-map neuron
-    closest to the trial with the maximal reward (Sec. II-F), None before the first success.
+    closest to the trial with the maximal reward (Sec. II-F), None before the first success;
+    ``recommendation="medoid"`` / ``"deepest"``: a told success inside the success region.
     """
 
     def __init__(self, bounds, seed: int = 0, *, preset: str = "default", map_shape=None,
@@ -362,7 +428,8 @@ class QARL(Optimizer):
                  candidate_block: int = 4096,
                  success_map_init: str = "first_success", first_success_spread: float = 0.02,
                  som_learning_rate: float = 0.5, som_decay_steps: float = 100.0,
-                 som_decay: str = "inverse", som_radius: float | None = None):
+                 som_decay: str = "inverse", som_radius: float | None = None,
+                 recommendation: str = "best"):
         super().__init__(bounds, seed)
         self.preset = preset
         chosen = apply_preset(type(self), preset, dict(
@@ -370,7 +437,7 @@ class QARL(Optimizer):
             PAPER_PRESET)
         sampling, explore = chosen["sampling"], chosen["explore"]
         success_map_init = chosen["success_map_init"]
-        self.config = QARLConfig(explore=explore, explore_sigma=explore_sigma,
+        self.config = QARLConfig(recommendation=recommendation, explore=explore, explore_sigma=explore_sigma,
             target_success_ratio=target_success_ratio,
             map_shape=map_shape, vigilance=vigilance, adaptive_vigilance=adaptive_vigilance,
             vigilance_step=vigilance_step, max_rejections=max_rejections, qarl=qarl,

@@ -38,12 +38,24 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--settle", type=float, default=1.0,
                    help="a success must still be up this long after the target (s; the Atlas "
                         "study uses the whole trial: --settle 20)")
+    p.add_argument("--whole", action="store_true",
+                   help="walk the whole --duration: no stop at the target, and a success must "
+                        "stay up to the end (settle = duration); the stride report (n_strides, "
+                        "stride_time_cv, stride_length_cv, steady) then judges the long walk")
+    p.add_argument("--push", type=float, default=0.0, metavar="MPS",
+                   help="lateral push on the torso at --push-at s: a +y velocity change of the "
+                        "whole robot in m/s, applied over 0.1 s (0 = none)")
+    p.add_argument("--push-at", type=float, default=5.0, metavar="S", help="time of --push (s)")
+    p.add_argument("--stride-plot", default=None, metavar="PNG",
+                   help="write the stride times and lengths against time (matplotlib)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--friction", type=float, default=None, help="ground friction (default: terrain's)")
     p.add_argument("--dt", type=float, default=None, help="physics step (default: the robot's)")
     p.add_argument("--robust", action="store_true", help="re-run under the default Perturbations")
     p.add_argument("--record", action="store_true", help="include the per-step torso trace")
     p.add_argument("--render", default=None, metavar="PNG", help="write a filmstrip (TinyRenderer)")
+    p.add_argument("--animate", default=None, metavar="GIF",
+                   help="write an animated GIF of the walk, the camera following the robot")
     add_debug_option(p)
     return p
 
@@ -66,18 +78,18 @@ def main(argv: list[str] | None = None) -> int:
     return cli_main(_main, argv, "python -m robots")
 
 
-def _check_render_path(path: str | None) -> None:
+def _check_render_path(path: str | None, option: str = "--render") -> None:
     """A filmstrip is written after the trial: refuse a path it cannot be written to first."""
     if path is None:
         return
     target = Path(path)
     if target.is_dir():
-        raise UsageError(f"--render {path} is a folder; give a PNG file name")
+        raise UsageError(f"{option} {path} is a folder; give a PNG file name")
     folder = target.parent
     if not folder.is_dir():
-        raise UsageError(f"--render {path}: no folder {folder}; create it or choose another path")
+        raise UsageError(f"{option} {path}: no folder {folder}; create it or choose another path")
     if not os.access(folder, os.W_OK):
-        raise UsageError(f"--render {path}: cannot write into {folder}; choose another path")
+        raise UsageError(f"{option} {path}: cannot write into {folder}; choose another path")
 
 
 def _main(argv: list[str] | None = None) -> int:
@@ -87,13 +99,20 @@ def _main(argv: list[str] | None = None) -> int:
     spec = TrialSpec(robot=args.robot, terrain=args.terrain, params=args.params, space=args.space,
                      duration_s=args.duration,
                      target_m=target if args.target is None else args.target,
-                     lane_m=lane if args.lane is None else args.lane, settle_s=args.settle,
+                     lane_m=lane if args.lane is None else args.lane,
+                     settle_s=args.duration if args.whole else args.settle,
+                     stop_at_target=not args.whole, push_mps=args.push, push_at_s=args.push_at,
                      seed=args.seed, friction=args.friction, dt=args.dt,
                      robust=Perturbations() if args.robust else None, record=args.record,
-                     render=args.render)
+                     render=args.render, animate=args.animate)
     _check_render_path(args.render)
+    _check_render_path(args.animate, "--animate")
     from robots.trial import run_trial
-    result = run_trial(spec).to_dict()
+    res = run_trial(spec)
+    if args.stride_plot:
+        from robots.strides import plot_strides
+        plot_strides(res, args.stride_plot, title=f"{spec.robot} {spec.terrain} {spec.params}")
+    result = res.to_dict()
     if not args.record:
         result.pop("trace", None)
     print(json.dumps(_json_safe(result)))

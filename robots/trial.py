@@ -8,6 +8,10 @@ CPG and lets the robot apply its commands.
 The walk starts from the initial posture (soles flat on the ground, torso upright), the CPG's
 output blended in over ``spec.ramp_s``.
 
+Every control step the loaded feet also feed ``robots.strides.StrideLog`` (touch-downs, strides,
+``steady``); ``spec.push_mps`` pushes the torso sideways for 0.1 s from ``spec.push_at_s``;
+``spec.animate`` writes an animated GIF (camera following the torso).
+
 Fall: torso CoM below ``robot.torso_fall_height_m`` above the ground under it, torso tilt from the
 vertical above ``robot.max_tilt_rad``, or a link other than ``robot.foot_links`` touching the
 ground.  Non-finite or huge states end the trial as
@@ -25,6 +29,7 @@ import numpy as np
 from robots.base import RobotModel
 from robots.registry import make_robot
 from robots.spec import Perturbations, TrialResult, TrialSpec
+from robots.strides import StrideLog, judge
 from robots.terrain import Terrain
 
 MAX_JOINT_SPEED = 100.0           # rad/s: beyond this the simulation is numerically unstable
@@ -32,6 +37,7 @@ MAX_BASE_SPEED = 20.0             # m/s
 SPAWN_CLEARANCE_M = 0.002         # sole above the ground at spawn
 RENDER_PERIOD_S = 0.25            # filmstrip frame interval (at least)
 MAX_FRAMES = 24                   # longer trials space their frames out to this many
+PUSH_S = 0.1                      # a lateral push (spec.push_mps) lasts this long
 
 
 # ------------------------------------------------------------------------------------- world
@@ -185,29 +191,46 @@ def run_trial(spec: TrialSpec) -> TrialResult:
     if spec.robust is None:
         return nominal
     runs = [_summary("nominal", nominal)]
-    for label, variant in _perturbed_specs(spec, spec.robust):
-        runs.append(_summary(label, _run_single(variant)))
+    if nominal.success or not spec.robust.stop_at_failure:
+        for label, variant in perturbed_specs(spec, spec.robust):
+            runs.append(_summary(label, _run_single(variant)))
+            if spec.robust.stop_at_failure and not runs[-1]["success"]:
+                break
     passed = sum(r["success"] for r in runs)
-    return replace(nominal, robust_success=passed == len(runs), robust_passed=passed,
-                   robust_total=len(runs), robust_runs=tuple(runs))
+    complete = len(runs) == spec.robust.count() + 1
+    return replace(nominal, robust_success=complete and passed == len(runs), robust_passed=passed,
+                   robust_total=len(runs), robust_runs=tuple(runs), simulations=len(runs))
 
 
 def _summary(label: str, res: TrialResult) -> dict:
     return {"variant": label, "success": res.success, "failure_reason": res.failure_reason,
-            "distance_m": res.distance_m, "survival_s": res.survival_s}
+            "fall_reason": res.fall_reason, "distance_m": res.distance_m,
+            "survival_s": res.survival_s, "steady": res.steady}
 
 
-def _perturbed_specs(spec: TrialSpec, p: Perturbations):
-    base = replace(spec, robust=None, record=False, render=None)
+def perturbed_specs(spec: TrialSpec, p: Perturbations):
+    """(label, spec) of every perturbed run of ``spec``, in the order of ``Perturbations``."""
+    base = replace(spec, robust=None, record=False, render=None, animate=None)
     rng = np.random.default_rng(spec.seed)
-    for k in range(p.n_jitter):
-        jittered = np.clip(np.array(spec.params) + rng.normal(0.0, p.jitter_sigma, len(spec.params)), 0, 1)
-        yield f"jitter{k}", replace(base, params=tuple(float(v) for v in jittered))
-    for dt in p.dts:
-        yield f"dt={dt:.6g}", replace(base, dt=dt)
     mu = spec.friction if spec.friction is not None else spec.resolved_terrain().friction
     for s in p.friction_scales:
         yield f"friction x{s:g}", replace(base, friction=mu * s)
+    for k in range(p.n_jitter):
+        jittered = np.clip(np.array(spec.params) + rng.normal(0.0, p.jitter_sigma, len(spec.params)), 0, 1)
+        yield f"jitter{k}", replace(base, params=tuple(float(v) for v in jittered))
+    if p.init_noise_rad > 0:
+        for k in range(p.n_init_noise):
+            yield f"noise{k}", replace(base, init_noise_rad=p.init_noise_rad,
+                                       seed=int(rng.integers(0, 2**31)))
+    if p.push_mps:
+        yield f"push {p.push_mps:g} m/s", replace(base, push_mps=p.push_mps,
+                                                  push_at_s=p.push_at * spec.duration_s)
+    for dt in p.dts:
+        yield f"dt={dt:.6g}", replace(base, dt=dt)
+    if p.walk_factor:
+        long = spec.duration_s * p.walk_factor
+        yield f"walk x{p.walk_factor:g}", replace(base, duration_s=long, settle_s=long,
+                                                 stop_at_target=False)
 
 
 def _run_single(spec: TrialSpec) -> TrialResult:
@@ -235,12 +258,16 @@ def simulate(spec: TrialSpec, robot: RobotModel, controller, q0: np.ndarray) -> 
     try:
         world = build_world(client, robot, terrain, spec.friction, q0)
         frames = [] if spec.render else None
+        gif = [] if spec.animate else None
         t0, cpu0 = time.perf_counter(), time.process_time()
-        outcome = _simulate(world, terrain, controller, spec, frames, q0)
+        outcome = _simulate(world, terrain, controller, spec, frames, q0, gif)
         wall, cpu = time.perf_counter() - t0, time.process_time() - cpu0
         if spec.render:
             from robots.render import save_filmstrip
             save_filmstrip(frames, spec.render, title=f"{spec.robot} {terrain.name} {spec.params}")
+        if spec.animate:
+            from robots.render import gif_period, save_gif
+            save_gif(gif, spec.animate, gif_period(spec.duration_s))
     finally:
         client.disconnect()
     return _result(spec, robot, terrain, outcome, wall, cpu)
@@ -259,7 +286,8 @@ def initial_posture(robot: RobotModel, terrain: Terrain) -> np.ndarray:
     return q0
 
 
-def _simulate(world: World, terrain: Terrain, network, spec: TrialSpec, frames, q0: np.ndarray) -> dict:
+def _simulate(world: World, terrain: Terrain, network, spec: TrialSpec, frames, q0: np.ndarray,
+              gif: list | None = None) -> dict:
     c, robot, body, ids = world.client, world.robot, world.body, world.joint_ids
     dt = robot.dt
     n_steps = int(round(spec.duration_s / dt))
@@ -280,7 +308,14 @@ def _simulate(world: World, terrain: Terrain, network, spec: TrialSpec, frames, 
     trace = {"t": [], "x": [], "y": [], "z": [], "roll": [], "pitch": [], "yaw": []} if spec.record else None
     period = max(RENDER_PERIOD_S, spec.duration_s / MAX_FRAMES)
     render_every = max(1, int(round(period / dt))) if frames is not None else 0
+    if gif is not None:
+        from robots.render import gif_period
+        gif_every = max(1, int(round(gif_period(spec.duration_s) / dt)))
     fall_reason, failure, step = "", "", 0
+    strides = StrideLog(len(world.foot_ids))
+    push_from = int(round(spec.push_at_s / dt))
+    push_to = push_from + int(round(PUSH_S / dt)) if spec.push_mps else -1
+    push_force = (0.0, world.total_mass * spec.push_mps / PUSH_S, 0.0)   # +y, Δv = push_mps
     settle_steps = int(round(spec.settle_s / dt))
     settle_end = n_steps + 1                      # the step by which a success has settled
     power = 0.0                                   # copper power of the commanded torques
@@ -319,9 +354,15 @@ def _simulate(world: World, terrain: Terrain, network, spec: TrialSpec, frames, 
         if frames is not None and step % render_every == 0:
             from robots.render import camera_frame
             frames.append((step * dt, camera_frame(c, pos, robot.height_m)))
+        if gif is not None and step % gif_every == 0:
+            from robots.render import camera_frame
+            gif.append((step * dt, camera_frame(c, pos, robot.height_m), pos[0]))
         if control:
             q, qd = positions_velocities(states)
             sensors = sense(world, q, quat, contacts)
+            strides.update(step * dt, (sensors.left_contact > 0, sensors.right_contact > 0),
+                           lambda i: terrain.surface_position(
+                               c.getLinkState(body, world.foot_ids[i])[0][0]))
             q_cpg = network.step(control_dt, sensors)
             if step < ramp_steps:      # blend from the initial posture into the CPG's output
                 q_cpg = start_posture + (step / ramp_steps) * (q_cpg - start_posture)
@@ -334,6 +375,8 @@ def _simulate(world: World, terrain: Terrain, network, spec: TrialSpec, frames, 
             commanded = robot.command(c, body, ids, q_target, q, qd)
             if not readback:
                 power = float(np.dot(coef, np.square(commanded)))
+        if push_from <= step < push_to:     # external forces last one step: re-apply each
+            c.applyExternalForce(body, -1, push_force, pos, c.WORLD_FRAME)
         c.stepSimulation()
         step += 1
     else:   # ran the full duration: account the last step, then read the final pose
@@ -347,7 +390,7 @@ def _simulate(world: World, terrain: Terrain, network, spec: TrialSpec, frames, 
     return {"steps": step, "fall_reason": fall_reason, "failure": failure, "tally": tally,
             "settled": settled,
             "distance": terrain.surface_position(x) - start_s, "lateral": y - start_y,
-            "heading": heading, "trace": trace}
+            "heading": heading, "trace": trace, "strides": strides.strides()}
 
 
 def positions_velocities(states) -> tuple[np.ndarray, np.ndarray]:
@@ -438,6 +481,7 @@ def _result(spec: TrialSpec, robot: RobotModel, terrain: Terrain, out: dict, wal
     if not success and not out["failure"]:
         out["failure"] = "short"
     fell = out["failure"] in ("fell", "unstable")
+    gait = judge(out["strides"], walked_through=out["failure"] in ("", "short"))
     survival = steps * dt
     window = tally.time_to_target if reached else survival
     energy = tally.energy_at_target if reached else tally.energy
@@ -453,4 +497,9 @@ def _result(spec: TrialSpec, robot: RobotModel, terrain: Terrain, out: dict, wal
         heading_rad=float(out["heading"]), energy_J=float(energy), kinetic_J=float(kinetic),
         efficiency=float(efficiency), robot=spec.robot, terrain=terrain.name, params=spec.params,
         space=spec.space, seed=spec.seed, dt=dt, steps=steps, wall_s=wall, cpu_s=cpu,
-        steps_per_s=steps / wall if wall > 0 else 0.0, trace=out["trace"])
+        steps_per_s=steps / wall if wall > 0 else 0.0, trace=out["trace"],
+        n_strides=gait["n_strides"], stride_times_s=tuple(gait["stride_times_s"]),
+        stride_lengths_m=tuple(gait["stride_lengths_m"]), stride_feet=tuple(gait["stride_feet"]),
+        stride_end_s=tuple(gait["stride_end_s"]), stride_time_cv=gait["stride_time_cv"],
+        stride_length_cv=gait["stride_length_cv"], stride_time_mean_s=gait["stride_time_mean_s"],
+        stride_length_mean_m=gait["stride_length_mean_m"], steady=gait["steady"])

@@ -14,7 +14,7 @@ import numpy as np
 
 import cpg
 from robots.spec import TrialSpec
-from studies import common, figures
+from studies import common, figures, robustness
 from studies.learning import (LearningRun, best_success, checked_options, compared_optimizers,
                               execute, first_success, handoff_trial, option_arg, phase_records,
                               success_maps)
@@ -28,6 +28,7 @@ ROBOT_DEFAULTS = {
     "compliant": ("report", 3.0, 1.0),
     "nao": ("paper", 1.5, 0.5),
 }
+RECOMMENDATIONS = ("medoid", "deepest", "best")
 
 
 def build_parser():
@@ -72,6 +73,13 @@ def build_parser():
                              "target in [0, 1] (so walking ranks above standing still; default)")
     parser.add_argument("--handoff-successes", type=common.positive_int, default=3,
                         help="successes after which the hybrid switches CMA-ES off")
+    parser.add_argument("--recommendation", choices=RECOMMENDATIONS, default="medoid",
+                        help="what recommend() of qarl / hybrid returns: the most central told "
+                             "success (medoid) or the one farthest from every failure "
+                             "(deepest) -- departures from the seeds, for a gait that survives "
+                             "perturbations -- or the paper's Sec. II-F neuron nearest the best "
+                             "trial (best); see hybrid/qarl.py")
+    robustness.add_option(parser)
     return parser
 
 
@@ -92,6 +100,7 @@ def settings(args) -> dict:
         "batch_size": args.batch_size,
         "failure_reward": args.failure_reward,
         "handoff_successes": args.handoff_successes, "quick": bool(args.quick),
+        "robust": bool(args.robust), "recommendation": args.recommendation,
     }
 
 
@@ -110,7 +119,8 @@ def check_settings(cfg: dict) -> None:
 def make_trial(cfg: dict) -> RobotTrial:
     spec = TrialSpec(robot=cfg["robot"], terrain="flat", params=(0.5,) * _dim(cfg),
                      space=cfg["space"], duration_s=cfg["duration_s"], target_m=cfg["target_m"],
-                     lane_m=cfg["lane_m"], seed=0, settle_s=cfg["settle_s"])
+                     lane_m=cfg["lane_m"], seed=0, settle_s=cfg["settle_s"],
+                     robust=robustness.perturbations(cfg.get("robust", False)))
     return RobotTrial(spec=spec, quality=cfg["quality"], failure_reward=cfg["failure_reward"])
 
 
@@ -123,8 +133,13 @@ def _space(cfg: dict):
 
 
 def optimizer_options(name: str, cfg: dict) -> dict:
-    """``--handoff-successes`` for the hybrid, then ``--optimizer-option`` for --optimizer."""
-    options = {"handoff_successes": cfg["handoff_successes"]} if name == "hybrid" else {}
+    """``--handoff-successes`` and ``--recommendation`` for the hybrid (the recommendation for
+    qarl too), then ``--optimizer-option`` for --optimizer."""
+    # a study stored before --recommendation existed used the paper's recommendation
+    options = {"recommendation": cfg.get("recommendation", "best")} \
+        if name in ("hybrid", "qarl") else {}
+    if name == "hybrid":
+        options["handoff_successes"] = cfg["handoff_successes"]
     if name == cfg["optimizer"]:
         options.update(cfg.get("optimizer_options") or {})
     return options
@@ -162,17 +177,26 @@ def probe_share(cfg: dict, trial: RobotTrial, out: Path, args, resume: bool):
                      resume=resume, physical=physical_of(cfg))
     n = len(result.records)
     successes = sum(r["success"] for r in result.records)
-    return {"draws": n, "successes": successes, "share": successes / n if n else None}
+    return {"draws": n, "successes": successes, "share": successes / n if n else None,
+            "simulations": robustness.simulations(result.records)}
 
 
 def best_gait(trial: RobotTrial, record: dict, out: Path) -> dict:
-    """Re-run the best success with a trace and a filmstrip (the report's Fig. 13, forward)."""
-    filmstrip = out / "best_gait_filmstrip.png"
-    res = trial.result(record["x"], seed=0, record=True, render=str(filmstrip))
+    """Re-run the best success with a trace, a filmstrip (the report's Fig. 13, forward), an
+    animated GIF with the camera following the robot and a stride plot."""
+    from robots.strides import plot_strides
+    filmstrip, gif = out / "best_gait_filmstrip.png", out / "best_gait.gif"
+    res = trial.result(record["x"], seed=0, record=True, render=str(filmstrip), animate=str(gif),
+                       robust=None)
     figures.torso_trajectory(res.trace, out / "best_gait_torso.png",
                              title=f"best gait: {res.distance_m:.2f} m at {res.speed_mps:.2f} m/s")
+    plot_strides(res, str(out / "best_gait_strides.png"),
+                 title=f"best gait (trial {record['index']}): strides")
     return {"reproduced": bool(res.success), "filmstrip": str(filmstrip),
-            "torso": str(out / "best_gait_torso.png")}
+            "torso": str(out / "best_gait_torso.png"), "animation": str(gif),
+            "strides": str(out / "best_gait_strides.png"), "n_strides": res.n_strides,
+            "stride_time_cv": res.stride_time_cv, "stride_length_cv": res.stride_length_cv,
+            "steady": res.steady}
 
 
 def summarise(name: str, cfg: dict, result, space) -> dict:
@@ -181,6 +205,7 @@ def summarise(name: str, cfg: dict, result, space) -> dict:
     handoff = handoff_trial(records)
     summary = {
         "robot": cfg["robot"], "optimizer": name, "trials": len(records),
+        "simulations": robustness.simulations(records),
         "successes": sum(r["success"] for r in records),
         "failures": sum(not r["success"] for r in records),
         "crashed": sum(r.get("status", "ok") != "ok" for r in records),
@@ -257,7 +282,8 @@ def _main(argv=None) -> int:
     best = best_success(result.records)
     if best is not None:
         summary["best_gait"] = best_gait(trial, best, out)
-        figs += [Path(summary["best_gait"]["filmstrip"]), Path(summary["best_gait"]["torso"])]
+        figs += [Path(summary["best_gait"][k]) for k in ("filmstrip", "torso", "animation",
+                                                         "strides")]
 
     if cfg["probe"]:
         summary["random_probe"] = probe_share(cfg, trial, out / "probe", args, resume)
@@ -266,6 +292,8 @@ def _main(argv=None) -> int:
         summary["compare"] = compare(cfg, trial, out, args, resume, result)
         figs.append(out / "compare.png")
 
+    summary["robustness"] = check_robustness(trial, summary)
+    summary["simulations_total"] = total_simulations(summary)
     summary["wall_s"] = watch.elapsed
     summary["figures"] = [str(p) for p in figs]
     common.write_json(out / "summary.json", summary)
@@ -273,6 +301,24 @@ def _main(argv=None) -> int:
     common.say(report(summary))
     common.say(f"\nfigures, trials.jsonl and summary.json are in {out}/")
     return 0
+
+
+def check_robustness(trial: RobotTrial, summary: dict) -> dict:
+    """The best trial and the recommendation re-run under the whole perturbation set."""
+    best = summary["best"]["params"] if summary["best"] else None
+    common.say("re-running the best trial and the recommendation under the perturbation set")
+    return robustness.check(trial, {"best": best, "recommendation": summary["recommendation"]})
+
+
+def total_simulations(summary: dict) -> int:
+    """Every simulation the study ran: learning trials (with their robust re-runs), the random
+    probe, the compared optimizers, the best-gait re-run and the robustness check."""
+    total = summary["simulations"] + summary["robustness"]["simulations"]
+    total += 1 if "best_gait" in summary else 0
+    total += (summary.get("random_probe") or {}).get("simulations", 0)
+    total += sum(c.get("simulations", 0) for n, c in (summary.get("compare") or {}).items()
+                 if n != summary["optimizer"])
+    return total
 
 
 def compare(cfg, trial, out: Path, args, resume: bool, main_result) -> dict:
@@ -285,7 +331,7 @@ def compare(cfg, trial, out: Path, args, resume: bool, main_result) -> dict:
     figures.comparison_curves(runs, out / "compare.png",
                               title=f"{cfg['robot']}: optimizers at budget {cfg['budget']}")
     return {name: {"first_success_trial": s["first_success_trial"], "successes": s["successes"],
-                   "failures": s["failures"],
+                   "failures": s["failures"], "simulations": s["simulations"],
                    "best_speed_mps": s["best"]["speed_mps"] if s["best"] else None,
                    "best_reward": s["best"]["reward"] if s["best"] else None}
             for name, s in rows.items()}
@@ -295,7 +341,9 @@ def report(summary: dict) -> str:
     best = summary.get("best") or {}
     rows = [
         ("robot", summary["robot"]), ("optimizer", summary["optimizer"]),
-        ("trials", summary["trials"]), ("successes", summary["successes"]),
+        ("trials", summary["trials"]), ("simulations of those trials", summary["simulations"]),
+        ("simulations in all (probe, re-runs, check)", summary.get("simulations_total")),
+        ("successes", summary["successes"]),
         ("failures", summary["failures"]),
         ("first success (trial)", summary["first_success_trial"]),
         ("handoff (trial)", summary["handoff_trial"]),
@@ -313,6 +361,11 @@ def report(summary: dict) -> str:
         rows.append((f"{phase} phase: trials / successes / best reward",
                      f"{p['trials']} / {p['successes']} / {common._cell(p['best_reward'])}"))
     text = common.format_table(("quantity", "value"), rows)
+    rob = summary.get("robustness")
+    if rob and rob["runs"]:
+        text += ("\n\nrobustness: best " + str(rob["best"]) + ", recommendation "
+                 + str(rob["recommendation"]) + "\n"
+                 + common.format_table(robustness.headers(rob), robustness.table(rob)))
     if "compare" in summary:
         comp = [(n, c["first_success_trial"], c["successes"], c["failures"], c["best_speed_mps"])
                 for n, c in summary["compare"].items()]

@@ -30,7 +30,7 @@ def _tell_a_disc(opt, n=400):
 @pytest.mark.parametrize("kind", ["medoid", "deepest"])
 @pytest.mark.parametrize("name", ["qarl", "hybrid"])
 def test_inside_recommendations_are_near_the_centre_of_the_region_and_best_is_not(name, kind):
-    paper = {"preset": "paper"} if name == "qarl" else {}   # uniform sampling spans the disc
+    paper = {"preset": "paper"}   # the seeds' sampling spans the disc (ours follows the best)
     deep = hybrid.make(name, bounds=BOUNDS, seed=0, recommendation=kind, **paper)
     best = hybrid.make(name, bounds=BOUNDS, seed=0, **paper)
     _tell_a_disc(deep), _tell_a_disc(best)

@@ -225,7 +225,7 @@ class CPGConfig:
     ankle_pitch_ki: float = 0.0
     ankle_offset_max: float = 0.3
     # Phase entrainment to the lateral sway (a departure from the seeds, default off; see
-    # ../shared/FINDINGS.md: a compliant body walked only with its rhythm locked to its sway).
+    # feasibility checks: a compliant body walked only with its rhythm locked to its sway).
     # The lateral CoM offset y (m, + left) is injected as a current into the hip-roll RG neurons,
     # an extra term of eq. (7):  i_l_hip_roll,F = -i_l_hip_roll,E = +g y,
     # i_r_hip_roll,F = -i_r_hip_roll,E = -g y  (g = sway_entrainment_gain; 0 = off, either sign:

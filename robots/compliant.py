@@ -13,7 +13,7 @@ optional gravity feed-forward (``gravity_compensation="stance"``: the static tor
 stance posture with the weight shared 50/50 between the feet, computed once per trial).  Low-gain PD
 on a floating humanoid chatters on the small links between coincident joints; the model adds an
 "armature" (extra rotor-like inertia, kg·m², on the diagonal of the hip, ankle and foot links) as
-PyBullet offers no armature of its own — see ../shared/FINDINGS.md, last section.
+PyBullet offers no armature of its own (measured in the project's feasibility checks).
 
 Energy-equivalent motors.  Atlas is hydraulic: it has no winding resistance or torque constant.
 For E_e = ∫ Σ R_i·I_i² dt (paper eqs. 10-11) each joint gets an equivalent electric drive: a

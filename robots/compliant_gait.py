@@ -3,7 +3,7 @@
 The CPG (``cpg``) supplies the rhythm and the seeds' sensory feedback: FF/FB from the CoM against
 the support polygon (report §2.1.4), ES/FS (§2.1.4) and the inertial torso-pitch → ankle adjustment
 (paper §V-VI).  A torque-controlled 150 kg robot on Atlas-sized feet needs more than that to walk
-(../shared/FINDINGS.md: the open-loop CPG never walked; walking appeared only with foot placement
+(feasibility checks: the open-loop CPG never walked; walking appeared only with foot placement
 and torso feedback added).  Those extra reflexes act on the CPG's joint targets, robot-side, in
 :class:`BalanceReflexes`; each is documented where it is computed.
 

@@ -1,7 +1,7 @@
 """The body table of the compliant Atlas-sized humanoid and its URDF generator (no pybullet here).
 
 Proportions follow the Atlas report's robot (Boston Dynamics Atlas, ≈ 1.8 m, ≈ 150 kg) built from
-primitive shapes, as in the feasibility study recorded in ../shared/FINDINGS.md:
+primitive shapes, as in the project's feasibility study:
 
 - total 150 kg, standing height 1.83 m (sole to head top, legs straight);
 - pelvis + torso + head 88 kg in one rigid root link (Atlas's back joints are not modelled);

@@ -1,4 +1,8 @@
-"""``hybrid``: a CMA-ES phase training the maps, then pure QARL on them (the report, Sec. 3.5).
+"""``hybrid``: a CMA-ES phase training the maps, then the region phase (the report, Sec. 3.5).
+
+The region phase is, by default, CMA-ES continued inside the success region with every sample
+screened by eq. (3) (``region_search="screened_cma"``, ``hybrid.screened_cma``); what follows
+describes the report's pure QARL phase, ``region_search="qarl"`` (and ``preset="paper"``).
 
 Phase "cmaes": pycma searches (ranking as in ``cmaes``: every success above every failure). Every
 told trial also trains the maps: the failure map learns each failure weighted by the adaptive
@@ -54,9 +58,14 @@ PAPER_PRESET = {"region_search": "qarl", "handoff_successes": 3, "restart_withou
 class HybridCMAQARL(Optimizer):
     """CMA-ES until ``handoff_successes`` successes (or pycma stops), then QARL on the trained maps.
 
-    Options: those of ``cmaes`` (sigma0, popsize, x0), those of ``qarl`` (with
-    ``failure_reward="adaptive"`` (the report), ``success_map_init="first_success"`` and
-    ``sampling="near_success"`` as the defaults), ``handoff_successes`` (default 5) and ``handoff_on_stop`` (default True).
+    Options: ``region_search`` ("screened_cma", default: CMA-ES goes on in the region, every
+    sample screened by eq. (3), see ``hybrid.screened_cma``; "qarl": the report's pure QARL phase)
+    with ``target_success_ratio`` (Algorithm 1's N_s / N_f, default 4), ``screen_vigilance_step``,
+    ``screen_max_rejections``, ``screen_memory`` ("trials" | "maps") and ``restart_sigma``;
+    ``preset`` ("paper": the report's choices for every option left at its default); those of
+    ``cmaes`` (sigma0, popsize, x0); those of ``qarl`` (with ``failure_reward="adaptive"`` (the
+    report), ``success_map_init="first_success"`` and ``sampling="near_success"`` as the
+    defaults); ``handoff_successes`` (default 1) and ``handoff_on_stop`` (default True).
     ``restart_without_success`` (default True): when pycma stops before any success, restart
     CMA-ES from a new random mean (its random stream continues) instead of handing off, since
     QARL has no success region to work in yet; False hands off on any stop, as the report does.
@@ -111,12 +120,14 @@ class HybridCMAQARL(Optimizer):
         self.cma_restarts = 0
         self.cma_config = CMAConfig(sigma0, popsize, x0)
         self.qarl_config = QARLConfig(
-            recommendation=recommendation, map_shape=map_shape, vigilance=vigilance, adaptive_vigilance=adaptive_vigilance,
+            recommendation=recommendation, map_shape=map_shape, vigilance=vigilance,
+            adaptive_vigilance=adaptive_vigilance,
             vigilance_step=vigilance_step, max_rejections=max_rejections, qarl=qarl,
             rho_min=rho_min, rho_max=rho_max, failure_reward=failure_reward, sampling=sampling,
             near_success_share=near_success_share, near_success_sigma=near_success_sigma,
             explore=explore, explore_sigma=explore_sigma,
-            target_success_ratio=target_success_ratio, candidate_block=candidate_block, success_map_init=success_map_init,
+            target_success_ratio=target_success_ratio, candidate_block=candidate_block,
+            success_map_init=success_map_init,
             first_success_spread=first_success_spread, som_learning_rate=som_learning_rate,
             som_decay_steps=som_decay_steps, som_decay=som_decay, som_radius=som_radius)
         # CMA-ES draws from the stream ``cmaes`` uses for the same seed, so until the handoff the

@@ -226,7 +226,12 @@ class HybridCMAQARL(Optimizer):
     def _memory(self) -> tuple[np.ndarray, np.ndarray]:
         """The points eq. (3) measures against: every trial, or the two maps' neurons."""
         if self.screen_config.memory == "trials":
-            return np.array(self.trial_points), np.array(self.trial_success, dtype=bool)
+            # screening asks several times per generation: build the arrays once per tell
+            cached = getattr(self, "_trial_arrays", None)
+            if cached is None or len(cached[1]) != len(self.trial_success):
+                cached = (np.array(self.trial_points), np.array(self.trial_success, dtype=bool))
+                self._trial_arrays = cached
+            return cached
         s, f = self.learner.success_map.weights, self.learner.failure_map.weights
         flags = np.r_[np.ones(len(s), dtype=bool), np.zeros(len(f), dtype=bool)]
         if self.learner.n_success == 0:
@@ -269,5 +274,6 @@ class HybridCMAQARL(Optimizer):
             raise ValueError("state trial_points / trial_success: expected matching lists of "
                              f"{self.dim}-number points and booleans")
         self.trial_points = [np.asarray(u, dtype=float) for u in points]
+        self._trial_arrays = None
         self.trial_success = list(flags)
         self.learner.load_state(state["learner"])

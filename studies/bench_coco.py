@@ -247,7 +247,7 @@ def pycma_penalty_outcomes(trial: CocoTrial, budget: int, seed: int) -> list[Out
     return outcomes
 
 
-def registered_outcomes(name: str, trial: CocoTrial, dim: int, budget: int, batch_size: int,
+def registered_outcomes(name: str, trial: CocoTrial, budget: int, batch_size: int,
                         seed: int) -> list[Outcome]:
     from hybrid.runner import RunConfig, run
     problem = _problem(trial.problem_id)
@@ -264,7 +264,7 @@ def coco_run(name: str, trial: CocoTrial, dim: int, seed: int, config: CocoConfi
     if name == BASELINE:
         outcomes = pycma_penalty_outcomes(trial, config.budget, seed)
     else:
-        outcomes = registered_outcomes(name, trial, dim, config.budget, config.batch_size, seed)
+        outcomes = registered_outcomes(name, trial, config.budget, config.batch_size, seed)
     return _summarise_outcomes(name, trial, dim, seed, outcomes, start)
 
 

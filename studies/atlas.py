@@ -229,7 +229,8 @@ def summarise(name: str, cfg: dict, result, space) -> dict:
         summary["recommendation"] = [float(v) for v in rec]
     if handoff is not None:
         summary["phases"] = {phase: _phase_summary(phase_records(records, phase))
-                             for phase in ("cmaes", "qarl")}
+                             for phase in ("cmaes", "qarl", "region")
+                             if phase_records(records, phase)}
     return summary
 
 

@@ -98,9 +98,11 @@ def best_success(records: Sequence[Mapping]) -> Mapping | None:
 
 
 def handoff_trial(records: Sequence[Mapping]) -> int | None:
-    """Index of the first trial asked in the QARL phase of a hybrid run, or None."""
+    """Index of the first trial asked after the CMA-ES phase of a hybrid run (its QARL or
+    screened region phase), or None."""
     for r in records:
-        if r.get("phase") == "qarl" and any(p.get("phase") == "cmaes" for p in records):
+        if r.get("phase") in ("qarl", "region") \
+                and any(p.get("phase") == "cmaes" for p in records):
             return int(r["index"])
     return None
 

@@ -48,8 +48,8 @@ def library_seed(seed: int) -> int:
 class HandleOptimizer(Optimizer):
     """Optimizer over a handle-based ask/tell library; see the module docstring."""
 
-    def __init__(self, bounds, seed: int = 0):
-        super().__init__(bounds, seed)
+    def __init__(self, bounds, seed: int = 0, **options):
+        super().__init__(bounds, seed, **options)
         self.library_seed = library_seed(self.seed)
         self._reset()
 

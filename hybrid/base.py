@@ -18,11 +18,13 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, is_dataclass
 from types import MappingProxyType
 from typing import Any, Mapping, Sequence
 
 import numpy as np
+
+from . import declaration
 
 ASKED_MEMORY = 10_000  # asked, not yet told unit points kept for exact tells (oldest dropped)
 
@@ -95,16 +97,24 @@ def validate_bounds(bounds) -> np.ndarray:
 class Optimizer(ABC):
     """Base class of every optimizer, built-in or plugin.
 
-    Subclasses declare their options as keyword-only ``__init__`` arguments and call
-    ``super().__init__(bounds, seed)``. The registry refuses options a class does not accept.
+    Subclasses declare their options once, as the fields of a frozen config dataclass named by
+    ``Options`` (``hybrid.declaration``; ``defaults``: the instance with this class's defaults when
+    they differ from the dataclass's, ``presets``: preset name -> option values), and call
+    ``super().__init__(bounds, seed, **options)``, which refuses undeclared options and sets
+    ``self.config``, the config made from them. (A plugin may instead take keyword-only
+    ``__init__`` arguments and return them from ``options()``.)
     """
 
     name: str = ""
+    Options: type | None = None
+    defaults = None
+    presets: Mapping[str, Mapping] = MappingProxyType({})
 
-    def __init__(self, bounds, seed: int = 0):
+    def __init__(self, bounds, seed: int = 0, **options):
         self.bounds = validate_bounds(bounds)
         if not isinstance(seed, (int, np.integer)) or isinstance(seed, bool) or seed < 0:
             raise ValueError(f"seed must be a non-negative int, got {seed!r}")
+        self.config = declaration.build(type(self), options)
         self.seed = int(seed)
         self.dim = int(self.bounds.shape[0])
         self._best: tuple[np.ndarray, float] | None = None
@@ -263,8 +273,9 @@ class Optimizer(ABC):
         return x, reward
 
     def options(self) -> dict:
-        """The keyword options this optimizer was made with (JSON-serialisable)."""
-        return {}
+        """The options this optimizer was made with (JSON-serialisable)."""
+        config = getattr(self, "config", None)
+        return declaration.as_json(config) if is_dataclass(config) else {}
 
     # ----- units -------------------------------------------------------------------------------
     def to_unit(self, X) -> np.ndarray:

@@ -34,16 +34,16 @@ the CMA-ES failures, and the QARL phase failed 100 % of its trials in 5 of 6 see
 """
 from __future__ import annotations
 
-from dataclasses import asdict
+from dataclasses import dataclass, replace
 from typing import Mapping
 
 import numpy as np
 
 from .base import Optimizer, Outcome
-from .cmaes import DEFAULT_SIGMA0, CMAConfig, CMAEngine
+from .cmaes import CMAConfig, CMAEngine
+from .declaration import option
 from .qarl import QARLConfig, SuccessFailureLearner
 from .registry import register
-from .presets import apply_preset
 from .screened_cma import ScreenConfig, ScreenedCMA
 
 PHASES = ("cmaes", "qarl", "region")
@@ -54,82 +54,78 @@ PAPER_PRESET = {"region_search": "qarl", "handoff_successes": 3, "restart_withou
                 "sampling": "uniform", "success_map_init": "omega", "target_success_ratio": 1.0}
 
 
+@dataclass(frozen=True)
+class HybridConfig(QARLConfig, CMAConfig):
+    """The options of ``hybrid``: those of ``cmaes`` and ``qarl`` (``target_success_ratio`` also
+    steers the screened region phase) and the hybrid's own."""
+
+    region_search: str = option("screened_cma", 'after the handoff: "screened_cma" (CMA-ES '
+                                                'goes on, every sample screened by eq. (3)) or '
+                                                '"qarl" (the report\'s pure QARL phase)')
+    screen_vigilance_step: float = option(ScreenConfig.vigilance_step,
+                                          "the screened phase's vigilance step, in units of "
+                                          "the CMA-ES step")
+    screen_max_rejections: int = option(ScreenConfig.max_rejections,
+                                        "the screened phase's saturation rule, in consecutive "
+                                        "no-go samples")
+    screen_memory: str = option(ScreenConfig.memory, 'what the screened phase measures '
+                                                     'against: "trials" or "maps" (neurons)')
+    restart_sigma: float = option(ScreenConfig.restart_sigma,
+                                  "unit-box step size of a region-phase restart at the best "
+                                  "success")
+    handoff_successes: int = option(1, "CMA-phase successes after which the region phase "
+                                       "starts")
+    handoff_on_stop: bool = option(True, "hand off when pycma's termination criteria hold")
+    restart_without_success: bool = option(True, "when pycma stops before any success, restart "
+                                                 "CMA-ES from a new random mean instead of "
+                                                 "handing off")
+
+    def __post_init__(self):
+        CMAConfig.__post_init__(self)
+        QARLConfig.__post_init__(self)
+        if self.region_search not in REGION_SEARCHES:
+            raise ValueError(f"region_search={self.region_search!r} is not valid; expected one "
+                             f"of {list(REGION_SEARCHES)}")
+        self.screen_config()
+        if isinstance(self.handoff_successes, bool) or not isinstance(self.handoff_successes,
+                                                                      int) \
+                or self.handoff_successes < 1:
+            raise ValueError(f"handoff_successes={self.handoff_successes!r}: expected an "
+                             "int >= 1")
+        for flag in ("handoff_on_stop", "restart_without_success"):
+            if not isinstance(getattr(self, flag), bool):
+                raise ValueError(f"{flag}={getattr(self, flag)!r}: expected True or False")
+
+    def screen_config(self) -> ScreenConfig:
+        return ScreenConfig(self.target_success_ratio, self.screen_vigilance_step,
+                            self.screen_max_rejections, self.screen_memory, self.restart_sigma)
+
+
 @register("hybrid")
 class HybridCMAQARL(Optimizer):
-    """CMA-ES until ``handoff_successes`` successes (or pycma stops), then QARL on the trained maps.
+    """CMA-ES until ``handoff_successes`` successes (or pycma stops), then the region phase.
 
-    Options: ``region_search`` ("screened_cma", default: CMA-ES goes on in the region, every
-    sample screened by eq. (3), see ``hybrid.screened_cma``; "qarl": the report's pure QARL phase)
-    with ``target_success_ratio`` (Algorithm 1's N_s / N_f, default 4), ``screen_vigilance_step``,
-    ``screen_max_rejections``, ``screen_memory`` ("trials" | "maps") and ``restart_sigma``;
-    ``preset`` ("paper": the report's choices for every option left at its default); those of
-    ``cmaes`` (sigma0, popsize, x0); those of ``qarl`` (with ``failure_reward="adaptive"`` (the
-    report), ``success_map_init="first_success"`` and ``sampling="near_success"`` as the
-    defaults); ``handoff_successes`` (default 1) and ``handoff_on_stop`` (default True).
-    ``restart_without_success`` (default True): when pycma stops before any success, restart
-    CMA-ES from a new random mean (its random stream continues) instead of handing off, since
-    QARL has no success region to work in yet; False hands off on any stop, as the report does.
+    Options: ``HybridConfig`` (``hybrid.options("hybrid")``); its defaults depart from
+    ``qarl``'s in ``failure_reward="adaptive"`` (the report), ``explore="maps"`` and
+    ``target_success_ratio=4``. ``restart_without_success=False`` hands off on any stop, as the
+    report does (QARL has no success region to work in yet otherwise).
     """
 
-    def __init__(self, bounds, seed: int = 0, *, preset: str = "default",
-                 region_search: str = "screened_cma", target_success_ratio: float = 4.0,
-                 screen_vigilance_step: float = 0.02, screen_max_rejections: int = 1000,
-                 screen_memory: str = "trials", restart_sigma: float = 0.05,
-                 sigma0: float = DEFAULT_SIGMA0,
-                 popsize: int | None = None, x0: str = "random", handoff_successes: int = 1,
-                 handoff_on_stop: bool = True, restart_without_success: bool = True,
-                 map_shape=None, vigilance: float = 0.0,
-                 adaptive_vigilance: bool = True, vigilance_step: float = 0.01,
-                 max_rejections: int = 1000, qarl: bool = True, rho_min: float = 0.1,
-                 rho_max: float = 2.5, failure_reward: str = "adaptive",
-                 sampling: str = "near_success", near_success_share: float = 0.5,
-                 near_success_sigma: float = 0.05, explore: str = "maps",
-                 explore_sigma: float = 0.1, candidate_block: int = 4096,
-                 success_map_init: str = "first_success", first_success_spread: float = 0.02,
-                 som_learning_rate: float = 0.5, som_decay_steps: float = 100.0,
-                 som_decay: str = "inverse", som_radius: float | None = None,
-                 recommendation: str = "best"):
-        super().__init__(bounds, seed)
-        if region_search not in REGION_SEARCHES:
-            raise ValueError(f"region_search={region_search!r} is not valid; expected one of "
-                             f"{list(REGION_SEARCHES)}")
-        self.preset = preset
-        chosen = apply_preset(type(self), preset, dict(
-            region_search=region_search, handoff_successes=handoff_successes,
-            restart_without_success=restart_without_success, sampling=sampling,
-            success_map_init=success_map_init, target_success_ratio=target_success_ratio),
-            PAPER_PRESET)
-        region_search, handoff_successes = chosen["region_search"], chosen["handoff_successes"]
-        restart_without_success = chosen["restart_without_success"]
-        sampling, success_map_init = chosen["sampling"], chosen["success_map_init"]
-        target_success_ratio = chosen["target_success_ratio"]
-        self.region_search = region_search
-        self.screen_config = ScreenConfig(target_success_ratio, screen_vigilance_step,
-                                          screen_max_rejections, screen_memory, restart_sigma)
-        if isinstance(handoff_successes, bool) or not isinstance(handoff_successes, int) \
-                or handoff_successes < 1:
-            raise ValueError(f"handoff_successes={handoff_successes!r}: expected an int >= 1")
-        if not isinstance(handoff_on_stop, bool):
-            raise ValueError(f"handoff_on_stop={handoff_on_stop!r}: expected True or False")
-        if not isinstance(restart_without_success, bool):
-            raise ValueError(f"restart_without_success={restart_without_success!r}: "
-                             "expected True or False")
-        self.handoff_successes = handoff_successes
-        self.handoff_on_stop = handoff_on_stop
-        self.restart_without_success = restart_without_success
+    Options = HybridConfig
+    defaults = replace(HybridConfig(), failure_reward="adaptive", explore="maps",
+                       target_success_ratio=4.0)
+    presets = {"paper": PAPER_PRESET}
+
+    def __init__(self, bounds, seed: int = 0, **options):
+        super().__init__(bounds, seed, **options)
+        config = self.config
+        self.region_search = config.region_search
+        self.screen_config = config.screen_config()
+        self.handoff_successes = config.handoff_successes
+        self.handoff_on_stop = config.handoff_on_stop
+        self.restart_without_success = config.restart_without_success
         self.cma_restarts = 0
-        self.cma_config = CMAConfig(sigma0, popsize, x0)
-        self.qarl_config = QARLConfig(
-            recommendation=recommendation, map_shape=map_shape, vigilance=vigilance,
-            adaptive_vigilance=adaptive_vigilance,
-            vigilance_step=vigilance_step, max_rejections=max_rejections, qarl=qarl,
-            rho_min=rho_min, rho_max=rho_max, failure_reward=failure_reward, sampling=sampling,
-            near_success_share=near_success_share, near_success_sigma=near_success_sigma,
-            explore=explore, explore_sigma=explore_sigma,
-            target_success_ratio=target_success_ratio, candidate_block=candidate_block,
-            success_map_init=success_map_init,
-            first_success_spread=first_success_spread, som_learning_rate=som_learning_rate,
-            som_decay_steps=som_decay_steps, som_decay=som_decay, som_radius=som_radius)
+        self.cma_config = self.qarl_config = config
         # CMA-ES draws from the stream ``cmaes`` uses for the same seed, so until the handoff the
         # hybrid asks exactly the points plain ``cmaes`` would: its first success is cmaes's.
         _, qarl_seed = np.random.SeedSequence(self.seed).spawn(2)
@@ -144,18 +140,6 @@ class HybridCMAQARL(Optimizer):
         self.handoff_trial: int | None = None
         self.cma_successes = 0
         self.best_cma_reward: float | None = None   # best success quality of the CMA phase
-
-    def options(self) -> dict:
-        screen = self.screen_config
-        return {"preset": self.preset, "region_search": self.region_search,
-                "target_success_ratio": screen.target_success_ratio,
-                "screen_vigilance_step": screen.vigilance_step,
-                "screen_max_rejections": screen.max_rejections, "screen_memory": screen.memory,
-                "restart_sigma": screen.restart_sigma,
-                **asdict(self.cma_config), "handoff_successes": self.handoff_successes,
-                "handoff_on_stop": self.handoff_on_stop,
-                "restart_without_success": self.restart_without_success,
-                **self.qarl_config.to_options()}
 
     def status(self) -> dict:
         return {"phase": self.phase, "handoff_trial": self.handoff_trial,

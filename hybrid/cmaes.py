@@ -23,13 +23,14 @@ tell with more than ``popsize`` solutions).
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from typing import Mapping, Sequence
 
 import numpy as np
 
 from .base import Optimizer, Outcome, rng_from_state, rng_state
 from .cma_state import check_engine_state, es_state, load_es_state
+from .declaration import option
 from .registry import register
 
 DEFAULT_SIGMA0 = 0.25
@@ -60,12 +61,12 @@ def outcome_costs(outcomes: Sequence[Outcome]) -> list[float]:
 
 @dataclass(frozen=True)
 class CMAConfig:
-    """pycma settings: ``sigma0`` in unit-box units, ``popsize`` (None = pycma's 4 + 3 ln dim),
-    ``x0`` "random" (a uniform start drawn from the seed) or "center"."""
+    """The options of ``cmaes`` (and of the hybrid's CMA-ES phase): pycma's settings."""
 
-    sigma0: float = DEFAULT_SIGMA0
-    popsize: int | None = None
-    x0: str = "random"
+    sigma0: float = option(DEFAULT_SIGMA0, "initial step size, in unit-box units, in (0, 1]")
+    popsize: int | None = option(None, "population size; None: pycma's 4 + 3 ln dim")
+    x0: str = option("random", 'the start: "random" (uniform, drawn from the seed) or '
+                               '"center"')
 
     def __post_init__(self):
         s = self.sigma0
@@ -171,18 +172,14 @@ class CMAEngine:
 class CMAES(Optimizer):
     """Pure CMA-ES (pycma) with success-above-failure ranking.
 
-    Options: ``sigma0`` (initial step size in unit-box units, default 0.25), ``popsize`` (None =
-    pycma's 4 + 3 ln dim), ``x0`` ("random": a uniform start drawn from the seed; "center").
+    Options: ``CMAConfig`` (``hybrid.options("cmaes")``).
     """
 
-    def __init__(self, bounds, seed: int = 0, *, sigma0: float = DEFAULT_SIGMA0,
-                 popsize: int | None = None, x0: str = "random"):
-        super().__init__(bounds, seed)
-        self.config = CMAConfig(sigma0, popsize, x0)
-        self._engine = CMAEngine(self.dim, np.random.default_rng(self.seed), self.config)
+    Options = CMAConfig
 
-    def options(self) -> dict:
-        return asdict(self.config)
+    def __init__(self, bounds, seed: int = 0, **options):
+        super().__init__(bounds, seed, **options)
+        self._engine = CMAEngine(self.dim, np.random.default_rng(self.seed), self.config)
 
     @property
     def stopped(self) -> bool:

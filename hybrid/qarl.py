@@ -41,7 +41,7 @@ Departures from the strictly sequential loop of the paper, all documented choice
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from typing import Mapping
 
 import numpy as np
@@ -49,7 +49,8 @@ import numpy as np
 from som import SOM, AdaptiveReward, SOMConfig
 
 from .base import Optimizer, Outcome, rng_from_state, rng_state
-from .presets import apply_preset
+from .declaration import option
+from .presets import check_preset
 from .registry import register
 
 FAILURE_REWARDS = ("constant", "adaptive")
@@ -90,31 +91,50 @@ def _check_choice(name, value, valid):
 
 @dataclass(frozen=True)
 class QARLConfig:
-    """Every option of the success-failure learning; validated on construction."""
+    """The options of ``qarl`` (and of the hybrid's QARL side); validated on construction.
 
-    map_shape: tuple[int, ...] | None = None     # None: default_map_shape(dim)
-    vigilance: float = 0.0                       # initial s_vig of eq. (3)
-    adaptive_vigilance: bool = True              # Algorithm 1
-    vigilance_step: float = 0.01                 # Algorithm 1's step
-    max_rejections: int = 1000                   # saturation rule (Sec. IV-C)
-    qarl: bool = True                            # adaptive reward rho of eq. (5); False: rho = 1
-    rho_min: float = 0.1                         # Sec. IV-B
-    rho_max: float = 2.5
-    failure_reward: str = "constant"
-    sampling: str = "uniform"
-    near_success_share: float = 0.5
-    near_success_sigma: float = 0.05
-    explore: str = "maps"                        # before the first success; see the docstring
-    explore_sigma: float = 0.1
-    target_success_ratio: float = 1.0            # Algorithm 1's N_s / N_f (the paper: 1)
-    candidate_block: int = 4096
-    success_map_init: str = "omega"
-    first_success_spread: float = 0.02
-    som_learning_rate: float = 0.5               # gamma(0) of eq. (4)
-    som_decay_steps: float = 100.0
-    som_decay: str = "inverse"
-    som_radius: float | None = None              # None: half the largest grid side
-    recommendation: str = "best"                 # Sec. II-F, "medoid" or "deepest" (docstring)
+    The defaults are the ``qarl`` optimizer's; ``preset="paper"`` gives the paper's choices
+    (``PAPER_PRESET``) for the options left at them.
+    """
+
+    preset: str = option("default", '"paper": the paper\'s choices for every option left at '
+                                    'its default (PAPER_PRESET); "default": none')
+    map_shape: tuple[int, ...] | None = option(
+        None, "the neuron grid of both maps; None: 5 x 5 x 5 (5 x 5 in 2-D)")
+    vigilance: float = option(0.0, "initial s_vig of eq. (3), in [-sqrt(dim), sqrt(dim)]")
+    adaptive_vigilance: bool = option(True, "adapt s_vig after every told trial (Algorithm 1)")
+    vigilance_step: float = option(0.01, "Algorithm 1's step of s_vig, in (0, 1]")
+    max_rejections: int = option(1000, "consecutive no-go decisions after which s_vig falls by "
+                                       "one step (the saturation rule, Sec. IV-C)")
+    qarl: bool = option(True, "the success map learns with the adaptive reward rho of eq. (5); "
+                              "False: rho = 1")
+    rho_min: float = option(0.1, "the adaptive reward's lower bound (Sec. IV-B)")
+    rho_max: float = option(2.5, "the adaptive reward's upper bound (Sec. IV-B)")
+    failure_reward: str = option("constant", '"constant": the failure map learns every failure '
+                                             'alike (rho = 1); "adaptive": eq. (5) on its reward')
+    sampling: str = option("near_success", '"uniform" candidates (the paper) or '
+                                           '"near_success": a share around success neurons')
+    near_success_share: float = option(0.5, "share of candidates drawn near success neurons "
+                                            "(or near the best failures while exploring)")
+    near_success_sigma: float = option(0.05, "width of the near-success Gaussian, unit box")
+    explore: str = option("best_failures", 'before the first success: "maps" (eq. (3) on the '
+                                           'maps) or "best_failures" (around the best failures)')
+    explore_sigma: float = option(0.1, "width of the Gaussian around the best failures")
+    target_success_ratio: float = option(1.0, "Algorithm 1's N_s / N_f aimed at (the paper: 1)")
+    candidate_block: int = option(4096, "the most candidates screened at once")
+    success_map_init: str = option("first_success", '"omega": both maps start uniform in Omega '
+                                                    '(the paper); "first_success": the success '
+                                                    'map moves to the first success')
+    first_success_spread: float = option(0.02, "spread of the success neurons around the first "
+                                               "success")
+    som_learning_rate: float = option(0.5, "gamma(0) of eq. (4), in (0, 1]")
+    som_decay_steps: float = option(100.0, "the learning rate's decay time, in updates")
+    som_decay: str = option("inverse", 'the learning rate\'s decay: "inverse", "exponential" '
+                                       'or "linear"')
+    som_radius: float | None = option(None, "neighbourhood radius; None: half the largest grid "
+                                            "side")
+    recommendation: str = option("best", '"best" (Sec. II-F), "medoid" or "deepest" (a told '
+                                         'success inside the region)')
 
     def __post_init__(self):
         if self.map_shape is not None:
@@ -124,6 +144,7 @@ class QARLConfig:
                 raise ValueError(f"map_shape={self.map_shape!r}: expected a non-empty tuple "
                                  "of positive ints")
             object.__setattr__(self, "map_shape", shape)
+        check_preset(self.preset)
         _check_number("vigilance", self.vigilance)
         for flag in ("adaptive_vigilance", "qarl"):
             if not isinstance(getattr(self, flag), bool):
@@ -156,12 +177,6 @@ class QARLConfig:
         return SOMConfig(learning_rate=self.som_learning_rate, decay=self.som_decay,
                          decay_steps=self.som_decay_steps, radius=self.som_radius,
                          radius_final=radius_final)
-
-    def to_options(self) -> dict:
-        options = asdict(self)
-        if self.map_shape is not None:
-            options["map_shape"] = list(self.map_shape)
-        return options
 
 
 class SuccessFailureLearner:
@@ -412,45 +427,18 @@ def _pairwise(A: np.ndarray, B: np.ndarray, reduce) -> np.ndarray:
 class QARL(Optimizer):
     """Success-failure learning with qualitative adaptive reward (the paper, Fig. 5).
 
-    Every option of ``QARLConfig`` is a keyword option. ``recommend()`` is the success-map neuron
-    closest to the trial with the maximal reward (Sec. II-F), None before the first success;
-    ``recommendation="medoid"`` / ``"deepest"``: a told success inside the success region.
+    Options: ``QARLConfig`` (``hybrid.options("qarl")``). ``recommend()`` is the success-map
+    neuron closest to the trial with the maximal reward (Sec. II-F), None before the first
+    success; ``recommendation="medoid"`` / ``"deepest"``: a told success inside the success region.
     """
 
-    def __init__(self, bounds, seed: int = 0, *, preset: str = "default", map_shape=None,
-                 vigilance: float = 0.0,
-                 adaptive_vigilance: bool = True, vigilance_step: float = 0.01,
-                 max_rejections: int = 1000, qarl: bool = True, rho_min: float = 0.1,
-                 rho_max: float = 2.5, failure_reward: str = "constant",
-                 sampling: str = "near_success", near_success_share: float = 0.5,
-                 near_success_sigma: float = 0.05, explore: str = "best_failures",
-                 explore_sigma: float = 0.1, target_success_ratio: float = 1.0,
-                 candidate_block: int = 4096,
-                 success_map_init: str = "first_success", first_success_spread: float = 0.02,
-                 som_learning_rate: float = 0.5, som_decay_steps: float = 100.0,
-                 som_decay: str = "inverse", som_radius: float | None = None,
-                 recommendation: str = "best"):
-        super().__init__(bounds, seed)
-        self.preset = preset
-        chosen = apply_preset(type(self), preset, dict(
-            sampling=sampling, explore=explore, success_map_init=success_map_init),
-            PAPER_PRESET)
-        sampling, explore = chosen["sampling"], chosen["explore"]
-        success_map_init = chosen["success_map_init"]
-        self.config = QARLConfig(recommendation=recommendation, explore=explore, explore_sigma=explore_sigma,
-            target_success_ratio=target_success_ratio,
-            map_shape=map_shape, vigilance=vigilance, adaptive_vigilance=adaptive_vigilance,
-            vigilance_step=vigilance_step, max_rejections=max_rejections, qarl=qarl,
-            rho_min=rho_min, rho_max=rho_max, failure_reward=failure_reward, sampling=sampling,
-            near_success_share=near_success_share, near_success_sigma=near_success_sigma,
-            candidate_block=candidate_block, success_map_init=success_map_init,
-            first_success_spread=first_success_spread, som_learning_rate=som_learning_rate,
-            som_decay_steps=som_decay_steps, som_decay=som_decay, som_radius=som_radius)
+    Options = QARLConfig
+    presets = {"paper": PAPER_PRESET}
+
+    def __init__(self, bounds, seed: int = 0, **options):
+        super().__init__(bounds, seed, **options)
         self.learner = SuccessFailureLearner(self.dim, np.random.default_rng(self.seed),
                                              self.config)
-
-    def options(self) -> dict:
-        return {"preset": self.preset, **self.config.to_options()}
 
     def status(self) -> dict:
         return {"phase": "qarl", **self.learner.status()}

@@ -9,11 +9,11 @@ from __future__ import annotations
 
 import importlib
 import importlib.util
-import inspect
 from dataclasses import dataclass
 from importlib.metadata import entry_points
 from typing import Mapping
 
+from . import declaration
 from .base import Optimizer
 
 ENTRY_POINT_GROUP = "hybrid.optimizers"
@@ -77,6 +77,8 @@ def register(name: str):
             raise ValueError(f"optimizer {name!r} is already registered "
                              f"(by {_REGISTRY[name].__module__}.{_REGISTRY[name].__qualname__})")
         cls.name = name
+        if declaration.defaults_of(cls) is not None:
+            cls.__signature__ = declaration.signature(cls)
         _REGISTRY[name] = cls
         return cls
 
@@ -113,19 +115,19 @@ def get(name: str) -> type[Optimizer]:
 
 
 def accepted_options(cls: type[Optimizer]) -> list[str]:
-    """The option names of an optimizer class (its keyword-only ``__init__`` arguments)."""
-    params = inspect.signature(cls.__init__).parameters.values()
-    return [p.name for p in params if p.kind is inspect.Parameter.KEYWORD_ONLY]
+    """The option names of an optimizer class (``hybrid.options``: its config's fields)."""
+    return declaration.names(cls)
+
+
+def options(name: str) -> list[declaration.OptionInfo]:
+    """Every option of optimizer ``name``: its name, default, doc and type."""
+    return declaration.describe(get(name))
 
 
 def make(name: str, bounds, seed: int = 0, **options) -> Optimizer:
     """Build a registered optimizer; unknown options are refused with the valid ones listed."""
     cls = get(name)
-    valid = accepted_options(cls)
-    unknown = sorted(set(options) - set(valid))
-    if unknown:
-        raise ValueError(f"unknown option(s) {unknown} for optimizer {name!r}; "
-                         f"valid: {', '.join(valid) or '(none)'}")
+    declaration.check_names(cls, options)
     return cls(bounds, seed=seed, **options)
 
 

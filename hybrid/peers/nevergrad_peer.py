@@ -18,13 +18,31 @@ background thread and block when asked a second point before the first is told) 
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import nevergrad as ng
 import numpy as np
 
 from ..adapters import HandleOptimizer
+from ..declaration import option
 from ..registry import register
 
 DEFAULT_OPTIMIZER = "CMA"
+
+
+@dataclass(frozen=True)
+class NevergradConfig:
+    """The options of ``nevergrad``."""
+
+    optimizer: str = option(DEFAULT_OPTIMIZER, "a parallel optimizer of "
+                                               "nevergrad.optimizers.registry, e.g. CMA, "
+                                               "TwoPointsDE, DE, PSO")
+
+    def __post_init__(self):
+        if not isinstance(self.optimizer, str) or self.optimizer not in ng.optimizers.registry:
+            raise ValueError(f"optimizer={self.optimizer!r} is not a Nevergrad optimizer; "
+                             "expected a name of nevergrad.optimizers.registry, e.g. CMA, "
+                             "TwoPointsDE, DE, PSO")
 
 
 def _sequential(opt) -> bool:
@@ -39,19 +57,13 @@ def _sequential(opt) -> bool:
 
 @register("nevergrad")
 class Nevergrad(HandleOptimizer):
-    """A Nevergrad optimizer. Option: ``optimizer``, a name of ``nevergrad.optimizers.registry``
-    (default ``CMA``)."""
+    """A Nevergrad optimizer. Option: ``optimizer`` (``NevergradConfig``)."""
 
-    def __init__(self, bounds, seed: int = 0, *, optimizer: str = DEFAULT_OPTIMIZER):
-        super().__init__(bounds, seed)
-        if not isinstance(optimizer, str) or optimizer not in ng.optimizers.registry:
-            raise ValueError(f"optimizer={optimizer!r} is not a Nevergrad optimizer; expected a "
-                             "name of nevergrad.optimizers.registry, e.g. CMA, TwoPointsDE, DE, "
-                             "PSO")
-        self.optimizer = optimizer
+    Options = NevergradConfig
 
-    def options(self) -> dict:
-        return {"optimizer": self.optimizer}
+    @property
+    def optimizer(self) -> str:
+        return self.config.optimizer
 
     def status(self) -> dict:
         return {**super().status(), "optimizer": self.optimizer}

@@ -10,10 +10,12 @@ from __future__ import annotations
 
 import math
 import warnings
+from dataclasses import dataclass
 
 import optuna
 
 from ..adapters import HandleOptimizer
+from ..declaration import option
 from ..registry import register
 
 optuna.logging.set_verbosity(optuna.logging.WARNING)
@@ -55,54 +57,61 @@ class OptunaOptimizer(HandleOptimizer):
         study.tell(handle, score)
 
 
+@dataclass(frozen=True)
+class TPEConfig:
+    """The options of ``optuna_tpe`` (Optuna's defaults)."""
+
+    n_startup_trials: int = option(10, "random trials before TPE")
+    multivariate: bool = option(False, "a joint Parzen estimator")
+    constant_liar: bool = option(False, "pending trials count as bad ones, spreading a batch")
+
+    def __post_init__(self):
+        _check_int("n_startup_trials", self.n_startup_trials, 0)
+        _check_bool("multivariate", self.multivariate)
+        _check_bool("constant_liar", self.constant_liar)
+
+
 @register("optuna_tpe")
 class OptunaTPE(OptunaOptimizer):
-    """Optuna's ``TPESampler``. Options (Optuna's defaults): ``n_startup_trials`` (random trials
-    before TPE, 10), ``multivariate`` (a joint Parzen estimator, False), ``constant_liar`` (pending
-    trials count as bad ones, spreading a batch; False)."""
+    """Optuna's ``TPESampler``. Options: ``TPEConfig``."""
 
-    def __init__(self, bounds, seed: int = 0, *, n_startup_trials: int = 10,
-                 multivariate: bool = False, constant_liar: bool = False):
-        super().__init__(bounds, seed)
-        _check_int("n_startup_trials", n_startup_trials, 0)
-        _check_bool("multivariate", multivariate)
-        _check_bool("constant_liar", constant_liar)
-        self.n_startup_trials, self.multivariate = n_startup_trials, multivariate
-        self.constant_liar = constant_liar
-
-    def options(self) -> dict:
-        return {"n_startup_trials": self.n_startup_trials, "multivariate": self.multivariate,
-                "constant_liar": self.constant_liar}
+    Options = TPEConfig
 
     def _sampler(self):
+        c = self.config
         return optuna.samplers.TPESampler(seed=self.library_seed,
-                                          n_startup_trials=self.n_startup_trials,
-                                          multivariate=self.multivariate,
-                                          constant_liar=self.constant_liar)
+                                          n_startup_trials=c.n_startup_trials,
+                                          multivariate=c.multivariate,
+                                          constant_liar=c.constant_liar)
+
+
+@dataclass(frozen=True)
+class OptunaCMAConfig:
+    """The options of ``optuna_cmaes``. Optuna starts the mean at the box centre."""
+
+    sigma0: float | None = option(None, "initial step in unit-box units, in (0, 1]; None: "
+                                        "Optuna's 1/6 of the box")
+    popsize: int | None = option(None, "population size; None: 4 + 3 ln dim")
+    n_startup_trials: int = option(0, "random trials first")
+
+    def __post_init__(self):
+        s = self.sigma0
+        if s is not None and (isinstance(s, bool) or not isinstance(s, (int, float))
+                              or not math.isfinite(s) or not 0.0 < s <= 1.0):
+            raise ValueError(f"sigma0={s!r}: expected None or a number in (0, 1]")
+        _check_int("popsize", self.popsize, 2, none=True)
+        _check_int("n_startup_trials", self.n_startup_trials, 0)
 
 
 @register("optuna_cmaes")
 class OptunaCMAES(OptunaOptimizer):
-    """Optuna's ``CmaEsSampler`` (needs the ``cmaes`` package). Options: ``sigma0`` (initial step
-    in unit-box units; None = Optuna's 1/6 of the box), ``popsize`` (None = 4 + 3 ln dim),
-    ``n_startup_trials`` (random trials first, 0). Optuna starts the mean at the box centre."""
+    """Optuna's ``CmaEsSampler`` (needs the ``cmaes`` package). Options: ``OptunaCMAConfig``."""
 
-    def __init__(self, bounds, seed: int = 0, *, sigma0: float | None = None,
-                 popsize: int | None = None, n_startup_trials: int = 0):
-        super().__init__(bounds, seed)
-        if sigma0 is not None and (isinstance(sigma0, bool) or not isinstance(sigma0, (int, float))
-                                   or not math.isfinite(sigma0) or not 0.0 < sigma0 <= 1.0):
-            raise ValueError(f"sigma0={sigma0!r}: expected None or a number in (0, 1]")
-        _check_int("popsize", popsize, 2, none=True)
-        _check_int("n_startup_trials", n_startup_trials, 0)
-        self.sigma0, self.popsize, self.n_startup_trials = sigma0, popsize, n_startup_trials
-
-    def options(self) -> dict:
-        return {"sigma0": self.sigma0, "popsize": self.popsize,
-                "n_startup_trials": self.n_startup_trials}
+    Options = OptunaCMAConfig
 
     def _sampler(self):
-        return optuna.samplers.CmaEsSampler(seed=self.library_seed, sigma0=self.sigma0,
-                                            popsize=self.popsize,
-                                            n_startup_trials=self.n_startup_trials,
+        c = self.config
+        return optuna.samplers.CmaEsSampler(seed=self.library_seed, sigma0=c.sigma0,
+                                            popsize=c.popsize,
+                                            n_startup_trials=c.n_startup_trials,
                                             warn_independent_sampling=False)

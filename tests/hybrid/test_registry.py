@@ -66,3 +66,49 @@ def test_tell_refuses_non_outcomes():
     X = opt.ask(1)
     with pytest.raises(TypeError, match="hybrid.Outcome"):
         opt.tell(X, [(True, 1.0)])
+
+
+BUILT_INS = ["cmaes", "hybrid", "qarl", "random"]
+
+
+@pytest.mark.parametrize("name", BUILT_INS)
+def test_every_option_is_listed_with_its_default_and_doc(name):
+    listed = hybrid.options(name)
+    opt = hybrid.make(name, bounds=[(0, 1)] * 2)
+    assert {o.name: o.default for o in listed} == opt.options()
+    assert all(o.doc for o in listed)
+
+
+@pytest.mark.parametrize("name", BUILT_INS)
+def test_the_signature_shows_the_declared_options(name):
+    import inspect
+
+    params = inspect.signature(hybrid.registry.get(name)).parameters
+    declared = {o.name: o.default for o in hybrid.options(name)}
+    keyword = {p.name: p.default for p in params.values() if p.kind is p.KEYWORD_ONLY}
+    assert keyword == declared
+
+
+def test_the_hybrids_defaults_depart_from_qarls_only_where_declared():
+    qarl = {o.name: o.default for o in hybrid.options("qarl")}
+    mixed = {o.name: o.default for o in hybrid.options("hybrid")}
+    departures = {k for k in qarl if qarl[k] != mixed[k]}
+    assert departures == {"failure_reward", "explore", "target_success_ratio"}
+
+
+def test_a_preset_replaces_only_the_options_left_at_their_defaults():
+    opt = hybrid.make("qarl", bounds=[(0, 1)] * 2, preset="paper", explore="maps",
+                      sampling="near_success")
+    assert opt.config.sampling == "uniform"     # the default value counts as left alone
+    assert opt.config.success_map_init == "omega"
+
+
+def test_a_plugin_with_keyword_options_is_still_read(clean_registry):
+    class Keyword(RandomSearch):
+        def __init__(self, bounds, seed=0, *, width=0.5):
+            super().__init__(bounds, seed)
+
+    hybrid.register("keyword_plugin")(Keyword)
+    assert [o.name for o in hybrid.options("keyword_plugin")] == ["width"]
+    with pytest.raises(ValueError, match="valid: width"):
+        hybrid.make("keyword_plugin", bounds=[(0, 1)], wide=1)

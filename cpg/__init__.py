@@ -36,7 +36,7 @@ What the robot side supplies:
 stance + flexion_sign * (amplitude * MN gain * (MN_F - MN_E) [+ ankle offset on ankle pitch]).
 Internally dt is split into substeps of at most `max_substep`; the same config and the same
 sensor sequence always give the same commands. `net.reset()` restarts the rhythm;
-`net.set_state(old.get_state())` continues it in another network (e.g. after a parameter switch);
+`net.load_state_dict(old.state_dict())` continues it in another network (e.g. after a parameter switch);
 `net.outputs()` exposes every layer for plots and debugging.
 
 Learners: `PAPER_SPACE` (MN gain pitch, MN gain roll, sigma_s) and `REPORT_SPACE` (RG->PF weights

@@ -28,6 +28,7 @@ from typing import Optional, Tuple
 import numpy as np
 
 from cpg.rg import simulate_single
+import checks
 
 BEHAVIOURS = ("quiescence", "almost-oscillator", "oscillator", "plateau")
 _STARTS = (-2.0, -0.2, 0.2, 2.0)
@@ -40,8 +41,7 @@ def classify_behaviour(sigma_s: float, sigma_f: float, *, tau_m: float = 0.05,
     """(label, frequency_hz or None) of an uncoupled RG neuron; labels in BEHAVIOURS."""
     for name, value in (("sigma_s", sigma_s), ("sigma_f", sigma_f), ("tau_m", tau_m),
                         ("tau_s", tau_s), ("A_f", A_f), ("duration", duration), ("dt", dt)):
-        if not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
-            raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
+        checks.number(name, value, 0.0)
     if min(tau_m, tau_s, A_f, dt) <= 0 or duration < 40 * dt:
         raise ValueError("tau_m, tau_s, A_f and dt must be > 0 and duration >= 40 dt, got "
                          f"tau_m={tau_m}, tau_s={tau_s}, A_f={A_f}, dt={dt}, duration={duration}")

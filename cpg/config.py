@@ -22,6 +22,7 @@ from typing import Tuple, Union
 import numpy as np
 
 from cpg.rg import linear_part_stable
+import checks
 
 JOINTS: Tuple[str, ...] = (
     "l_hip_roll", "l_hip_pitch", "l_knee", "l_ankle_pitch", "l_ankle_roll",
@@ -107,10 +108,7 @@ def default_wiring(w_intra: float = 0.5, w_inter: float = 0.3) -> Tuple[Synapse,
 
 
 def _check_finite_range(name: str, value, low: float, high: float) -> None:
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
-        raise ValueError(f"{name} must be a number, got {value!r}")
-    if not math.isfinite(value) or not (low <= value <= high):
-        raise ValueError(f"{name} must be a finite number in [{low}, {high}], got {value!r}")
+    checks.number(name, value, low, high)
 
 
 def _valid_pf_source(value) -> bool:

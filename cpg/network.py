@@ -25,6 +25,7 @@ from cpg.config import (ANKLE_PITCH_JOINTS, JOINTS, N_JOINTS, N_NEURONS, ROLL_JO
 from cpg.rg import n_substeps
 from cpg.sensors import NO_FEEDBACK, Sensors
 from cpg.sensory import SensoryLayer
+import checks
 
 
 def coupling_matrix(config: CPGConfig) -> np.ndarray:
@@ -143,16 +144,16 @@ class CPGNetwork:
         self._rest_sensory()
         self._update_outputs()
 
-    def get_state(self) -> dict:
-        """Everything that evolves in time, as plain JSON-able values (for `set_state`)."""
+    def state_dict(self) -> dict:
+        """Everything that evolves in time, as plain JSON-able values (for `load_state_dict`)."""
         return {"V": self.V.tolist(), "q": self.q.tolist(), "time": float(self.time),
                 "ankle_integral": float(self._ankle_integral),
                 "ankle_offset": float(self._ankle_offset),
                 "knee_latch": [bool(v) for v in self._sensory.knee_latch],
                 "sway_y": float(self._sway_y)}
 
-    def set_state(self, state: dict) -> None:
-        """Continue from `get_state()` of a network (possibly one with another config)."""
+    def load_state_dict(self, state: dict) -> None:
+        """Continue from `state_dict()` of a network (possibly one with another config)."""
         missing = {"V", "q", "time", "ankle_integral", "ankle_offset", "knee_latch"} - set(state)
         if missing:
             raise ValueError(f"state lacks {sorted(missing)}")
@@ -216,9 +217,7 @@ class CPGNetwork:
         return self._command.copy()
 
     def _prepare_dt(self, dt: float) -> None:
-        if isinstance(dt, bool) or not isinstance(dt, (int, float)) or not math.isfinite(dt) \
-                or not (0.0 < dt <= 0.1):
-            raise ValueError(f"dt must be a number in (0, 0.1] s, got {dt!r}")
+        checks.positive("dt", dt, 0.1)
         self._n_sub = n_substeps(dt, self.config.max_substep)
         self._K, self._k_const = self._substep_operator(dt / self._n_sub)
         self._k_sway = self._current_operator(dt / self._n_sub) @ self._sway_dir

@@ -39,6 +39,8 @@ from typing import Mapping
 
 import numpy as np
 
+import checks
+
 from .base import Optimizer, Outcome
 from .cmaes import CMAConfig, CMAEngine
 from .declaration import option
@@ -83,18 +85,11 @@ class HybridConfig(QARLConfig, CMAConfig):
     def __post_init__(self):
         CMAConfig.__post_init__(self)
         QARLConfig.__post_init__(self)
-        if self.region_search not in REGION_SEARCHES:
-            raise ValueError(f"region_search={self.region_search!r} is not valid; expected one "
-                             f"of {list(REGION_SEARCHES)}")
+        checks.choice("region_search", self.region_search, REGION_SEARCHES)
         self.screen_config()
-        if isinstance(self.handoff_successes, bool) or not isinstance(self.handoff_successes,
-                                                                      int) \
-                or self.handoff_successes < 1:
-            raise ValueError(f"handoff_successes={self.handoff_successes!r}: expected an "
-                             "int >= 1")
-        for flag in ("handoff_on_stop", "restart_without_success"):
-            if not isinstance(getattr(self, flag), bool):
-                raise ValueError(f"{flag}={getattr(self, flag)!r}: expected True or False")
+        checks.integer("handoff_successes", self.handoff_successes, 1)
+        checks.flag("handoff_on_stop", self.handoff_on_stop)
+        checks.flag("restart_without_success", self.restart_without_success)
 
     def screen_config(self) -> ScreenConfig:
         return ScreenConfig(self.target_success_ratio, self.screen_vigilance_step,
@@ -231,11 +226,11 @@ class HybridCMAQARL(Optimizer):
         return {"phase": self.phase, "handoff_trial": self.handoff_trial,
                 "cma_successes": self.cma_successes, "best_cma_reward": self.best_cma_reward,
                 "cma_restarts": self.cma_restarts,
-                "cma": None if self.cma is None or self.region is not None else self.cma.state(),
-                "region": None if self.region is None else self.region.state(),
+                "cma": None if self.cma is None or self.region is not None else self.cma.state_dict(),
+                "region": None if self.region is None else self.region.state_dict(),
                 "trial_points": [u.tolist() for u in self.trial_points],
                 "trial_success": list(self.trial_success),
-                "learner": self.learner.state()}
+                "learner": self.learner.state_dict()}
 
     def _load_state(self, state: Mapping) -> None:
         if state["phase"] not in PHASES:
@@ -247,11 +242,11 @@ class HybridCMAQARL(Optimizer):
         self.cma_restarts = int(state["cma_restarts"])
         if state.get("region") is not None:
             self.region = self._new_region(self.cma)
-            self.region.load_state(state["region"])
+            self.region.load_state_dict(state["region"])
         elif state["cma"] is None:
             self.cma = None
         else:
-            self.cma.load_state(state["cma"])
+            self.cma.load_state_dict(state["cma"])
         points, flags = state.get("trial_points", []), state.get("trial_success", [])
         if len(points) != len(flags) or any(len(u) != self.dim for u in points) \
                 or any(not isinstance(f, bool) for f in flags):
@@ -260,4 +255,4 @@ class HybridCMAQARL(Optimizer):
         self.trial_points = [np.asarray(u, dtype=float) for u in points]
         self._trial_arrays = None
         self.trial_success = list(flags)
-        self.learner.load_state(state["learner"])
+        self.learner.load_state_dict(state["learner"])

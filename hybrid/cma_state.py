@@ -346,7 +346,7 @@ ENGINE_KEYS = ("es", "rng", "generation", "handed", "told")
 
 
 def check_engine_state(state, dim: int) -> Mapping:
-    """Refuse a ``CMAEngine.state()`` that is not plain data of this shape (naming the
+    """Refuse a ``CMAEngine.state_dict()`` that is not plain data of this shape (naming the
     field); the pycma part is checked by ``load_es_state``."""
     if not isinstance(state, Mapping):
         raise ValueError(f"CMA-ES state must be a mapping, got {type(state).__name__}")

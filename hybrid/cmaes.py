@@ -22,11 +22,12 @@ tell with more than ``popsize`` solutions).
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Mapping, Sequence
 
 import numpy as np
+
+import checks
 
 from .base import Optimizer, Outcome, rng_from_state, rng_state
 from .cma_state import check_engine_state, es_state, load_es_state
@@ -69,15 +70,9 @@ class CMAConfig:
                                '"center"')
 
     def __post_init__(self):
-        s = self.sigma0
-        if isinstance(s, bool) or not isinstance(s, (int, float)) or not math.isfinite(s) \
-                or not 0.0 < s <= 1.0:
-            raise ValueError(f"sigma0={s!r}: expected a number in (0, 1] (unit-box units)")
-        p = self.popsize
-        if p is not None and (isinstance(p, bool) or not isinstance(p, int) or p < 2):
-            raise ValueError(f"popsize={p!r}: expected None (pycma's default) or an int >= 2")
-        if self.x0 not in X0_CHOICES:
-            raise ValueError(f"x0={self.x0!r} is not valid; expected one of {list(X0_CHOICES)}")
+        checks.positive("sigma0", self.sigma0, 1.0)
+        checks.integer("popsize", self.popsize, 2, none=True)
+        checks.choice("x0", self.x0, X0_CHOICES)
 
 
 class CMAEngine:
@@ -141,15 +136,15 @@ class CMAEngine:
             self.es.tell(self.generation, outcome_costs(self.told))
             self.generation, self.handed, self.told = [], 0, []
 
-    def state(self) -> dict:
+    def state_dict(self) -> dict:
         """Plain JSON data: pycma's strategy (``hybrid.cma_state``), the Generator behind its
         ``randn`` and the population buffer. No pickle: loading it can only set numbers."""
         return {"es": es_state(self.es), "rng": rng_state(self.rng),
                 "generation": [x.tolist() for x in self.generation],
                 "handed": self.handed, "told": [o.to_dict() for o in self.told]}
 
-    def load_state(self, state: Mapping) -> None:
-        """Inverse of ``state``, validated: a fresh strategy built with this engine's options
+    def load_state_dict(self, state: Mapping) -> None:
+        """Inverse of ``state_dict``, validated: a fresh strategy built with this engine's options
         receives the stored data; a malformed or foreign state raises ValueError."""
         state = check_engine_state(state, int(self.es.N))
         import cma
@@ -199,7 +194,7 @@ class CMAES(Optimizer):
         self._engine.tell(U, outcomes)
 
     def _state(self) -> dict:
-        return self._engine.state()
+        return self._engine.state_dict()
 
     def _load_state(self, state: Mapping) -> None:
-        self._engine.load_state(state)
+        self._engine.load_state_dict(state)

@@ -20,6 +20,8 @@ from typing import Sequence
 
 import numpy as np
 
+import checks
+
 from .base import Outcome
 
 MIN_DIM, MAX_DIM = 2, 10
@@ -34,23 +36,11 @@ def ball_volume(dim: int, radius: float) -> float:
 
 
 def _check_dim(dim) -> int:
-    if isinstance(dim, bool) or not isinstance(dim, int) or not MIN_DIM <= dim <= MAX_DIM:
-        raise ValueError(f"dim={dim!r}: expected an int in [{MIN_DIM}, {MAX_DIM}]")
-    return dim
+    return checks.integer("dim", dim, MIN_DIM, MAX_DIM)
 
 
 def _check_fraction(fraction, high: float = 0.2) -> float:
-    if isinstance(fraction, bool) or not isinstance(fraction, (int, float)) \
-            or not 0.0 < fraction <= high:
-        raise ValueError(f"fraction={fraction!r}: expected a number in (0, {high}]")
-    return float(fraction)
-
-
-def _check_positive(name, value) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) \
-            or not math.isfinite(value) or value <= 0:
-        raise ValueError(f"{name}={value!r}: expected a positive finite number")
-    return float(value)
+    return checks.positive("fraction", fraction, high)
 
 
 @dataclass(frozen=True)
@@ -67,7 +57,7 @@ class Landscape:
         _check_dim(self.dim)
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ValueError(f"seed={self.seed!r}: expected a non-negative int")
-        _check_positive("survival_scale", self.survival_scale)
+        checks.positive("survival_scale", self.survival_scale)
 
     def _set(self, **derived):
         for key, value in derived.items():
@@ -142,7 +132,7 @@ class ThinBand(Landscape):
     def __post_init__(self):
         super().__post_init__()
         fraction = _check_fraction(self.fraction)
-        _check_positive("waves", self.waves)
+        checks.positive("waves", self.waves)
         half_width = fraction / 2.0
         if not 0.0 <= self.amplitude <= 0.5 - half_width:
             raise ValueError(f"amplitude={self.amplitude!r}: expected [0, {0.5 - half_width}] so "
@@ -217,7 +207,7 @@ class Islands(Landscape):
             raise ValueError(f"peaks={self.peaks!r}: expected positive finite qualities")
         object.__setattr__(self, "peaks", peaks)
         fraction = _check_fraction(self.fraction)
-        _check_positive("gap", self.gap)
+        checks.positive("gap", self.gap)
         side = (fraction / len(peaks)) ** (1.0 / self.dim)
         slack = (1.0 - 2.0 * side - self.gap) / 2.0
         if slack < 0.0:

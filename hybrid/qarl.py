@@ -4,7 +4,7 @@ A random vector v from Omega = [0, 1]^dim is evaluated against the success and t
 (eqs. (1)-(2): d_s, d_f = distance to the winner neuron) and decided by eq. (3): "go" when
 d_f - d_s > s_vig, else "no-go" (the early-warning signal) and another vector is drawn. Only "go"
 vectors become trials. A success is learnt by the success map with the adaptive reward rho of
-eqs. (4)-(6) (rho = 1 when ``qarl=False``); a failure is learnt by the failure map.
+eqs. (4)-(6) (rho = 1 when ``adaptive_reward=False``); a failure is learnt by the failure map.
 
 Departures from the strictly sequential loop of the paper, all documented choices:
 
@@ -46,6 +46,7 @@ from typing import Mapping
 
 import numpy as np
 
+import checks
 from som import SOM, AdaptiveReward, SOMConfig
 
 from .base import Optimizer, Outcome, rng_from_state, rng_state
@@ -71,24 +72,6 @@ def default_map_shape(dim: int) -> tuple[int, ...]:
     return (5,) * min(dim, 3)
 
 
-def _check_number(name, value, low=-math.inf, high=math.inf, low_open=False):
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise ValueError(f"{name}={value!r}: expected a finite number")
-    if value < low or value > high or (low_open and value == low):
-        bracket = "(" if low_open else "["
-        raise ValueError(f"{name}={value!r}: expected a number in {bracket}{low}, {high}]")
-
-
-def _check_int(name, value, low):
-    if isinstance(value, bool) or not isinstance(value, int) or value < low:
-        raise ValueError(f"{name}={value!r}: expected an int >= {low}")
-
-
-def _check_choice(name, value, valid):
-    if value not in valid:
-        raise ValueError(f"{name}={value!r} is not valid; expected one of {list(valid)}")
-
-
 @dataclass(frozen=True)
 class QARLConfig:
     """The options of ``qarl`` (and of the hybrid's QARL side); validated on construction.
@@ -106,8 +89,8 @@ class QARLConfig:
     vigilance_step: float = option(0.01, "Algorithm 1's step of s_vig, in (0, 1]")
     max_rejections: int = option(1000, "consecutive no-go decisions after which s_vig falls by "
                                        "one step (the saturation rule, Sec. IV-C)")
-    qarl: bool = option(True, "the success map learns with the adaptive reward rho of eq. (5); "
-                              "False: rho = 1")
+    adaptive_reward: bool = option(True, "the success map learns with the adaptive reward rho "
+                                         "of eq. (5) (QARL); False: rho = 1")
     rho_min: float = option(0.1, "the adaptive reward's lower bound (Sec. IV-B)")
     rho_max: float = option(2.5, "the adaptive reward's upper bound (Sec. IV-B)")
     failure_reward: str = option("constant", '"constant": the failure map learns every failure '
@@ -139,38 +122,37 @@ class QARLConfig:
     def __post_init__(self):
         if self.map_shape is not None:
             shape = tuple(self.map_shape)
-            if not shape or any(isinstance(s, bool) or not isinstance(s, int) or s < 1
+            if not shape or any(not checks.is_number(s) or not isinstance(s, int) or s < 1
                                 for s in shape):
                 raise ValueError(f"map_shape={self.map_shape!r}: expected a non-empty tuple "
                                  "of positive ints")
             object.__setattr__(self, "map_shape", shape)
         check_preset(self.preset)
-        _check_number("vigilance", self.vigilance)
-        for flag in ("adaptive_vigilance", "qarl"):
-            if not isinstance(getattr(self, flag), bool):
-                raise ValueError(f"{flag}={getattr(self, flag)!r}: expected True or False")
-        _check_number("vigilance_step", self.vigilance_step, 0.0, 1.0, low_open=True)
-        _check_int("max_rejections", self.max_rejections, 1)
-        _check_number("rho_min", self.rho_min, 0.0)
-        _check_number("rho_max", self.rho_max, 0.0)
+        checks.number("vigilance", self.vigilance)
+        checks.flag("adaptive_vigilance", self.adaptive_vigilance)
+        checks.flag("adaptive_reward", self.adaptive_reward)
+        checks.number("vigilance_step", self.vigilance_step, 0.0, 1.0, low_open=True)
+        checks.integer("max_rejections", self.max_rejections, 1)
+        checks.number("rho_min", self.rho_min, 0.0)
+        checks.number("rho_max", self.rho_max, 0.0)
         if self.rho_min >= self.rho_max:
             raise ValueError(f"rho_min={self.rho_min!r} must be < rho_max={self.rho_max!r}")
-        _check_choice("failure_reward", self.failure_reward, FAILURE_REWARDS)
-        _check_choice("sampling", self.sampling, SAMPLINGS)
-        _check_number("near_success_share", self.near_success_share, 0.0, 1.0)
-        _check_number("near_success_sigma", self.near_success_sigma, 0.0, 1.0, low_open=True)
-        _check_choice("explore", self.explore, EXPLORES)
-        _check_number("explore_sigma", self.explore_sigma, 0.0, 1.0, low_open=True)
-        _check_number("target_success_ratio", self.target_success_ratio, 0.0, low_open=True)
-        _check_int("candidate_block", self.candidate_block, 1)
-        _check_choice("success_map_init", self.success_map_init, SUCCESS_MAP_INITS)
-        _check_choice("recommendation", self.recommendation, RECOMMENDATIONS)
-        _check_number("first_success_spread", self.first_success_spread, 0.0, 1.0)
-        _check_number("som_learning_rate", self.som_learning_rate, 0.0, 1.0, low_open=True)
-        _check_number("som_decay_steps", self.som_decay_steps, 0.0, low_open=True)
-        _check_choice("som_decay", self.som_decay, DECAYS)
+        checks.choice("failure_reward", self.failure_reward, FAILURE_REWARDS)
+        checks.choice("sampling", self.sampling, SAMPLINGS)
+        checks.number("near_success_share", self.near_success_share, 0.0, 1.0)
+        checks.number("near_success_sigma", self.near_success_sigma, 0.0, 1.0, low_open=True)
+        checks.choice("explore", self.explore, EXPLORES)
+        checks.number("explore_sigma", self.explore_sigma, 0.0, 1.0, low_open=True)
+        checks.number("target_success_ratio", self.target_success_ratio, 0.0, low_open=True)
+        checks.integer("candidate_block", self.candidate_block, 1)
+        checks.choice("success_map_init", self.success_map_init, SUCCESS_MAP_INITS)
+        checks.choice("recommendation", self.recommendation, RECOMMENDATIONS)
+        checks.number("first_success_spread", self.first_success_spread, 0.0, 1.0)
+        checks.number("som_learning_rate", self.som_learning_rate, 0.0, 1.0, low_open=True)
+        checks.number("som_decay_steps", self.som_decay_steps, 0.0, low_open=True)
+        checks.choice("som_decay", self.som_decay, DECAYS)
         if self.som_radius is not None:
-            _check_number("som_radius", self.som_radius, 0.0, low_open=True)
+            checks.number("som_radius", self.som_radius, 0.0, low_open=True)
 
     def som_config(self) -> SOMConfig:
         radius_final = 0.5 if self.som_radius is None else min(0.5, self.som_radius)
@@ -298,7 +280,7 @@ class SuccessFailureLearner:
     def _learn_success(self, u: np.ndarray, reward: float) -> None:
         if self.n_success == 0 and self.config.success_map_init == "first_success":
             self._restart_success_map_at(u)
-        rho = self.success_reward(reward) if self.config.qarl else 1.0  # eqs. (5)-(6)
+        rho = self.success_reward(reward) if self.config.adaptive_reward else 1.0  # eqs. (5)-(6)
         self.success_map.update(u, rho)  # eq. (4)
         self.n_success += 1
         if reward > self.best_reward:
@@ -378,7 +360,7 @@ class SuccessFailureLearner:
                 "n_failure": self.n_failure, "rejections": self.rejections,
                 "saturations": self.saturations}
 
-    def state(self) -> dict:
+    def state_dict(self) -> dict:
         return {
             "rng": rng_state(self.rng),
             "success_map": self.success_map.state_dict(),
@@ -396,7 +378,7 @@ class SuccessFailureLearner:
             **({"told": self.told} if self.config.recommendation != "best" else {}),
         }
 
-    def load_state(self, state: Mapping) -> None:
+    def load_state_dict(self, state: Mapping) -> None:
         self.rng = rng_from_state(state["rng"])
         self.success_map = SOM.from_state_dict(state["success_map"])
         self.failure_map = SOM.from_state_dict(state["failure_map"])
@@ -454,7 +436,7 @@ class QARL(Optimizer):
         self.learner.learn(U, outcomes, adapt_vigilance=self.config.adaptive_vigilance)
 
     def _state(self) -> dict:
-        return self.learner.state()
+        return self.learner.state_dict()
 
     def _load_state(self, state: Mapping) -> None:
-        self.learner.load_state(state)
+        self.learner.load_state_dict(state)

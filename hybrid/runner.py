@@ -86,6 +86,8 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 
+import checks
+
 from .base import Optimizer, Outcome
 from .runner_exec import BACKENDS, TrialLimits, make_executor
 from .runner_progress import Progress
@@ -134,8 +136,7 @@ def terminate_on_sigterm():
 
 
 def _positive_int(name: str, value) -> None:
-    if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or value < 1:
-        raise ValueError(f"RunConfig.{name} must be a positive int, got {value!r}")
+    checks.integer(f"RunConfig.{name}", value, 1)
 
 
 @dataclass(frozen=True)
@@ -203,12 +204,7 @@ class RunConfig:
 
     @staticmethod
     def _check_seconds(name: str, value, *, allow_none: bool) -> None:
-        if value is None and allow_none:
-            return
-        ok = isinstance(value, (int, float, np.number)) and not isinstance(value, bool)
-        if not ok or not math.isfinite(float(value)) or float(value) <= 0:
-            expected = "None or a finite number > 0" if allow_none else "a finite number > 0"
-            raise ValueError(f"RunConfig.{name} must be {expected}, got {value!r}")
+        checks.positive(f"RunConfig.{name}", value, none=allow_none)
 
     def _json_describe(self) -> dict:
         if not isinstance(self.describe, Mapping):

@@ -23,6 +23,8 @@ from __future__ import annotations
 
 import math
 
+import checks
+
 from .base import Outcome
 
 _BELOW_ONE = math.nextafter(1.0, 0.0)
@@ -39,8 +41,6 @@ def rank_score(outcome: Outcome, *, scale: float = 1.0) -> float:
     success ranks above every failure (see the module docstring for the scale warning)."""
     if not isinstance(outcome, Outcome):
         raise TypeError(f"rank_score: expected a hybrid.Outcome, got {outcome!r}")
-    if isinstance(scale, bool) or not isinstance(scale, (int, float)) \
-            or not math.isfinite(scale) or scale <= 0:
-        raise ValueError(f"rank_score: scale={scale!r}: expected a finite number > 0")
+    checks.positive("rank_score: scale", scale)
     s = squash(outcome.reward, scale)
     return 1.0 + s if outcome.success else s

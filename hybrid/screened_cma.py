@@ -38,19 +38,13 @@ from typing import Callable, Mapping
 
 import numpy as np
 
+import checks
+
 from .base import Outcome
 from .cmaes import MATCH_TOLERANCE, CMAEngine, outcome_costs
 
 MEMORIES = ("trials", "maps")
 REAL, VIRTUAL = "real", "virtual"
-
-
-def _check_positive(name, value, allow_zero=False):
-    ok = not isinstance(value, bool) and isinstance(value, (int, float)) \
-        and math.isfinite(value) and (value >= 0 if allow_zero else value > 0)
-    if not ok:
-        bound = ">= 0" if allow_zero else "> 0"
-        raise ValueError(f"{name}={value!r}: expected a finite number {bound}")
 
 
 @dataclass(frozen=True)
@@ -64,17 +58,11 @@ class ScreenConfig:
     restart_sigma: float = 0.05         # unit-box step size of a restart at the best success
 
     def __post_init__(self):
-        _check_positive("target_success_ratio", self.target_success_ratio)
-        _check_positive("vigilance_step", self.vigilance_step)
-        if isinstance(self.max_rejections, bool) or not isinstance(self.max_rejections, int) \
-                or self.max_rejections < 1:
-            raise ValueError(f"max_rejections={self.max_rejections!r}: expected an int >= 1")
-        if self.memory not in MEMORIES:
-            raise ValueError(f"memory={self.memory!r} is not valid; expected one of "
-                             f"{list(MEMORIES)}")
-        _check_positive("restart_sigma", self.restart_sigma)
-        if self.restart_sigma > 1.0:
-            raise ValueError(f"restart_sigma={self.restart_sigma!r}: expected a number in (0, 1]")
+        checks.positive("target_success_ratio", self.target_success_ratio)
+        checks.positive("vigilance_step", self.vigilance_step)
+        checks.integer("max_rejections", self.max_rejections, 1)
+        checks.choice("memory", self.memory, MEMORIES)
+        checks.positive("restart_sigma", self.restart_sigma, 1.0)
 
 
 Memory = Callable[[], tuple[np.ndarray, np.ndarray]]   # () -> (points (m, dim), success (m,))
@@ -249,18 +237,18 @@ class ScreenedCMA:
                 "region_failures": self.n_failure, "virtual_told": self.virtual_told,
                 "region_restarts": self.restarts, "sigma": float(self.es.sigma)}
 
-    def state(self) -> dict:
+    def state_dict(self) -> dict:
         def entry(e):
             value = e[2].to_dict() if isinstance(e[2], Outcome) else e[2]
             return [e[0].tolist(), e[1], value]
-        return {"engine": self.engine.state(), "vigilance": self.vigilance,
+        return {"engine": self.engine.state_dict(), "vigilance": self.vigilance,
                 "n_success": self.n_success, "n_failure": self.n_failure,
                 "rejections": self.rejections, "restarts": self.restarts,
                 "virtual_told": self.virtual_told,
                 "generation": [entry(e) for e in self.generation], "handed": list(self.handed)}
 
-    def load_state(self, state: Mapping) -> None:
-        self.engine.load_state(state["engine"])
+    def load_state_dict(self, state: Mapping) -> None:
+        self.engine.load_state_dict(state["engine"])
         self.vigilance = float(state["vigilance"])
         for key in ("n_success", "n_failure", "rejections", "restarts", "virtual_told"):
             value = state[key]

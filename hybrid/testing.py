@@ -41,6 +41,8 @@ from typing import Callable, Sequence
 
 import numpy as np
 
+from checks import positive
+
 from .base import Optimizer, Outcome
 from .registry import restore
 
@@ -300,10 +302,7 @@ def check_optimizer(factory: Factory, *, timeout_s: float | None = DEFAULT_TIMEO
                     checks: Sequence[Callable[[Factory], None]] = CHECKS) -> ContractReport:
     """Run every contract check on ``factory(bounds, seed) -> Optimizer``; see the module
     docstring. ``timeout_s`` is per check (None = no limit)."""
-    if timeout_s is not None and (isinstance(timeout_s, bool) or not isinstance(
-            timeout_s, (int, float)) or not math.isfinite(timeout_s) or timeout_s <= 0):
-        raise ValueError(f"check_optimizer: timeout_s={timeout_s!r}: expected None or a finite "
-                         "number > 0")
+    positive("check_optimizer: timeout_s", timeout_s, none=True)
     return ContractReport(run_check(check, factory, timeout_s) for check in checks)
 
 

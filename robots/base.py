@@ -24,6 +24,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+import checks
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
     import cpg
@@ -38,8 +39,7 @@ JOINT_ORDER: tuple[str, ...] = (
 
 
 def _require_positive(owner: str, field: str, value: float) -> None:
-    if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-        raise ValueError(f"{owner}.{field} must be a finite number > 0, got {value!r}")
+    checks.positive(f"{owner}.{field}", value)
 
 
 @dataclass(frozen=True)

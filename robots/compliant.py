@@ -36,6 +36,7 @@ import numpy as np
 from robots import compliant_model
 from robots.compliant_gait import BalanceReflexes, ReflexConfig, base_cpg_config
 from robots.base import JOINT_ORDER, JointSpec, MotorSpec, RobotModel
+import checks
 
 # Actuator table: (lower, upper, effort N·m, velocity rad/s) per joint kind.  Ranges follow the
 # DRC-era Atlas leg (hip roll ±0.52, hip pitch −1.6..0.6, knee 0..2.4, ankle pitch −0.9..0.7,
@@ -81,14 +82,6 @@ def _joint_specs() -> tuple[JointSpec, ...]:
     return tuple(specs)
 
 
-def _finite(owner: str, name: str, value: float, minimum: float, inclusive: bool = True) -> None:
-    ok = isinstance(value, (int, float)) and math.isfinite(value) and (
-        value >= minimum if inclusive else value > minimum)
-    if not ok:
-        relation = ">=" if inclusive else ">"
-        raise ValueError(f"{owner}.{name} must be a finite number {relation} {minimum}, got {value!r}")
-
-
 @dataclass(frozen=True)
 class ImpedanceConfig:
     """Joint impedance (PD) gains and the simulation settings that keep low-gain PD stable.
@@ -111,15 +104,15 @@ class ImpedanceConfig:
     foot_spinning_friction: float = 0.05
 
     def __post_init__(self) -> None:
-        _finite("ImpedanceConfig", "kp", self.kp, 0.0, inclusive=False)
-        _finite("ImpedanceConfig", "kd", self.kd, 0.0)
-        _finite("ImpedanceConfig", "arm_gain_scale", self.arm_gain_scale, 0.0, inclusive=False)
-        _finite("ImpedanceConfig", "dt", self.dt, 0.0, inclusive=False)
+        checks.positive("ImpedanceConfig.kp", self.kp)
+        checks.number("ImpedanceConfig.kd", self.kd, 0.0)
+        checks.positive("ImpedanceConfig.arm_gain_scale", self.arm_gain_scale)
+        checks.positive("ImpedanceConfig.dt", self.dt)
         if self.dt > 0.01:
             raise ValueError(f"ImpedanceConfig.dt must be <= 0.01 s for a stable PD, got {self.dt!r}")
-        _finite("ImpedanceConfig", "armature_kgm2", self.armature_kgm2, 0.0)
-        _finite("ImpedanceConfig", "foot_friction", self.foot_friction, 0.0, inclusive=False)
-        _finite("ImpedanceConfig", "foot_spinning_friction", self.foot_spinning_friction, 0.0)
+        checks.number("ImpedanceConfig.armature_kgm2", self.armature_kgm2, 0.0)
+        checks.positive("ImpedanceConfig.foot_friction", self.foot_friction)
+        checks.number("ImpedanceConfig.foot_spinning_friction", self.foot_spinning_friction, 0.0)
         if self.gravity_compensation not in GRAVITY_COMPENSATION:
             raise ValueError(f"ImpedanceConfig.gravity_compensation must be one of "
                              f"{GRAVITY_COMPENSATION}, got {self.gravity_compensation!r}")

@@ -14,12 +14,12 @@ statistics over many draws (median survival, success share) are stable.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from robots.base import JOINT_ORDER
+import checks
 
 _IDX = {name: i for i, name in enumerate(JOINT_ORDER)}
 
@@ -32,12 +32,6 @@ FLEXION_SIGN = {
     "r_hip_roll": 1, "r_hip_pitch": -1, "r_knee": 1, "r_ankle_pitch": -1, "r_ankle_roll": -1,
     "l_shoulder_pitch": -1, "r_shoulder_pitch": -1,
 }
-
-
-def _finite(name: str, value: float, low: float, high: float) -> None:
-    if not (isinstance(value, (int, float)) and math.isfinite(value) and low <= value <= high):
-        raise ValueError(f"ReflexConfig.{name} must be a finite number in [{low}, {high}], "
-                         f"got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -59,7 +53,7 @@ class ReflexConfig:
     foot_half_spacing_m lateral distance of each foot from the feet's midpoint (load-share estimate)
     sole_levelling      ankle rolls keep the soles parallel to the ground (replaces the CPG's
                         ankle-roll rhythm)
-    ramp_s              start-up: the CPG's modulation around the stance is faded in linearly over
+    modulation_ramp_s              start-up: the CPG's modulation around the stance is faded in linearly over
                         this time (a 150 kg body thrown into a full-amplitude square wave at t = 0
                         is kicked off its feet); 0 = no ramp
     """
@@ -73,7 +67,7 @@ class ReflexConfig:
     lateral_vel_gain: float = 1.0243
     target_speed: float = 0.40726
     speed_filter_s: float = 0.05
-    ramp_s: float = 2.0
+    modulation_ramp_s: float = 2.0
     knee_gate_share: float = 0.9999
     foot_half_spacing_m: float = 0.089
     sole_levelling: bool = True
@@ -81,13 +75,13 @@ class ReflexConfig:
     def __post_init__(self) -> None:
         for name in ("torso_hip_gain", "torso_roll_gain", "placement_pos_gain", "placement_vel_gain",
                      "lateral_pos_gain", "lateral_vel_gain"):
-            _finite(name, getattr(self, name), 0.0, 20.0)
-        _finite("target_torso_pitch", self.target_torso_pitch, -0.5, 0.5)
-        _finite("target_speed", self.target_speed, -2.0, 2.0)
-        _finite("speed_filter_s", self.speed_filter_s, 1e-3, 1.0)
-        _finite("ramp_s", self.ramp_s, 0.0, 20.0)
-        _finite("knee_gate_share", self.knee_gate_share, 0.0, 1.0)
-        _finite("foot_half_spacing_m", self.foot_half_spacing_m, 0.01, 1.0)
+            checks.number(f"ReflexConfig.{name}", getattr(self, name), 0.0, 20.0)
+        checks.number("ReflexConfig.target_torso_pitch", self.target_torso_pitch, -0.5, 0.5)
+        checks.number("ReflexConfig.target_speed", self.target_speed, -2.0, 2.0)
+        checks.number("ReflexConfig.speed_filter_s", self.speed_filter_s, 1e-3, 1.0)
+        checks.number("ReflexConfig.modulation_ramp_s", self.modulation_ramp_s, 0.0, 20.0)
+        checks.number("ReflexConfig.knee_gate_share", self.knee_gate_share, 0.0, 1.0)
+        checks.number("ReflexConfig.foot_half_spacing_m", self.foot_half_spacing_m, 0.01, 1.0)
         if not isinstance(self.sole_levelling, bool):
             raise ValueError(f"ReflexConfig.sole_levelling must be a bool, got {self.sole_levelling!r}")
 
@@ -113,7 +107,7 @@ class BalanceReflexes:
         self._time = 0.0
 
     def _ramped(self, q_target: np.ndarray) -> np.ndarray:
-        ramp = self.config.ramp_s
+        ramp = self.config.modulation_ramp_s
         fade = 1.0 if ramp <= 0.0 else min(1.0, self._time / ramp)
         self._time += self.dt
         return self.stance + fade * (np.asarray(q_target, dtype=float) - self.stance)

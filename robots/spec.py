@@ -6,16 +6,10 @@ from dataclasses import asdict, dataclass, field
 from typing import Any
 
 from robots.terrain import Terrain, make_terrain
+import checks
 
 SPACES = ("paper", "report")
 SPACE_DIMS = {"paper": 3, "report": 4}
-
-
-def _finite_positive(name: str, value: Any, upper: float | None = None) -> None:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
-            or value <= 0 or (upper is not None and value > upper):
-        bound = f" and <= {upper}" if upper is not None else ""
-        raise ValueError(f"{name} must be a finite number > 0{bound}, got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -62,9 +56,9 @@ class Perturbations:
         object.__setattr__(self, "dts", tuple(self.dts))
         object.__setattr__(self, "friction_scales", tuple(self.friction_scales))
         for dt in self.dts:
-            _finite_positive("Perturbations.dts[i]", dt, 0.02)
+            checks.positive("Perturbations.dts[i]", dt, 0.02)
         for s in self.friction_scales:
-            _finite_positive("Perturbations.friction_scales[i]", s, 10.0)
+            checks.positive("Perturbations.friction_scales[i]", s, 10.0)
         if not (isinstance(self.init_noise_rad, (int, float)) and 0 <= self.init_noise_rad <= 0.2):
             raise ValueError(f"init_noise_rad must be in [0, 0.2], got {self.init_noise_rad!r}")
         if isinstance(self.push_mps, bool) or not isinstance(self.push_mps, (int, float)) \
@@ -74,7 +68,7 @@ class Perturbations:
             raise ValueError(f"push_at must be a fraction of the duration in [0, 1), "
                              f"got {self.push_at!r}")
         if self.walk_factor is not None:
-            _finite_positive("walk_factor", self.walk_factor, 100.0)
+            checks.positive("walk_factor", self.walk_factor, 100.0)
         if not isinstance(self.stop_at_failure, bool):
             raise ValueError(f"stop_at_failure must be True or False, got {self.stop_at_failure!r}")
 
@@ -92,8 +86,8 @@ class TrialSpec:
 
     lane_m is the half-width of the lateral lane (|y| <= lane_m); friction None = the terrain's;
     dt None = the robot's default; seed drives the robust jitter draws and the optional initial
-    joint noise (``init_noise_rad``); the nominal run is deterministic.  ``ramp_s``: the walk
-    starts from standing, the CPG output blended in linearly from the stance over ramp_s seconds
+    joint noise (``init_noise_rad``); the nominal run is deterministic.  ``startup_ramp_s``: the walk
+    starts from standing, the CPG output blended in linearly from the stance over startup_ramp_s seconds
     (the seeds do not say how a trial starts; 0 = the CPG's output from the first step).
     ``stop_at_target`` (default): the trial ends at the finish line, as the paper's (T in eq. 11),
     so a success's ``survival_s`` equals its ``time_to_target_s``; False runs on to ``duration_s``
@@ -120,7 +114,7 @@ class TrialSpec:
     animate: str | None = None    # an animated GIF of the walk, camera following the torso
     stop_at_target: bool = True
     init_noise_rad: float = 0.0
-    ramp_s: float = 1.0           # the CPG's swing is blended in from the stance over this time
+    startup_ramp_s: float = 1.0           # the CPG's swing is blended in from the stance over this time
     settle_s: float = 1.0         # still standing this long after the finish line
     push_mps: float = 0.0         # lateral (+y) push on the torso: velocity change of the whole
     push_at_s: float = 5.0        # robot's mass, applied over 0.1 s from push_at_s (0 = none)
@@ -133,30 +127,21 @@ class TrialSpec:
         if self.space not in SPACES:
             raise ValueError(f"unknown space {self.space!r}; valid spaces: {list(SPACES)}")
         object.__setattr__(self, "params", validate_params(self.params, SPACE_DIMS[self.space]))
-        _finite_positive("duration_s", self.duration_s, 3600.0)
-        _finite_positive("target_m", self.target_m, 1000.0)
-        _finite_positive("lane_m", self.lane_m, 1000.0)
+        checks.positive("duration_s", self.duration_s, 3600.0)
+        checks.positive("target_m", self.target_m, 1000.0)
+        checks.positive("lane_m", self.lane_m, 1000.0)
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ValueError(f"seed must be an int >= 0, got {self.seed!r}")
         if self.friction is not None:
-            _finite_positive("friction", self.friction, 10.0)
+            checks.positive("friction", self.friction, 10.0)
         if self.dt is not None:
-            _finite_positive("dt", self.dt, 0.02)
+            checks.positive("dt", self.dt, 0.02)
         if self.robust is not None and not isinstance(self.robust, Perturbations):
             raise ValueError(f"robust must be None or a Perturbations, got {self.robust!r}")
-        if isinstance(self.ramp_s, bool) or not isinstance(self.ramp_s, (int, float)) \
-                or not math.isfinite(self.ramp_s) or not 0 <= self.ramp_s <= 60.0:
-            raise ValueError(f"ramp_s must be in [0, 60] s, got {self.ramp_s!r}")
-        if isinstance(self.settle_s, bool) or not isinstance(self.settle_s, (int, float)) \
-                or not math.isfinite(self.settle_s) or not 0 <= self.settle_s <= 3600.0:
-            raise ValueError(f"settle_s must be in [0, 3600] s, got {self.settle_s!r}")
-        for name, high in (("push_mps", 5.0), ("push_at_s", 3600.0)):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) \
-                    or not math.isfinite(value) or not -high <= value <= high \
-                    or (name == "push_at_s" and value < 0):
-                low = 0 if name == "push_at_s" else -high
-                raise ValueError(f"{name} must be a number in [{low}, {high}], got {value!r}")
+        checks.number("startup_ramp_s", self.startup_ramp_s, 0.0, 60.0)
+        checks.number("settle_s", self.settle_s, 0.0, 3600.0)
+        checks.number("push_mps", self.push_mps, -5.0, 5.0)
+        checks.number("push_at_s", self.push_at_s, 0.0, 3600.0)
         if not (isinstance(self.init_noise_rad, (int, float)) and 0 <= self.init_noise_rad <= 0.2):
             raise ValueError(f"init_noise_rad must be in [0, 0.2], got {self.init_noise_rad!r}")
 

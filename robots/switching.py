@@ -9,7 +9,7 @@ soles parallel to a slope with the legs and the torso as in the flat stance).
 
 The trial walks with pattern A until the torso pitch detector fires (``PitchDetector``: the torso
 pitch, low-pass filtered, beyond a threshold for a hold time), then blends linearly to pattern B
-over ``ramp_s`` (paper §VI: "switching occurs gradually").  During the ramp the CPG is rebuilt
+over ``switch_ramp_s`` (paper §VI: "switching occurs gradually").  During the ramp the CPG is rebuilt
 from the blended parameters at each of ``blend_steps`` increments; its state (RG V and q, and
 the integrators of its reflexes) carries over, so the rhythm continues through the switch.
 Without ``after`` the trial is pattern A throughout, with its ankle posture (the slope studies
@@ -30,6 +30,7 @@ import numpy as np
 from robots.registry import make_robot
 from robots.spec import SPACE_DIMS, TrialResult, TrialSpec, validate_params
 from robots.trial import simulate
+import checks
 
 DIRECTIONS = ("below", "above")
 ANKLE_PITCH = ("l_ankle_pitch", "r_ankle_pitch")
@@ -45,13 +46,6 @@ def slope_ankle_offset(slope_deg: float) -> float:
             or not math.isfinite(slope_deg) or abs(slope_deg) >= 45:
         raise ValueError(f"slope_deg must be a finite number in (-45, 45), got {slope_deg!r}")
     return -math.radians(slope_deg)
-
-
-def _check_number(name: str, value, low: float, high: float, low_open: bool = False) -> None:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
-            or value < low or value > high or (low_open and value == low):
-        bracket = "(" if low_open else "["
-        raise ValueError(f"{name} must be a number in {bracket}{low}, {high}], got {value!r}")
 
 
 # ---------------------------------------------------------------------------------- detector
@@ -71,13 +65,13 @@ class DetectorConfig:
     arm_after_s: float = 1.5
 
     def __post_init__(self):
-        _check_number("threshold_rad", self.threshold_rad, -math.pi / 2, math.pi / 2)
+        checks.number("threshold_rad", self.threshold_rad, -math.pi / 2, math.pi / 2)
         if self.direction not in DIRECTIONS:
             raise ValueError(f"direction={self.direction!r} is not valid; expected one of "
                              f"{list(DIRECTIONS)}")
-        _check_number("filter_s", self.filter_s, 0.0, 10.0)
-        _check_number("hold_s", self.hold_s, 0.0, 10.0)
-        _check_number("arm_after_s", self.arm_after_s, 0.0, 3600.0)
+        checks.number("filter_s", self.filter_s, 0.0, 10.0)
+        checks.number("hold_s", self.hold_s, 0.0, 10.0)
+        checks.number("arm_after_s", self.arm_after_s, 0.0, 3600.0)
 
 
 class PitchDetector:
@@ -133,15 +127,15 @@ def filtered_extreme(trace: dict, direction: str, arm_after_s: float,
     return min(values) if direction == "below" else max(values)
 
 
-def blend_weight(t: float, switch_t: float | None, ramp_s: float,
+def blend_weight(t: float, switch_t: float | None, switch_ramp_s: float,
                  steps: int | None = None) -> float:
-    """Share of pattern B at time t: 0 before the switch, linear to 1 over ramp_s after it
+    """Share of pattern B at time t: 0 before the switch, linear to 1 over switch_ramp_s after it
     (in ``steps`` equal increments when given: the CPG is rebuilt only when the share moves)."""
     if switch_t is None or t < switch_t:
         return 0.0
-    if ramp_s <= 0:
+    if switch_ramp_s <= 0:
         return 1.0
-    w = min(1.0, (t - switch_t) / ramp_s)
+    w = min(1.0, (t - switch_t) / switch_ramp_s)
     return w if steps is None else math.floor(w * steps + 1e-9) / steps
 
 
@@ -161,7 +155,7 @@ class Pattern:
     def __post_init__(self):
         object.__setattr__(self, "params", tuple(float(v) for v in self.params))
         validate_params(self.params, len(self.params))
-        _check_number("ankle_offset_rad", self.ankle_offset_rad, -MAX_ANKLE_OFFSET_RAD,
+        checks.number("ankle_offset_rad", self.ankle_offset_rad, -MAX_ANKLE_OFFSET_RAD,
                       MAX_ANKLE_OFFSET_RAD)
 
 
@@ -174,8 +168,8 @@ class SwitchingSpec:
     before: Pattern
     after: Pattern | None = None
     detector: DetectorConfig = field(default_factory=DetectorConfig)
-    ramp_s: float = 1.0
-    blend_steps: int = 50          # increments of the linear blend over ramp_s
+    switch_ramp_s: float = 1.0
+    blend_steps: int = 50          # increments of the linear blend over switch_ramp_s
 
     def __post_init__(self):
         if not isinstance(self.trial, TrialSpec):
@@ -192,7 +186,7 @@ class SwitchingSpec:
             validate_params(pattern.params, dim)
         if not isinstance(self.detector, DetectorConfig):
             raise ValueError(f"detector must be a DetectorConfig, got {self.detector!r}")
-        _check_number("ramp_s", self.ramp_s, 0.0, 60.0)
+        checks.number("switch_ramp_s", self.switch_ramp_s, 0.0, 60.0)
         if isinstance(self.blend_steps, bool) or not isinstance(self.blend_steps, int) \
                 or not 1 <= self.blend_steps <= 10_000:
             raise ValueError(f"blend_steps must be an int in [1, 10000], got {self.blend_steps!r}")
@@ -233,7 +227,7 @@ class SwitchingController:
         self._network_class, self._space = CPGNetwork, get_space(space)
         self._base = robot.cpg_config()          # the robot with pattern A's ankle posture
         self._base_ankle = np.array([robot.stance[n] for n in ANKLE_PITCH])
-        self.before, self.after, self.ramp_s = spec.before, spec.after, spec.ramp_s
+        self.before, self.after, self.switch_ramp_s = spec.before, spec.after, spec.switch_ramp_s
         self.blend_steps = spec.blend_steps
         self.detector = PitchDetector(spec.detector)
         self.network = self._network_for(0.0)
@@ -260,10 +254,10 @@ class SwitchingController:
         if pitch is not None:
             self.detector.update(self.time, pitch)
         if self.after is not None:
-            w = blend_weight(self.time, self.detector.fired_at, self.ramp_s, self.blend_steps)
+            w = blend_weight(self.time, self.detector.fired_at, self.switch_ramp_s, self.blend_steps)
             if w != self.weight:
                 network = self._network_for(w)
-                network.set_state(self.network.get_state())   # the rhythm carries on
+                network.load_state_dict(self.network.state_dict())   # the rhythm carries on
                 self.network, self.weight = network, w
         q = self.network.step(dt, sensors)
         for key, value in zip(self.trace, (self.time, pitch, self.detector.filtered, self.weight)):

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
+import checks
 
 BOX_THICKNESS_M = 0.5
 BOX_WIDTH_M = 20.0
@@ -34,15 +35,12 @@ class Terrain:
         if not self.segments:
             raise ValueError(f"terrain {self.name!r}: needs at least one segment")
         for length, slope in self.segments:
-            if not (math.isfinite(length) and length > 0):
-                raise ValueError(f"terrain {self.name!r}: segment length must be > 0, got {length!r}")
-            if not (math.isfinite(slope) and abs(slope) < 45):
-                raise ValueError(f"terrain {self.name!r}: slope must be in (-45, 45) deg, got {slope!r}")
-        if not (math.isfinite(self.friction) and self.friction > 0):
-            raise ValueError(f"terrain {self.name!r}: friction must be > 0, got {self.friction!r}")
-        if not (math.isfinite(self.apron_m) and 0 <= self.apron_m < self.segments[0][0]):
-            raise ValueError(f"terrain {self.name!r}: apron_m must be in [0, first segment length "
-                             f"{self.segments[0][0]}), got {self.apron_m!r}")
+            checks.positive(f"terrain {self.name!r}: segment length", length)
+            checks.number(f"terrain {self.name!r}: slope", slope, -45.0, 45.0, low_open=True,
+                          high_open=True)
+        checks.positive(f"terrain {self.name!r}: friction", self.friction)
+        checks.number(f"terrain {self.name!r}: apron_m", self.apron_m, 0.0, self.segments[0][0],
+                      high_open=True)
 
     # -- profile ---------------------------------------------------------------------------------
     def vertices(self) -> np.ndarray:

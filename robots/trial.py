@@ -6,7 +6,7 @@ every control step (``robot.control_period_s``, default every physics step) it a
 fall or instability, reads the contacts and the centre of mass, builds ``cpg.Sensors``, steps the
 CPG and lets the robot apply its commands.
 The walk starts from the initial posture (soles flat on the ground, torso upright), the CPG's
-output blended in over ``spec.ramp_s``.
+output blended in over ``spec.startup_ramp_s``.
 
 Every control step the loaded feet also feed ``robots.strides.StrideLog`` (touch-downs, strides,
 ``steady``); ``spec.push_mps`` pushes the torso sideways for 0.1 s from ``spec.push_at_s``;
@@ -302,7 +302,7 @@ def _simulate(world: World, terrain: Terrain, network, spec: TrialSpec, frames, 
     start_s = terrain.surface_position(start_x)
     start_yaw = c.getEulerFromQuaternion(start_quat)[2]
     start_posture = np.asarray(q0, dtype=float)
-    ramp_steps = int(round(spec.ramp_s / dt))
+    ramp_steps = int(round(spec.startup_ramp_s / dt))
     fall_z, cos_tilt = robot.torso_fall_height_m, math.cos(robot.max_tilt_rad)
     tally = _Tally()
     trace = {"t": [], "x": [], "y": [], "z": [], "roll": [], "pitch": [], "yaw": []} if spec.record else None

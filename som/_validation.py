@@ -6,33 +6,27 @@ from typing import Iterable
 
 import numpy as np
 
+import checks
+
 # Vectors a hair outside the unit box (rounding in a physical -> [0, 1] mapping) are accepted
 # and clipped onto the box; anything further out is an error.
 OMEGA_TOLERANCE = 1e-9
 
 
 def check_choice(name: str, value: object, valid: Iterable[str]) -> str:
-    valid = tuple(valid)
-    if not isinstance(value, str) or value not in valid:
-        raise ValueError(f"{name}={value!r} is not valid; expected one of {sorted(valid)}")
-    return value
+    return checks.choice(name, value, sorted(valid))
 
 
-def check_finite(name: str, value: object) -> float:
+def check_finite(name: str, value: object, low: float = -math.inf, high: float = math.inf, *,
+                 low_open: bool = False) -> float:
+    """``checks.number``, a 0-d array taken as its scalar."""
     if isinstance(value, np.ndarray) and value.ndim == 0:
         value = value[()]
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise ValueError(f"{name}={value!r} must be a real number")
-    value = float(value)
-    if not math.isfinite(value):
-        raise ValueError(f"{name}={value!r} must be finite")
-    return value
+    return checks.number(name, value, low, high, low_open=low_open)
 
 
 def check_positive_int(name: str, value: object) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
-        raise ValueError(f"{name}={value!r} must be an integer >= 1")
-    return int(value)
+    return checks.integer(name, value, 1)
 
 
 def check_unit_box(name: str, array: np.ndarray) -> np.ndarray:

@@ -39,26 +39,20 @@ class SOMConfig:
             object.__setattr__(self, "radius", float(self.radius))
 
     def _validate(self) -> None:
-        lr = check_finite("learning_rate", self.learning_rate)
-        if not 0.0 < lr <= 1.0:
-            raise ValueError(f"learning_rate={lr!r} must be in (0, 1]")
+        lr = check_finite("learning_rate", self.learning_rate, 0.0, 1.0, low_open=True)
         lr_final = check_finite("learning_rate_final", self.learning_rate_final)
         if not 0.0 <= lr_final <= lr:
             raise ValueError(
                 f"learning_rate_final={lr_final!r} must be in [0, learning_rate={lr!r}]"
             )
-        radius_final = check_finite("radius_final", self.radius_final)
-        if radius_final <= 0.0:
-            raise ValueError(f"radius_final={radius_final!r} must be > 0")
+        radius_final = check_finite("radius_final", self.radius_final, 0.0, low_open=True)
         if self.radius is not None:
             radius = check_finite("radius", self.radius)
             if radius < radius_final:
                 raise ValueError(
                     f"radius={radius!r} must be >= radius_final={radius_final!r}"
                 )
-        steps = check_finite("decay_steps", self.decay_steps)
-        if steps <= 0.0:
-            raise ValueError(f"decay_steps={steps!r} must be > 0")
+        check_finite("decay_steps", self.decay_steps, 0.0, low_open=True)
         check_choice("decay", self.decay, DECAYS)
         check_choice("neighbourhood", self.neighbourhood, NEIGHBOURHOODS)
         check_positive_int("history", self.history)

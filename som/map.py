@@ -124,9 +124,7 @@ class SOM:
         vectors, single = as_vectors("v", v, self.dim)
         if not single:
             raise ValueError(f"update takes one vector of shape ({self.dim},), got {np.shape(v)}")
-        rho = check_finite("reward", reward)
-        if rho < 0.0:
-            raise ValueError(f"reward={rho!r} must be >= 0 (rho of eq. (5) is in [rho_min, rho_max])")
+        rho = check_finite("reward", reward, 0.0)   # rho of eq. (5) is in [rho_min, rho_max]
         vector = vectors[0]
         old = self._weights
         winner = int(nearest_neurons(vectors, old)[0][0])  # eqs. (1)-(2)
@@ -158,9 +156,7 @@ class SOM:
             raise ValueError(
                 f"window={window} exceeds the displacement history kept ({self.config.history})"
             )
-        tol = check_finite("tol", tol)
-        if tol <= 0.0:
-            raise ValueError(f"tol={tol!r} must be > 0")
+        tol = check_finite("tol", tol, 0.0, low_open=True)
         if len(self._displacements) < window:
             return False
         return max(self._displacements[-window:]) < tol

@@ -17,10 +17,8 @@ class RewardScale:
     rho_max: float = 2.5
 
     def __post_init__(self) -> None:
-        low = check_finite("rho_min", self.rho_min)
+        low = check_finite("rho_min", self.rho_min, 0.0)
         high = check_finite("rho_max", self.rho_max)
-        if low < 0.0:
-            raise ValueError(f"rho_min={low!r} must be >= 0")
         if low >= high:
             raise ValueError(f"rho_min={low!r} must be < rho_max={high!r}")
 

@@ -35,6 +35,7 @@ import numpy as np
 
 import hybrid
 from hybrid import Outcome
+import checks
 
 BASELINE = "pycma_penalty"
 SUITE_NAME = "bbob-constrained"
@@ -58,8 +59,7 @@ def coco_available() -> bool:
 
 
 def _positive_int(name, value) -> None:
-    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-        raise ValueError(f"CocoConfig.{name}={value!r}: expected a positive int")
+    checks.integer(f"CocoConfig.{name}", value, 1)
 
 
 @dataclass(frozen=True)

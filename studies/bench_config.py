@@ -6,8 +6,8 @@ the quick ones (for CI) in well under a minute.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field, replace
+import checks
 
 SUITES = ("speed", "learning", "all", "coco")
 
@@ -28,19 +28,15 @@ DEFAULT_DIMS = (2, 3, 5, 10)
 
 
 def _positive_int(owner: str, name: str, value) -> None:
-    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-        raise ValueError(f"{owner}.{name}={value!r}: expected a positive int")
+    checks.integer(f"{owner}.{name}", value, 1)
 
 
 def _non_negative_int(owner: str, name: str, value) -> None:
-    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-        raise ValueError(f"{owner}.{name}={value!r}: expected an int >= 0")
+    checks.integer(f"{owner}.{name}", value, 0)
 
 
 def _positive_float(owner: str, name: str, value) -> None:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) \
-            or not math.isfinite(value) or value <= 0:
-        raise ValueError(f"{owner}.{name}={value!r}: expected a finite number > 0")
+    checks.positive(f"{owner}.{name}", value)
 
 
 def _positive_ints(owner: str, name: str, values) -> tuple[int, ...]:

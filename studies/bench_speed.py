@@ -49,7 +49,7 @@ def long_spec(robot: str, params, duration_s: float, **changes) -> TrialSpec:
     """A trial that only a fall or the duration ends."""
     return TrialSpec(robot=robot, space=space_of(robot), params=tuple(float(p) for p in params),
                      duration_s=duration_s, target_m=UNBOUNDED_M, lane_m=UNBOUNDED_M,
-                     stop_at_target=False, ramp_s=min(1.0, duration_s), **changes)
+                     stop_at_target=False, startup_ramp_s=min(1.0, duration_s), **changes)
 
 
 # ----- the gait ------------------------------------------------------------------------------

@@ -71,7 +71,7 @@ def check_settings(cfg: dict) -> None:
     for qarl, adaptive in VARIANTS.values():
         LearningRun(optimizer="qarl", dim=pr.PAPER_DIM, budget=cfg["budget"], seed=cfg["seed"],
                     batch_size=cfg["batch_size"],
-                    options=pr.qarl_options(qarl=qarl, adaptive=adaptive)).make_optimizer()
+                    options=pr.qarl_options(adaptive_reward=qarl, adaptive_vigilance=adaptive)).make_optimizer()
 
 
 def make_trial(cfg: dict) -> RobotTrial:
@@ -86,7 +86,7 @@ def run_variant(name: str, cfg: dict, trial, out: Path, args, resume: bool):
     qarl, adaptive = VARIANTS[name]
     plan = LearningRun(optimizer="qarl", dim=pr.PAPER_DIM, budget=cfg["budget"],
                        seed=cfg["seed"], batch_size=cfg["batch_size"],
-                       options=pr.qarl_options(qarl=qarl, adaptive=adaptive))
+                       options=pr.qarl_options(adaptive_reward=qarl, adaptive_vigilance=adaptive))
     common.say(f"[nao] variant {name}: QARL {'on' if qarl else 'off'}, "
                f"{'adaptive' if adaptive else 'fixed'} vigilance, {cfg['budget']} trials")
     return execute(plan, trial, out / name, args, describe={**cfg, "variant": name},

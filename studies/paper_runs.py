@@ -32,15 +32,15 @@ def add_paper_trial_options(parser) -> None:
                              "paper's task and the table says so)")
 
 
-def qarl_options(*, qarl: bool, adaptive: bool) -> dict:
+def qarl_options(*, adaptive_reward: bool, adaptive_vigilance: bool) -> dict:
     """Options of the registered "qarl" optimizer for one of the paper's variants.
 
     Adaptive vigilance (Algorithm 1) starts at s_vig = 0; the fixed variant holds s_vig = -0.15
     (§IV-C) -- the saturation rule of hybrid.qarl still lowers it after 1000 rejections in a row.
     """
-    return {"map_shape": list(PAPER_MAP_SHAPE), "qarl": bool(qarl),
-            "adaptive_vigilance": bool(adaptive),
-            "vigilance": 0.0 if adaptive else PAPER_FIXED_VIGILANCE,
+    return {"map_shape": list(PAPER_MAP_SHAPE), "adaptive_reward": bool(adaptive_reward),
+            "adaptive_vigilance": bool(adaptive_vigilance),
+            "vigilance": 0.0 if adaptive_vigilance else PAPER_FIXED_VIGILANCE,
             "rho_min": PAPER_RHO[0], "rho_max": PAPER_RHO[1]}
 
 

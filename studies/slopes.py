@@ -177,7 +177,7 @@ def check_settings(cfg: dict) -> None:
         make_trial(cfg, terrain)
         LearningRun(optimizer="qarl", dim=pr.PAPER_DIM, budget=cfg["budget"], seed=cfg["seed"],
                     batch_size=cfg["batch_size"],
-                    options=pr.qarl_options(qarl=True, adaptive=adaptive)).make_optimizer()
+                    options=pr.qarl_options(adaptive_reward=True, adaptive_vigilance=adaptive)).make_optimizer()
 
 
 def make_trial(cfg: dict, terrain: str) -> PatternTrial:
@@ -192,7 +192,7 @@ def run_learning(name: str, cfg: dict, out: Path, args, resume: bool):
     terrain, adaptive = RUNS[name]
     plan = LearningRun(optimizer="qarl", dim=pr.PAPER_DIM, budget=cfg["budget"],
                        seed=cfg["seed"], batch_size=cfg["batch_size"],
-                       options=pr.qarl_options(qarl=True, adaptive=adaptive))
+                       options=pr.qarl_options(adaptive_reward=True, adaptive_vigilance=adaptive))
     common.say(f"[slopes] {name}: learning on {terrain} from scratch, "
                f"{'adaptive' if adaptive else 'fixed'} vigilance, {cfg['budget']} trials")
     return execute(plan, make_trial(cfg, terrain), out / name, args,

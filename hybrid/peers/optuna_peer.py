@@ -8,30 +8,18 @@ samplers treat them as Optuna does in parallel runs (TPE ignores them unless ``c
 """
 from __future__ import annotations
 
-import math
 import warnings
 from dataclasses import dataclass
 
 import optuna
+
+import checks
 
 from ..adapters import HandleOptimizer
 from ..declaration import option
 from ..registry import register
 
 optuna.logging.set_verbosity(optuna.logging.WARNING)
-
-
-def _check_bool(name: str, value) -> None:
-    if not isinstance(value, bool):
-        raise ValueError(f"{name}={value!r}: expected true or false")
-
-
-def _check_int(name: str, value, low: int, *, none: bool = False) -> None:
-    if value is None and none:
-        return
-    if isinstance(value, bool) or not isinstance(value, int) or value < low:
-        expected = f"an int >= {low}" + (" or None" if none else "")
-        raise ValueError(f"{name}={value!r}: expected {expected}")
 
 
 class OptunaOptimizer(HandleOptimizer):
@@ -66,9 +54,9 @@ class TPEConfig:
     constant_liar: bool = option(False, "pending trials count as bad ones, spreading a batch")
 
     def __post_init__(self):
-        _check_int("n_startup_trials", self.n_startup_trials, 0)
-        _check_bool("multivariate", self.multivariate)
-        _check_bool("constant_liar", self.constant_liar)
+        checks.integer("n_startup_trials", self.n_startup_trials, 0)
+        checks.flag("multivariate", self.multivariate)
+        checks.flag("constant_liar", self.constant_liar)
 
 
 @register("optuna_tpe")
@@ -95,12 +83,9 @@ class OptunaCMAConfig:
     n_startup_trials: int = option(0, "random trials first")
 
     def __post_init__(self):
-        s = self.sigma0
-        if s is not None and (isinstance(s, bool) or not isinstance(s, (int, float))
-                              or not math.isfinite(s) or not 0.0 < s <= 1.0):
-            raise ValueError(f"sigma0={s!r}: expected None or a number in (0, 1]")
-        _check_int("popsize", self.popsize, 2, none=True)
-        _check_int("n_startup_trials", self.n_startup_trials, 0)
+        checks.positive("sigma0", self.sigma0, 1.0, none=True)
+        checks.integer("popsize", self.popsize, 2, none=True)
+        checks.integer("n_startup_trials", self.n_startup_trials, 0)
 
 
 @register("optuna_cmaes")

@@ -58,7 +58,7 @@ def test_state_round_trip_keeps_the_sway_input():
     for k in range(100):
         a.step(DT, Sensors(com_y=0.05 * np.sin(k * 0.1)))
     b = CPGNetwork(cfg)
-    b.set_state(a.get_state())
+    b.load_state_dict(a.state_dict())
     assert np.array_equal(a.step(DT), b.step(DT))
 
 

@@ -200,11 +200,11 @@ def test_state_round_trip_continues_exactly():
     for r in readings[:200]:
         a.step(DT, r)
     b = CPGNetwork(config)
-    b.set_state(json.loads(json.dumps(a.get_state())))
-    assert b.get_state() == a.get_state()
+    b.load_state_dict(json.loads(json.dumps(a.state_dict())))
+    assert b.state_dict() == a.state_dict()
     assert np.array_equal([a.step(DT, r) for r in readings[200:]],
                           [b.step(DT, r) for r in readings[200:]])
     with pytest.raises(ValueError, match="knee_latch"):
-        b.set_state({**a.get_state(), "knee_latch": [True]})
+        b.load_state_dict({**a.state_dict(), "knee_latch": [True]})
     with pytest.raises(ValueError, match="lacks"):
-        b.set_state({"V": a.get_state()["V"]})
+        b.load_state_dict({"V": a.state_dict()["V"]})

@@ -64,7 +64,7 @@ def test_vigilance_stays_inside_minus_d_plus_d():
 
 
 def test_success_map_learns_successes_with_rho_and_failure_map_failures():
-    opt = make(qarl=True)
+    opt = make(adaptive_reward=True)
     learner = opt.learner
     s0, f0 = learner.success_map.weights.copy(), learner.failure_map.weights.copy()
     X = opt.ask(1)
@@ -80,7 +80,7 @@ def test_success_map_learns_successes_with_rho_and_failure_map_failures():
 
 @pytest.mark.parametrize("qarl, rho", [(True, 0.1), (False, 1.0)])
 def test_qarl_off_learns_every_success_with_rho_one(qarl, rho):
-    opt = make(qarl=qarl)
+    opt = make(adaptive_reward=qarl)
     X = opt.ask(1)
     opt.tell(X, [hybrid.Outcome(True, 0.9)])
     expected = SOM.from_state_dict(opt.learner.success_map.state_dict())
@@ -122,7 +122,7 @@ def test_near_success_sampling_still_screens_by_eq3():
     ({"failure_reward": "survival"}, r"expected one of \['constant', 'adaptive'\]"),
     ({"sampling": "sobol"}, "sampling"), ({"vigilance_step": 0}, "vigilance_step"),
     ({"max_rejections": 0}, "max_rejections"), ({"rho_min": 3.0}, "rho_min"),
-    ({"map_shape": (5, 0)}, "map_shape"), ({"qarl": "yes"}, "qarl"),
+    ({"map_shape": (5, 0)}, "map_shape"), ({"adaptive_reward": "yes"}, "adaptive_reward"),
     ({"success_map_init": "centre"}, "success_map_init")])
 def test_bad_options_are_refused(options, message):
     with pytest.raises(ValueError, match=message):

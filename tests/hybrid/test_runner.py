@@ -25,22 +25,22 @@ def comparable(records):
 
 # ----- RunConfig ------------------------------------------------------------------------------
 @pytest.mark.parametrize("kwargs, message", [
-    ({"budget": 0}, "budget must be a positive int"),
-    ({"budget": 2.5}, "budget must be a positive int"),
-    ({"budget": 5, "batch_size": 0}, "batch_size must be a positive int"),
+    ({"budget": 0}, "budget=0: expected an int >= 1"),
+    ({"budget": 2.5}, "budget=2.5: expected an int >= 1"),
+    ({"budget": 5, "batch_size": 0}, "batch_size=0: expected an int >= 1"),
     ({"budget": 5, "n_jobs": 0}, "n_jobs must be -1"),
     ({"budget": 5, "n_jobs": -2}, "n_jobs must be -1"),
     ({"budget": 5, "seed": -1}, "seed must be a non-negative int"),
-    ({"budget": 5, "timeout_s": 0}, "timeout_s must be None or a finite number > 0"),
-    ({"budget": 5, "timeout_s": float("inf")}, "timeout_s must be None or a finite number"),
-    ({"budget": 5, "kill_grace_s": -1}, "kill_grace_s must be a finite number > 0"),
+    ({"budget": 5, "timeout_s": 0}, "timeout_s=0: expected None or a finite number > 0"),
+    ({"budget": 5, "timeout_s": float("inf")}, "timeout_s=inf: expected None or a finite number"),
+    ({"budget": 5, "kill_grace_s": -1}, "kill_grace_s=-1: expected a finite number > 0"),
     ({"budget": 5, "backend": "mpi"}, "valid: loky, dask, ray, threading, sequential"),
     ({"budget": 5, "scheduler": "tcp://h:8786"}, "only used by backend 'dask' or 'ray'"),
     ({"budget": 5, "backend": "dask", "scheduler": ""}, "scheduler must be an address"),
     ({"budget": 5, "describe": {"a": object()}}, "describe must be JSON-serialisable"),
     ({"budget": 5, "describe": [1]}, "describe must be a mapping"),
     ({"budget": 5, "out_dir": 3}, "out_dir must be a path or None"),
-    ({"budget": 5, "progress_every": 0}, "progress_every must be a positive int"),
+    ({"budget": 5, "progress_every": 0}, "progress_every=0: expected an int >= 1"),
 ])
 def test_run_config_refuses_bad_values_naming_them(kwargs, message):
     with pytest.raises(ValueError, match=message):

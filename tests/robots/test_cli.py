@@ -22,7 +22,7 @@ def test_cli_prints_one_json_object(capsys):
     (["--params", "0.5,0.3,0.8", "--robot", "asimo"], "valid robots"),
     (["--params", "0.5,0.3,0.8", "--terrain", "moon"], "valid"),
     (["--params", "0.5,0.3,0.8", "--space", "bogus"], "valid spaces"),
-    (["--params", "0.5,0.3,0.8", "--settle", "-1"], "settle_s must be in [0, 3600] s"),
+    (["--params", "0.5,0.3,0.8", "--settle", "-1"], "settle_s=-1.0: expected a finite number in [0, 3600]"),
 ])
 def test_cli_bad_input_exits_2_with_a_clear_message(capsys, argv, message):
     assert main(argv) == 2

@@ -174,7 +174,7 @@ _I = {n: i for i, n in enumerate(JOINT_ORDER)}
 
 def _reflexes(**kw):
     robot = CompliantHumanoid()
-    reflex = BalanceReflexes(ReflexConfig(ramp_s=0.0, **kw), robot.dt, robot.stance_vector())
+    reflex = BalanceReflexes(ReflexConfig(modulation_ramp_s=0.0, **kw), robot.dt, robot.stance_vector())
     return reflex, robot.stance_vector()
 
 
@@ -213,7 +213,7 @@ def test_torso_leaning_forward_extends_both_hips():
 
 
 @pytest.mark.parametrize("field,value", [("torso_hip_gain", -1.0), ("knee_gate_share", 1.5),
-                                         ("ramp_s", float("inf"))])
+                                         ("modulation_ramp_s", float("inf"))])
 def test_bad_reflex_settings_raise(field, value):
     with pytest.raises(ValueError, match=field):
         ReflexConfig(**{field: value})

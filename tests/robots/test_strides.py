@@ -77,7 +77,7 @@ def test_cli_whole_walk_runs_past_the_target_and_plots_strides(tmp_path, capsys)
 
 
 def test_bad_push_is_refused_naming_the_value():
-    with pytest.raises(ValueError, match="push_mps must be a number in"):
+    with pytest.raises(ValueError, match="push_mps=nan: expected a finite number in"):
         TrialSpec(push_mps=float("nan"))
     with pytest.raises(ValueError, match="push_at_s"):
         TrialSpec(push_at_s=-1.0)

@@ -118,8 +118,8 @@ def test_pattern_and_spec_validation():
         Pattern(A, ankle_offset_rad=2.0)
     with pytest.raises(ValueError, match="3 values"):
         SwitchingSpec(TrialSpec(), Pattern((0.2, 0.3)))
-    with pytest.raises(ValueError, match="ramp_s"):
-        SwitchingSpec(TrialSpec(), Pattern(A), Pattern(B), ramp_s=-1.0)
+    with pytest.raises(ValueError, match="switch_ramp_s"):
+        SwitchingSpec(TrialSpec(), Pattern(A), Pattern(B), switch_ramp_s=-1.0)
     with pytest.raises(ValueError, match="blend_steps"):
         SwitchingSpec(TrialSpec(), Pattern(A), Pattern(B), blend_steps=0)
 
@@ -128,7 +128,7 @@ def test_pattern_and_spec_validation():
 def test_controller_blends_the_cpg_parameters_and_keeps_the_rhythm():
     robot = NAO()
     detector = DetectorConfig(threshold_rad=-0.1, filter_s=0.0, hold_s=0.0, arm_after_s=0.0)
-    spec = SwitchingSpec(TrialSpec(), Pattern(A), Pattern(B, -0.1), detector, ramp_s=0.1)
+    spec = SwitchingSpec(TrialSpec(), Pattern(A), Pattern(B, -0.1), detector, switch_ramp_s=0.1)
     ctl = SwitchingController(robot, "paper", spec)
     dt = 0.01
     gain_a = ctl.network.config.mn_gain_pitch
@@ -169,7 +169,7 @@ def test_a_short_real_switching_trial_switches_and_is_deterministic():
                               arm_after_s=0.3)   # fires as soon as it is armed
     spec = SwitchingSpec(TrialSpec(robot="nao", terrain="flat_to_up10", params=A,
                                    duration_s=1.5, target_m=2.0, seed=0, record=True),
-                         Pattern(A), Pattern(B, slope_ankle_offset(10.0)), detector, ramp_s=0.3)
+                         Pattern(A), Pattern(B, slope_ankle_offset(10.0)), detector, switch_ramp_s=0.3)
     first, second = run_switching_trial(spec), run_switching_trial(spec)
     assert first.switch_time_s == pytest.approx(0.3, abs=0.011)
     trace = first.trace

@@ -68,3 +68,10 @@ def test_terrain_dataclass_validates_its_fields():
         Terrain("ice", ((5.0, 0.0),), friction=0.0)
     with pytest.raises(ValueError, match="length"):
         Terrain("short", ((0.0, 0.0),))
+
+
+def test_a_bool_is_not_a_number_in_robot_specs():
+    from robots.base import MotorSpec
+
+    with pytest.raises(ValueError, match=r"MotorSpec.gear_ratio=True: expected a finite number > 0"):
+        MotorSpec(1.0, 0.1, True)

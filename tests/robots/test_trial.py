@@ -11,7 +11,7 @@ from robots.nao import NAO
 from robots.trial import _ground_contacts, _torso_fall, build_world
 from robots.terrain import make_terrain
 
-SHORT = dict(duration_s=0.6, ramp_s=0.5)
+SHORT = dict(duration_s=0.6, startup_ramp_s=0.5)
 VOLATILE = ("wall_s", "steps_per_s", "cpu_s")
 
 
@@ -95,14 +95,14 @@ def test_spec_result_and_function_are_picklable():
 
 def test_a_trial_in_a_joblib_worker_matches_the_local_one():
     joblib = pytest.importorskip("joblib")
-    spec = TrialSpec(params=(0.2, 0.7, 0.5), duration_s=0.3, ramp_s=0.2)
+    spec = TrialSpec(params=(0.2, 0.7, 0.5), duration_s=0.3, startup_ramp_s=0.2)
     remote = joblib.Parallel(n_jobs=2, backend="loky")(joblib.delayed(run_trial)(s) for s in [spec, spec])
     assert _stable(remote[0]) == _stable(run_trial(spec)) == _stable(remote[1])
 
 
 # ------------------------------------------------------------------------------------- falls
 def test_a_violent_gait_falls_and_says_why():
-    res = run_trial(TrialSpec(params=(1.0, 1.0, 0.2), duration_s=6.0, ramp_s=0.0))
+    res = run_trial(TrialSpec(params=(1.0, 1.0, 0.2), duration_s=6.0, startup_ramp_s=0.0))
     assert res.fell and not res.success
     assert res.fall_reason in ("tilt", "torso_height") or res.fall_reason.startswith("contact:")
     assert res.failure_reason == "fell"
@@ -168,7 +168,7 @@ def test_numerical_instability_is_a_failure(extra_robots):
 
 
 def test_energy_matches_a_hand_computed_case(extra_robots):
-    res = run_trial(TrialSpec(robot="constant", params=(0.0, 0.0, 0.5), duration_s=0.5, ramp_s=0.5))
+    res = run_trial(TrialSpec(robot="constant", params=(0.0, 0.0, 0.5), duration_s=0.5, startup_ramp_s=0.5))
     assert not res.fell
     joints = NAO().joints
     power = sum(j.motor.resistance_ohm / (j.motor.torque_constant_nm_per_a * j.motor.gear_ratio) ** 2

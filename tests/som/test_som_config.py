@@ -24,7 +24,7 @@ def test_defaults_are_valid_and_initial_radius_is_half_the_largest_side():
         ("radius", 0.1, "radius=0.1"),
         ("decay_steps", -1.0, "decay_steps=-1.0"),
         ("history", 0, "history=0"),
-        ("learning_rate", "0.5", "real number"),
+        ("learning_rate", "0.5", "expected a finite number"),
     ],
 )
 def test_bad_fields_raise_naming_the_value(field, value, fragment):

@@ -56,9 +56,9 @@ def test_rho_is_pure_vectorised_and_clips_outside_the_range():
     [
         ({"rho_min": 2.5, "rho_max": 2.5}, "rho_min=2.5 must be < rho_max=2.5"),
         ({"rho_min": 3.0, "rho_max": 1.0}, "rho_min=3.0 must be < rho_max=1.0"),
-        ({"rho_min": -0.1}, "rho_min=-0.1 must be >= 0"),
-        ({"rho_max": float("inf")}, "rho_max=inf must be finite"),
-        ({"rho_min": "a"}, "real number"),
+        ({"rho_min": -0.1}, "rho_min=-0.1: expected a finite number >= 0"),
+        ({"rho_max": float("inf")}, "rho_max=inf: expected a finite number"),
+        ({"rho_min": "a"}, "expected a finite number"),
     ],
 )
 def test_bad_ranges(kwargs, fragment):

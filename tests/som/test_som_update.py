@@ -84,8 +84,8 @@ def test_higher_reward_moves_further():
 
 @pytest.mark.parametrize(
     "reward, fragment",
-    [(-0.1, "reward=-0.1 must be >= 0"), (float("nan"), "finite"), (float("inf"), "finite"),
-     (None, "real number")],
+    [(-0.1, "reward=-0.1: expected a finite number >= 0"), (float("nan"), "finite"), (float("inf"), "finite"),
+     (None, "expected a finite number")],
 )
 def test_bad_rewards(reward, fragment):
     m = SOM((2, 2), dim=2)

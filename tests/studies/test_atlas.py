@@ -69,7 +69,7 @@ def test_optimizer_option_values_are_json_literals_else_strings():
     (["--optimizer", "cmaes", "--optimizer-option", "sigma=0.3"],
      "--optimizer-option sigma: not an option of 'cmaes'; valid: sigma0, popsize, x0"),
     (["--optimizer", "cmaes", "--optimizer-option", "sigma0=2"],
-     "--optimizer-option for 'cmaes': sigma0=2: expected a number in (0, 1]"),
+     "--optimizer-option for 'cmaes': sigma0=2: expected a finite number in (0, 1]"),
     (["--optimizer", "cmaes", "--optimizer-option", "x0=left"],
      "x0='left' is not valid; expected one of ['random', 'center']"),
     (["--optimizer", "nope"], "unknown optimizer 'nope'; valid: "),

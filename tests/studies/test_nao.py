@@ -77,7 +77,7 @@ def test_bad_options_are_refused(capsys):
         nao.main(["--neuron-eval", "guess"])
     assert "trial" in capsys.readouterr().err
     assert nao.main(["--duration", "-1", "--out", "unused"]) == 2
-    assert "duration_s must be a finite number > 0" in capsys.readouterr().err
+    assert "duration_s=-1.0: expected a finite number in (0, 3600]" in capsys.readouterr().err
     assert not __import__("pathlib").Path("unused").exists()
 
 

@@ -218,10 +218,10 @@ def test_out_under_a_file_is_one_line(tmp_path, capsys):
 
 @pytest.mark.parametrize("argv,needle", [
     (["--optimizer", "nope"], "unknown optimizer 'nope'"),
-    (["--duration", "-1"], "duration_s must be a finite number > 0"),
-    (["--duration", "1e9"], "duration_s must be a finite number > 0 and <= 3600"),
-    (["--target", "-2"], "target_m must be a finite number > 0"),
-    (["--settle", "-1"], "settle_s must be in [0, 3600]"),
+    (["--duration", "-1"], "duration_s=-1.0: expected a finite number in (0, 3600]"),
+    (["--duration", "1e9"], "duration_s=1000000000.0: expected a finite number in (0, 3600]"),
+    (["--target", "-2"], "target_m=-2.0: expected a finite number in (0, 1000]"),
+    (["--settle", "-1"], "settle_s=-1.0: expected a finite number in [0, 3600]"),
 ])
 def test_bad_settings_fail_before_anything_is_written(tmp_path, capsys, argv, needle):
     out = tmp_path / "study"

@@ -55,5 +55,5 @@ def test_the_atlas_study_needs_a_success_to_stay_up_for_the_whole_trial():
 
 
 def test_settle_longer_than_an_hour_is_refused():
-    with pytest.raises(ValueError, match=r"settle_s must be in \[0, 3600\] s, got 4000"):
+    with pytest.raises(ValueError, match=r"settle_s=4000: expected a finite number in \[0, 3600\]"):
         TrialSpec(settle_s=4000)

@@ -167,7 +167,8 @@ class CMAEngine:
 class CMAES(Optimizer):
     """Pure CMA-ES (pycma) with success-above-failure ranking.
 
-    Options: ``CMAConfig`` (``hybrid.options("cmaes")``).
+    Options: ``CMAConfig`` (``hybrid.options("cmaes")``). ``recommend()`` is the best evaluated
+    success, else None (pycma's mean is not a trial).
     """
 
     Options = CMAConfig
@@ -182,10 +183,6 @@ class CMAES(Optimizer):
 
     def status(self) -> dict:
         return {"phase": "cmaes", **self._engine.status()}
-
-    def recommend(self):
-        """The best evaluated success, else None (pycma's mean is not a trial)."""
-        return super().recommend()
 
     def _ask_unit(self, n: int) -> np.ndarray:
         return self._engine.ask(n)

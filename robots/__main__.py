@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 
 from hybrid.errors import UsageError, add_debug_option, cli_main
-from robots.registry import ROBOTS
+from robots.registry import ROBOTS, task_defaults
 from robots.spec import SPACES, Perturbations, TrialSpec
 from robots.terrain import TERRAINS
 
@@ -70,10 +70,6 @@ def _json_safe(value):
     return value
 
 
-# robot: (target m, lane half-width m) when --target / --lane are not given
-TARGET_AND_LANE = {"nao": (1.5, 0.5), "compliant": (3.0, 1.0)}
-
-
 def main(argv: list[str] | None = None) -> int:
     return cli_main(_main, argv, "python -m robots")
 
@@ -95,7 +91,8 @@ def _check_render_path(path: str | None, option: str = "--render") -> None:
 def _main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
-    target, lane = TARGET_AND_LANE.get(args.robot, (1.5, 0.5))
+    task = task_defaults(args.robot)
+    target, lane = task.target_m, task.lane_m
     spec = TrialSpec(robot=args.robot, terrain=args.terrain, params=args.params, space=args.space,
                      duration_s=args.duration,
                      target_m=target if args.target is None else args.target,

@@ -21,7 +21,7 @@ from __future__ import annotations
 import abc
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 import checks
@@ -40,6 +40,16 @@ JOINT_ORDER: tuple[str, ...] = (
 
 def _require_positive(owner: str, field: str, value: float) -> None:
     checks.positive(f"{owner}.{field}", value)
+
+
+@dataclass(frozen=True)
+class TaskDefaults:
+    """A robot's default walking task: its CPG parameter space (a ``cpg.get_space`` name), the
+    target distance and the lane half-width (m)."""
+
+    space: str
+    target_m: float
+    lane_m: float
 
 
 @dataclass(frozen=True)
@@ -124,6 +134,7 @@ class RobotModel(abc.ABC):
     applied_torque_readback: bool = False
     control_period_s: float | None = None     # None: control at every physics step
     command_every_step: bool = False          # re-run command() each physics step (joint-level law)
+    task: ClassVar[TaskDefaults]               # the default task (robots.registry.task_defaults)
 
     @abc.abstractmethod
     def load(self, client: Any, position: tuple[float, float, float],

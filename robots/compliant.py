@@ -26,16 +26,15 @@ between gaits are meaningful, not the absolute joules of the hydraulic original.
 from __future__ import annotations
 
 import math
-import os
-import tempfile
 from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 
 from robots import compliant_model
+from robots.urdf import link_indices, load_urdf
 from robots.compliant_gait import BalanceReflexes, ReflexConfig, base_cpg_config
-from robots.base import JOINT_ORDER, JointSpec, MotorSpec, RobotModel
+from robots.base import JOINT_ORDER, JointSpec, MotorSpec, RobotModel, TaskDefaults
 import checks
 
 # Actuator table: (lower, upper, effort N·m, velocity rad/s) per joint kind.  Ranges follow the
@@ -54,7 +53,7 @@ MOTOR_KT_NM_PER_A = 0.14
 MOTOR_R_OHM = 0.19
 MOTOR_CURRENT_AT_EFFORT_A = 30.0
 
-# The stance found by the feasibility study: it puts the CoM over the feet (FINDINGS.md).
+# The stance found by the feasibility study: it puts the CoM over the feet.
 STANCE_BY_KIND: dict[str, float] = {
     "hip_roll": 0.0, "hip_pitch": -0.32, "knee": 0.70, "ankle_pitch": -0.38, "ankle_roll": 0.0,
     "shoulder_pitch": 0.0,
@@ -122,6 +121,7 @@ class CompliantHumanoid(RobotModel):
     """Atlas-proportioned (1.83 m, 150 kg) humanoid under torque-controlled joint impedance."""
 
     name = "compliant"
+    task = TaskDefaults(space="report", target_m=3.0, lane_m=1.0)   # the Atlas report's task
     foot_links = ("l_foot", "r_foot")
     # Two rates, as on a real torque-controlled humanoid: the joint impedance runs at every physics
     # step (a torque command lasts one step, and low-gain PD needs the fast loop), while sensing,
@@ -169,26 +169,15 @@ class CompliantHumanoid(RobotModel):
     def load(self, client: Any, position, orientation) -> int:
         import pybullet  # the trial owns the client; only constants are needed here
 
-        fd, path = tempfile.mkstemp(suffix=".urdf", prefix="compliant_")
-        try:
-            with os.fdopen(fd, "w") as fh:
-                fh.write(self.urdf())
-            body = client.loadURDF(path, list(position), list(orientation),
-                                   flags=pybullet.URDF_USE_INERTIA_FROM_FILE)
-        finally:
-            os.unlink(path)
+        body = load_urdf(client, self.urdf(), "compliant_", position, orientation,
+                         pybullet.URDF_USE_INERTIA_FROM_FILE)
         for link in range(-1, client.getNumJoints(body)):
             client.changeDynamics(body, link, linearDamping=0.0, angularDamping=0.0)
-        for link in self._link_ids(client, body, self.foot_links):
-            client.changeDynamics(body, link, lateralFriction=self.impedance.foot_friction,
+        links = link_indices(client, body)
+        for name in self.foot_links:
+            client.changeDynamics(body, links[name], lateralFriction=self.impedance.foot_friction,
                                   spinningFriction=self.impedance.foot_spinning_friction)
         return body
-
-    @staticmethod
-    def _link_ids(client: Any, body: int, names) -> list[int]:
-        by_name = {client.getJointInfo(body, i)[12].decode(): i
-                   for i in range(client.getNumJoints(body))}
-        return [by_name[n] for n in names]
 
     def prepare(self, client: Any, body: int, joint_ids: list[int]) -> None:
         """Switch off the default velocity motors (torque control needs them at zero force),
@@ -246,7 +235,8 @@ def stance_gravity_torques(client: Any, body: int, joint_ids: list[int],
         jac_t, _ = client.calculateJacobian(body, link, list(local_com), q, zeros, zeros)
         joint_rows = np.asarray(jac_t)[:, -n:]
         tau_full += joint_rows.T @ np.array([0.0, 0.0, mass * gravity])
-    feet = CompliantHumanoid._link_ids(client, body, robot.foot_links)
+    links = link_indices(client, body)
+    feet = [links[name] for name in robot.foot_links]
     for link in feet:
         local_com = client.getDynamicsInfo(body, link)[3]
         jac_t, _ = client.calculateJacobian(body, link, list(local_com), q, zeros, zeros)

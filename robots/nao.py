@@ -58,8 +58,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from robots.base import JOINT_ORDER, JointSpec, MotorSpec, RobotModel
-from robots.urdf import Joint, Link, Robot, Solid
+from robots.base import JOINT_ORDER, JointSpec, MotorSpec, RobotModel, TaskDefaults
+from robots.urdf import Joint, Link, Robot, Solid, link_indices, load_urdf
 
 RPM = 2 * math.pi / 60
 SUPPLY_V = 12.0
@@ -229,6 +229,7 @@ class NAO(RobotModel):
     """NAO H25 proportions, position-controlled through NAO's speed/torque limits."""
 
     name = "nao"
+    task = TaskDefaults(space="paper", target_m=1.5, lane_m=0.5)   # the paper's task
     foot_links = ("l_foot", "r_foot")
     applied_torque_readback = True
     control_period_s = 0.01     # paper §IV: joint commands are sent to NAO's motor boards every 10 ms
@@ -260,23 +261,15 @@ class NAO(RobotModel):
         return nao_robot_description().to_urdf()
 
     def load(self, client, position, orientation) -> int:
-        import os
-        import tempfile
         flags = client.URDF_USE_INERTIA_FROM_FILE
         if self.settings.self_collision:
             flags |= client.URDF_USE_SELF_COLLISION | client.URDF_USE_SELF_COLLISION_EXCLUDE_ALL_PARENTS
-        fd, path = tempfile.mkstemp(suffix=".urdf", prefix="nao_")
-        try:
-            with os.fdopen(fd, "w") as fh:
-                fh.write(self.urdf())
-            body = client.loadURDF(path, position, orientation, flags=flags)
-        finally:
-            os.unlink(path)
+        body = load_urdf(client, self.urdf(), "nao_", position, orientation, flags)
         self._configure_links(client, body)
         return body
 
     def _configure_links(self, client, body: int) -> None:
-        names = {client.getJointInfo(body, i)[12].decode(): i for i in range(client.getNumJoints(body))}
+        names = link_indices(client, body)
         for link in names.values():
             client.changeDynamics(body, link, lateralFriction=self.settings.foot_friction)
         client.changeDynamics(body, -1, lateralFriction=self.settings.foot_friction)

@@ -1,9 +1,10 @@
-"""Robots by name.  Entries are zero-argument factories so heavy/optional models load lazily."""
+"""Robots by name.  Entries are zero-argument factories so heavy/optional models load lazily;
+each robot carries its default task (``task_defaults``)."""
 from __future__ import annotations
 
 from typing import Callable
 
-from robots.base import RobotModel
+from robots.base import RobotModel, TaskDefaults
 
 
 def _nao() -> RobotModel:
@@ -26,3 +27,8 @@ def make_robot(name: str) -> RobotModel:
     except (KeyError, TypeError):
         raise ValueError(f"unknown robot {name!r}; valid robots: {sorted(ROBOTS)}") from None
     return factory()
+
+
+def task_defaults(name: str) -> TaskDefaults:
+    """The default task (parameter space, target, lane) of the robot registered as ``name``."""
+    return make_robot(name).task

@@ -7,9 +7,10 @@ from typing import Any
 
 from robots.terrain import Terrain, make_terrain
 import checks
+from cpg.spaces import SPACES as CPG_SPACES
 
-SPACES = ("paper", "report")
-SPACE_DIMS = {"paper": 3, "report": 4}
+SPACES = tuple(CPG_SPACES)                                   # the cpg parameter spaces' names
+SPACE_DIMS = {name: space.dim for name, space in CPG_SPACES.items()}
 
 
 @dataclass(frozen=True)

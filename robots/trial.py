@@ -31,6 +31,7 @@ from robots.registry import make_robot
 from robots.spec import Perturbations, TrialResult, TrialSpec
 from robots.strides import StrideLog, judge
 from robots.terrain import Terrain
+from robots.urdf import JOINT_NAME, link_indices, link_name
 
 MAX_JOINT_SPEED = 100.0           # rad/s: beyond this the simulation is numerically unstable
 MAX_BASE_SPEED = 20.0             # m/s
@@ -96,12 +97,12 @@ def build_world(client, robot: RobotModel, terrain: Terrain, friction: float | N
     client.setTimeStep(robot.dt)
     ground = set(terrain.build(client, friction))
     body = robot.load(client, (0.0, 0.0, 1.0), (0.0, 0.0, 0.0, 1.0))
-    names = {client.getJointInfo(body, i)[1].decode(): i for i in range(client.getNumJoints(body))}
+    names = link_indices(client, body, JOINT_NAME)
     missing = [n for n in robot.joint_names if n not in names]
     if missing:
         raise ValueError(f"robot {robot.name!r} URDF lacks joints {missing}")
     joint_ids = [names[n] for n in robot.joint_names]
-    link_names = {client.getJointInfo(body, i)[12].decode(): i for i in range(client.getNumJoints(body))}
+    link_names = link_indices(client, body)
     foot_ids = tuple(link_names[n] for n in robot.foot_links)
     link_ids = list(range(client.getNumJoints(body)))
     masses = np.array([client.getDynamicsInfo(body, i)[0] for i in [-1] + link_ids])
@@ -455,7 +456,7 @@ def _torso_fall(terrain: Terrain, pos, quat, fall_z: float, cos_tilt: float) -> 
 def _non_foot_contact(world: World, contacts: list) -> str:
     for link, _ in contacts:
         if link not in world.foot_ids:
-            return f"contact:{_link_name(world.client, world.body, link)}"
+            return f"contact:{link_name(world.client, world.body, link)}"
     return ""
 
 
@@ -463,10 +464,6 @@ def _record(trace: dict, c, t: float, pos, quat) -> None:
     roll, pitch, yaw = c.getEulerFromQuaternion(quat)
     for key, val in zip(trace, (t, pos[0], pos[1], pos[2], roll, pitch, yaw)):
         trace[key].append(float(val))
-
-
-def _link_name(client, body: int, link: int) -> str:
-    return "base" if link < 0 else client.getJointInfo(body, link)[12].decode()
 
 
 def _wrap(angle: float) -> float:

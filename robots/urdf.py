@@ -1,13 +1,19 @@
-"""A small URDF writer for robots built from primitive solids (no pybullet here).
+"""The URDF builder of every robot, built from primitive solids, and its loading into pybullet.
 
 A robot is a tree of :class:`Link` (one inertial from its solids, optional collision) joined by
 :class:`Joint`.  Each link's mass is spread over its solids in proportion to their volume unless a
 solid carries its own mass; the link's inertial frame is the combined centre of mass and its
 inertia tensor is the sum of the solids' (parallel-axis theorem), so the URDF is physically
-consistent with its geometry.
+consistent with its geometry.  ``Link.armature_kgm2`` adds rotor-like inertia on the diagonal.
+
+``load_urdf`` loads a URDF text through a temporary file and ``link_indices`` maps a loaded
+body's link (or joint) names to pybullet indices; the client is passed in, so this module never
+imports pybullet.
 """
 from __future__ import annotations
 
+import os
+import tempfile
 from dataclasses import dataclass, field
 from xml.sax.saxutils import escape
 
@@ -69,7 +75,8 @@ class Link:
     name: str
     mass: float
     solids: tuple[Solid, ...]
-    rgba: tuple[float, float, float, float] = (0.8, 0.8, 0.85, 1.0)
+    rgba: tuple[float, float, float, float] | None = (0.8, 0.8, 0.85, 1.0)   # None: no material
+    armature_kgm2: float = 0.0         # added to each principal moment (rotor-like inertia)
 
     def __post_init__(self) -> None:
         if not self.mass > 0:
@@ -124,9 +131,11 @@ class Robot:
     def total_mass(self) -> float:
         return sum(link.mass for link in self.links)
 
-    def to_urdf(self) -> str:
+    def to_urdf(self, inertia_floor: float = 1e-7) -> str:
+        """The URDF text; ``inertia_floor`` is added to every principal moment (keeping each
+        strictly positive)."""
         parts = [f'<?xml version="1.0"?>\n<robot name="{escape(self.name)}">']
-        parts += [_link_xml(link) for link in self.links]
+        parts += [_link_xml(link, inertia_floor) for link in self.links]
         parts += [_joint_xml(j) for j in self.joints]
         parts.append("</robot>\n")
         return "\n".join(parts)
@@ -144,18 +153,21 @@ def _fmt(v) -> str:
     return " ".join(f"{x:.6g}" for x in v)
 
 
-def _link_xml(link: Link) -> str:
+def _link_xml(link: Link, inertia_floor: float) -> str:
     com, inertia = link.inertial()
-    inertia = inertia + np.eye(3) * 1e-7   # keep every principal moment strictly positive
+    if link.armature_kgm2:
+        inertia = inertia + link.armature_kgm2 * np.eye(3)
+    if inertia_floor:
+        inertia = inertia + np.eye(3) * inertia_floor
     rows = [f'<link name="{escape(link.name)}">',
             f'<inertial><origin xyz="{_fmt(com)}" rpy="0 0 0"/><mass value="{link.mass:.6g}"/>'
             f'<inertia ixx="{inertia[0, 0]:.6g}" ixy="{inertia[0, 1]:.6g}" ixz="{inertia[0, 2]:.6g}" '
             f'iyy="{inertia[1, 1]:.6g}" iyz="{inertia[1, 2]:.6g}" izz="{inertia[2, 2]:.6g}"/></inertial>']
-    colour = _fmt(link.rgba)
+    material = "" if link.rgba is None else (f'<material name="{escape(link.name)}_c">'
+                                             f'<color rgba="{_fmt(link.rgba)}"/></material>')
     for s in link.solids:
         origin = f'<origin xyz="{_fmt(s.xyz)}" rpy="{_fmt(s.rpy)}"/>'
-        rows.append(f'<visual>{origin}<geometry>{s.geometry_xml()}</geometry>'
-                    f'<material name="{escape(link.name)}_c"><color rgba="{colour}"/></material></visual>')
+        rows.append(f'<visual>{origin}<geometry>{s.geometry_xml()}</geometry>{material}</visual>')
         if s.collide:
             rows.append(f'<collision>{origin}<geometry>{s.geometry_xml()}</geometry></collision>')
     rows.append("</link>")
@@ -167,3 +179,28 @@ def _joint_xml(j: Joint) -> str:
             f'<child link="{escape(j.child)}"/><origin xyz="{_fmt(j.xyz)}" rpy="0 0 0"/>'
             f'<axis xyz="{_fmt(j.axis)}"/><limit lower="{j.lower:.6g}" upper="{j.upper:.6g}" '
             f'effort="{j.effort:.6g}" velocity="{j.velocity:.6g}"/></joint>')
+
+
+def load_urdf(client, text: str, prefix: str, position, orientation, flags: int) -> int:
+    """Load URDF ``text`` into ``client`` (through a temporary file, removed after) -> body id."""
+    fd, path = tempfile.mkstemp(suffix=".urdf", prefix=prefix)
+    try:
+        with os.fdopen(fd, "w") as fh:
+            fh.write(text)
+        return client.loadURDF(path, list(position), list(orientation), flags=flags)
+    finally:
+        os.unlink(path)
+
+
+JOINT_NAME, LINK_NAME = 1, 12   # fields of pybullet's getJointInfo
+
+
+def link_indices(client, body: int, field: int = LINK_NAME) -> dict[str, int]:
+    """{link name (or, with ``field=JOINT_NAME``, joint name): index} of a loaded body."""
+    return {client.getJointInfo(body, i)[field].decode(): i
+            for i in range(client.getNumJoints(body))}
+
+
+def link_name(client, body: int, link: int) -> str:
+    """The name of link index ``link`` ("base" for -1)."""
+    return "base" if link < 0 else client.getJointInfo(body, link)[LINK_NAME].decode()

@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 import cpg
+from robots.registry import ROBOTS, task_defaults
 from robots.spec import TrialSpec
 from studies import common, figures, robustness
 from studies.learning import (LearningRun, best_success, checked_options, compared_optimizers,
@@ -23,17 +24,12 @@ from studies.trials import FAILURE_REWARDS, QUALITIES, RobotTrial
 DESCRIPTION = __doc__.split("\n\n")[0] + (
     " Writes trials.jsonl, summary.json and PNG figures to --out and prints a table.")
 
-ROBOT_DEFAULTS = {
-    # robot: (space, target distance m, lane half-width m)
-    "compliant": ("report", 3.0, 1.0),
-    "nao": ("paper", 1.5, 0.5),
-}
 RECOMMENDATIONS = ("medoid", "deepest", "best")
 
 
 def build_parser():
     parser = common.study_parser("python -m studies.atlas", DESCRIPTION, budget=300)
-    parser.add_argument("--robot", choices=sorted(ROBOT_DEFAULTS), default="compliant",
+    parser.add_argument("--robot", choices=sorted(ROBOTS), default="compliant",
                         help="the compliant Atlas-sized humanoid (the report) or the NAO")
     parser.add_argument("--optimizer", default="hybrid",
                         help="optimizer from the registry (see hybrid.available())")
@@ -85,7 +81,8 @@ def build_parser():
 
 def settings(args) -> dict:
     """The study's identity: what a resume must match."""
-    space, target, lane = ROBOT_DEFAULTS[args.robot]
+    task = task_defaults(args.robot)
+    space, target, lane = task.space, task.target_m, task.lane_m
     budget, duration, probe = args.budget, args.duration, args.probe
     if args.quick:
         budget, duration, probe = min(budget, 8), min(duration, 3.0), min(probe, 4)
@@ -129,7 +126,7 @@ def _dim(cfg: dict) -> int:
 
 
 def _space(cfg: dict):
-    return {"report": cpg.REPORT_SPACE, "paper": cpg.PAPER_SPACE}[cfg["space"]]
+    return cpg.get_space(cfg["space"])
 
 
 def optimizer_options(name: str, cfg: dict) -> dict:

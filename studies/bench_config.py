@@ -11,9 +11,6 @@ import checks
 
 SUITES = ("speed", "learning", "all", "coco")
 
-# The parameter space a robot's trials use (as in studies.atlas): NAO the paper's 3-D space,
-# the compliant humanoid the report's 4-D one.
-ROBOT_SPACES = {"nao": "paper", "compliant": "report"}
 DEFAULT_ROBOTS = ("nao", "compliant")
 DEFAULT_OPTIMIZERS = ("hybrid", "qarl", "cmaes", "random")
 

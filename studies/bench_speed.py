@@ -29,10 +29,11 @@ import numpy as np
 import hybrid
 from hybrid.runner import RunConfig, run
 from robots.registry import make_robot
+from robots.registry import task_defaults
 from robots.spec import SPACE_DIMS, TrialSpec
 from robots.terrain import make_terrain
 from robots.trial import bullet_client, build_world, cpg_for, positions_velocities, run_trial
-from studies.bench_config import ROBOT_SPACES, SpeedConfig
+from studies.bench_config import SpeedConfig
 from studies.trials import RobotTrial
 
 HOLD_MODES = ("motors", "per_step")
@@ -42,7 +43,7 @@ PARALLEL_JITTER = 1e-4        # half-width of the box around the gait the parall
 
 
 def space_of(robot: str) -> str:
-    return ROBOT_SPACES.get(robot, "paper")
+    return task_defaults(robot).space
 
 
 def long_spec(robot: str, params, duration_s: float, **changes) -> TrialSpec:

@@ -265,10 +265,6 @@ def run_study(main: Callable[[list[str] | None], int], argv, prog: str) -> int:
         release_study_locks()
 
 
-def effective_jobs(n_jobs: int) -> int:
-    return (os.cpu_count() or 1) if n_jobs == -1 else n_jobs
-
-
 def write_json(path: Path, data) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_suffix(path.suffix + ".tmp")

@@ -21,6 +21,7 @@ This is the one place where the robot side (``robots.run_trial``) meets the lear
 """
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, replace
 from typing import Callable
@@ -118,8 +119,9 @@ class RobotTrial:
             raise ValueError(f"unknown failure_reward {self.failure_reward!r}; valid: "
                              f"{', '.join(FAILURE_REWARDS)}")
 
-    @property
+    @functools.cached_property
     def mass_kg(self) -> float:
+        """The robot's mass, read once per process (a frozen dataclass caches it in __dict__)."""
         return make_robot(self.spec.robot).mass_kg
 
     def result(self, x, seed: int, **changes) -> TrialResult:
@@ -128,8 +130,9 @@ class RobotTrial:
 
     def outcome(self, res: TrialResult) -> Outcome:
         success = bool(res.robust_success if res.robust_success is not None else res.success)
+        quality = QUALITIES[self.quality](res, self.mass_kg) if success or res.success else None
         if success:
-            reward = QUALITIES[self.quality](res, self.mass_kg)
+            reward = quality
         else:
             reward = FAILURE_REWARDS[self.failure_reward](res, self.spec.target_m)
             reward += robust_failure_bonus(res, self.spec)
@@ -137,7 +140,7 @@ class RobotTrial:
             raise ValueError(f"trial gave a non-finite reward {reward!r} for {res.params}")
         data = res.to_dict()
         metrics = {k: data[k] for k in METRIC_KEYS if k in data}
-        metrics["quality"] = QUALITIES[self.quality](res, self.mass_kg) if res.success else None
+        metrics["quality"] = quality if res.success else None
         return Outcome(success=success, reward=float(reward), metrics=metrics)
 
     def __call__(self, x, seed: int) -> Outcome:

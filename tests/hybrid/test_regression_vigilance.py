@@ -7,7 +7,7 @@ from regression_helpers import trace
 
 SEEDS = range(5)
 CHECKPOINTS = (100, 125, 150)
-BAND = {"fraction": 0.2}  # a wide band: a success share like the NAO's (FINDINGS: ~19-24 %)
+BAND = {"fraction": 0.2}  # a wide band: a success share like the NAO's (~19-24 %)
 
 
 def ratio_medians(**options):

@@ -45,7 +45,7 @@ def test_loaded_body_has_the_documented_mass_and_height(robot, client):
 def test_link_inertias_are_physical():
     links, _ = compliant_model.body_table()
     for link in links:
-        eig = np.linalg.eigvalsh(link.inertia_about_com())
+        eig = np.linalg.eigvalsh(link.inertial()[1])
         assert np.all(eig > 0), link.name
         a, b, c = sorted(eig)
         assert a + b >= c * (1 - 1e-9), link.name      # triangle inequality of principal moments

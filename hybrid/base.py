@@ -272,6 +272,11 @@ class Optimizer(ABC):
             raise ValueError(f"state best x={best[0]!r} lies outside the bounds")
         return x, reward
 
+    def map_weights(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """(success map neurons, failure map neurons) in the unit box, for an optimizer that
+        learns success and failure maps; None otherwise."""
+        return None
+
     def options(self) -> dict:
         """The options this optimizer was made with (JSON-serialisable)."""
         config = getattr(self, "config", None)

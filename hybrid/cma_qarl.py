@@ -44,7 +44,7 @@ import checks
 from .base import Optimizer, Outcome
 from .cmaes import CMAConfig, CMAEngine
 from .declaration import option
-from .qarl import QARLConfig, SuccessFailureLearner
+from .qarl import QARLConfig, SuccessFailureLearner, SuccessFailureMaps
 from .registry import register
 from .screened_cma import ScreenConfig, ScreenedCMA
 
@@ -97,7 +97,7 @@ class HybridConfig(QARLConfig, CMAConfig):
 
 
 @register("hybrid")
-class HybridCMAQARL(Optimizer):
+class HybridCMAQARL(SuccessFailureMaps, Optimizer):
     """CMA-ES until ``handoff_successes`` successes (or pycma stops), then the region phase.
 
     Options: ``HybridConfig`` (``hybrid.options("hybrid")``); its defaults depart from

@@ -354,6 +354,17 @@ class SuccessFailureLearner:
         chosen = next(i for i in order[::-1] if supported[i])
         return S[chosen].copy()
 
+    def map_weights(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.success_map.weights.copy(), self.failure_map.weights.copy()
+
+    def nearest_success_neuron(self, unit) -> np.ndarray:
+        """The success-map neuron winning for ``unit`` (eq. (1))."""
+        return self.success_map.weights[self.success_map.winner(np.asarray(unit, dtype=float))]
+
+    def go(self, U: np.ndarray) -> np.ndarray:
+        """The go/no-go decision of eq. (3) for each row of U (no learning, no RNG)."""
+        return self.margin(U) > self.vigilance
+
     # ----- status and state ----------------------------------------------------------------
     def status(self) -> dict:
         return {"vigilance": self.vigilance, "n_success": self.n_success,
@@ -405,8 +416,27 @@ def _pairwise(A: np.ndarray, B: np.ndarray, reduce) -> np.ndarray:
     return np.concatenate(out)
 
 
+class SuccessFailureMaps:
+    """The public view of an optimizer's success and failure maps (``self.learner``), for
+    studies and benchmarks: map weights, the winning success neuron, the go/no-go decision."""
+
+    learner: SuccessFailureLearner
+
+    def map_weights(self) -> tuple[np.ndarray, np.ndarray]:
+        """(success map neurons, failure map neurons) in the unit box (copies)."""
+        return self.learner.map_weights()
+
+    def nearest_success_neuron(self, unit) -> np.ndarray:
+        """The success-map neuron winning for the unit-box point ``unit`` (eq. (1))."""
+        return self.learner.nearest_success_neuron(unit)
+
+    def go(self, U: np.ndarray) -> np.ndarray:
+        """Eq. (3)'s go decision for each unit-box row of U at the current vigilance."""
+        return self.learner.go(U)
+
+
 @register("qarl")
-class QARL(Optimizer):
+class QARL(SuccessFailureMaps, Optimizer):
     """Success-failure learning with qualitative adaptive reward (the paper, Fig. 5).
 
     Options: ``QARLConfig`` (``hybrid.options("qarl")``). ``recommend()`` is the success-map

@@ -82,7 +82,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
-from typing import Any, Callable, Mapping
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -91,6 +91,7 @@ import checks
 from .base import Optimizer, Outcome
 from .runner_exec import BACKENDS, TrialLimits, make_executor
 from .runner_progress import Progress
+from .runner_store import LOCK, FolderLock  # noqa: F401  (public: a study folder's lock)
 from .runner_store import (CHECKPOINT_REMEDY, LOG_REMEDY, FolderLockedError, RunDirectoryError, RunStore,
                            read_log, read_log_lines)
 from .runner_worker import STATUSES, to_json_value
@@ -500,6 +501,33 @@ def _run_batches(state: _Run, progress: bool) -> list[float]:
         # an interrupted run (SIGTERM, Ctrl-C, an error) ends its workers with it
         executor.close(kill_workers=not ended)
     return batch_wall_s
+
+
+def evaluate(tasks: Sequence[tuple[Callable, Any, int]], *, backend: str = "loky", n_jobs: int = 1,
+             scheduler: str | None = None, timeout_s: float | None = None,
+             kill_grace_s: float = 5.0) -> list[dict]:
+    """Run fixed ``(trial, x, seed)`` tasks under the runner's execution policy (the backend,
+    crash isolation, timeouts, workers that end with the runner) without an optimizer: one
+    result dict per task, in order (``status``, ``success``, ``reward``, ``metrics``, ``error``).
+    A study evaluating chosen points (map neurons, switching walks) goes through here."""
+    config = RunConfig(budget=max(1, len(tasks)), backend=backend, n_jobs=n_jobs,
+                       scheduler=scheduler, timeout_s=timeout_s, kill_grace_s=kill_grace_s)
+    executor = make_executor(config.backend, config.n_jobs, config.scheduler,
+                             TrialLimits(config.timeout_s, config.kill_grace_s))
+    ended = False
+    try:
+        with terminate_on_sigterm():
+            results = executor.run_batch([(trial, np.asarray(x, dtype=float), int(seed))
+                                          for trial, x, seed in tasks]) if tasks else []
+        ended = True
+    finally:
+        executor.close(kill_workers=not ended)
+    return results
+
+
+def holds_a_run(out_dir) -> bool:
+    """Whether ``out_dir`` holds a run's log or checkpoint (what ``resume=True`` continues)."""
+    return RunStore(out_dir).holds_a_run()
 
 
 def run(optimizer, trial: Callable, config: RunConfig, *, resume: bool = False,

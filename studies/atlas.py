@@ -10,13 +10,13 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-import numpy as np
 
 import cpg
 from robots.registry import ROBOTS, task_defaults
 from robots.spec import TrialSpec
 from studies import common, figures, robustness
 from studies.learning import (LearningRun, best_success, checked_options, compared_optimizers,
+                              physical_of,
                               execute, first_success, handoff_trial, option_arg, phase_records,
                               success_maps)
 from studies.trials import FAILURE_REWARDS, QUALITIES, RobotTrial
@@ -140,22 +140,6 @@ def optimizer_options(name: str, cfg: dict) -> dict:
     if name == cfg["optimizer"]:
         options.update(cfg.get("optimizer_options") or {})
     return options
-
-
-def physical_of(cfg: dict):
-    return _Physical(cfg["space"])
-
-
-class _Physical:
-    """Picklable map from a normalised vector to the named physical CPG parameters."""
-
-    def __init__(self, space: str):
-        self.space = space
-
-    def __call__(self, x) -> dict:
-        space = {"report": cpg.REPORT_SPACE, "paper": cpg.PAPER_SPACE}[self.space]
-        values = space.to_physical(np.asarray(x, dtype=float))
-        return {n: float(v) for n, v in zip(space.names, values)}
 
 
 def run_one(name: str, cfg: dict, trial: RobotTrial, out: Path, args, resume: bool):

@@ -155,6 +155,10 @@ def speed_report(config: SpeedConfig) -> dict:
                           "steps_per_s": d["physics_steps_per_s"]} for r, d in details.items()]
     report = {key: {r: d[key] for r, d in details.items()} for key in PER_ROBOT_KEYS}
     report["decision_candidates_per_s"] = scaling["decision_reference"]["candidates_per_s"]
+    report["spread"] = {
+        "trial_vs_physics": {r: d["trial_vs_physics_spread"] for r, d in details.items()},
+        "parallel_efficiency": {r: d["parallel"]["efficiency_spread"] for r, d in details.items()},
+        "decision_candidates_per_s": scaling["decision_reference"]["candidates_per_s_spread"]}
     report["som_update_us"] = scaling["som_update_us_125"]
     report["speed_details"] = details
     report["scaling"] = scaling

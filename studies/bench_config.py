@@ -69,7 +69,9 @@ class SpeedConfig:
     robots            robots measured (robots.ROBOTS names)
     gait_draws        uniform parameter draws probed; the longest-surviving one is benchmarked
     probe_duration_s  length of each probe trial
-    rounds            interleaved (bare stepping, full trial) measurement rounds; medians reported
+    repeats           each judged figure (full trial / bare stepping, parallel efficiency) is
+                      measured this many times: the median is judged, the spread (min-max)
+                      printed; bare stepping and the full trial run in interleaved rounds
     physics_steps     bare stepping steps per round and hold mode
     trial_duration_s  length of each benchmarked trial (it may end earlier by a fall)
     trial_min_steps   trials are repeated within a round until this many steps are simulated
@@ -91,7 +93,7 @@ class SpeedConfig:
     robots: tuple[str, ...] = DEFAULT_ROBOTS
     gait_draws: int = 8
     probe_duration_s: float = 5.0
-    rounds: int = 3
+    repeats: int = 3
     physics_steps: int = 2000
     trial_duration_s: float = 8.0
     trial_min_steps: int = 2000
@@ -111,7 +113,7 @@ class SpeedConfig:
     def __post_init__(self):
         owner = "SpeedConfig"
         object.__setattr__(self, "robots", _names(owner, "robots", self.robots, valid_robots()))
-        for name in ("gait_draws", "rounds", "physics_steps", "trial_min_steps", "cpg_steps",
+        for name in ("gait_draws", "repeats", "physics_steps", "trial_min_steps", "cpg_steps",
                      "parallel_trials", "decision_candidates", "scaling_candidates",
                      "decision_repeats",
                      "som_updates", "chain_steps"):
@@ -128,7 +130,7 @@ class SpeedConfig:
 
     @classmethod
     def quick(cls, **changes) -> "SpeedConfig":
-        quick = cls(gait_draws=2, probe_duration_s=1.0, rounds=1, physics_steps=300,
+        quick = cls(gait_draws=2, probe_duration_s=1.0, repeats=2, physics_steps=300,
                     trial_duration_s=1.0, trial_min_steps=200, cpg_steps=300, parallel_trials=2,
                     parallel_trial_wall_s=0.1, decision_candidates=20_000, scaling_candidates=5_000,
                     decision_repeats=2,

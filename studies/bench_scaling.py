@@ -27,34 +27,39 @@ CHAIN_LINK_MASS_KG = 0.3
 CHAIN_MOTOR_FORCE_NM = 50.0
 
 
-def _median_time(fn, repeats: int) -> float:
+def _times(fn, repeats: int) -> list[float]:
     fn()   # warm-up
     times = []
     for _ in range(repeats):
         start = time.perf_counter()
         fn()
         times.append(time.perf_counter() - start)
-    return float(np.median(times))
+    return times
+
+
+def _median_time(fn, repeats: int) -> float:
+    return float(np.median(_times(fn, repeats)))
 
 
 def decision_throughput(side: int, dim: int, candidates: int, repeats: int, seed: int) -> dict:
     """Candidates/s screened against two side^3-neuron maps in [0, 1]^dim."""
     opt = hybrid.make("qarl", bounds=[(0.0, 1.0)] * dim, seed=seed, map_shape=(side,) * 3)
-    learner = opt.learner
     rng = np.random.default_rng(seed)
     block = rng.random((candidates, dim))
 
     def screen_only():
-        return learner.margin(block) > learner.vigilance        # eqs. (1)-(3)
+        return opt.go(block)        # eqs. (1)-(3)
 
     def draw_and_screen():
-        fresh = rng.random((candidates, dim))
-        return learner.margin(fresh) > learner.vigilance
+        return opt.go(rng.random((candidates, dim)))
 
-    t_screen = _median_time(screen_only, repeats)
+    screen_times = _times(screen_only, repeats)
+    t_screen = float(np.median(screen_times))
     t_draw = _median_time(draw_and_screen, repeats)
     return {"neurons": side**3, "dim": dim, "candidates": candidates,
             "candidates_per_s": candidates / t_screen,
+            "candidates_per_s_spread": [candidates / max(screen_times),
+                                        candidates / min(screen_times)],
             "candidates_per_s_with_sampling": candidates / t_draw,
             "ns_per_candidate": 1e9 * t_screen / candidates}
 

@@ -16,7 +16,8 @@ the longest-surviving of a few seeded gait draws, with ``stop_at_target=False`` 
 lane that cannot end it. Like bare stepping it excludes building the world, so the ratio compares
 like with like; the end-to-end rate (steps / wall of the whole ``run_trial`` call, client and
 world building included) and the set-up time per trial are reported beside it. Bare stepping and
-the trial are measured in interleaved rounds in this process; medians are reported.
+the trial are measured in interleaved rounds in this process. Each judged figure is measured
+``SpeedConfig.repeats`` times (default 3): its median is judged, its spread (min-max) printed.
 """
 from __future__ import annotations
 
@@ -158,7 +159,7 @@ def simulation_rates(robot: str, config: SpeedConfig) -> dict:
     """Gait choice, then interleaved rounds of (bare stepping in both hold modes, full trial)."""
     gait = pick_gait(robot, config)
     rounds = []
-    for _ in range(config.rounds):
+    for _ in range(config.repeats):
         bare = {h: bare_steps_per_s(robot, config.physics_steps, h) for h in HOLD_MODES}
         trial = trial_rates(robot, gait, config)
         physics = max(bare.values())
@@ -169,7 +170,7 @@ def simulation_rates(robot: str, config: SpeedConfig) -> dict:
     physics, trial = med(lambda r: r["physics"]), med(lambda r: r["trial"]["steps_per_s"])
     return {
         "dt": dt, "gait": list(gait.params), "gait_probe_survival_s": gait.survival_s,
-        "gait_draws": gait.draws, "rounds": config.rounds,
+        "gait_draws": gait.draws, "repeats": config.repeats,
         "physics_steps_per_s": physics,
         "physics_hold": {h: med(lambda r, h=h: r["bare"][h]) for h in HOLD_MODES},
         "trial_steps_per_s": trial,
@@ -177,6 +178,7 @@ def simulation_rates(robot: str, config: SpeedConfig) -> dict:
         "trial_setup_s": med(lambda r: r["trial"]["setup_s_per_trial"]),
         "trial_steps_per_trial": med(lambda r: r["trial"]["steps_per_trial"]),
         "trial_vs_physics": med(lambda r: r["ratio"]),
+        "trial_vs_physics_spread": spread([r["ratio"] for r in rounds]),
         "real_time_factor_per_core": trial * dt,
         "physics_real_time_factor": physics * dt,
         # what a trial step costs beyond a bare step (sensing, CPG, reflexes, commands, checks)
@@ -205,11 +207,21 @@ def parallel_efficiency(robot: str, gait: tuple[float, ...], loop_steps_per_s: f
     bounds = [(max(0.0, p - PARALLEL_JITTER), min(1.0, p + PARALLEL_JITTER)) for p in gait]
     n, batch = config.parallel_trials, 2 * cores
     _timed_run(trial, bounds, batch, cores, "loky", batch, config.seed)   # warm the pool
-    serial = n / _timed_run(trial, bounds, n, 1, "sequential", batch, config.seed)
-    parallel = n / _timed_run(trial, bounds, n, cores, "loky", batch, config.seed)
+    serial, parallel = [], []
+    for _ in range(config.repeats):
+        serial.append(n / _timed_run(trial, bounds, n, 1, "sequential", batch, config.seed))
+        parallel.append(n / _timed_run(trial, bounds, n, cores, "loky", batch, config.seed))
+    efficiency = [p / (cores * s) for s, p in zip(serial, parallel)]
     return {"cores": cores, "trial_duration_s": duration, "trials": n, "batch_size": batch,
-            "trials_per_s_1": serial, "trials_per_s_all": parallel,
-            "speedup": parallel / serial, "efficiency": parallel / (cores * serial)}
+            "repeats": config.repeats, "trials_per_s_1": float(np.median(serial)),
+            "trials_per_s_all": float(np.median(parallel)),
+            "speedup": float(np.median([p / s for s, p in zip(serial, parallel)])),
+            "efficiency": float(np.median(efficiency)), "efficiency_spread": spread(efficiency)}
+
+
+def spread(values) -> list[float]:
+    """[min, max] of a figure's repeats."""
+    return [float(min(values)), float(max(values))]
 
 
 def _timed_run(trial, bounds, budget: int, jobs: int, backend: str, batch: int, seed: int) -> float:

@@ -16,6 +16,11 @@ def _verdict_cells(verdicts: dict, target: str, scope: str) -> tuple[str, str]:
     return ("", "") if v is None else (v.threshold, v.label)
 
 
+def _with_spread(value, spread, spec: str) -> str:
+    """``median (min-max)`` of a repeated figure."""
+    return f"{_fmt(value, spec)} ({_fmt(spread[0], spec)}-{_fmt(spread[1], spec)})"
+
+
 def speed_table(report: dict, verdicts: dict) -> str:
     rows = []
     for robot, d in report["speed_details"].items():
@@ -25,7 +30,8 @@ def speed_table(report: dict, verdicts: dict) -> str:
             ("bare stepping steps/s (hold: " + hold + ")", robot,
              _fmt(d["physics_steps_per_s"], ".0f"), "", ""),
             ("full trial steps/s (loop)", robot, _fmt(d["trial_steps_per_s"], ".0f"), "", ""),
-            ("full trial / bare stepping", robot, _fmt(d["trial_vs_physics"], ".1%"),
+            ("full trial / bare stepping, median (spread)", robot,
+             _with_spread(d["trial_vs_physics"], d["trial_vs_physics_spread"], ".1%"),
              *_verdict_cells(verdicts, "trial_vs_physics", robot)),
             (f"full trial steps/s end to end (set-up {d['trial_setup_s']:.3f} s/trial, "
              f"{d['trial_steps_per_trial']:.0f} steps/trial)", robot,
@@ -39,15 +45,15 @@ def speed_table(report: dict, verdicts: dict) -> str:
             (f"real-time factor per core (dt {d['dt']:.4g} s)", robot,
              _fmt(d["real_time_factor_per_core"], ".1f"), "", ""),
             (f"parallel efficiency, {d['parallel']['cores']} cores "
-             f"(speed-up {d['parallel']['speedup']:.2f}x)", robot,
-             _fmt(d["parallel_efficiency"], ".1%"),
+             f"(speed-up {d['parallel']['speedup']:.2f}x), median (spread)", robot,
+             _with_spread(d["parallel_efficiency"], d["parallel"]["efficiency_spread"], ".1%"),
              *_verdict_cells(verdicts, "parallel_efficiency", robot)),
         ]
     scope = "125 neurons, dim 3"
     ref = report["scaling"]["decision_reference"]
     rows += [
-        (f"decision candidates/s ({ref['candidates']} vs 2 maps, eq. (3))", scope,
-         _fmt(report["decision_candidates_per_s"], ".3g"),
+        (f"decision candidates/s ({ref['candidates']} vs 2 maps, eq. (3)), median (spread)", scope,
+         _with_spread(report["decision_candidates_per_s"], ref["candidates_per_s_spread"], ".3g"),
          *_verdict_cells(verdicts, "decision_candidates_per_s", scope)),
         ("  with candidate sampling", scope, _fmt(ref["candidates_per_s_with_sampling"], ".3g"),
          "", ""),

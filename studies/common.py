@@ -14,7 +14,7 @@ from typing import Callable, Iterable, Sequence
 import numpy as np
 
 from hybrid.errors import UsageError, add_debug_option, cli_main
-from hybrid.runner_store import LOCK, FolderLock
+from hybrid.runner import LOCK, FolderLock
 
 BACKENDS = ("loky", "dask", "sequential")
 STUDY_FILE = "study.json"

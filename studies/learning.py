@@ -9,9 +9,9 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
+import cpg
 import hybrid
-from hybrid.runner import RunConfig, RunResult, run
-from hybrid.runner_store import RunStore
+from hybrid.runner import RunConfig, RunResult, holds_a_run, run
 
 
 @dataclass(frozen=True)
@@ -77,7 +77,7 @@ def execute(plan: LearningRun, trial, out_dir: Path | None, args, *, describe: M
             resume: bool, physical=None) -> RunResult:
     """Run ``plan`` with the study's command-line execution settings (jobs, backend, progress)."""
     # A study resumed before it reached this run starts the run afresh.
-    resume = resume and out_dir is not None and RunStore(out_dir).holds_a_run()
+    resume = resume and out_dir is not None and holds_a_run(out_dir)
     config = RunConfig(budget=plan.budget, batch_size=plan.batch_size, n_jobs=args.n_jobs,
                        seed=plan.seed, out_dir=out_dir, timeout_s=plan.timeout_s,
                        backend=args.backend, scheduler=args.scheduler, describe=dict(describe))
@@ -109,11 +109,25 @@ def handoff_trial(records: Sequence[Mapping]) -> int | None:
 
 def success_maps(optimizer) -> tuple[np.ndarray | None, np.ndarray | None]:
     """(success map weights, failure map weights) of a QARL-based optimizer, else (None, None)."""
-    learner = getattr(optimizer, "learner", None)
-    if learner is None:
-        return None, None
-    return (np.asarray(learner.success_map.weights), np.asarray(learner.failure_map.weights))
+    return optimizer.map_weights() or (None, None)
 
 
 def phase_records(records: Sequence[Mapping], phase: str) -> list[Mapping]:
     return [r for r in records if r.get("phase") == phase]
+
+
+def physical_of(cfg: dict):
+    """The run log's map from a unit point to the named physical parameters of ``cfg["space"]``."""
+    return _Physical(cfg["space"])
+
+
+class _Physical:
+    """Picklable map from a normalised vector to the named physical CPG parameters."""
+
+    def __init__(self, space: str):
+        self.space = space
+
+    def __call__(self, x) -> dict:
+        space = cpg.get_space(self.space)
+        values = space.to_physical(np.asarray(x, dtype=float))
+        return {n: float(v) for n, v in zip(space.names, values)}

@@ -21,8 +21,7 @@ from pathlib import Path
 from robots.spec import TrialSpec
 from studies import common, figures, robustness
 from studies import paper_runs as pr
-from studies.atlas import physical_of
-from studies.learning import LearningRun, best_success, execute, success_maps
+from studies.learning import LearningRun, best_success, execute, physical_of, success_maps
 from studies.trials import RobotTrial
 
 DESCRIPTION = __doc__.split("\n\n")[0] + (
@@ -37,7 +36,7 @@ VARIANTS = {
 }
 NEURON_PAIR = ("qarl_fixed", "noqarl_fixed")
 NEURON_EVALS = ("trial", "nearest")
-NAMES = ("mn_gain_pitch", "mn_gain_roll", "sigma_s")
+NAMES = pr.PAPER_NAMES
 PAPER = {"best_gain": 0.60, "worst_gain": 0.40, "ratio_adaptive": 1.0, "ratio_fixed": 0.65,
          "success_gain_fixed": 0.16}
 

@@ -4,13 +4,15 @@ table."""
 from __future__ import annotations
 
 import json
-import os
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
-from hybrid.runner_worker import watched
+from hybrid import Outcome
+from hybrid.runner import evaluate
+import cpg
 from som import AdaptiveReward
 from studies import common
 
@@ -19,6 +21,8 @@ PAPER_RHO = (0.1, 2.5)               # §IV-B
 PAPER_FIXED_VIGILANCE = -0.15        # §IV-C
 RATIO_AFTER = 100                    # "after 100 learning trials" (§IV-C)
 PAPER_DIM = 3
+
+PAPER_NAMES = cpg.get_space("paper").names   # mn_gain_pitch, mn_gain_roll, sigma_s
 
 
 def add_paper_trial_options(parser) -> None:
@@ -124,22 +128,41 @@ def evaluate_points(trial_result: Callable, points, seed: int, n_jobs: int, back
         stored = json.loads(cache.read_text())
         if np.allclose(np.asarray(stored["points"], dtype=float), points):
             return stored["results"]
-    from joblib import Parallel, delayed
-    jobs = 1 if backend == "sequential" else n_jobs
-    results = Parallel(n_jobs=jobs, backend="loky" if jobs != 1 else "sequential")(
-        delayed(watched)(_point_result, os.getpid(), trial_result, x, seed) for x in points)
+    point = PointTrial(trial_result)
+    results = evaluated([(point, x, seed) for x in points], backend, n_jobs)
     if cache is not None:
         common.write_json(cache, {"points": points.tolist(), "results": results})
     return results
 
 
-def _point_result(trial_result, x, seed: int) -> dict:
-    res = trial_result(x, seed)
-    return {"x": [float(v) for v in x], "success": bool(res.success),
-            "efficiency": float(res.efficiency) if res.success else 0.0,
-            "raw_efficiency": float(res.efficiency), "distance_m": float(res.distance_m),
-            "survival_s": float(res.survival_s), "speed_mps": float(res.speed_mps),
-            "failure_reason": res.failure_reason}
+def evaluated(tasks: Sequence[tuple], backend: str, n_jobs: int) -> list[dict]:
+    """The metrics of each ``(trial, x, seed)`` task's ``trial(x, seed) -> Outcome``, run by
+    the runner (``hybrid.runner.evaluate``: loky processes unless backend "sequential"; a Dask
+    backend also evaluates these on local processes); a crashed or timed-out task ends the
+    study with one line naming it."""
+    backend = "sequential" if backend == "sequential" or n_jobs == 1 else "loky"
+    results = evaluate(tasks, backend=backend, n_jobs=n_jobs)
+    for (_, x, seed), result in zip(tasks, results):
+        if result["status"] != "ok":
+            raise RuntimeError(f"the evaluation of x={list(np.round(x, 6))} (seed {seed}) "
+                               f"ended with {result['status']}: {result['error']}")
+    return [dict(result["metrics"]) for result in results]
+
+
+@dataclass(frozen=True)
+class PointTrial:
+    """A fixed point as a runner trial: ``trial_result(x, seed)``'s summary as the metrics."""
+
+    trial_result: Callable
+
+    def __call__(self, x, seed: int) -> Outcome:
+        res = self.trial_result(x, seed)
+        point = {"x": [float(v) for v in x], "success": bool(res.success),
+                 "efficiency": float(res.efficiency) if res.success else 0.0,
+                 "raw_efficiency": float(res.efficiency), "distance_m": float(res.distance_m),
+                 "survival_s": float(res.survival_s), "speed_mps": float(res.speed_mps),
+                 "failure_reason": res.failure_reason}
+        return Outcome(point["success"], point["efficiency"], point)
 
 
 def neuron_efficiency(evals: Sequence[Mapping]) -> dict:

@@ -28,7 +28,6 @@ The filmstrips of Fig. 13 (b, d) are not drawn.
 from __future__ import annotations
 
 import json
-import os
 import sys
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -36,15 +35,13 @@ from pathlib import Path
 import numpy as np
 
 from hybrid.errors import UsageError
-from hybrid.runner_worker import watched
+from hybrid import Outcome
 from robots.spec import TrialResult, TrialSpec
 from robots.switching import (DetectorConfig, Pattern, SwitchingSpec, filtered_extreme,
                               run_switching_trial, slope_ankle_offset)
 from studies import common, figures
 from studies import paper_runs as pr
-from studies.atlas import physical_of
-from studies.learning import LearningRun, execute, success_maps
-from studies.nao import NAMES
+from studies.learning import LearningRun, execute, physical_of, success_maps
 from studies.trials import RobotTrial
 
 DESCRIPTION = __doc__.split("\n\n")[0] + (
@@ -214,16 +211,14 @@ def candidate_params(result, best: list[float], limit: int) -> list[list[float]]
     """``best`` (the paper's neuron, §II-F) first, then the success-map neurons nearest to the
     successful trials, best reward first, distinct, at most ``limit``."""
     out = [list(best)]
-    learner = getattr(result.optimizer, "learner", None)
-    if learner is None:
+    if result.optimizer.map_weights() is None:
         return out
-    weights = learner.success_map.weights
     successes = sorted((r for r in result.records if r["success"]),
                        key=lambda r: -float(r["reward"]))
     for record in successes:
         if len(out) >= limit:
             break
-        unit = weights[learner.success_map.winner(np.asarray(record["unit"], dtype=float))]
+        unit = result.optimizer.nearest_success_neuron(record["unit"])
         params = [float(v) for v in result.optimizer.to_physical(unit)]
         if not any(np.allclose(params, p) for p in out):
             out.append(params)
@@ -343,20 +338,24 @@ def switching_spec(sw: dict, transition: str, patterns: dict, seed: int, switch:
                          detector, sw["ramp_s"])
 
 
-def _switch_run(spec: SwitchingSpec) -> dict:
-    out = run_switching_trial(spec)
-    r = out.result
-    return {"seed": spec.trial.seed, "success": r.success, "fell": r.fell,
-            "failure_reason": r.failure_reason, "survival_s": r.survival_s,
-            "distance_m": r.distance_m, "switch_time_s": out.switch_time_s,
-            "trace": out.trace}
+@dataclass(frozen=True)
+class SwitchRun:
+    """One switching walk as a runner trial (its spec fixes everything; x and seed unused)."""
+
+    spec: SwitchingSpec
+
+    def __call__(self, x, seed: int) -> Outcome:
+        out = run_switching_trial(self.spec)
+        r = out.result
+        run = {"seed": self.spec.trial.seed, "success": r.success, "fell": r.fell,
+               "failure_reason": r.failure_reason, "survival_s": r.survival_s,
+               "distance_m": r.distance_m, "switch_time_s": out.switch_time_s,
+               "trace": out.trace}
+        return Outcome(bool(r.success), float(r.distance_m), run)
 
 
 def switching_study(sw: dict, patterns: dict, out: Path, args) -> tuple[dict, list[Path]]:
     """Per transition: a traced run with and without switching, then falls over repeats."""
-    from joblib import Parallel, delayed
-    jobs = 1 if args.backend == "sequential" else args.n_jobs
-    parallel = Parallel(n_jobs=jobs, backend="loky" if jobs != 1 else "sequential")
     summary, paths = {}, []
     for transition in TRANSITIONS:
         common.say(f"[slopes] switching on {transition}: {sw['repeats']} runs with and without")
@@ -368,7 +367,8 @@ def switching_study(sw: dict, patterns: dict, out: Path, args) -> tuple[dict, li
                 and stored.get("patterns") == patterns:     # finished before: not repeated
             runs = stored["without"] + stored["with"]
         else:
-            runs = parallel(delayed(watched)(_switch_run, os.getpid(), s) for s in specs)
+            runs = pr.evaluated([(SwitchRun(s), [0.0], s.trial.seed) for s in specs],
+                                args.backend, args.n_jobs)
         without, with_ = runs[:sw["repeats"]], runs[sw["repeats"]:]
         summary[transition] = {
             "without": _fall_count(without), "with": _fall_count(with_),
@@ -459,7 +459,7 @@ def draw(cfg: dict, results: dict, out: Path) -> list[Path]:
                         ("flat_adaptive", "flat")):
         weights, _ = success_maps(results[name].optimizer)
         maps[label] = (weights, pr.success_units(results[name].records))
-    paths = [figures.success_maps_3d(maps, NAMES, out / "fig11_success_maps.png",
+    paths = [figures.success_maps_3d(maps, pr.PAPER_NAMES, out / "fig11_success_maps.png",
                                      title="success maps per terrain (paper Fig. 11)")]
     for terrain in ("up10", "down10"):
         paths.append(figures.ratio_curves(

@@ -151,3 +151,14 @@ def test_preset_paper_restores_the_papers_qarl():
     assert (config.sampling, config.explore, config.success_map_init) == \
         ("uniform", "maps", "omega")
     assert config.target_success_ratio == 1.0
+
+
+@pytest.mark.parametrize("name", ["qarl", "hybrid"])
+def test_the_maps_are_public_and_the_others_have_none(name):
+    opt = hybrid.make(name, bounds=[(0, 1)] * 3, seed=0)
+    success, failure = opt.map_weights()
+    assert success.shape == failure.shape == (125, 3)
+    unit = success[7]
+    assert np.array_equal(opt.nearest_success_neuron(unit), unit)
+    assert opt.go(np.random.default_rng(0).random((5, 3))).shape == (5,)
+    assert hybrid.make("cmaes", bounds=[(0, 1)] * 3).map_weights() is None

@@ -145,7 +145,7 @@ def test_speed_targets_use_the_issue_thresholds():
 
 @pytest.mark.parametrize("changes, message", [
     ({"robots": ("nao", "atlas")}, "unknown name 'atlas'; valid: compliant, nao"),
-    ({"rounds": 0}, "rounds=0"),
+    ({"repeats": 0}, "repeats=0"),
     ({"probe_duration_s": float("nan")}, "probe_duration_s=nan"),
     ({"chain_links": ()}, "chain_links"),
 ])
@@ -199,3 +199,14 @@ def test_cli_picks_the_learning_optimizers():
     args = bench.build_parser().parse_args(["--suite", "learning", "--optimizers", "sgd"])
     with pytest.raises(ValueError, match="unknown name 'sgd'"):
         bench.make_configs(args)
+
+
+def test_quick_run_judges_the_median_of_repeats_and_reports_the_spread(quick_report):
+    _, _, report = quick_report
+    spread = report["spread"]
+    for figure in ("trial_vs_physics", "parallel_efficiency"):
+        low, high = spread[figure]["nao"]
+        assert low <= report[figure]["nao"] <= high, figure
+    low, high = spread["decision_candidates_per_s"]
+    assert low <= report["decision_candidates_per_s"] <= high
+    assert report["speed_details"]["nao"]["parallel"]["repeats"] == SpeedConfig.quick().repeats

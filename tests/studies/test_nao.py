@@ -42,7 +42,7 @@ def test_the_variants_are_the_papers_options(quick_run):
     _, out = quick_run
     for name, (qarl, adaptive) in nao.VARIANTS.items():
         options = json.loads((out / name / "manifest.json").read_text())["identity"]["optimizer"]["options"]
-        assert options["qarl"] is qarl and options["adaptive_vigilance"] is adaptive
+        assert options["adaptive_reward"] is qarl and options["adaptive_vigilance"] is adaptive
         assert options["vigilance"] == (0.0 if adaptive else -0.15)
         assert options["map_shape"] == [5, 5, 5]
         assert (options["rho_min"], options["rho_max"]) == (0.1, 2.5)

@@ -12,6 +12,9 @@ Every control step the loaded feet also feed ``robots.strides.StrideLog`` (touch
 ``steady``); ``spec.push_mps`` pushes the torso sideways for 0.1 s from ``spec.push_at_s``;
 ``spec.animate`` writes an animated GIF (camera following the torso).
 
+The trial's parts: ``robots.world`` builds the world, ``robots.sensing`` reads it and judges a
+fall, this module runs the loop, ``robots.result`` makes the ``TrialResult``.
+
 Fall: torso CoM below ``robot.torso_fall_height_m`` above the ground under it, torso tilt from the
 vertical above ``robot.max_tilt_rad``, or a link other than ``robot.foot_links`` touching the
 ground.  Non-finite or huge states end the trial as
@@ -29,141 +32,21 @@ import numpy as np
 from robots.base import RobotModel
 from robots.registry import make_robot
 from robots.spec import Perturbations, TrialResult, TrialSpec
-from robots.strides import StrideLog, judge
+from robots.strides import StrideLog
 from robots.terrain import Terrain
-from robots.urdf import JOINT_NAME, link_indices, link_name
+from robots.result import trial_result, wrap_angle
+from robots.sensing import (ground_contacts, instability, non_foot_contact, positions_velocities, sense, torso_fall)
+from robots.world import World, bullet_client, build_world, initial_posture
 
-MAX_JOINT_SPEED = 100.0           # rad/s: beyond this the simulation is numerically unstable
-MAX_BASE_SPEED = 20.0             # m/s
-SPAWN_CLEARANCE_M = 0.002         # sole above the ground at spawn
 RENDER_PERIOD_S = 0.25            # filmstrip frame interval (at least)
 MAX_FRAMES = 24                   # longer trials space their frames out to this many
 PUSH_S = 0.1                      # a lateral push (spec.push_mps) lasts this long
 
 
 # ------------------------------------------------------------------------------------- world
-@dataclass
-class World:
-    client: object
-    robot: RobotModel
-    body: int
-    joint_ids: list
-    ground_ids: set
-    foot_ids: tuple
-    link_masses: np.ndarray       # (n_links + 1,) base first
-    link_ids: list
-    torso_com_offset: np.ndarray  # base CoM in the torso link frame
-
-    def __post_init__(self) -> None:
-        self.link_mass_list = [float(m) for m in self.link_masses]
-        self.total_mass = float(sum(self.link_mass_list))
-        self.foot_rows = [self.link_ids.index(f) for f in self.foot_ids]   # in getLinkStates
-
-
-class CachedClient:
-    """A BulletClient whose bound methods are looked up once (BulletClient builds a new
-    functools.partial on every attribute access, a few µs per call in the hot loop)."""
-
-    def __init__(self, client) -> None:
-        self._client = client
-
-    def __getattr__(self, name: str):
-        value = getattr(self._client, name)
-        setattr(self, name, value)
-        return value
-
-
-def bullet_client():
-    """A fresh DIRECT client (method lookups cached); PyBullet's C-level banner on stdout is swallowed (stdout stays JSON)."""
-    import os
-    import sys
-    import pybullet
-    from pybullet_utils.bullet_client import BulletClient
-    sys.stdout.flush()
-    saved = os.dup(1)
-    try:
-        with open(os.devnull, "w") as null:
-            os.dup2(null.fileno(), 1)
-            client = BulletClient(connection_mode=pybullet.DIRECT)
-    finally:
-        os.dup2(saved, 1)
-        os.close(saved)
-    return CachedClient(client)
-
-
-def build_world(client, robot: RobotModel, terrain: Terrain, friction: float | None,
-                q0: np.ndarray) -> World:
-    client.setGravity(0, 0, -9.81)
-    client.setTimeStep(robot.dt)
-    ground = set(terrain.build(client, friction))
-    body = robot.load(client, (0.0, 0.0, 1.0), (0.0, 0.0, 0.0, 1.0))
-    names = link_indices(client, body, JOINT_NAME)
-    missing = [n for n in robot.joint_names if n not in names]
-    if missing:
-        raise ValueError(f"robot {robot.name!r} URDF lacks joints {missing}")
-    joint_ids = [names[n] for n in robot.joint_names]
-    link_names = link_indices(client, body)
-    foot_ids = tuple(link_names[n] for n in robot.foot_links)
-    link_ids = list(range(client.getNumJoints(body)))
-    masses = np.array([client.getDynamicsInfo(body, i)[0] for i in [-1] + link_ids])
-    offset = np.array(client.getDynamicsInfo(body, -1)[3])
-    for jid, angle in zip(joint_ids, q0):
-        client.resetJointState(body, jid, float(angle), 0.0)
-    world = World(client, robot, body, joint_ids, ground, foot_ids, masses, link_ids, offset)
-    _place_on_ground(world, terrain)
-    robot.prepare(client, body, joint_ids)
-    return world
-
-
-def _place_on_ground(world: World, terrain: Terrain) -> None:
-    """Put the lowest foot point SPAWN_CLEARANCE_M above the surface at x = 0, torso upright.
-
-    resetBasePositionAndOrientation sets the base *CoM* frame: shift by the CoM offset.
-    """
-    c, body = world.client, world.body
-    lowest = min(c.getAABB(body, f)[0][2] for f in world.foot_ids)
-    com = np.array(c.getBasePositionAndOrientation(body)[0])
-    torso_origin = com - world.torso_com_offset
-    heel = min(c.getAABB(body, f)[0][0] for f in world.foot_ids) - torso_origin[0]
-    toe = max(c.getAABB(body, f)[1][0] for f in world.foot_ids) - torso_origin[0]
-    # soles flat on the slope (see initial_posture): the lowest sole point is the heel uphill,
-    # the toe downhill, and it must sit on the ground below it
-    ground_z = terrain.height(heel if terrain.slope_rad(0.0) >= 0 else toe)
-    dz = ground_z + SPAWN_CLEARANCE_M - lowest
-    target_origin = np.array([0.0, 0.0, torso_origin[2] + dz])
-    c.resetBasePositionAndOrientation(body, (target_origin + world.torso_com_offset).tolist(),
-                                      (0.0, 0.0, 0.0, 1.0))
 
 
 # ----------------------------------------------------------------------------------- sensing
-def centre_of_mass(world: World, link_states: list | None = None) -> tuple[float, float, float]:
-    """The whole body's CoM; ``link_states`` = getLinkStates(body, world.link_ids) if at hand."""
-    c = world.client
-    base = c.getBasePositionAndOrientation(world.body)[0]
-    masses = world.link_mass_list
-    sx, sy, sz = (masses[0] * v for v in base)
-    if link_states is None:
-        link_states = c.getLinkStates(world.body, world.link_ids)
-    for m, st in zip(masses[1:], link_states):
-        p = st[0]
-        sx += m * p[0]
-        sy += m * p[1]
-        sz += m * p[2]
-    total = world.total_mass
-    return sx / total, sy / total, sz / total
-
-
-def _ground_contacts(world: World) -> list:
-    """(link index, normal force) of every robot-ground contact."""
-    ground = world.ground_ids
-    return [(cp[3], cp[9]) for cp in world.client.getContactPoints(bodyA=world.body) if cp[2] in ground]
-
-
-def _support_centre(feet: list, loaded: tuple) -> tuple[float, float]:
-    """Mean position of the loaded feet (of both when none is loaded)."""
-    chosen = [f for f, on in zip(feet, loaded) if on] or feet
-    n = len(chosen)
-    return sum(f[0] for f in chosen) / n, sum(f[1] for f in chosen) / n
 
 
 # -------------------------------------------------------------------------------------- CPG
@@ -271,20 +154,7 @@ def simulate(spec: TrialSpec, robot: RobotModel, controller, q0: np.ndarray) -> 
             save_gif(gif, spec.animate, gif_period(spec.duration_s))
     finally:
         client.disconnect()
-    return _result(spec, robot, terrain, outcome, wall, cpu)
-
-
-def initial_posture(robot: RobotModel, terrain: Terrain) -> np.ndarray:
-    """The stance with the soles flat on the ground at the start: on a slope the ankles pitch by
-    the slope (toes up uphill) while the torso stays upright."""
-    q0 = robot.stance_vector()
-    slope = terrain.slope_rad(0.0)
-    if slope:
-        for name in ("l_ankle_pitch", "r_ankle_pitch"):
-            i = robot.joint_names.index(name)
-            spec_ = robot.joints[i]
-            q0[i] = min(max(q0[i] - slope, spec_.lower), spec_.upper)   # +y pitch: toes up < 0
-    return q0
+    return trial_result(spec, robot, terrain, outcome, wall, cpu)
 
 
 def _simulate(world: World, terrain: Terrain, network, spec: TrialSpec, frames, q0: np.ndarray,
@@ -332,10 +202,10 @@ def _simulate(world: World, terrain: Terrain, network, spec: TrialSpec, frames, 
         x, y, z = pos
         control = step % control_every == 0
         if control:             # fall and stability checks at the control rate (every ≤ 10 ms)
-            fall_reason = _instability(c, body, states, pos) or _torso_fall(terrain, pos, quat, fall_z, cos_tilt)
+            fall_reason = instability(c, body, states, pos) or torso_fall(terrain, pos, quat, fall_z, cos_tilt)
             if not fall_reason:
-                contacts = _ground_contacts(world)
-                fall_reason = _non_foot_contact(world, contacts)
+                contacts = ground_contacts(world)
+                fall_reason = non_foot_contact(world, contacts)
         if fall_reason:
             failure = "unstable" if fall_reason == "unstable" else "fell"
             break
@@ -386,18 +256,12 @@ def _simulate(world: World, terrain: Terrain, network, spec: TrialSpec, frames, 
         tally.energy += power * dt
         x, y = c.getBasePositionAndOrientation(body)[0][:2]
     end_quat = c.getBasePositionAndOrientation(body)[1]
-    heading = _wrap(c.getEulerFromQuaternion(end_quat)[2] - start_yaw)
+    heading = wrap_angle(c.getEulerFromQuaternion(end_quat)[2] - start_yaw)
     settled = tally.time_to_target is not None and (not failure or step >= settle_end)
     return {"steps": step, "fall_reason": fall_reason, "failure": failure, "tally": tally,
             "settled": settled,
             "distance": terrain.surface_position(x) - start_s, "lateral": y - start_y,
             "heading": heading, "trace": trace, "strides": strides.strides()}
-
-
-def positions_velocities(states) -> tuple[np.ndarray, np.ndarray]:
-    """Joint angles and speeds from getJointStates (one array build: cheaper than two fromiter)."""
-    both = np.array([s_[:2] for s_ in states])
-    return both[:, 0], both[:, 1]
 
 
 def control_steps(robot: RobotModel) -> int:
@@ -406,97 +270,9 @@ def control_steps(robot: RobotModel) -> int:
     return 1 if period is None else max(1, int(round(period / robot.dt)))
 
 
-def sense(world: World, q: np.ndarray, quat, contacts: list | None = None):
-    """cpg.Sensors from the simulator: joint angles, CoM vs support centre, torso pitch/roll, contacts."""
-    from cpg.sensors import Sensors
-    links = world.client.getLinkStates(world.body, world.link_ids)   # one query for CoM and feet
-    com = centre_of_mass(world, links)
-    feet = [links[row][0] for row in world.foot_rows]
-    loaded = _loaded_feet(world, _ground_contacts(world) if contacts is None else contacts)
-    support = _support_centre(feet, loaded)
-    axis_x, axis_y = _torso_up(quat)[:2]
-    return Sensors(joint_angles=q, com_x=float(com[0] - support[0]), com_y=float(com[1] - support[1]),
-                   torso_pitch=math.asin(max(-1.0, min(1.0, axis_x))),
-                   torso_roll=math.asin(max(-1.0, min(1.0, axis_y))),
-                   left_contact=float(loaded[0]), right_contact=float(loaded[1]))
-
-
-def _loaded_feet(world: World, contacts: list) -> tuple:
-    return tuple(any(link == f and force > 0 for link, force in contacts) for f in world.foot_ids)
-
-
-def _torso_up(quat) -> tuple[float, float, float]:
-    """The torso's z axis in the world frame (third column of the rotation matrix)."""
-    x, y, z, w = quat
-    return 2 * (x * z + y * w), 2 * (y * z - x * w), 1 - 2 * (x * x + y * y)
-
-
-def _instability(c, body, states, pos) -> str:
-    total = pos[0] + pos[1] + pos[2]
-    for s in states:
-        if not -MAX_JOINT_SPEED < s[1] < MAX_JOINT_SPEED:     # also catches NaN
-            return "unstable"
-        total += s[0]
-    if not math.isfinite(total):
-        return "unstable"
-    vx, vy, vz = c.getBaseVelocity(body)[0]
-    if not vx * vx + vy * vy + vz * vz < MAX_BASE_SPEED ** 2:
-        return "unstable"
-    return ""
-
-
-def _torso_fall(terrain: Terrain, pos, quat, fall_z: float, cos_tilt: float) -> str:
-    if pos[2] - terrain.height(pos[0]) < fall_z:
-        return "torso_height"
-    if _torso_up(quat)[2] < cos_tilt:
-        return "tilt"
-    return ""
-
-
-def _non_foot_contact(world: World, contacts: list) -> str:
-    for link, _ in contacts:
-        if link not in world.foot_ids:
-            return f"contact:{link_name(world.client, world.body, link)}"
-    return ""
-
-
 def _record(trace: dict, c, t: float, pos, quat) -> None:
     roll, pitch, yaw = c.getEulerFromQuaternion(quat)
     for key, val in zip(trace, (t, pos[0], pos[1], pos[2], roll, pitch, yaw)):
         trace[key].append(float(val))
 
 
-def _wrap(angle: float) -> float:
-    return (angle + math.pi) % (2 * math.pi) - math.pi
-
-
-def _result(spec: TrialSpec, robot: RobotModel, terrain: Terrain, out: dict, wall: float,
-            cpu: float) -> TrialResult:
-    tally, dt, steps = out["tally"], robot.dt, out["steps"]
-    reached = tally.time_to_target is not None
-    success = out["settled"]   # reached the line and stayed up settle_s after it
-    if not success and not out["failure"]:
-        out["failure"] = "short"
-    fell = out["failure"] in ("fell", "unstable")
-    gait = judge(out["strides"], walked_through=out["failure"] in ("", "short"))
-    survival = steps * dt
-    window = tally.time_to_target if reached else survival
-    energy = tally.energy_at_target if reached else tally.energy
-    distance = spec.target_m if reached else out["distance"]
-    v_a = distance / window if window > 0 else 0.0                    # eq. (12)
-    kinetic = 0.5 * robot.mass_kg * v_a ** 2                           # eq. (12)
-    efficiency = kinetic / energy if energy > 0 else 0.0               # eq. (13)
-    return TrialResult(
-        success=bool(success), fell=fell, fall_reason=out["fall_reason"],
-        failure_reason="" if success else out["failure"], survival_s=survival,
-        distance_m=float(out["distance"]), time_to_target_s=tally.time_to_target,
-        speed_mps=float(v_a), lateral_m=float(out["lateral"]), max_lateral_m=float(tally.max_lateral),
-        heading_rad=float(out["heading"]), energy_J=float(energy), kinetic_J=float(kinetic),
-        efficiency=float(efficiency), robot=spec.robot, terrain=terrain.name, params=spec.params,
-        space=spec.space, seed=spec.seed, dt=dt, steps=steps, wall_s=wall, cpu_s=cpu,
-        steps_per_s=steps / wall if wall > 0 else 0.0, trace=out["trace"],
-        n_strides=gait["n_strides"], stride_times_s=tuple(gait["stride_times_s"]),
-        stride_lengths_m=tuple(gait["stride_lengths_m"]), stride_feet=tuple(gait["stride_feet"]),
-        stride_end_s=tuple(gait["stride_end_s"]), stride_time_cv=gait["stride_time_cv"],
-        stride_length_cv=gait["stride_length_cv"], stride_time_mean_s=gait["stride_time_mean_s"],
-        stride_length_mean_m=gait["stride_length_mean_m"], steady=gait["steady"])

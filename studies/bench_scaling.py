@@ -19,7 +19,7 @@ import numpy as np
 import hybrid
 from som import SOM
 from studies.bench_config import SpeedConfig
-from robots.trial import bullet_client
+from robots.world import bullet_client
 from studies.bench_speed import WARMUP_STEPS
 
 CHAIN_LINK_LENGTH_M = 0.12

@@ -1,6 +1,6 @@
 """Per-robot runtime: bare stepping, the full trial, the CPG, and the runner's parallel efficiency.
 
-Bare stepping builds the world the trial builds (``robots.trial.build_world``: same robot,
+Bare stepping builds the world the trial builds (``robots.world.build_world``: same robot,
 terrain, dt and self-collision) and steps it with the joints held at the stance by the cheaper of
 two hold modes, both measured:
 
@@ -33,7 +33,9 @@ from robots.registry import make_robot
 from robots.registry import task_defaults
 from robots.spec import SPACE_DIMS, TrialSpec
 from robots.terrain import make_terrain
-from robots.trial import bullet_client, build_world, cpg_for, positions_velocities, run_trial
+from robots.sensing import positions_velocities
+from robots.trial import cpg_for, run_trial
+from robots.world import bullet_client, build_world
 from studies.bench_config import SpeedConfig
 from studies.trials import RobotTrial
 

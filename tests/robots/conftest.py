@@ -3,7 +3,7 @@ import pytest
 
 @pytest.fixture
 def client():
-    from robots.trial import bullet_client
+    from robots.world import bullet_client
     c = bullet_client()
     yield c
     c.disconnect()

@@ -84,7 +84,7 @@ def test_bad_gravity_compensation_lists_the_choices():
 # -- through the trial ---------------------------------------------------------------------------
 from robots import TrialSpec, run_trial                      # noqa: E402
 from robots import registry                                  # noqa: E402
-from robots.trial import build_world                         # noqa: E402
+from robots.world import build_world                         # noqa: E402
 from robots.terrain import make_terrain                      # noqa: E402
 
 

@@ -9,7 +9,8 @@ import cpg
 from robots.base import JOINT_ORDER, MotorSpec
 from robots.nao import NAO, NAO_TABLE, NAOSettings, nao_robot_description
 from robots.terrain import make_terrain
-from robots.trial import build_world, centre_of_mass
+from robots.sensing import centre_of_mass
+from robots.world import build_world
 
 
 def test_joint_order_matches_cpg():

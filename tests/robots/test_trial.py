@@ -8,7 +8,8 @@ import pytest
 import robots.registry as registry
 from robots import Perturbations, TrialResult, TrialSpec, run_trial
 from robots.nao import NAO
-from robots.trial import _ground_contacts, _torso_fall, build_world
+from robots.sensing import ground_contacts, torso_fall
+from robots.world import build_world
 from robots.terrain import make_terrain
 
 SHORT = dict(duration_s=0.6, startup_ramp_s=0.5)
@@ -115,14 +116,14 @@ def test_tilt_and_height_checks(terrain):
     limit = (robot.torso_fall_height_m, math.cos(robot.max_tilt_rad))
     upright = (0.0, 0.0, 0.0, 1.0)
     ground = t.height(1.0)
-    assert _torso_fall(t, (1.0, 0.0, ground + 0.39), upright, *limit) == ""
-    assert _torso_fall(t, (1.0, 0.0, ground + 0.1), upright, *limit) == "torso_height"
+    assert torso_fall(t, (1.0, 0.0, ground + 0.39), upright, *limit) == ""
+    assert torso_fall(t, (1.0, 0.0, ground + 0.1), upright, *limit) == "torso_height"
     a = robot.max_tilt_rad + 0.05
     for axis in ((0.0, 1.0, 0.0), (1.0, 0.0, 0.0)):            # pitched, rolled
         tilted = tuple(v * math.sin(a / 2) for v in axis) + (math.cos(a / 2),)
-        assert _torso_fall(t, (1.0, 0.0, ground + 0.39), tilted, *limit) == "tilt"
+        assert torso_fall(t, (1.0, 0.0, ground + 0.39), tilted, *limit) == "tilt"
     a = robot.max_tilt_rad - 0.05
-    assert _torso_fall(t, (1.0, 0.0, ground + 0.39), (0.0, math.sin(a / 2), 0.0, math.cos(a / 2)), *limit) == ""
+    assert torso_fall(t, (1.0, 0.0, ground + 0.39), (0.0, math.sin(a / 2), 0.0, math.cos(a / 2)), *limit) == ""
 
 
 def test_a_torso_on_the_ground_is_a_non_foot_contact(client):
@@ -132,7 +133,7 @@ def test_a_torso_on_the_ground_is_a_non_foot_contact(client):
     client.resetBasePositionAndOrientation(world.body, [0.0, 0.0, 0.06], lying)
     for _ in range(30):
         client.stepSimulation()
-    links = {link for link, _ in _ground_contacts(world)}
+    links = {link for link, _ in ground_contacts(world)}
     assert links - set(world.foot_ids), "lying robot should touch the ground with non-foot links"
 
 
@@ -242,7 +243,8 @@ def test_record_keeps_a_torso_trace():
 
 @pytest.mark.parametrize("terrain", ["flat", "up10", "down10", "flat_to_up10", "down10_to_flat"])
 def test_the_robot_spawns_on_its_soles_on_every_terrain(client, terrain):
-    from robots.trial import _loaded_feet, initial_posture
+    from robots.sensing import loaded_feet
+    from robots.world import initial_posture
     robot, t = NAO(), make_terrain(terrain)
     world = build_world(client, robot, t, None, initial_posture(robot, t))
     z0 = client.getBasePositionAndOrientation(world.body)[0][2]
@@ -252,7 +254,7 @@ def test_the_robot_spawns_on_its_soles_on_every_terrain(client, terrain):
         robot.command(client, world.body, world.joint_ids, target,
                       np.array([s[0] for s in states]), np.array([s[1] for s in states]))
         client.stepSimulation()
-    assert _loaded_feet(world, _ground_contacts(world)) == (True, True)
+    assert loaded_feet(world, ground_contacts(world)) == (True, True)
     assert abs(client.getBasePositionAndOrientation(world.body)[0][2] - z0) < 0.01   # no drop, no ejection
 
 

@@ -1,0 +1,105 @@
+"""What a trial reads from the world: joint states, contacts, the centre of mass, the torso's
+pose as ``cpg.Sensors``, and the checks that end a trial (fall, instability, a non-foot
+contact)."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from robots.terrain import Terrain
+from robots.urdf import link_name
+from robots.world import World
+
+MAX_JOINT_SPEED = 100.0           # rad/s: beyond this the simulation is numerically unstable
+MAX_BASE_SPEED = 20.0             # m/s
+
+
+def centre_of_mass(world: World, link_states: list | None = None) -> tuple[float, float, float]:
+    """The whole body's CoM; ``link_states`` = getLinkStates(body, world.link_ids) if at hand."""
+    c = world.client
+    base = c.getBasePositionAndOrientation(world.body)[0]
+    masses = world.link_mass_list
+    sx, sy, sz = (masses[0] * v for v in base)
+    if link_states is None:
+        link_states = c.getLinkStates(world.body, world.link_ids)
+    for m, st in zip(masses[1:], link_states):
+        p = st[0]
+        sx += m * p[0]
+        sy += m * p[1]
+        sz += m * p[2]
+    total = world.total_mass
+    return sx / total, sy / total, sz / total
+
+
+def ground_contacts(world: World) -> list:
+    """(link index, normal force) of every robot-ground contact."""
+    ground = world.ground_ids
+    return [(cp[3], cp[9]) for cp in world.client.getContactPoints(bodyA=world.body) if cp[2] in ground]
+
+
+def support_centre(feet: list, loaded: tuple) -> tuple[float, float]:
+    """Mean position of the loaded feet (of both when none is loaded)."""
+    chosen = [f for f, on in zip(feet, loaded) if on] or feet
+    n = len(chosen)
+    return sum(f[0] for f in chosen) / n, sum(f[1] for f in chosen) / n
+
+
+def positions_velocities(states) -> tuple[np.ndarray, np.ndarray]:
+    """Joint angles and speeds from getJointStates (one array build: cheaper than two fromiter)."""
+    both = np.array([s_[:2] for s_ in states])
+    return both[:, 0], both[:, 1]
+
+
+def sense(world: World, q: np.ndarray, quat, contacts: list | None = None):
+    """cpg.Sensors from the simulator: joint angles, CoM vs support centre, torso pitch/roll, contacts."""
+    from cpg.sensors import Sensors
+    links = world.client.getLinkStates(world.body, world.link_ids)   # one query for CoM and feet
+    com = centre_of_mass(world, links)
+    feet = [links[row][0] for row in world.foot_rows]
+    loaded = loaded_feet(world, ground_contacts(world) if contacts is None else contacts)
+    support = support_centre(feet, loaded)
+    axis_x, axis_y = torso_up(quat)[:2]
+    return Sensors(joint_angles=q, com_x=float(com[0] - support[0]), com_y=float(com[1] - support[1]),
+                   torso_pitch=math.asin(max(-1.0, min(1.0, axis_x))),
+                   torso_roll=math.asin(max(-1.0, min(1.0, axis_y))),
+                   left_contact=float(loaded[0]), right_contact=float(loaded[1]))
+
+
+def loaded_feet(world: World, contacts: list) -> tuple:
+    return tuple(any(link == f and force > 0 for link, force in contacts) for f in world.foot_ids)
+
+
+def torso_up(quat) -> tuple[float, float, float]:
+    """The torso's z axis in the world frame (third column of the rotation matrix)."""
+    x, y, z, w = quat
+    return 2 * (x * z + y * w), 2 * (y * z - x * w), 1 - 2 * (x * x + y * y)
+
+
+def instability(c, body, states, pos) -> str:
+    total = pos[0] + pos[1] + pos[2]
+    for s in states:
+        if not -MAX_JOINT_SPEED < s[1] < MAX_JOINT_SPEED:     # also catches NaN
+            return "unstable"
+        total += s[0]
+    if not math.isfinite(total):
+        return "unstable"
+    vx, vy, vz = c.getBaseVelocity(body)[0]
+    if not vx * vx + vy * vy + vz * vz < MAX_BASE_SPEED ** 2:
+        return "unstable"
+    return ""
+
+
+def torso_fall(terrain: Terrain, pos, quat, fall_z: float, cos_tilt: float) -> str:
+    if pos[2] - terrain.height(pos[0]) < fall_z:
+        return "torso_height"
+    if torso_up(quat)[2] < cos_tilt:
+        return "tilt"
+    return ""
+
+
+def non_foot_contact(world: World, contacts: list) -> str:
+    for link, _ in contacts:
+        if link not in world.foot_ids:
+            return f"contact:{link_name(world.client, world.body, link)}"
+    return ""

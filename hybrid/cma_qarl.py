@@ -20,17 +20,14 @@ learning with the success reward.
 Two options beyond the seeds are this optimizer's defaults (the seeds' choices remain options):
 
 Sampling: ``sampling="near_success"`` draws half of the QARL candidates around success-map
-neurons (``"uniform"``: the paper). Measured (ball, 200 trials): the QARL phase's failure share
-fell from ~100 % to 10-30 % in dim 10 (3 seeds) and its median from 0.38 to 0.05 in dim 3
-(6 seeds; cmaes over the same trials: 0.10).
+neurons (``"uniform"``: the paper), which keeps the QARL phase's failure share far lower on the
+toy landscapes (``tests/hybrid/test_regression_qarl_phase.py``).
 
 Success map start: ``success_map_init="first_success"`` moves every success neuron next to the
 first success found (spread ``first_success_spread``), so no neuron claims success where none was
-ever seen; ``"omega"`` is the seeds' behaviour (maps initialised uniformly in Omega). Measured
-(ball, dim 3, 200 trials, 6 seeds, uniform sampling): with "omega" the success map holds ~5
-trained neurons among ~120 untrained ones scattered over Omega, eq. (3) favours those far from
-the CMA-ES failures, and the QARL phase failed 100 % of its trials in 5 of 6 seeds; with
-"first_success" 30-47 %.
+ever seen; ``"omega"`` is the seeds' behaviour (maps initialised uniformly in Omega): there the
+few trained success neurons sit among many untrained ones scattered over Omega, and eq. (3)
+favours the untrained ones far from the CMA-ES failures.
 """
 from __future__ import annotations
 

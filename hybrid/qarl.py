@@ -30,10 +30,8 @@ Departures from the strictly sequential loop of the paper, all documented choice
   ``"deepest"``, the success farthest from every told failure, among the successes with another
   success closer to them than that failure (an isolated lucky success is not a region), ties to
   the higher reward. ``"deepest"`` falls back to ``"best"`` without any failure. Both keep the
-  told points in the learner (and its state). Measured on the flagship (``studies.atlas``, seed
-  0, re-run under ``robots.spec.Perturbations()``): best trial 4/10, Sec. II-F 6/10, "deepest"
-  8/10, "medoid" 10/10; seed 1: best trial 6/10, "deepest" 7/10, "medoid" 7/10; seed 2: best
-  trial 5/10, "medoid" 8/10 (README).
+  told points in the learner (and its state). How often each survives the perturbation set on
+  the flagship is measured in the README ("Long walks and robustness").
 * Sampling. ``sampling="uniform"`` is the paper. ``"near_success"`` (an improvement for higher
   dimensions, not in the seeds) draws a share ``near_success_share`` of the candidates from a
   Gaussian of width ``near_success_sigma`` around success-map neurons once a success exists.

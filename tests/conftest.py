@@ -3,7 +3,7 @@ import subprocess
 import sys
 
 import pytest
-from fault_helpers import checkout_env
+from tests.fault_helpers import checkout_env
 
 
 @pytest.fixture

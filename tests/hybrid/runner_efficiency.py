@@ -17,9 +17,9 @@ import sys
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))   # the checkout: tests.hybrid
 
-import runner_helpers as h  # noqa: E402
+from tests.hybrid import runner_helpers as h  # noqa: E402
 from hybrid.runner import RunConfig, run  # noqa: E402
 
 

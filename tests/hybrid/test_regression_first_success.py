@@ -6,7 +6,7 @@ over 15 seeds, budget 300: hybrid 30, random 46, qarl 116 trials).
 import numpy as np
 import pytest
 
-from regression_helpers import first_success
+from tests.hybrid.regression_helpers import first_success
 
 
 @pytest.mark.parametrize("landscape, n_seeds, budget", [("ball", 7, 100), ("band", 11, 120)])

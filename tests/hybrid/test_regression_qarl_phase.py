@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from regression_helpers import trace
+from tests.hybrid.regression_helpers import trace
 
 SEEDS = range(6)
 BUDGET = 200

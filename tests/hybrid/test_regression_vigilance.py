@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 import hybrid
-from regression_helpers import trace
+from tests.hybrid.regression_helpers import trace
 
 SEEDS = range(5)
 CHECKPOINTS = (100, 125, 150)

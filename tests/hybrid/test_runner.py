@@ -13,7 +13,7 @@ from hybrid.runner import (RunConfig, RunDirectoryError, record_outcome, read_lo
 from hybrid.runner_progress import Progress, format_duration
 from hybrid.runner_worker import to_json_value
 
-import runner_helpers as h
+from tests.hybrid import runner_helpers as h
 
 # Fields that legitimately differ between executions of the same run.
 EXECUTION_FIELDS = ("worker", "wall_s")

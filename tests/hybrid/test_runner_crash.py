@@ -8,7 +8,7 @@ import pytest
 import hybrid
 from hybrid.runner import RunConfig, run, trial_seed
 
-import runner_helpers as h
+from tests.hybrid import runner_helpers as h
 
 SEED = 11
 

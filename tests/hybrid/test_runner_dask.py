@@ -5,9 +5,9 @@ import pytest
 
 from hybrid.runner import RunConfig, run
 
-import runner_helpers as h
+from tests.hybrid import runner_helpers as h
 
-from test_runner import comparable
+from tests.hybrid.test_runner import comparable
 
 distributed = pytest.importorskip("distributed")
 

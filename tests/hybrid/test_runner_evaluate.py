@@ -4,7 +4,7 @@ import functools
 import numpy as np
 import pytest
 
-import runner_helpers as h
+from tests.hybrid import runner_helpers as h
 from hybrid.runner import evaluate, holds_a_run, run, RunConfig
 
 

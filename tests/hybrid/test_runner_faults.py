@@ -12,9 +12,9 @@ import time
 from pathlib import Path
 
 import pytest
-import runner_helpers as h
-from fault_helpers import checkout_env, process_group, wait_for
-from test_runner import comparable
+from tests.hybrid import runner_helpers as h
+from tests.fault_helpers import checkout_env, process_group, wait_for
+from tests.hybrid.test_runner import comparable
 
 import hybrid
 from hybrid.landscapes import make_landscape

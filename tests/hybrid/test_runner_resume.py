@@ -13,9 +13,9 @@ import pytest
 from hybrid.runner import RunConfig, RunDirectoryError, read_log, run
 from hybrid.runner_store import RunStore
 
-import runner_helpers as h
+from tests.hybrid import runner_helpers as h
 
-from test_runner import comparable
+from tests.hybrid.test_runner import comparable
 
 SCRIPT = Path(__file__).with_name("runner_script.py")
 

@@ -8,11 +8,7 @@ SUMMARY_KEYS = {"robot", "optimizer", "trials", "successes", "failures", "first_
                 "handoff_trial", "best", "wall_s"}
 
 
-@pytest.fixture(scope="module")
-def quick_run(tmp_path_factory):
-    out = tmp_path_factory.mktemp("atlas") / "run"
-    code = atlas.main(["--quick", "--out", str(out), "--n-jobs", "2", "--no-progress"])
-    return code, out
+STUDY, QUICK_ARGS = atlas, ("--n-jobs", "2")   # the quick_run fixture (conftest)
 
 
 def test_quick_run_writes_the_log_the_summary_and_the_figures(quick_run):

@@ -13,11 +13,7 @@ VARIANT_KEYS = {"trials", "successes", "failures", "final_ratio", "mean_ratio_la
 FIGURES = ("fig8_rewards.png", "fig9_success_maps.png", "fig10_ratio.png")
 
 
-@pytest.fixture(scope="module")
-def quick_run(tmp_path_factory):
-    out = tmp_path_factory.mktemp("nao") / "run"
-    code = nao.main(["--quick", "--out", str(out), "--backend", "sequential", "--no-progress"])
-    return code, out
+STUDY, QUICK_ARGS = nao, ("--backend", "sequential")   # the quick_run fixture (conftest)
 
 
 def test_quick_run_writes_the_summary_the_table_and_the_figures(quick_run):

@@ -14,11 +14,7 @@ FIGURES = ("fig11_success_maps.png", "fig12_ratio_up10.png", "fig12_ratio_down10
            "fig13_flat_to_up10.png", "fig13_down10_to_flat.png")
 
 
-@pytest.fixture(scope="module")
-def quick_run(tmp_path_factory):
-    out = tmp_path_factory.mktemp("slopes") / "run"
-    code = slopes.main(["--quick", "--out", str(out), "--backend", "sequential", "--no-progress"])
-    return code, out
+STUDY, QUICK_ARGS = slopes, ("--backend", "sequential")   # the quick_run fixture (conftest)
 
 
 def test_quick_run_writes_the_summary_the_table_and_the_figures(quick_run):

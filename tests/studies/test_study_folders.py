@@ -11,7 +11,7 @@ from pathlib import Path
 from subprocess import PIPE, Popen
 
 import pytest
-from fault_helpers import checkout_env, process_group, wait_for
+from tests.fault_helpers import checkout_env, process_group, wait_for
 
 from hybrid.errors import UsageError, one_line
 from hybrid.runner import RunDirectoryError

@@ -23,24 +23,21 @@ EXECUTION_OPTIONS = ("n_jobs", "backend", "scheduler", "no_progress")
 _NOT_SETTINGS = EXECUTION_OPTIONS + ("resume", "out", "debug")
 
 
-def positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
-    return value
+def _int_argument(low: int, expected: str):
+    """An argparse type: an int >= ``low``, else "expected <expected>, got '<text>'"."""
+    def convert(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            value = low - 1
+        if value < low:
+            raise argparse.ArgumentTypeError(f"expected {expected}, got {text!r}")
+        return value
+    return convert
 
 
-def non_negative_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}")
-    return value
+positive_int = _int_argument(1, "a positive integer")
+non_negative_int = _int_argument(0, "an integer >= 0")
 
 
 def finite_float(text: str) -> float:

@@ -291,7 +291,9 @@ class ThinEllipsoid(Landscape):
         return math.sqrt(long_axis**2 / self.dim + thin**2 * (1 - 1 / self.dim))
 
     def _default_aspect(self, fraction) -> float:
-        fits = lambda k: self._extent(self._long_axis(fraction, k), k) <= self.max_extent
+        def fits(k):
+            return self._extent(self._long_axis(fraction, k), k) <= self.max_extent
+
         if fits(self.max_aspect):
             return self.max_aspect
         if not fits(1.0):

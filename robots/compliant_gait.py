@@ -16,10 +16,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
-from robots.base import JOINT_ORDER
 import checks
+from robots.base import JOINT_ORDER
+
+if TYPE_CHECKING:  # pragma: no cover - typing only
+    from cpg.config import CPGConfig
 
 _IDX = {name: i for i, name in enumerate(JOINT_ORDER)}
 
@@ -219,7 +224,7 @@ BASE_HIP_FLEXION_BIAS = -0.040022   # rad, added to the CPG's hip-pitch stance (
 BASE_SWAY_ENTRAINMENT_GAIN = -86.744   # current per metre of lateral CoM offset (cpg eq. (7) input)
 
 
-def base_cpg_config(robot) -> "cpg.CPGConfig":
+def base_cpg_config(robot) -> "CPGConfig":
     """The CPG configuration the compliant robot walks from (parameter spaces map into it)."""
     from cpg.config import CPGConfig, JOINTS
 

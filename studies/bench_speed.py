@@ -168,7 +168,10 @@ def simulation_rates(robot: str, config: SpeedConfig) -> dict:
         rounds.append({"bare": bare, "physics": physics, "trial": trial,
                        "ratio": trial["steps_per_s"] / physics})
     dt = make_robot(robot).dt
-    med = lambda f: float(np.median([f(r) for r in rounds]))
+
+    def med(f):
+        return float(np.median([f(r) for r in rounds]))
+
     physics, trial = med(lambda r: r["physics"]), med(lambda r: r["trial"]["steps_per_s"])
     return {
         "dt": dt, "gait": list(gait.params), "gait_probe_survival_s": gait.survival_s,

@@ -119,7 +119,8 @@ def test_joint_speed_never_exceeds_nao_no_load_speed(client):
     peak = 0.0
     for _ in range(120):
         states = client.getJointStates(world.body, world.joint_ids)
-        q = np.array([s[0] for s in states]); qd = np.array([s[1] for s in states])
+        q = np.array([s[0] for s in states])
+        qd = np.array([s[1] for s in states])
         robot.command(client, world.body, world.joint_ids, target, q, qd)
         client.stepSimulation()
         peak = max(peak, abs(client.getJointState(world.body, world.joint_ids[10])[1]))

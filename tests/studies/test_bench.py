@@ -114,7 +114,9 @@ def test_summarise_pools_failures_over_trials():
 
 
 def _learning(hybrid_share, hybrid_first, cmaes_share, cmaes_first):
-    row = lambda share, first: {"2": {"failure_share": share, "first_success_median": first}}
+    def row(share, first):
+        return {"2": {"failure_share": share, "first_success_median": first}}
+
     return {"hybrid": row(hybrid_share, hybrid_first), "cmaes": row(cmaes_share, cmaes_first)}
 
 

@@ -50,8 +50,8 @@ def test_same_seed_same_trials(quick_run, tmp_path):
     assert nao.main(["--quick", "--out", str(again), "--backend", "sequential",
                      "--no-progress"]) == 0
     for name in nao.VARIANTS:
-        xs = [json.loads(l)["x"] for l in (out / name / "trials.jsonl").read_text().splitlines()]
-        ys = [json.loads(l)["x"] for l in (again / name / "trials.jsonl").read_text().splitlines()]
+        xs = [json.loads(line)["x"] for line in (out / name / "trials.jsonl").read_text().splitlines()]
+        ys = [json.loads(line)["x"] for line in (again / name / "trials.jsonl").read_text().splitlines()]
         assert xs == ys
 
 

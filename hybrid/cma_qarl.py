@@ -107,13 +107,16 @@ class HybridCMAQARL(Optimizer):
 
     Options: ``HybridConfig`` (``hybrid.options("hybrid")``); its defaults depart from
     ``qarl``'s in ``failure_reward="adaptive"`` (the report), ``explore="maps"`` and
-    ``target_success_ratio=4``. ``restart_without_success=False`` hands off on any stop, as the
-    report does (QARL has no success region to work in yet otherwise).
+    ``target_success_ratio=9``, and from ``cmaes``'s in ``x0="center"``: without knowledge of
+    where the success region lies, the box centre is the start with the smallest expected (and
+    worst-case) distance to it (``x0="random"`` is ``cmaes``'s uniform start, drawn from the same
+    stream). ``restart_without_success=False`` hands off on any stop, as the report does (QARL
+    has no success region to work in yet otherwise).
     """
 
     Options = HybridConfig
     defaults = replace(HybridConfig(), failure_reward="adaptive", explore="maps",
-                       target_success_ratio=4.0)
+                       target_success_ratio=9.0, x0="center")
     presets = {"paper": PAPER_PRESET}
 
     def __init__(self, bounds, seed: int = 0, **options):
@@ -126,8 +129,8 @@ class HybridCMAQARL(Optimizer):
         self.restart_without_success = config.restart_without_success
         self.cma_restarts = 0
         self.cma_config = self.qarl_config = config
-        # CMA-ES draws from the stream ``cmaes`` uses for the same seed, so until the handoff the
-        # hybrid asks exactly the points plain ``cmaes`` would: its first success is cmaes's.
+        # CMA-ES draws from the stream ``cmaes`` uses for the same seed: with the same x0 (e.g.
+        # x0="random"), until the handoff the hybrid asks exactly the points plain ``cmaes`` would.
         _, qarl_seed = np.random.SeedSequence(self.seed).spawn(2)
         self.cma: CMAEngine | None = CMAEngine(self.dim, np.random.default_rng(self.seed),
                                                self.cma_config)

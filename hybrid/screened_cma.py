@@ -57,7 +57,7 @@ def _check_positive(name, value, allow_zero=False):
 class ScreenConfig:
     """Options of the screened region search (see the module docstring)."""
 
-    target_success_ratio: float = 4.0   # r of Algorithm 1: N_s / N_f aimed at (paper: 1)
+    target_success_ratio: float = 9.0   # r of Algorithm 1: N_s / N_f aimed at (paper: 1)
     vigilance_step: float = 0.02        # in units of the CMA-ES step (whitened distance)
     max_rejections: int = 1000          # saturation rule, in consecutive no-go samples
     memory: str = "trials"

@@ -51,6 +51,14 @@ def build_parser():
                              "(optuna_tpe, optuna_cmaes, nevergrad: pip install "
                              "\"hybrid-qarl[peers]\") with the same budget and seed, with their "
                              "default options; curves side by side and a comparison table")
+    parser.add_argument("--seeds", type=common.seed_list, default=None, metavar="A-B|A,B,C",
+                        help="run at these seeds (the first is the main run, with the figures "
+                             "and the checks); the optimizer, and with --compare every compared "
+                             "one, runs at each; summary.json 'seeds' and the printed table give "
+                             "each one's median and range over the seeds")
+    parser.add_argument("--compare-with", default=None, metavar="NAMES",
+                        help="comma-separated optimizers --compare runs beside --optimizer "
+                             "(default: hybrid, cmaes, qarl, random and every installed peer)")
     parser.add_argument("--probe", type=common.non_negative_int, default=100,
                         help="uniform random parameter vectors tried to measure the share of the "
                              "box that succeeds (0 = skip)")
@@ -89,10 +97,12 @@ def settings(args) -> dict:
     budget, duration, probe = args.budget, args.duration, args.probe
     if args.quick:
         budget, duration, probe = min(budget, 8), min(duration, 3.0), min(probe, 4)
+    seeds = args.seeds or [args.seed]
     return {
         "study": "atlas", "robot": args.robot, "space": space,
         "target_m": args.target if args.target is not None else target, "lane_m": lane,
-        "duration_s": duration, "budget": budget, "seed": args.seed, "probe": probe,
+        "duration_s": duration, "budget": budget, "seed": seeds[0], "seeds": seeds,
+        "probe": probe, "compare_with": _names(args.compare_with),
         "settle_s": duration if args.settle is None else args.settle,
         "optimizer": args.optimizer, "quality": args.quality, "compare": bool(args.compare),
         "optimizer_options": checked_options(args.optimizer, args.optimizer_option,
@@ -104,12 +114,29 @@ def settings(args) -> dict:
     }
 
 
+def _names(text: str | None) -> list[str] | None:
+    if text is None:
+        return None
+    names = [n.strip() for n in text.split(",") if n.strip()]
+    if not names:
+        raise ValueError(f"--compare-with {text!r}: expected comma-separated optimizer names")
+    return names
+
+
+def run_names(cfg: dict) -> list[str]:
+    """The optimizers the study runs: --optimizer, then (with --compare) the compared ones."""
+    if not cfg["compare"]:
+        return [cfg["optimizer"]]
+    if cfg.get("compare_with"):
+        return list(dict.fromkeys([cfg["optimizer"], *cfg["compare_with"]]))
+    return compared_optimizers(cfg["optimizer"])
+
+
 def check_settings(cfg: dict) -> None:
     """A dry build of everything the study will run: its trial and its optimizers (raises
     ValueError naming a bad value), so bad settings fail before the folder is written."""
     make_trial(cfg)
-    names = [*(compared_optimizers(cfg["optimizer"]) if cfg["compare"] else [cfg["optimizer"]]),
-             "random"]
+    names = [*run_names(cfg), "random"]
     for name in names:
         plan = LearningRun(optimizer=name, dim=_dim(cfg), budget=cfg["budget"],
                            seed=cfg["seed"], options=optimizer_options(name, cfg))
@@ -293,6 +320,9 @@ def _main(argv=None) -> int:
         summary["compare"] = compare(cfg, trial, out, args, resume, result)
         figs.append(out / "compare.png")
 
+    if len(cfg["seeds"]) > 1:
+        summary["seeds"] = over_seeds(cfg, trial, out, args, resume, summary)
+
     summary["robustness"] = check_robustness(trial, summary)
     summary["simulations_total"] = total_simulations(summary)
     summary["wall_s"] = watch.elapsed
@@ -313,29 +343,72 @@ def check_robustness(trial: RobotTrial, summary: dict) -> dict:
 
 def total_simulations(summary: dict) -> int:
     """Every simulation the study ran: learning trials (with their robust re-runs), the random
-    probe, the compared optimizers, the best-gait re-run and the robustness check."""
+    probe, the compared optimizers, the further seeds, the best-gait re-run and the robustness
+    check."""
     total = summary["simulations"] + summary["robustness"]["simulations"]
     total += 1 if "best_gait" in summary else 0
     total += (summary.get("random_probe") or {}).get("simulations", 0)
     total += sum(c.get("simulations", 0) for n, c in (summary.get("compare") or {}).items()
                  if n != summary["optimizer"])
+    seeds = summary.get("seeds") or {"seeds": [], "per_seed": {}}
+    total += sum(row["simulations"] for rows in seeds["per_seed"].values()
+                 for seed, row in rows.items() if seed != str(seeds["seeds"][0]))
     return total
 
 
 def compare(cfg, trial, out: Path, args, resume: bool, main_result) -> dict:
     runs = {cfg["optimizer"]: main_result.records}
     rows = {cfg["optimizer"]: summarise(cfg["optimizer"], cfg, main_result, _space(cfg))}
-    for name in compared_optimizers(cfg["optimizer"])[1:]:
+    for name in run_names(cfg)[1:]:
         result = run_one(name, cfg, trial, out / "compare" / name, args, resume)
         runs[name] = result.records
         rows[name] = summarise(name, cfg, result, _space(cfg))
     figures.comparison_curves(runs, out / "compare.png",
                               title=f"{cfg['robot']}: optimizers at budget {cfg['budget']}")
-    return {name: {"first_success_trial": s["first_success_trial"], "successes": s["successes"],
-                   "failures": s["failures"], "simulations": s["simulations"],
-                   "best_speed_mps": s["best"]["speed_mps"] if s["best"] else None,
-                   "best_reward": s["best"]["reward"] if s["best"] else None}
-            for name, s in rows.items()}
+    return {name: _row(s) for name, s in rows.items()}
+
+
+SEED_FIELDS = ("first_success_trial", "successes", "failures", "best_speed_mps")
+
+
+def _row(s: dict) -> dict:
+    return {"first_success_trial": s["first_success_trial"], "successes": s["successes"],
+            "failures": s["failures"], "simulations": s["simulations"],
+            "best_speed_mps": s["best"]["speed_mps"] if s["best"] else None,
+            "best_reward": s["best"]["reward"] if s["best"] else None}
+
+
+def over_seeds(cfg, trial, out: Path, args, resume: bool, summary: dict) -> dict:
+    """Every run optimizer at every further seed, and each one's median and range over all."""
+    first = summary.get("compare") or {cfg["optimizer"]: _row(summary)}
+    per_seed = {name: {str(cfg["seed"]): first[name]} for name in run_names(cfg)}
+    for seed in cfg["seeds"][1:]:
+        seeded = {**cfg, "seed": seed}
+        for name in run_names(cfg):
+            common.say(f"[seeds] {name} at seed {seed}")
+            result = run_one(name, seeded, trial, out / "seeds" / f"seed_{seed}" / name, args,
+                             resume)
+            per_seed[name][str(seed)] = _row(summarise(name, seeded, result, _space(cfg)))
+    return {"seeds": cfg["seeds"], "per_seed": per_seed,
+            "spread": {name: seed_spread(rows, cfg["budget"]) for name, rows in per_seed.items()}}
+
+
+def seed_spread(rows: dict, budget: int) -> dict:
+    """Median, min and max over seeds; a run without a success counts its first success as
+    budget + 1 (the median is None when that censored value is the median)."""
+    out = {}
+    for field in SEED_FIELDS:
+        values = [r[field] for r in rows.values()]
+        if field == "first_success_trial":
+            values = [budget + 1 if v is None else v for v in values]
+        values = [v for v in values if v is not None]
+        median = float(np.median(values)) if values else None
+        if field == "first_success_trial" and median is not None and median > budget:
+            median = None
+        out[field] = {"median": median, "min": min(values, default=None),
+                      "max": max(values, default=None)}
+    out["runs_without_success"] = sum(r["first_success_trial"] is None for r in rows.values())
+    return out
 
 
 def report(summary: dict) -> str:
@@ -372,7 +445,21 @@ def report(summary: dict) -> str:
                 for n, c in summary["compare"].items()]
         text += "\n\n" + common.format_table(
             ("optimizer", "first success", "successes", "failures", "best speed (m/s)"), comp)
+    if "seeds" in summary:
+        text += "\n\n" + seeds_table(summary["seeds"])
     return text
+
+
+def seeds_table(seeds: dict) -> str:
+    def cell(v):
+        if v["median"] is None and v["max"] is not None:
+            return f"none in budget [{v['min']}, {v['max']}]"
+        return f"{common._cell(v['median'])} [{common._cell(v['min'])}, {common._cell(v['max'])}]"
+    rows = [(name, *(cell(sp[f]) for f in SEED_FIELDS), sp["runs_without_success"])
+            for name, sp in seeds["spread"].items()]
+    title = f"over seeds {seeds['seeds']}: median [min, max]\n"
+    return title + common.format_table(("optimizer", "first success", "successes", "failures",
+                                        "best speed (m/s)", "runs without success"), rows)
 
 
 if __name__ == "__main__":

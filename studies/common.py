@@ -43,6 +43,22 @@ def non_negative_int(text: str) -> int:
     return value
 
 
+def seed_list(text: str) -> list[int]:
+    """Seeds as ``A-B`` (inclusive range) or ``A,B,C``: distinct integers >= 0, in order."""
+    try:
+        if "-" in text:
+            low, high = (int(part) for part in text.split("-"))
+            seeds = list(range(low, high + 1))
+        else:
+            seeds = [int(part) for part in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected seeds as A-B or A,B,C, got {text!r}") from None
+    if not seeds or min(seeds) < 0 or len(set(seeds)) != len(seeds):
+        raise argparse.ArgumentTypeError(f"expected distinct seeds >= 0 as A-B or A,B,C, got "
+                                         f"{text!r}")
+    return seeds
+
+
 def finite_float(text: str) -> float:
     """A finite number (its range is checked by a dry build of the study's trial)."""
     try:

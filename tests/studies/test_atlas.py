@@ -107,3 +107,39 @@ def test_options_reach_the_optimizer_and_the_plan_reaches_it_too(tmp_path):
     assert checkpoint["plan"] == {"budget": 8, "batch_size": 4}
     assert [json.loads(line)["batch"] for line in (out / "trials.jsonl").read_text()
             .splitlines()] == [0] * 4 + [1] * 4
+
+
+@pytest.mark.parametrize("text, seeds", [("0-4", [0, 1, 2, 3, 4]), ("3,1,7", [3, 1, 7]),
+                                         ("2", [2])])
+def test_seed_lists_are_ranges_or_lists(text, seeds):
+    from studies import common
+    assert common.seed_list(text) == seeds
+
+
+@pytest.mark.parametrize("text", ["4-2", "1,1", "-1", "a-b", ""])
+def test_bad_seed_lists_are_refused(text):
+    import argparse
+
+    from studies import common
+    with pytest.raises(argparse.ArgumentTypeError, match="expected"):
+        common.seed_list(text)
+
+
+def test_seed_spread_counts_a_run_without_success_as_censored():
+    row = {"successes": 0, "failures": 10, "best_speed_mps": None, "simulations": 10}
+    rows = {"0": {**row, "first_success_trial": 4, "successes": 6, "best_speed_mps": 0.3},
+            "1": {**row, "first_success_trial": None},
+            "2": {**row, "first_success_trial": 8, "successes": 2, "best_speed_mps": 0.1}}
+    spread = atlas.seed_spread(rows, budget=10)
+    assert spread["first_success_trial"] == {"median": 8.0, "min": 4, "max": 11}
+    assert spread["successes"]["median"] == 2.0
+    assert spread["best_speed_mps"] == {"median": 0.2, "min": 0.1, "max": 0.3}
+    assert spread["runs_without_success"] == 1
+    rows["2"]["first_success_trial"] = None
+    assert atlas.seed_spread(rows, budget=10)["first_success_trial"]["median"] is None
+
+
+def test_compare_with_limits_the_compared_optimizers():
+    cfg = {"optimizer": "hybrid", "compare": True, "compare_with": ["cmaes", "hybrid"]}
+    assert atlas.run_names(cfg) == ["hybrid", "cmaes"]
+    assert atlas.run_names({**cfg, "compare": False}) == ["hybrid"]

@@ -34,8 +34,13 @@ from typing import Any
 import numpy as np
 
 from robots import compliant_model
-from robots.compliant_gait import BalanceReflexes, ReflexConfig, base_cpg_config
 from robots.base import JOINT_ORDER, JointSpec, MotorSpec, RobotModel
+from robots.compliant_gait import (
+    BalanceReflexes,
+    GaitConstants,
+    ReflexConfig,
+    base_cpg_config,
+)
 
 # Actuator table: (lower, upper, effort N·m, velocity rad/s) per joint kind.  Ranges follow the
 # DRC-era Atlas leg (hip roll ±0.52, hip pitch −1.6..0.6, knee 0..2.4, ankle pitch −0.9..0.7,
@@ -138,13 +143,16 @@ class CompliantHumanoid(RobotModel):
     command_every_step = True
 
     def __init__(self, impedance: ImpedanceConfig | None = None,
-                 reflex: ReflexConfig | None = None) -> None:
+                 reflex: ReflexConfig | None = None, gait: GaitConstants | None = None) -> None:
         self.impedance = impedance if impedance is not None else ImpedanceConfig()
         if not isinstance(self.impedance, ImpedanceConfig):
             raise ValueError(f"impedance must be an ImpedanceConfig, got {self.impedance!r}")
         self.reflex = reflex if reflex is not None else ReflexConfig()
         if not isinstance(self.reflex, ReflexConfig):
             raise ValueError(f"reflex must be a ReflexConfig, got {self.reflex!r}")
+        self.gait = gait if gait is not None else GaitConstants()
+        if not isinstance(self.gait, GaitConstants):
+            raise ValueError(f"gait must be a GaitConstants, got {self.gait!r}")
         self.mass_kg = compliant_model.total_mass()
         self.height_m = compliant_model.HEIGHT_M
         self.dt = self.impedance.dt
@@ -166,7 +174,7 @@ class CompliantHumanoid(RobotModel):
 
     def with_dt(self, dt: float) -> "CompliantHumanoid":
         """The same robot simulated with another physics/control step."""
-        return CompliantHumanoid(replace(self.impedance, dt=dt), self.reflex)
+        return CompliantHumanoid(replace(self.impedance, dt=dt), self.reflex, self.gait)
 
     # -- building ---------------------------------------------------------------------------------
     def urdf(self) -> str:

@@ -34,9 +34,9 @@ FLEXION_SIGN = {
 }
 
 
-def _finite(name: str, value: float, low: float, high: float) -> None:
+def _finite(name: str, value: float, low: float, high: float, owner: str = "ReflexConfig") -> None:
     if not (isinstance(value, (int, float)) and math.isfinite(value) and low <= value <= high):
-        raise ValueError(f"ReflexConfig.{name} must be a finite number in [{low}, {high}], "
+        raise ValueError(f"{owner}.{name} must be a finite number in [{low}, {high}], "
                          f"got {value!r}")
 
 
@@ -202,46 +202,91 @@ class BalanceReflexes:
         return q
 
 
-# The base rhythm and amplitudes (rad per unit activity).  Chosen, with the ReflexConfig defaults and
-# ImpedanceConfig.kp, by outer CMA-ES runs over this design (18 numbers: frequency, amplitudes, sway
-# entrainment gain, hip bias, reflex gains, Kp; scratch /work/scratch/walk3/design_v3.py).  A design
-# scored by six 20 s trials at and around one REPORT_SPACE point (all weights 1) and by standing
-# still at zero modulation; it was good when all six walked 3 m and stayed up for the whole 20 s.
-# The search found a steady walk: quick short steps (sigma_s 6.5) at ~0.2 m/s, the CoM kept between
-# the 0.13 m wide feet, the hip-roll rhythm entrained to the lateral CoM sway
-# (CPGConfig.sway_entrainment_gain; the search chose a negative gain) and a slight hip extension
-# bias.  With those amplitudes 43 of 100 uniform draws of the weights walked: the balance
-# reflexes, not the learned weights, carried the walk, and the box had no narrow success region.
-# The amplitudes below are therefore twice the found walk's (hip roll 0.14, hip pitch 0.17, knee
-# 0.59 rad: a box from no rhythm to about twice the walking one, still within human walking
-# ranges), so the walk sits at weights ~0.2-0.5 and most of the box falls: 1 of 200 uniform draws
-# succeeds, median survival 3.3 s (measured).  The ankle-pitch amplitude stays tiny (the search
-# drove it to 0.003 rad; larger values cost survival), so REPORT_SPACE's ankle-pitch weight has
-# little effect on this robot: the ankles follow the inertial torso-pitch adjustment.
-BASE_SIGMA_S = 6.5177
-BASE_AMPLITUDE = {"hip_roll": 0.14256, "hip_pitch": 0.16639, "knee": 0.58999,
-                  "ankle_pitch": 0.0064723, "ankle_roll": 0.06, "shoulder_pitch": 0.15}
-BASE_HIP_FLEXION_BIAS = -0.040022   # rad, added to the CPG's hip-pitch stance (flexion)
-BASE_SWAY_ENTRAINMENT_GAIN = -86.744   # current per metre of lateral CoM offset (cpg eq. (7) input)
+# The base rhythm and amplitudes (rad per unit activity), with the ReflexConfig defaults and
+# ImpedanceConfig.kp: the robot's design constants.  Their provenance (DESIGN_PROVENANCE):
+#
+# - They were first chosen by outer CMA-ES runs over these 18 numbers (frequency, amplitudes, sway
+#   entrainment gain, hip bias, fall/ankle gains, reflex gains, Kp) in a feasibility script that
+#   is not part of the repository.  A design was scored by six 20 s trials at and around one
+#   REPORT_SPACE point and by standing still at zero modulation.  That search found a steady walk:
+#   quick short steps (sigma_s 6.5) at ~0.2 m/s, the CoM kept between the 0.13 m wide feet, the
+#   hip-roll rhythm entrained to the lateral CoM sway (a negative gain) and a slight hip extension
+#   bias.  With the found walk's amplitudes 43 of 100 uniform draws of the weights walked: the
+#   balance reflexes, not the learned weights, carried the walk, and the box had no narrow
+#   success region.  The amplitudes below are therefore twice the found walk's (a box from no
+#   rhythm to about twice the walking one), so most of the box falls: 1 of 200 uniform draws
+#   succeeds, median survival 3.3 s (measured).  The ankle-pitch amplitude stays tiny (the search
+#   drove it to 0.003 rad; larger values cost survival), so REPORT_SPACE's ankle-pitch weight
+#   has little effect on this robot: the ankles follow the inertial torso-pitch adjustment.
+# - The reproducible design search is ``python -m studies.design`` (same 18 numbers, the
+#   project's cmaes and runner, its objective in studies/design.py).  DESIGN_PROVENANCE names the
+#   run that validated the constants below and what it found.
+@dataclass(frozen=True)
+class GaitConstants:
+    """The CPG side of the design: base rhythm, amplitudes (rad per unit activity) and gains.
+
+    sigma_s                the CPG's slow time constant (cpg eq. (7)): the stepping frequency
+    amp_*                  per-joint amplitude of the rhythm (rad per unit activity)
+    hip_flexion_bias       rad added to the CPG's hip-pitch stance (flexion)
+    sway_entrainment_gain  current per metre of lateral CoM offset (cpg eq. (7) input)
+    fall_ankle_gain        FF/FB → ankles (report §2.1.4)
+    ankle_pitch_kp         inertial torso pitch → ankle centre (paper §V-VI)
+    """
+
+    sigma_s: float = 6.5177
+    amp_hip_roll: float = 0.14256
+    amp_hip_pitch: float = 0.16639
+    amp_knee: float = 0.58999
+    amp_ankle_pitch: float = 0.0064723
+    hip_flexion_bias: float = -0.040022
+    sway_entrainment_gain: float = -86.744
+    fall_ankle_gain: float = 1.5609
+    ankle_pitch_kp: float = 0.75224
+
+    def __post_init__(self) -> None:
+        ranges = {"sigma_s": (0.1, 50.0), "amp_hip_roll": (0.0, 2.0), "amp_hip_pitch": (0.0, 2.0),
+                  "amp_knee": (0.0, 2.0), "amp_ankle_pitch": (0.0, 2.0),
+                  "hip_flexion_bias": (-0.5, 0.5), "sway_entrainment_gain": (-500.0, 500.0),
+                  "fall_ankle_gain": (0.0, 10.0), "ankle_pitch_kp": (0.0, 10.0)}
+        for name, (low, high) in ranges.items():
+            _finite(name, getattr(self, name), low, high, owner="GaitConstants")
+
+    def amplitude(self, kind: str) -> float:
+        """Amplitude of a joint kind ('knee', 'ankle_roll', ...); ankle roll and arms are fixed."""
+        if kind in FIXED_AMPLITUDE:
+            return FIXED_AMPLITUDE[kind]
+        return getattr(self, f"amp_{kind}")
+
+
+FIXED_AMPLITUDE = {"ankle_roll": 0.06, "shoulder_pitch": 0.15}   # not part of the design
+
+
+# Which run produced or validated the design constants (GaitConstants, ReflexConfig and
+# ImpedanceConfig.kp defaults); written by the session that last changed or validated them.
+DESIGN_PROVENANCE = {
+    "origin": "feasibility CMA-ES search outside the repository (see the comment above)",
+    "validated_by": None,
+}
 
 
 def base_cpg_config(robot) -> "cpg.CPGConfig":
     """The CPG configuration the compliant robot walks from (parameter spaces map into it)."""
     from cpg.config import CPGConfig, JOINTS
 
-    stance = [v - BASE_HIP_FLEXION_BIAS if j.endswith("hip_pitch") else v  # flexion sign -1
+    gait = robot.gait
+    stance = [v - gait.hip_flexion_bias if j.endswith("hip_pitch") else v  # flexion sign -1
               for j, v in zip(JOINTS, robot.stance_vector())]
     return CPGConfig(
-        sigma_s=BASE_SIGMA_S,
+        sigma_s=gait.sigma_s,
         stance=tuple(stance),
         flexion_sign=tuple(FLEXION_SIGN[j] for j in JOINTS),
-        amplitude=tuple(BASE_AMPLITUDE[j[2:]] for j in JOINTS),
+        amplitude=tuple(gait.amplitude(j[2:]) for j in JOINTS),
         # arms held (no RG→PF drive); the ankle rolls are levelled robot-side (BalanceReflexes)
         rg_to_pf=tuple(0.0 if ("shoulder" in j or "ankle_roll" in j) else 1.0 for j in JOINTS),
-        fall_ankle_gain=1.5609,            # FF/FB → ankles (report §2.1.4)
-        ankle_pitch_kp=0.75224,            # inertial torso pitch → ankle centre (paper §V-VI)
+        fall_ankle_gain=gait.fall_ankle_gain,
+        ankle_pitch_kp=gait.ankle_pitch_kp,
         ankle_pitch_ki=0.5,
-        target_torso_pitch=-0.029996,
-        sway_entrainment_gain=BASE_SWAY_ENTRAINMENT_GAIN,   # hip-roll rhythm locked to the sway
+        target_torso_pitch=robot.reflex.target_torso_pitch,
+        sway_entrainment_gain=gait.sway_entrainment_gain,   # hip-roll rhythm locked to the sway
         sway_half_spacing_m=robot.reflex.foot_half_spacing_m,
     )

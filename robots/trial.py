@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -183,17 +184,34 @@ class _Tally:
     max_lateral: float = 0.0
 
 
-def run_trial(spec: TrialSpec) -> TrialResult:
-    """Run ``spec`` (and its robust re-runs, if any) and return what happened."""
+def run_trial(spec: TrialSpec, robot: RobotModel | None = None) -> TrialResult:
+    """Run ``spec`` (and its robust re-runs, if any) and return what happened.
+
+    ``robot``: a robot model to run instead of the registered ``spec.robot`` (e.g. a compliant
+    humanoid with other design constants, ``studies.design``); its name must be ``spec.robot``.
+    """
     if not isinstance(spec, TrialSpec):
         raise ValueError(f"run_trial needs a TrialSpec, got {type(spec).__name__}")
-    nominal = _run_single(spec)
+    if robot is not None and getattr(robot, "name", None) != spec.robot:
+        raise ValueError(f"run_trial: robot {getattr(robot, 'name', robot)!r} does not match "
+                         f"spec.robot {spec.robot!r}")
+    return run_robust(spec, lambda s: _run_single(s, robot))
+
+
+def run_robust(spec: TrialSpec, single: Callable[[TrialSpec], TrialResult]) -> TrialResult:
+    """``single(spec)`` and, if ``spec.robust`` is set, ``single`` of every perturbed spec
+    (``perturbed_specs``, robust=None) gathered into the nominal result's robust fields.
+
+    ``run_trial`` passes its own single run; a study with its own controller (e.g. the slopes'
+    pattern trials, ``robots.switching``) passes one that runs it.
+    """
+    nominal = single(spec)
     if spec.robust is None:
         return nominal
     runs = [_summary("nominal", nominal)]
     if nominal.success or not spec.robust.stop_at_failure:
         for label, variant in perturbed_specs(spec, spec.robust):
-            runs.append(_summary(label, _run_single(variant)))
+            runs.append(_summary(label, single(variant)))
             if spec.robust.stop_at_failure and not runs[-1]["success"]:
                 break
     passed = sum(r["success"] for r in runs)
@@ -233,8 +251,8 @@ def perturbed_specs(spec: TrialSpec, p: Perturbations):
                                                  stop_at_target=False)
 
 
-def _run_single(spec: TrialSpec) -> TrialResult:
-    robot = make_robot(spec.robot)
+def _run_single(spec: TrialSpec, robot: RobotModel | None = None) -> TrialResult:
+    robot = make_robot(spec.robot) if robot is None else robot
     if spec.dt is not None:
         robot = robot.with_dt(spec.dt)
     terrain = spec.resolved_terrain()

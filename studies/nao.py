@@ -111,13 +111,7 @@ CHECKED = "qarl_adaptive"    # the variant whose best trial and recommendation a
 
 def check_robustness(trial, result) -> dict:
     """The best trial and the recommendation of the ``CHECKED`` run under the perturbation set."""
-    best = best_success(result.records)
-    rec = result.optimizer.recommend()
-    common.say(f"[nao] re-running the best trial and the recommendation of {CHECKED} under the "
-               f"perturbation set")
-    return {"run": CHECKED, **robustness.check(
-        trial, {"best": None if best is None else best["x"],
-                "recommendation": None if rec is None else [float(v) for v in rec]})}
+    return robustness.check_run(trial, result, CHECKED, say=lambda t: common.say(f"[nao] {t}"))
 
 
 def neuron_study(cfg: dict, trial, results: dict, out: Path, args) -> dict:

@@ -15,6 +15,7 @@ from __future__ import annotations
 from typing import Mapping, Sequence
 
 from robots.spec import Perturbations
+from studies.learning import best_success
 
 STUDY_SET = Perturbations(stop_at_failure=True)   # --robust: stop at the first failing run
 CHECK_SET = Perturbations()                       # the final check: every run, for the table
@@ -77,3 +78,14 @@ def table(robustness: Mapping) -> list[tuple]:
 
 def headers(robustness: Mapping) -> tuple:
     return ("variant", *robustness["runs"])
+
+
+def check_run(trial, result, name: str, say=print) -> dict:
+    """``check`` of one learning run's best success and its optimizer's recommendation, as
+    ``{"run": name, ...}`` (a paper study's summary field ``robustness``)."""
+    best = best_success(result.records)
+    rec = result.optimizer.recommend()
+    say(f"re-running the best trial and the recommendation of {name} under the perturbation set")
+    return {"run": name, **check(
+        trial, {"best": None if best is None else best["x"],
+                "recommendation": None if rec is None else [float(v) for v in rec]})}

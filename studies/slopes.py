@@ -24,6 +24,12 @@ first pattern's own-terrain check walks, plus --threshold-margin. On --resume th
 options come from the command line: the learnt maps are reused, the pattern checks
 (patterns.json) and the switching runs are redone only if their settings changed.
 The filmstrips of Fig. 13 (b, d) are not drawn.
+
+``--robust`` (``studies.robustness``): a learning trial succeeds only if its nominal run and
+the perturbation set succeed (on its terrain, with its ankle posture). The study ends by
+re-running the downhill run's (``CHECKED``) best trial and recommendation under the whole set
+(``robustness`` in summary.json); ``simulations`` counts the learning runs' simulations and
+those of that check (the pattern checks and switching walks are counted in their sections).
 """
 from __future__ import annotations
 
@@ -38,9 +44,10 @@ import numpy as np
 from hybrid.errors import UsageError
 from hybrid.runner_worker import watched
 from robots.spec import TrialResult, TrialSpec
+from robots.trial import run_robust
 from robots.switching import (DetectorConfig, Pattern, SwitchingSpec, filtered_extreme,
                               run_switching_trial, slope_ankle_offset)
-from studies import common, figures
+from studies import common, figures, robustness
 from studies import paper_runs as pr
 from studies.atlas import physical_of
 from studies.learning import LearningRun, execute, success_maps
@@ -67,6 +74,7 @@ DEFAULT_THRESHOLDS_DEG = {"flat_to_up10": None, "down10_to_flat": None}
 # walking off the downhill tips it forward (+5 -> +20 deg within 0.5 s, the fall).
 DIRECTIONS = {"flat_to_up10": "below", "down10_to_flat": "above"}
 PATTERN_CHOICES = ("reliable", "best")
+CHECKED = "down10_adaptive"   # the run whose best trial and recommendation are re-run
 CHECK_SEED0 = 1000          # seeds of the own-terrain check walks (not the switching runs' 0..)
 PAPER = {"ratio_fixed_up10": 0.1, "ratio_adaptive_up10": "rising towards 1",
          "map_size": "downhill map larger than uphill", "falls_without": "falls on flat -> up",
@@ -81,9 +89,12 @@ class PatternTrial(RobotTrial):
 
     def result(self, x, seed: int, **changes) -> TrialResult:
         params = tuple(float(v) for v in np.asarray(x, dtype=float))
-        spec = replace(self.spec, seed=int(seed), **changes)
-        pattern = Pattern(params, self.ankle_offset_rad)
-        return run_switching_trial(SwitchingSpec(spec, pattern)).result
+        spec = replace(self.spec, params=params, seed=int(seed), **changes)
+        return run_robust(spec, self._single)     # with spec.robust: the perturbation set too
+
+    def _single(self, spec: TrialSpec) -> TrialResult:
+        pattern = Pattern(spec.params, self.ankle_offset_rad)
+        return run_switching_trial(SwitchingSpec(replace(spec, robust=None), pattern)).result
 
 
 def build_parser():
@@ -126,6 +137,7 @@ def build_parser():
                              "the rest after it")
     parser.add_argument("--switch-duration", type=common.finite_float, default=40.0,
                         help="length of the switching walks (s)")
+    robustness.add_option(parser)
     return parser
 
 
@@ -138,7 +150,7 @@ def settings(args) -> dict:
     return {"study": "slopes", "robot": "nao", "space": "paper", "target_m": args.target,
             "lane_m": 0.5, "duration_s": duration, "budget": budget,
             "batch_size": args.batch_size, "seed": args.seed, "quality": "efficiency",
-            "quick": bool(args.quick)}
+            "quick": bool(args.quick), "robust": bool(args.robust)}
 
 
 def switching_settings(args, quick: bool) -> dict:
@@ -183,7 +195,8 @@ def check_settings(cfg: dict) -> None:
 def make_trial(cfg: dict, terrain: str) -> PatternTrial:
     spec = TrialSpec(robot="nao", terrain=terrain, params=(0.5, 0.5, 0.5), space="paper",
                      duration_s=cfg["duration_s"], target_m=cfg["target_m"],
-                     lane_m=cfg["lane_m"], seed=0)
+                     lane_m=cfg["lane_m"], seed=0,
+                     robust=robustness.perturbations(cfg.get("robust", False)))
     return PatternTrial(spec=spec, quality="efficiency",
                         ankle_offset_rad=slope_ankle_offset(SLOPES[terrain]))
 
@@ -495,10 +508,17 @@ def _main(argv=None) -> int:
     sw["calibrated"] = calibrate_detectors(sw, patterns)
     summary = {"study": "slopes", "settings": cfg,
                "runs": {name: {**pr.ratio_stats(r.records), "wall_s": r.wall_s,
+                               "simulations": robustness.simulations(r.records),
                                "final_vigilance": r.optimizer.status().get("vigilance")}
                         for name, r in results.items()},
                "map_spread": {t: _spread(results[f"{t}_adaptive"]) for t in SLOPES},
                "patterns": patterns}
+    checked = CHECKED
+    summary["robustness"] = robustness.check_run(make_trial(cfg, RUNS[checked][0]),
+                                                 results[checked], checked,
+                                                 say=lambda t: common.say(f"[slopes] {t}"))
+    summary["simulations"] = (sum(robustness.simulations(r.records) for r in results.values())
+                              + summary["robustness"]["simulations"])
     summary["switching_settings"] = sw
     summary["switching"], switch_figs = switching_study(sw, patterns, out, args)
     figures = draw(cfg, results, out) + switch_figs

@@ -219,6 +219,26 @@ def test_bad_reflex_settings_raise(field, value):
         ReflexConfig(**{field: value})
 
 
+@pytest.mark.parametrize("field,value", [("sigma_s", 0.0), ("amp_knee", -0.1),
+                                         ("sway_entrainment_gain", float("nan"))])
+def test_bad_gait_constants_raise_naming_the_field(field, value):
+    from robots.compliant_gait import GaitConstants
+    with pytest.raises(ValueError, match=f"GaitConstants.{field} must be a finite number"):
+        GaitConstants(**{field: value})
+
+
+def test_the_gait_constants_reach_the_cpg_and_survive_a_new_dt():
+    from dataclasses import replace
+
+    from robots.compliant_gait import GaitConstants
+    gait = replace(GaitConstants(), sigma_s=5.0, amp_knee=0.4)
+    robot = CompliantHumanoid(gait=gait).with_dt(1.0 / 1000.0)
+    config = robot.cpg_config()
+    assert robot.gait == gait and config.sigma_s == 5.0
+    from cpg.config import JOINTS
+    assert config.amplitude[JOINTS.index("l_knee")] == 0.4
+
+
 # Two uniform random REPORT_SPACE draws (numpy default_rng(11), rows 153 and 199 of 200 (0-based);
 # /work/scratch/walk3/probe3.py) under the current design: the only one of the 200 that walks 3 m and
 # stays up for the whole 20 s, and one that crosses the 3 m line in a forward runaway and falls

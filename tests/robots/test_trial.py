@@ -281,3 +281,9 @@ def test_a_joint_level_law_runs_every_physics_step_and_the_controller_every_10_m
                               target_m=3.0, lane_m=1.0))
     assert res.steps == 100 and res.dt == pytest.approx(0.002)      # 500 Hz physics
     assert CALLS == {"command": 100, "reflexes": 20}
+
+
+def test_a_robot_given_to_run_trial_must_be_the_specs_robot():
+    from robots.compliant import CompliantHumanoid
+    with pytest.raises(ValueError, match="robot 'compliant' does not match spec.robot 'nao'"):
+        run_trial(TrialSpec(robot="nao"), CompliantHumanoid())

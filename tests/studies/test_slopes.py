@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from hybrid.errors import UsageError
+from robots.spec import Perturbations
 from robots.switching import slope_ankle_offset
 from studies import figures, slopes
 
@@ -159,3 +160,24 @@ def test_switching_figure_draws_synthetic_traces(tmp_path):
             "with": {"t": t, "pitch": list(-0.02 * t), "switch_t": 1.2, "fell_t": None}}
     path = figures.switching_pitch(runs, tmp_path / "f13.png", threshold=-0.09)
     assert path.stat().st_size > 1000
+
+
+def test_robust_pattern_trials_run_the_perturbation_set_on_their_terrain():
+    cfg = {"duration_s": 1.0, "target_m": 0.01, "lane_m": 0.5, "robust": True}
+    trial = slopes.make_trial(cfg, "down10")
+    assert trial.spec.robust is not None and trial.spec.robust.stop_at_failure
+    small = Perturbations(n_jitter=1, n_init_noise=1, dts=(), friction_scales=(0.8,),
+                          push_mps=0.0, walk_factor=None)
+    res = trial.result((0.5, 0.5, 0.5), seed=3, robust=small)
+    assert res.simulations == res.robust_total == 1 + small.count()
+    assert [r["variant"] for r in res.robust_runs][:2] == ["nominal", "friction x0.8"]
+    # the nominal run is the pattern trial without re-runs (the downhill's ankle posture)
+    plain = trial.result((0.5, 0.5, 0.5), seed=3, robust=None)
+    assert res.robust_runs[0]["survival_s"] == plain.survival_s
+    assert res.robust_passed == sum(r["success"] for r in res.robust_runs)
+
+
+def test_robust_is_a_setting_of_the_slopes_study():
+    args = slopes.build_parser().parse_args(["--robust"])
+    assert slopes.settings(args)["robust"] is True
+    assert slopes.settings(slopes.build_parser().parse_args([]))["robust"] is False

@@ -181,3 +181,14 @@ def test_robust_is_a_setting_of_the_slopes_study():
     args = slopes.build_parser().parse_args(["--robust"])
     assert slopes.settings(args)["robust"] is True
     assert slopes.settings(slopes.build_parser().parse_args([]))["robust"] is False
+
+
+def test_quick_run_counts_simulations_and_checks_the_downhill_run(quick_run):
+    _, out = quick_run
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["robustness"]["run"] == slopes.CHECKED == "down10_adaptive"
+    trials = sum(run["trials"] for run in summary["runs"].values())
+    assert summary["simulations"] == (sum(run["simulations"] for run in summary["runs"].values())
+                                      + summary["robustness"]["simulations"])
+    assert all(run["simulations"] == run["trials"] for run in summary["runs"].values())
+    assert summary["simulations"] >= trials

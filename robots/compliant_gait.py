@@ -264,8 +264,21 @@ FIXED_AMPLITUDE = {"ankle_roll": 0.06, "shoulder_pitch": 0.15}   # not part of t
 # Which run produced or validated the design constants (GaitConstants, ReflexConfig and
 # ImpedanceConfig.kp defaults); written by the session that last changed or validated them.
 DESIGN_PROVENANCE = {
-    "origin": "feasibility CMA-ES search outside the repository (see the comment above)",
-    "validated_by": None,
+    "origin": "a feasibility CMA-ES search outside the repository (the comment above); it cannot "
+              "be re-run",
+    "validated_by": {
+        "command": "python -m studies.design --budget 16 --n-jobs 2",
+        "seed": 0,
+        "result": "the current constants (the box centre) succeed: 9/9 of the perturbation set at "
+                  "the reference gait, the 60 s walk steady, 0.178 m/s, reward 1.678; 12 of 16 "
+                  "designs in the ±25 % box succeed; the best (trial 9, reward 1.721) also holds "
+                  "9/9 and walks steadily, and is faster (0.221 m/s)",
+        "adopted": False,
+        "why_not": "the objective at the reference gait is saturated (robustness 9/9 for most "
+                   "designs, the best wins on speed alone), while the flagship's fragility lies "
+                   "at its learned gaits; adopting it changes every flagship trial and was not "
+                   "measured over seeds",
+    },
 }
 
 

@@ -61,3 +61,12 @@ def test_quick_run_writes_the_constants_it_found_and_how(quick_run):
     assert set(lines[found["best_trial"]]["physical"]) == names
     # every simulation is counted: 2 per design (stand, walk) here, plus the two re-scores
     assert found["simulations"] == 2 * 2 + 2 * 2
+
+
+def test_the_robots_constants_name_the_design_run_that_validated_them():
+    from robots.compliant_gait import DESIGN_PROVENANCE
+    run = DESIGN_PROVENANCE["validated_by"]
+    assert run["command"].startswith("python -m studies.design")
+    assert isinstance(run["seed"], int) and isinstance(run["adopted"], bool)
+    args = design.build_parser().parse_args(run["command"].split()[3:])
+    assert args.budget >= 1 and args.span == 0.25

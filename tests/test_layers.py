@@ -5,7 +5,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-RUNNABLE_STUDIES = {"atlas", "nao", "slopes", "bench"}
+RUNNABLE_STUDIES = {"atlas", "nao", "slopes", "bench", "design"}
 
 
 def imported_modules(package: str) -> dict[str, set[str]]:

@@ -389,10 +389,10 @@ class SuccessFailureLearner:
 
     def load_state_dict(self, state: Mapping) -> None:
         self.rng = rng_from_state(state["rng"])
-        self.success_map = SOM.from_state_dict(state["success_map"])
-        self.failure_map = SOM.from_state_dict(state["failure_map"])
-        self.success_reward = AdaptiveReward.from_state_dict(state["success_reward"])
-        self.failure_reward = AdaptiveReward.from_state_dict(state["failure_reward"])
+        self.success_map.load_state_dict(state["success_map"])
+        self.failure_map.load_state_dict(state["failure_map"])
+        self.success_reward.load_state_dict(state["success_reward"])
+        self.failure_reward.load_state_dict(state["failure_reward"])
         self.vigilance = float(state["vigilance"])
         for key in ("n_success", "n_failure", "rejections", "saturations"):
             setattr(self, key, int(state[key]))

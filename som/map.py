@@ -198,6 +198,10 @@ class SOM:
             som._record(check_finite("state displacement", value))
         return som
 
+    def load_state_dict(self, d: dict) -> None:
+        """Become the map of ``state_dict()`` output ``d`` (validated as ``from_state_dict``)."""
+        self.__dict__.update(type(self).from_state_dict(d).__dict__)
+
     def __setstate__(self, state: dict) -> None:
         self.__dict__.update(state)
         self.grid.flags.writeable = False  # pickle does not keep the read-only flag

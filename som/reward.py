@@ -101,6 +101,10 @@ class AdaptiveReward:
         reward.count = int(count)
         return reward
 
+    def load_state_dict(self, d: dict) -> None:
+        """Become the reward of ``state_dict()`` output ``d`` (validated as ``from_state_dict``)."""
+        self.__dict__.update(type(self).from_state_dict(d).__dict__)
+
     def __repr__(self) -> str:
         return (
             f"AdaptiveReward(rho_min={self.rho_min}, rho_max={self.rho_max}, count={self.count})"

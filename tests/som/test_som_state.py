@@ -79,3 +79,18 @@ def test_bad_state_is_rejected(change, fragment):
 def test_missing_keys_are_named():
     with pytest.raises(ValueError, match=r"missing keys \['steps', 'weights'\]"):
         SOM.from_state_dict({"shape": [2], "dim": 1})
+
+
+def test_load_state_dict_continues_in_place_like_from_state_dict():
+    from som import SOM, AdaptiveReward
+
+    a = SOM((3, 3), 2, seed=1)
+    a.update([0.2, 0.7], 0.5)
+    b = SOM((3, 3), 2, seed=9)
+    b.load_state_dict(a.state_dict())
+    assert b.state_dict() == a.state_dict()
+    r = AdaptiveReward(0.1, 2.5)
+    r(0.3)
+    s = AdaptiveReward(0.2, 1.0)
+    s.load_state_dict(r.state_dict())
+    assert s.state_dict() == r.state_dict() and s(0.5) == r(0.5)

@@ -353,9 +353,12 @@ class _Run:
                                      "batches_done": self.batches_done,
                                      "optimizer": self.opt.state_dict()})
 
-    def run_batch(self, executor) -> None:
-        X, pending = self.ask(self.next_batch_size())
-        results = executor.run_batch([(self.trial, r["x"], r["seed"]) for r in pending])
+    def tasks(self, pending: list[dict]) -> list[tuple]:
+        """The executor tasks of asked records: (trial, x, trial seed)."""
+        return [(self.trial, r["x"], r["seed"]) for r in pending]
+
+    def finish(self, X: np.ndarray, pending: list[dict], results: list[dict]) -> None:
+        """Merge the executor's results into the asked records, then ``complete`` the batch."""
         batch = []
         for record, result in zip(pending, results):
             merged = {**record, "success": bool(result["success"]),
@@ -364,6 +367,10 @@ class _Run:
                       "worker": result["worker"], "wall_s": result["wall_s"]}
             batch.append(_ordered(merged))
         self.complete(X, batch)
+
+    def run_batch(self, executor) -> None:
+        X, pending = self.ask(self.next_batch_size())
+        self.finish(X, pending, executor.run_batch(self.tasks(pending)))
 
     def best_reward(self) -> float | None:
         best = self.opt.best

@@ -11,6 +11,7 @@ import numpy as np
 
 import hybrid
 from hybrid.runner import RunConfig, RunResult, run
+from hybrid.runner_many import RunJob, run_many
 from hybrid.runner_store import RunStore
 
 
@@ -83,6 +84,31 @@ def execute(plan: LearningRun, trial, out_dir: Path | None, args, *, describe: M
                        backend=args.backend, scheduler=args.scheduler, describe=dict(describe))
     return run(plan.make_optimizer(), trial, config, resume=resume,
                progress=not args.no_progress, physical=physical)
+
+
+@dataclass(frozen=True)
+class PlannedRun:
+    """One learning run of ``execute_many``: the plan, its trial, folder and identity."""
+
+    plan: LearningRun
+    trial: object
+    out_dir: Path | None
+    describe: Mapping
+
+
+def execute_many(runs: Sequence[PlannedRun], args, *, resume: bool,
+                 physical=None) -> list[RunResult]:
+    """Run several plans side by side (``hybrid.runner_many``): each learns after each of its
+    own batches (batch 1: after every trial) while the cores run the trials of all of them."""
+    jobs = []
+    for r in runs:
+        again = resume and r.out_dir is not None and RunStore(r.out_dir).holds_a_run()
+        config = RunConfig(budget=r.plan.budget, batch_size=r.plan.batch_size,
+                           n_jobs=args.n_jobs, seed=r.plan.seed, out_dir=r.out_dir,
+                           timeout_s=r.plan.timeout_s, backend=args.backend,
+                           scheduler=args.scheduler, describe=dict(r.describe))
+        jobs.append(RunJob(r.plan.make_optimizer(), r.trial, config, physical, again))
+    return run_many(jobs, progress=not args.no_progress)
 
 
 def first_success(records: Sequence[Mapping]) -> int | None:

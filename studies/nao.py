@@ -6,8 +6,17 @@ MN gain in roll, sigma_s), 5x5x5 maps, success = 1.5 m, quality = efficiency eta
 rho in [0.1, 2.5]. Then the success-map neurons of the fixed-vigilance runs are evaluated as
 trials (the paper's +60 % / +40 %). Figures 8-10 and a table of our numbers beside the paper's.
 
-Documented choices: trials run in batches of --batch-size (the paper is sequential, batch 1; the
-maps learn after every batch); the neuron comparison uses the fixed-vigilance pair (the paper
+Seeds: every variant runs --seeds times (seeds --seed, --seed + 1, ...), all runs side by side
+on the cores (``hybrid.runner_many``) while each learns after every trial (--batch-size 1, the
+paper's loop); each table row is the median and the range over the seeds and ``agree?`` follows
+``studies.paper_runs.AGREE_RULE``. The rows below the paper's are measured causes of its gaps:
+the efficiency headroom of the walks our NAO model finds (the largest gain a success-map neuron
+could show), the success share of --box-trials uniform draws of Omega (what a risky fixed
+vigilance samples), and why Algorithm 1 hits the saturation rule (the share of trials asked
+while N_s < N_f).
+
+Documented choices: --batch-size other than 1 departs from the paper (the maps learn after each
+batch); the neuron comparison uses the fixed-vigilance pair (the paper
 reports it before introducing vigilance adaptation, with the +16 % "without the auto-adjustable
 vigilance"); a neuron whose trial fails counts with efficiency 0 for the best and is left out of
 the worst (counted apart); --neuron-eval nearest is the cheaper proxy (efficiency of the nearest
@@ -22,7 +31,13 @@ from robots.spec import TrialSpec
 from studies import common, figures, robustness
 from studies import paper_runs as pr
 from studies.atlas import physical_of
-from studies.learning import LearningRun, best_success, execute, success_maps
+from studies.learning import (
+    LearningRun,
+    PlannedRun,
+    best_success,
+    execute_many,
+    success_maps,
+)
 from studies.trials import RobotTrial
 
 DESCRIPTION = __doc__.split("\n\n")[0] + (
@@ -49,17 +64,23 @@ def build_parser():
                         help="evaluate every success-map neuron as a trial, or take the "
                              "efficiency of the nearest successful trial (cheaper proxy; --quick "
                              "uses it)")
+    parser.add_argument("--box-trials", type=common.non_negative_int, default=50,
+                        help="uniform draws of Omega run as trials without any screening (the "
+                             "box's success share, a measured cause of the N_s/N_f rows); 0: none")
     robustness.add_option(parser)
     return parser
 
 
 def settings(args) -> dict:
     budget, duration, neuron_eval = args.budget, args.duration, args.neuron_eval
+    seeds, box = args.seeds, args.box_trials
     if args.quick:
         budget, duration, neuron_eval = min(budget, 6), min(duration, 3.0), "nearest"
+        seeds, box = min(seeds, 2), min(box, 3)
     return {"study": "nao", "robot": "nao", "space": "paper", "terrain": "flat",
             "target_m": args.target, "lane_m": 0.5, "duration_s": duration, "budget": budget,
-            "batch_size": args.batch_size, "seed": args.seed, "quality": "efficiency",
+            "batch_size": args.batch_size, "seed": args.seed, "seeds": seeds,
+            "box_trials": box, "quality": "efficiency",
             "neuron_eval": neuron_eval, "quick": bool(args.quick), "robust": bool(args.robust)}
 
 
@@ -82,15 +103,34 @@ def make_trial(cfg: dict) -> RobotTrial:
     return RobotTrial(spec=spec, quality="efficiency")
 
 
-def run_variant(name: str, cfg: dict, trial, out: Path, args, resume: bool):
-    qarl, adaptive = VARIANTS[name]
-    plan = LearningRun(optimizer="qarl", dim=pr.PAPER_DIM, budget=cfg["budget"],
-                       seed=cfg["seed"], batch_size=cfg["batch_size"],
-                       options=pr.qarl_options(qarl=qarl, adaptive=adaptive))
-    common.say(f"[nao] variant {name}: QARL {'on' if qarl else 'off'}, "
-               f"{'adaptive' if adaptive else 'fixed'} vigilance, {cfg['budget']} trials")
-    return execute(plan, trial, out / name, args, describe={**cfg, "variant": name},
-                   resume=resume, physical=physical_of(cfg))
+BOX = "box_uniform"      # the run of --box-trials uniform draws (optimizer "random")
+
+
+def planned_runs(cfg: dict, trial, out: Path) -> dict:
+    """{(seed, variant): PlannedRun} of every learning run, and (None, BOX) for the box draws."""
+    runs = {}
+    for seed in pr.seed_list(cfg):
+        for name, (qarl, adaptive) in VARIANTS.items():
+            plan = LearningRun(optimizer="qarl", dim=pr.PAPER_DIM, budget=cfg["budget"],
+                               seed=seed, batch_size=cfg["batch_size"],
+                               options=pr.qarl_options(qarl=qarl, adaptive=adaptive))
+            runs[seed, name] = PlannedRun(plan, trial, pr.seed_dir(out, seed) / name,
+                                          {**cfg, "variant": name, "run_seed": seed})
+    if cfg["box_trials"]:
+        plan = LearningRun(optimizer="random", dim=pr.PAPER_DIM, budget=cfg["box_trials"],
+                           seed=cfg["seed"], batch_size=cfg["batch_size"])
+        runs[None, BOX] = PlannedRun(plan, trial, out / BOX, {**cfg, "variant": BOX})
+    return runs
+
+
+def run_all(cfg: dict, trial, out: Path, args, resume: bool) -> dict:
+    """Every learning run side by side: {(seed, variant): RunResult}."""
+    runs = planned_runs(cfg, trial, out)
+    common.say(f"[nao] {len(runs)} runs side by side: {len(VARIANTS)} variants x seeds "
+               f"{pr.seed_list(cfg)} x {cfg['budget']} trials, batches of {cfg['batch_size']}"
+               + (f", and {cfg['box_trials']} uniform box trials" if cfg["box_trials"] else ""))
+    results = execute_many(list(runs.values()), args, resume=resume, physical=physical_of(cfg))
+    return dict(zip(runs, results))
 
 
 def variant_summary(result) -> dict:
@@ -101,9 +141,17 @@ def variant_summary(result) -> dict:
     return {**pr.ratio_stats(records), "wall_s": result.wall_s,
             "trials": len(records), "simulations": robustness.simulations(records),
             "final_vigilance": status.get("vigilance"), "saturations": status.get("saturations"),
+            **pr.saturation_causes(records),
             "best_efficiency": None if best is None else best["metrics"].get("efficiency"),
             "best_trial": None if best is None else best["index"],
             "recommendation": None if rec is None else [float(v) for v in rec]}
+
+
+def box_summary(result) -> dict:
+    """The uniform draws: their success share and the N_s/N_f it gives."""
+    stats = pr.ratio_stats(result.records)
+    stats["success_share"] = stats["successes"] / max(1, stats["trials"])
+    return stats
 
 
 CHECKED = "qarl_adaptive"    # the variant whose best trial and recommendation are re-run
@@ -121,58 +169,142 @@ def check_robustness(trial, result) -> dict:
 
 
 def neuron_study(cfg: dict, trial, results: dict, out: Path, args) -> dict:
-    """Best and worst success-map neuron efficiency of the QARL / no-QARL fixed-vigilance maps."""
-    stats = {}
-    for name in NEURON_PAIR:
-        weights, _ = success_maps(results[name].optimizer)
-        if not any(r["success"] for r in results[name].records):
-            # never moved from its uniform initialisation: nothing learnt to evaluate
-            stats[name] = {**pr.neuron_efficiency([]), "skipped": "the map learnt no success"}
-            continue
-        if cfg["neuron_eval"] == "trial":
-            common.say(f"[nao] evaluating the {len(weights)} success-map neurons of {name}")
-            evals = pr.evaluate_points(trial.result, weights, cfg["seed"], args.n_jobs,
-                                       args.backend, cache=out / name / "neurons.json")
-        else:
-            evals = pr.nearest_success_efficiency(weights, results[name].records)
-        stats[name] = pr.neuron_efficiency(evals)
+    """Per seed: best and worst success-map neuron efficiency of the QARL / no-QARL
+    fixed-vigilance maps (eq. (13) of each neuron's own trial; all seeds' neurons side by side)."""
+    evals, pending = {}, []
+    for seed in pr.seed_list(cfg):
+        for name in NEURON_PAIR:
+            result = results[seed, name]
+            weights, _ = success_maps(result.optimizer)
+            if not any(r["success"] for r in result.records):
+                evals[seed, name] = None    # never moved from its uniform start: nothing learnt
+            elif cfg["neuron_eval"] == "trial":
+                pending.append((seed, name, weights))
+            else:
+                evals[seed, name] = pr.nearest_success_efficiency(weights, result.records)
+    if pending:
+        common.say(f"[nao] evaluating {sum(len(w) for *_, w in pending)} success-map neurons "
+                   f"as trials ({len(pending)} maps)")
+        sets = [(trial.result, w, seed, pr.seed_dir(out, seed) / name / "neurons.json")
+                for seed, name, w in pending]
+        for (seed, name, _), e in zip(pending, pr.evaluate_point_sets(sets, args.n_jobs,
+                                                                      args.backend)):
+            evals[seed, name] = e
+    return {seed: _neuron_gains(cfg, {n: evals[seed, n] for n in NEURON_PAIR})
+            for seed in pr.seed_list(cfg)}
+
+
+def _neuron_gains(cfg: dict, evals: dict) -> dict:
+    stats = {n: ({**pr.neuron_efficiency([]), "skipped": "the map learnt no success"}
+                 if e is None else pr.neuron_efficiency(e)) for n, e in evals.items()}
     on, off = (stats[n] for n in NEURON_PAIR)
     return {"method": cfg["neuron_eval"], "maps": stats,
             "best_gain": pr.relative_change(on["best"], off["best"]),
             "worst_gain": pr.relative_change(on["worst_succeeding"], off["worst_succeeding"])}
 
 
+def efficiency_headroom(results: dict, seed: int, neurons: dict) -> dict:
+    """What our robot's walks allow (a measured cause of the neuron rows): the best and the
+    worst efficiency of every successful trial of the seed's four runs, and the gain the QARL
+    map's best neuron would show if it sat on the best walk seen, over the no-QARL map's best."""
+    etas = [r["metrics"].get("efficiency") for name in VARIANTS
+            for r in results[seed, name].records if r["success"]]
+    etas = [float(e) for e in etas if e is not None]
+    off_best = neurons["maps"][NEURON_PAIR[1]]["best"]
+    best = max(etas) if etas else None
+    return {"successes": len(etas), "best_walk": best, "worst_walk": min(etas) if etas else None,
+            "walk_range": None if not etas or min(etas) <= 0 else best / min(etas),
+            "headroom_gain": pr.relative_change(best, off_best)}
+
+
+def seed_values(per_seed: dict) -> dict:
+    """One seed's number for each table row."""
+    v, n, h = per_seed["variants"], per_seed["neurons"], per_seed["headroom"]
+    gain = {mode: pr.relative_change(v[f"qarl_{mode}"]["successes"],
+                                     v[f"noqarl_{mode}"]["successes"])
+            for mode in ("fixed", "adaptive")}
+    adaptive = v["qarl_adaptive"]
+    return {"best_gain": pr.percent(n["best_gain"]), "worst_gain": pr.percent(n["worst_gain"]),
+            "ratio_adaptive": adaptive["mean_ratio_late"],
+            "ratio_fixed": v["qarl_fixed"]["mean_ratio_late"],
+            "ratio_fixed_noqarl": v["noqarl_fixed"]["mean_ratio_late"],
+            "success_gain_fixed": pr.percent(gain["fixed"]),
+            "success_gain_adaptive": pr.percent(gain["adaptive"]),
+            "headroom": pr.percent(h["headroom_gain"]), "walk_range": h["walk_range"],
+            "saturations": adaptive["saturations"],
+            "asked_behind": adaptive["asked_behind_share"],
+            "saturated_asks": adaptive["saturated_ask_share"],
+            "successes_fixed": (v["qarl_fixed"]["successes"], v["noqarl_fixed"]["successes"])}
+
+
 def table_rows(summary: dict) -> list[dict]:
-    v, n = summary["variants"], summary["neurons"]
-    gain_fixed = pr.relative_change(v["qarl_fixed"]["successes"],
-                                    v["noqarl_fixed"]["successes"])
-    gain_adaptive = pr.relative_change(v["qarl_adaptive"]["successes"],
-                                       v["noqarl_adaptive"]["successes"])
-    method = "neurons run as trials" if n["method"] == "trial" else "proxy: nearest success"
-    late = v["qarl_adaptive"]["late_from_trial"]
-    return [
+    per = {seed: seed_values(s) for seed, s in summary["seeds"].items()}
+
+    def values(key):
+        return [per[seed][key] for seed in per]
+
+    method = "neurons run as trials" if summary["settings"]["neuron_eval"] == "trial" \
+        else "proxy: nearest success"
+    late = next(iter(summary["seeds"].values()))["variants"]["qarl_adaptive"]["late_from_trial"]
+    counts = ", ".join(f"{a} vs {b}" for a, b in values("successes_fixed"))
+    rows = [
         {"quantity": "best success-map neuron efficiency, QARL vs not (%)",
-         "ours": pr.percent(n["best_gain"]), "paper": "+60 %", "paper_value": 60.0,
+         "values": values("best_gain"), "paper": "+60 %", "paper_value": 60.0,
          "tolerance": 20.0, "note": f"fixed vigilance; {method}"},
         {"quantity": "worst success-map neuron efficiency, QARL vs not (%)",
-         "ours": pr.percent(n["worst_gain"]), "paper": "+40 %", "paper_value": 40.0,
+         "values": values("worst_gain"), "paper": "+40 %", "paper_value": 40.0,
          "tolerance": 20.0, "note": "succeeding neurons only; failing ones counted apart"},
         {"quantity": f"N_s/N_f, adaptive vigilance (mean from trial {late})",
-         "ours": v["qarl_adaptive"]["mean_ratio_late"], "paper": "~1", "paper_value": 1.0,
-         "tolerance": 0.2, "note": f"final {common._cell(v['qarl_adaptive']['final_ratio'])}"},
+         "values": values("ratio_adaptive"), "paper": "~1", "paper_value": 1.0,
+         "tolerance": 0.2, "note": "QARL on"},
         {"quantity": f"N_s/N_f, fixed s_vig = -0.15 (mean from trial {late})",
-         "ours": v["qarl_fixed"]["mean_ratio_late"], "paper": "0.65", "paper_value": 0.65,
-         "tolerance": 0.15, "note": f"final {common._cell(v['qarl_fixed']['final_ratio'])}"},
+         "values": values("ratio_fixed"), "paper": "0.65", "paper_value": 0.65,
+         "tolerance": 0.15, "note": "QARL on"},
         {"quantity": "change in successes with QARL, fixed vigilance (%)",
-         "ours": pr.percent(gain_fixed), "paper": "+16 %", "paper_value": 16.0,
-         "tolerance": 10.0, "note": f"{v['qarl_fixed']['successes']} vs "
-                                    f"{v['noqarl_fixed']['successes']} successes"},
+         "values": values("success_gain_fixed"), "paper": "+16 %", "paper_value": 16.0,
+         "tolerance": 10.0, "note": f"successes per seed: {counts}"},
         {"quantity": "change in successes with QARL, adaptive vigilance (%)",
-         "ours": pr.percent(gain_adaptive), "paper": "-", "note": "not in the paper"},
+         "values": values("success_gain_adaptive"), "paper": "-", "note": "not in the paper"},
     ]
+    return rows + cause_rows(summary, values)
 
 
-def draw(cfg: dict, results: dict, out: Path) -> list[Path]:
+def cause_rows(summary: dict, values) -> list[dict]:
+    """Measured causes of the gaps (not the paper's numbers; agree? is '-')."""
+    rows = [
+        {"quantity": "cause: best walk seen over the no-QARL map's best neuron (%)",
+         "values": values("headroom"), "paper": "-",
+         "note": "the most the best-neuron row can reach on our walks (it needs 60)"},
+        {"quantity": "cause: efficiency range of the successful walks (max/min)",
+         "values": values("walk_range"), "paper": "-",
+         "note": "all 4 runs of a seed; the worst-neuron row's +40 % needs room below"},
+        {"quantity": "cause: N_s/N_f without QARL, fixed s_vig = -0.15",
+         "values": values("ratio_fixed_noqarl"), "paper": "-",
+         "note": "the fixed-vigilance ratio with rho = 1"},
+        {"quantity": "cause: saturations in the adaptive QARL run",
+         "values": values("saturations"), "paper": "-",
+         "note": f"of {summary['settings']['budget']} trials; share of asks that saturated: "
+                 f"{_median_text(values('saturated_asks'))}, asked with N_s < N_f: "
+                 f"{_median_text(values('asked_behind'))} (median)"},
+    ]
+    box = summary.get("box")
+    if box:
+        rows.append({"quantity": "cause: N_s/N_f of uniform draws of Omega (no screening)",
+                     "values": [box["final_ratio"]], "paper": "-",
+                     "note": f"{box['successes']}/{box['trials']} succeed: what a vigilance "
+                             "that lets everything go would give"})
+    return rows
+
+
+def _median_text(values) -> str:
+    s = pr.spread(values)
+    return "-" if s is None else f"{s['median']:.2f}"
+
+
+def draw(cfg: dict, all_results: dict, out: Path) -> list[Path]:
+    """Figs. 8-10 from the first seed's runs; counts per run."""
+    seed = pr.seed_list(cfg)[0]
+    results = {name: all_results[seed, name] for name in VARIANTS}
     budget = cfg["budget"]
     qarl = results["qarl_fixed"].records
     checkpoints = [("after the 4th success", None)] + [
@@ -180,8 +312,8 @@ def draw(cfg: dict, results: dict, out: Path) -> list[Path]:
         (f"after {budget} trials", budget)]
     paths = [figures.reward_spheres(pr.reward_panels(qarl, checkpoints), NAMES,
                                     out / "fig8_rewards.png",
-                                    title="QARL, fixed vigilance: successes sized by reward rho "
-                                          "(paper Fig. 8)")]
+                                    title=f"QARL, fixed vigilance, seed {seed}: successes sized by "
+                                          "reward rho (paper Fig. 8)")]
     maps = {}
     for name, label in (("noqarl_fixed", "without QARL (rho = 1)"),
                         ("qarl_fixed", "with QARL")):
@@ -194,9 +326,11 @@ def draw(cfg: dict, results: dict, out: Path) -> list[Path]:
          "fixed s_vig = -0.15": results["qarl_fixed"].records},
         out / "fig10_ratio.png", title="N_s/N_f on flat ground, QARL on (paper Fig. 10)",
         reference={"paper adaptive ~1": 1.0, "paper fixed 0.65": 0.65}))
-    for name, result in results.items():
-        paths.append(figures.cumulative_counts(result.records, out / name / "counts.png",
-                                               title=f"nao flat / {name}"))
+    for (run_seed, name), result in all_results.items():
+        if run_seed is not None:
+            paths.append(figures.cumulative_counts(
+                result.records, pr.seed_dir(out, run_seed) / name / "counts.png",
+                title=f"nao flat / {name}, seed {run_seed}"))
     return paths
 
 
@@ -208,14 +342,22 @@ def _main(argv=None) -> int:
     args, out, cfg, resume, watch = common.begin_study(build_parser(), argv, "nao", settings,
                                                        check=check_settings)
     trial = make_trial(cfg)
-    common.say(f"nao study (QARL paper §IV): 4 variants x {cfg['budget']} trials on flat ground, "
-               f"target {cfg['target_m']} m in {cfg['duration_s']} s -> {out}")
-    results = {name: run_variant(name, cfg, trial, out, args, resume) for name in VARIANTS}
-    summary = {"study": "nao", "settings": cfg,
-               "variants": {name: variant_summary(r) for name, r in results.items()}}
-    summary["neurons"] = neuron_study(cfg, trial, results, out, args)
-    summary["robustness"] = check_robustness(trial, results[CHECKED])
-    summary["simulations"] = (sum(v["simulations"] for v in summary["variants"].values())
+    common.say(f"nao study (QARL paper §IV): 4 variants x {cfg['budget']} trials x "
+               f"{cfg['seeds']} seeds on flat ground, target {cfg['target_m']} m in "
+               f"{cfg['duration_s']} s -> {out}")
+    results = run_all(cfg, trial, out, args, resume)
+    neurons = neuron_study(cfg, trial, results, out, args)
+    summary = {"study": "nao", "settings": cfg, "seeds": {}}
+    for seed in pr.seed_list(cfg):
+        summary["seeds"][seed] = {
+            "variants": {name: variant_summary(results[seed, name]) for name in VARIANTS},
+            "neurons": neurons[seed], "headroom": efficiency_headroom(results, seed,
+                                                                      neurons[seed])}
+    if (None, BOX) in results:
+        summary["box"] = box_summary(results[None, BOX])
+    first = pr.seed_list(cfg)[0]
+    summary["robustness"] = check_robustness(trial, results[first, CHECKED])
+    summary["simulations"] = (sum(robustness.simulations(r.records) for r in results.values())
                               + summary["robustness"]["simulations"])
     figures = draw(cfg, results, out)
     return pr.finish(summary, cfg, table_rows(summary), PAPER, figures, out, watch)

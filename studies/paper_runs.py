@@ -3,14 +3,13 @@ evaluating fixed parameter vectors (success-map neurons) as trials, and the pape
 table."""
 from __future__ import annotations
 
+import functools
 import json
-import os
 from pathlib import Path
 from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
-from hybrid.runner_worker import watched
 from som import AdaptiveReward
 from studies import common
 
@@ -23,8 +22,14 @@ PAPER_DIM = 3
 
 def add_paper_trial_options(parser) -> None:
     """The trial options the paper's NAO studies share: batch size, trial length, target."""
-    parser.add_argument("--batch-size", type=common.positive_int, default=4,
-                        help="trials per batch; the maps learn after each batch (paper: 1)")
+    parser.add_argument("--seeds", type=common.positive_int, default=5,
+                        help="learning runs per variant, seeds --seed ... --seed + SEEDS - 1, "
+                             "run side by side on the cores (each table row: median and range "
+                             "over the seeds)")
+    parser.add_argument("--batch-size", type=common.positive_int, default=1,
+                        help="trials per batch; the maps learn after each batch (the paper: "
+                             "1, after every trial; the cores run the seeds' and variants' "
+                             "trials side by side)")
     parser.add_argument("--duration", type=common.finite_float, default=20.0,
                         help="trial length in s, in (0, 3600]")
     parser.add_argument("--target", type=common.finite_float, default=1.5,
@@ -42,6 +47,15 @@ def qarl_options(*, qarl: bool, adaptive: bool) -> dict:
             "adaptive_vigilance": bool(adaptive),
             "vigilance": 0.0 if adaptive else PAPER_FIXED_VIGILANCE,
             "rho_min": PAPER_RHO[0], "rho_max": PAPER_RHO[1]}
+
+
+def seed_list(cfg: Mapping) -> list[int]:
+    """The study's learning seeds: --seed, --seed + 1, ... (``seeds`` of them)."""
+    return [int(cfg["seed"]) + i for i in range(int(cfg.get("seeds", 1)))]
+
+
+def seed_dir(out: Path, seed: int) -> Path:
+    return out / f"seed{seed}"
 
 
 # ----------------------------------------------------------------------------- statistics
@@ -63,6 +77,20 @@ def ratio_stats(records: Sequence[Mapping], after: int = RATIO_AFTER) -> dict:
             "final_ratio": _finite_or_none(series[-1]) if len(series) else None,
             "mean_ratio_late": float(tail.mean()) if tail.size else None,
             "late_from_trial": after if len(series) > after else len(series) // 2}
+
+
+def saturation_causes(records: Sequence[Mapping]) -> dict:
+    """Why a QARL run hits the saturation rule (§IV-C): the share of its trials whose ask
+    saturated (1000 no-go decisions in a row, s_vig lowered a step) and the share asked while
+    N_s < N_f, when Algorithm 1 raises s_vig after every trial (from the logged status)."""
+    status = [r.get("opt_status") or {} for r in records]
+    if not records or "saturations" not in status[0]:
+        return {"saturated_ask_share": None, "asked_behind_share": None}
+    sat = [int(st.get("saturations") or 0) for st in status]
+    saturated = sum(b > a for a, b in zip([0] + sat[:-1], sat))
+    behind = sum(int(st.get("n_success", 0)) < int(st.get("n_failure", 0)) for st in status)
+    return {"saturated_ask_share": saturated / len(records),
+            "asked_behind_share": behind / len(records)}
 
 
 def _finite_or_none(value) -> float | None:
@@ -117,29 +145,74 @@ def reward_panels(records: Sequence[Mapping], checkpoints: Sequence[tuple[str, i
 def evaluate_points(trial_result: Callable, points, seed: int, n_jobs: int, backend: str,
                     cache: Path | None = None) -> list[dict]:
     """Run ``trial_result(x, seed) -> robots.TrialResult`` for every point; a JSON cache in
-    ``cache`` (same points) is reused on a resume.  Loky processes unless backend "sequential"
-    (a Dask backend also evaluates these on local processes)."""
-    points = np.asarray(points, dtype=float)
-    if cache is not None and cache.exists():
-        stored = json.loads(cache.read_text())
-        if np.allclose(np.asarray(stored["points"], dtype=float), points):
-            return stored["results"]
-    from joblib import Parallel, delayed
-    jobs = 1 if backend == "sequential" else n_jobs
-    results = Parallel(n_jobs=jobs, backend="loky" if jobs != 1 else "sequential")(
-        delayed(watched)(_point_result, os.getpid(), trial_result, x, seed) for x in points)
-    if cache is not None:
-        common.write_json(cache, {"points": points.tolist(), "results": results})
-    return results
+    ``cache`` (same points) is reused on a resume.  ``evaluate_point_sets`` does it for several
+    point sets in one go."""
+    return evaluate_point_sets([(trial_result, points, seed, cache)], n_jobs, backend)[0]
 
 
-def _point_result(trial_result, x, seed: int) -> dict:
+def evaluate_point_sets(sets: Sequence[tuple], n_jobs: int, backend: str) -> list[list[dict]]:
+    """``sets``: (trial_result, points, seed, cache or None) each; every point of every set not
+    cached yet runs as one batch on the runner's executor (hybrid.runner_exec: crash isolation,
+    worker watchdog), so the cores run the points of all sets side by side. A Dask backend
+    evaluates these on local processes (loky)."""
+    from hybrid.runner_exec import TrialLimits, make_executor
+    out: list[list[dict] | None] = []
+    tasks, owners = [], []
+    for k, (trial_result, points, seed, cache) in enumerate(sets):
+        points = np.asarray(points, dtype=float)
+        stored = _cached(cache, points)
+        out.append(stored)
+        if stored is None:
+            fn = functools.partial(_point_outcome, trial_result)
+            tasks += [(fn, x.tolist(), int(seed)) for x in points]
+            owners += [k] * len(points)
+    if tasks:
+        jobs = 1 if backend == "sequential" else n_jobs
+        executor = make_executor("sequential" if jobs == 1 else "loky", jobs, None,
+                                 TrialLimits(POINT_TIMEOUT_S, 5.0))
+        try:
+            results = executor.run_batch(tasks)
+        finally:
+            executor.close()
+        for k in sorted(set(owners)):
+            mine = [_point_record(t[1], r) for t, r, o in zip(tasks, results, owners) if o == k]
+            out[k] = mine
+            cache = sets[k][3]
+            if cache is not None:
+                common.write_json(cache, {"points": [m["x"] for m in mine], "results": mine})
+    return out
+
+
+POINT_TIMEOUT_S = 300.0
+
+
+def _cached(cache: Path | None, points: np.ndarray) -> list[dict] | None:
+    if cache is None or not cache.exists():
+        return None
+    stored = json.loads(cache.read_text())
+    same = np.shape(stored["points"]) == points.shape and np.allclose(
+        np.asarray(stored["points"], dtype=float), points)
+    return stored["results"] if same else None
+
+
+def _point_outcome(trial_result, x, seed: int):
+    """A fixed point's trial as a hybrid.Outcome (what the runner's executor runs)."""
+    from hybrid import Outcome
     res = trial_result(x, seed)
-    return {"x": [float(v) for v in x], "success": bool(res.success),
-            "efficiency": float(res.efficiency) if res.success else 0.0,
-            "raw_efficiency": float(res.efficiency), "distance_m": float(res.distance_m),
-            "survival_s": float(res.survival_s), "speed_mps": float(res.speed_mps),
-            "failure_reason": res.failure_reason}
+    return Outcome(bool(res.success), float(res.efficiency) if res.success else 0.0, {
+        "raw_efficiency": float(res.efficiency), "distance_m": float(res.distance_m),
+        "survival_s": float(res.survival_s), "speed_mps": float(res.speed_mps),
+        "failure_reason": res.failure_reason})
+
+
+def _point_record(x, result: dict) -> dict:
+    """A point's result: a crashed or timed-out trial is a failure with efficiency 0."""
+    m = result.get("metrics") or {}
+    return {"x": [float(v) for v in x], "success": bool(result["success"]),
+            "efficiency": float(result["reward"]) if result["success"] else 0.0,
+            "raw_efficiency": m.get("raw_efficiency"), "distance_m": m.get("distance_m"),
+            "survival_s": m.get("survival_s"), "speed_mps": m.get("speed_mps"),
+            "failure_reason": m.get("failure_reason") or result.get("error")}
 
 
 def neuron_efficiency(evals: Sequence[Mapping]) -> dict:
@@ -174,26 +247,57 @@ def nearest_success_efficiency(weights, records: Sequence[Mapping]) -> list[dict
 
 
 # ---------------------------------------------------------------------------------- table
+AGREE_RULE = ("agree? = yes when the paper's value lies inside the seeds' range [min, max] "
+              "or within the row's stated tolerance of the seeds' median; NO otherwise")
+
+
 def comparison_table(rows: Sequence[Mapping]) -> str:
-    """rows: {"quantity", "ours", "paper", "note"}; the verdict column says it plainly."""
-    body = [(r["quantity"], _show(r["ours"]), r["paper"], verdict(r), r.get("note", ""))
-            for r in rows]
-    return common.format_table(("quantity", "ours", "paper", "agree?", "note"), body)
+    """rows: {"quantity", "values" (one per seed) or "ours", "paper", "note"}; "ours" shows
+    median [min, max] over the seeds, the verdict column follows ``AGREE_RULE``."""
+    body = [(r["quantity"], _show(r), r["paper"], verdict(r), r.get("note", "")) for r in rows]
+    return common.format_table(("quantity", "ours: median [min, max]", "paper", "agree?",
+                                "note"), body)
+
+
+def spread(values: Sequence) -> dict | None:
+    """Median, min and max of the seeds' values that are defined (None: none is)."""
+    defined = [float(v) for v in values if v is not None and np.isfinite(float(v))]
+    if not defined:
+        return None
+    return {"median": float(np.median(defined)), "min": min(defined), "max": max(defined),
+            "n": len(defined), "of": len(values)}
 
 
 def verdict(row: Mapping) -> str:
-    ours, target, tol = row["ours"], row.get("paper_value"), row.get("tolerance")
-    if ours is None:
+    """``AGREE_RULE`` on a row's seed values (a single ``ours`` number is one seed)."""
+    values = row.get("values", [row.get("ours")] if _is_number(row.get("ours")) else None)
+    target, tol = row.get("paper_value"), row.get("tolerance")
+    if values is None and row.get("ours") is None:
         return "n/a (no data)"
-    if target is None or tol is None:
+    if target is None or tol is None or values is None:
         return "-"
-    return "yes" if abs(ours - target) <= tol else "NO"
+    s = spread(values)
+    if s is None:
+        return "n/a (no data)"
+    inside = s["min"] <= target <= s["max"]
+    return "yes" if inside or abs(s["median"] - target) <= tol else "NO"
 
 
-def _show(value):
-    if isinstance(value, float):
-        return f"{value:.3g}"
-    return value
+def _is_number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _show(row: Mapping):
+    if "values" not in row:
+        value = row.get("ours")
+        return f"{value:.3g}" if isinstance(value, float) else value
+    s = spread(row["values"])
+    if s is None:
+        return None
+    missing = "" if s["n"] == s["of"] else f" ({s['n']} of {s['of']} seeds)"
+    if s["n"] == 1:
+        return f"{s['median']:.3g}{missing}"
+    return f"{s['median']:.3g} [{s['min']:.3g}, {s['max']:.3g}]{missing}"
 
 
 def departures(cfg: Mapping) -> list[str]:
@@ -215,7 +319,9 @@ def percent(value: float | None) -> float | None:
 def finish(summary: dict, cfg: Mapping, table: list, paper: Mapping, figures: Sequence[Path],
            out: Path, watch: "common.Stopwatch") -> int:
     """Write a paper study's summary.json and print its table beside the paper's."""
-    summary["table"] = table
+    summary["table"] = [{**row, "spread": spread(row["values"])} if "values" in row else row
+                        for row in table]
+    summary["agree_rule"] = AGREE_RULE
     summary["departures"] = departures(cfg)
     summary["paper"] = paper
     summary["figures"] = [str(p) for p in figures]
@@ -223,6 +329,7 @@ def finish(summary: dict, cfg: Mapping, table: list, paper: Mapping, figures: Se
     common.write_json(out / "summary.json", summary)
     common.say()
     common.say(comparison_table(summary["table"]))
+    common.say(f"{AGREE_RULE}; {len(seed_list(cfg))} seed(s) {seed_list(cfg)}")
     rob = summary.get("robustness")
     if rob and rob.get("runs"):
         from studies import robustness

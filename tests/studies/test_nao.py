@@ -6,8 +6,9 @@ import pytest
 from studies import figures, nao
 from studies import paper_runs as pr
 
-SUMMARY_KEYS = {"study", "settings", "variants", "neurons", "table", "paper", "figures", "wall_s",
-                "departures"}
+SUMMARY_KEYS = {"study", "settings", "seeds", "box", "table", "paper", "figures", "wall_s",
+                "departures", "agree_rule"}
+SEEDS = (0, 1)                       # --quick runs two seeds
 VARIANT_KEYS = {"trials", "successes", "failures", "final_ratio", "mean_ratio_late",
                 "final_vigilance", "best_efficiency", "recommendation"}
 FIGURES = ("fig8_rewards.png", "fig9_success_maps.png", "fig10_ratio.png")
@@ -25,23 +26,39 @@ def test_quick_run_writes_the_summary_the_table_and_the_figures(quick_run):
     assert code == 0
     summary = json.loads((out / "summary.json").read_text())
     assert SUMMARY_KEYS <= set(summary)
-    assert set(summary["variants"]) == set(nao.VARIANTS)
-    for name, v in summary["variants"].items():
-        assert VARIANT_KEYS <= set(v)
-        assert v["trials"] == 6 == v["successes"] + v["failures"]
-        lines = (out / name / "trials.jsonl").read_text().splitlines()
-        assert len(lines) == 6
-    assert {r["quantity"] for r in summary["table"]} >= {
-        "change in successes with QARL, fixed vigilance (%)"}
-    assert summary["neurons"]["method"] == "nearest"
+    assert sorted(summary["seeds"]) == [str(s) for s in SEEDS]
+    for seed in SEEDS:
+        per_seed = summary["seeds"][str(seed)]
+        assert set(per_seed["variants"]) == set(nao.VARIANTS)
+        assert per_seed["neurons"]["method"] == "nearest"
+        for name, v in per_seed["variants"].items():
+            assert VARIANT_KEYS <= set(v)
+            assert v["trials"] == 6 == v["successes"] + v["failures"]
+            lines = (out / f"seed{seed}" / name / "trials.jsonl").read_text().splitlines()
+            assert len(lines) == 6
+            # batch 1 (the paper's loop): every trial is its own batch
+            assert [json.loads(line)["batch"] for line in lines] == list(range(6))
+    assert summary["box"]["trials"] == 3
+    rows = {r["quantity"]: r for r in summary["table"]}
+    assert "change in successes with QARL, fixed vigilance (%)" in rows
+    ratio = rows["N_s/N_f, fixed s_vig = -0.15 (mean from trial 3)"]
+    assert len(ratio["values"]) == len(SEEDS)
     for name in FIGURES:
         assert (out / name).stat().st_size > 1000
+
+
+def test_the_seeds_are_different_runs(quick_run):
+    _, out = quick_run
+    xs = [[json.loads(line)["x"] for line in
+           (out / f"seed{seed}" / "qarl_fixed" / "trials.jsonl").read_text().splitlines()]
+          for seed in SEEDS]
+    assert xs[0] != xs[1]
 
 
 def test_the_variants_are_the_papers_options(quick_run):
     _, out = quick_run
     for name, (qarl, adaptive) in nao.VARIANTS.items():
-        options = json.loads((out / name / "manifest.json").read_text())["identity"]["optimizer"]["options"]
+        options = json.loads((out / "seed1" / name / "manifest.json").read_text())["identity"]["optimizer"]["options"]
         assert options["qarl"] is qarl and options["adaptive_vigilance"] is adaptive
         assert options["vigilance"] == (0.0 if adaptive else -0.15)
         assert options["map_shape"] == [5, 5, 5]
@@ -54,16 +71,19 @@ def test_same_seed_same_trials(quick_run, tmp_path):
     assert nao.main(["--quick", "--out", str(again), "--backend", "sequential",
                      "--no-progress"]) == 0
     for name in nao.VARIANTS:
-        xs = [json.loads(l)["x"] for l in (out / name / "trials.jsonl").read_text().splitlines()]
-        ys = [json.loads(l)["x"] for l in (again / name / "trials.jsonl").read_text().splitlines()]
-        assert xs == ys
+        for seed in SEEDS:
+            log = f"seed{seed}/{name}/trials.jsonl"
+            xs = [json.loads(line)["x"] for line in (out / log).read_text().splitlines()]
+            ys = [json.loads(line)["x"] for line in (again / log).read_text().splitlines()]
+            assert xs == ys
 
 
 def test_resume_of_a_finished_study_runs_no_new_trial(quick_run):
     _, out = quick_run
-    before = {n: (out / n / "trials.jsonl").read_text() for n in nao.VARIANTS}
+    logs = [out / f"seed{s}" / n / "trials.jsonl" for s in SEEDS for n in nao.VARIANTS]
+    before = [log.read_text() for log in logs]
     assert nao.main(["--resume", str(out), "--backend", "sequential", "--no-progress"]) == 0
-    assert before == {n: (out / n / "trials.jsonl").read_text() for n in nao.VARIANTS}
+    assert before == [log.read_text() for log in logs]
 
 
 def test_resume_refuses_another_study(tmp_path, capsys):
@@ -135,6 +155,26 @@ def test_verdict_says_no_plainly():
     assert pr.verdict({"ours": 0.3, "paper_value": 0.65, "tolerance": 0.15}) == "NO"
     assert pr.verdict({"ours": 0.6, "paper_value": 0.65, "tolerance": 0.15}) == "yes"
     assert pr.verdict({"ours": None, "paper_value": 0.65, "tolerance": 0.15}).startswith("n/a")
+
+
+def test_verdict_over_seeds_is_the_stated_rule_not_the_sign():
+    row = {"paper_value": 16.0, "tolerance": 5.0}
+    assert pr.verdict({**row, "values": [8.7, 9.0, 7.5]}) == "NO"       # same sign, too small
+    assert pr.verdict({**row, "values": [2.0, 9.0, 30.0]}) == "yes"     # inside the range
+    assert pr.verdict({**row, "values": [12.0, 12.5, 11.5]}) == "yes"   # median within 5
+    assert pr.verdict({**row, "values": [None, None]}).startswith("n/a")
+    assert pr.spread([3.0, None, 1.0, 2.0]) == {"median": 2.0, "min": 1.0, "max": 3.0, "n": 3,
+                                                "of": 4}
+    assert pr._show({"values": [3.0, 1.0, 2.0]}) == "2 [1, 3]"
+
+
+def test_saturation_causes_count_saturating_asks_and_asks_behind():
+    status = [{"saturations": 0, "n_success": 0, "n_failure": 0},
+              {"saturations": 1, "n_success": 0, "n_failure": 1},
+              {"saturations": 3, "n_success": 1, "n_failure": 1},
+              {"saturations": 3, "n_success": 1, "n_failure": 2}]
+    causes = pr.saturation_causes([{"opt_status": st} for st in status])
+    assert causes == {"saturated_ask_share": 0.5, "asked_behind_share": 0.5}
 
 
 def test_paper_figures_draw_synthetic_data(tmp_path):

@@ -7,13 +7,21 @@ in the trial's space) and the ankle-pitch posture it was learnt with.  The paper
 up, the posture for an uphill slope; ``slope_ankle_offset(deg)`` gives the offset that keeps the
 soles parallel to a slope with the legs and the torso as in the flat stance).
 
-The trial walks with pattern A until the torso pitch detector fires (``PitchDetector``: the torso
-pitch, low-pass filtered, beyond a threshold for a hold time), then blends linearly to pattern B
+The trial walks with pattern A until the detector fires (``PitchDetector``: a signal, low-pass
+filtered, beyond a threshold for a hold time), then blends linearly to pattern B
 over ``ramp_s`` (paper §VI: "switching occurs gradually").  During the ramp the CPG is rebuilt
 from the blended parameters at each of ``blend_steps`` increments; its state (RG V and q, and
 the integrators of its reflexes) carries over, so the rhythm continues through the switch.
 Without ``after`` the trial is pattern A throughout, with its ankle posture (the slope studies
 learn that way).
+
+The detector's signal (``DetectorConfig.signal``): ``"torso_pitch"`` is the paper's inertial cue
+(§VI: "when the torso pitch angle reaches a predefined threshold"). ``"ankle_correction"`` (a
+departure, issue #17) is the slow (integral) part of the inertial ankle controller's output, the
+shift of the ankles' centre of oscillation it applies to hold the torso pitch
+(``ankle_correction``): that controller holds the torso near its target on any slope, so the
+pitch shows a slope change only as a brief dip, while the correction's integral part moves by
+about the slope angle and stays there.
 
 It runs the same simulation loop as ``robots.trial.run_trial`` (by import: the world building,
 the loop, the fall checks and the result are robots.trial's), with the switching controller in
@@ -32,6 +40,7 @@ from robots.spec import SPACE_DIMS, TrialResult, TrialSpec, validate_params
 from robots.trial import simulate
 
 DIRECTIONS = ("below", "above")
+SIGNALS = ("torso_pitch", "ankle_correction")
 ANKLE_PITCH = ("l_ankle_pitch", "r_ankle_pitch")
 MAX_ANKLE_OFFSET_RAD = 0.6
 
@@ -57,11 +66,12 @@ def _check_number(name: str, value, low: float, high: float, low_open: bool = Fa
 # ---------------------------------------------------------------------------------- detector
 @dataclass(frozen=True)
 class DetectorConfig:
-    """The inertial terrain-change detector on the torso pitch (rad, + forward).
+    """The terrain-change detector on ``signal`` (rad): the torso pitch (+ forward, the
+    paper's) or the ankle controller's correction (+ dorsiflexion, ``ankle_correction``).
 
-    Fires once the low-pass filtered pitch (first order, time constant ``filter_s``) has stayed
-    ``direction`` the ``threshold_rad`` for ``hold_s``; samples before ``arm_after_s`` (the
-    start-up transient) are ignored.
+    Fires once the low-pass filtered signal (first order, time constant ``filter_s``) has
+    stayed ``direction`` the ``threshold_rad`` for ``hold_s``; samples before ``arm_after_s``
+    (the start-up transient) are ignored.
     """
 
     threshold_rad: float = -0.12
@@ -69,12 +79,16 @@ class DetectorConfig:
     filter_s: float = 0.3
     hold_s: float = 0.2
     arm_after_s: float = 1.5
+    signal: str = "torso_pitch"
 
     def __post_init__(self):
         _check_number("threshold_rad", self.threshold_rad, -math.pi / 2, math.pi / 2)
         if self.direction not in DIRECTIONS:
             raise ValueError(f"direction={self.direction!r} is not valid; expected one of "
                              f"{list(DIRECTIONS)}")
+        if self.signal not in SIGNALS:
+            raise ValueError(f"signal={self.signal!r} is not valid; expected one of "
+                             f"{list(SIGNALS)}")
         _check_number("filter_s", self.filter_s, 0.0, 10.0)
         _check_number("hold_s", self.hold_s, 0.0, 10.0)
         _check_number("arm_after_s", self.arm_after_s, 0.0, 3600.0)
@@ -201,7 +215,8 @@ class SwitchingSpec:
 @dataclass(frozen=True)
 class SwitchingResult:
     """The robot's TrialResult, the switch time (None: never switched) and the controller trace:
-    t, pitch (sensor, rad), filtered pitch, weight of pattern B, per control step."""
+    t, pitch (sensor, rad), the ankle correction (rad), the detector's filtered signal, weight
+    of pattern B, per control step."""
 
     result: TrialResult
     switch_time_s: float | None
@@ -213,6 +228,16 @@ class SwitchingResult:
 
 
 # ------------------------------------------------------------------------------- controller
+def ankle_correction(network) -> float:
+    """The slow part of the inertial ankle controller's correction (rad, + dorsiflexion): the
+    integral term of its PI on the torso pitch error (``cpg.network``: offset = -(kp e + ki
+    integral of e)), i.e. the shift of the ankles' centre of oscillation it has learnt to hold
+    the torso on this terrain. The proportional part follows every step's sway; the integral
+    part averages it out and, on a new slope, moves by about the change in ankle angle the
+    slope needs and stays there."""
+    return -float(network.config.ankle_pitch_ki) * float(network.get_state()["ankle_integral"])
+
+
 def with_ankle_offset(robot, offset_rad: float):
     """A copy of ``robot`` whose stance has ``offset_rad`` added to both ankle pitch joints."""
     clone = copy.copy(robot)
@@ -239,7 +264,7 @@ class SwitchingController:
         self.network = self._network_for(0.0)
         self.weight = 0.0
         self.time = 0.0
-        self.trace = {"t": [], "pitch": [], "filtered": [], "weight": []}
+        self.trace = {"t": [], "pitch": [], "correction": [], "filtered": [], "weight": []}
 
     @property
     def switch_time_s(self) -> float | None:
@@ -257,8 +282,10 @@ class SwitchingController:
 
     def step(self, dt: float, sensors) -> np.ndarray:
         pitch = sensors.torso_pitch
-        if pitch is not None:
-            self.detector.update(self.time, pitch)
+        correction = ankle_correction(self.network)      # as of the last control step
+        cue = pitch if self.detector.config.signal == "torso_pitch" else correction
+        if cue is not None:
+            self.detector.update(self.time, cue)
         if self.after is not None:
             w = blend_weight(self.time, self.detector.fired_at, self.ramp_s, self.blend_steps)
             if w != self.weight:
@@ -266,7 +293,8 @@ class SwitchingController:
                 network.set_state(self.network.get_state())   # the rhythm carries on
                 self.network, self.weight = network, w
         q = self.network.step(dt, sensors)
-        for key, value in zip(self.trace, (self.time, pitch, self.detector.filtered, self.weight)):
+        values = (self.time, pitch, correction, self.detector.filtered, self.weight)
+        for key, value in zip(self.trace, values):
             self.trace[key].append(None if value is None else float(value))
         self.time += dt
         return q

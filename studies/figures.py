@@ -237,7 +237,8 @@ def success_maps_3d(maps: Mapping[str, tuple], names: Sequence[str], path: Path,
 
 
 def switching_pitch(runs: Mapping[str, Mapping], path: Path, *, title="",
-                    threshold: float | None = None) -> Path:
+                    threshold: float | None = None,
+                    ylabel: str = "torso pitch (deg, + forward)") -> Path:
     """The paper's Fig. 13 (a, c): torso pitch over time with and without switching.
 
     ``runs``: label -> {"t": [...], "pitch": [...] (rad), "switch_t": float | None,
@@ -259,7 +260,7 @@ def switching_pitch(runs: Mapping[str, Mapping], path: Path, *, title="",
     if threshold is not None:
         ax.axhline(np.degrees(threshold), c="grey", lw=0.8, ls=":", label="detector threshold")
     ax.set_xlabel("time (s)")
-    ax.set_ylabel("torso pitch (deg, + forward)")
+    ax.set_ylabel(ylabel)
     ax.legend(fontsize=8)
     ax.set_title(title or "torso pitch with and without switching (paper Fig. 13)")
     return _save(fig, path)

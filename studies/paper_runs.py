@@ -155,7 +155,6 @@ def evaluate_point_sets(sets: Sequence[tuple], n_jobs: int, backend: str) -> lis
     cached yet runs as one batch on the runner's executor (hybrid.runner_exec: crash isolation,
     worker watchdog), so the cores run the points of all sets side by side. A Dask backend
     evaluates these on local processes (loky)."""
-    from hybrid.runner_exec import TrialLimits, make_executor
     out: list[list[dict] | None] = []
     tasks, owners = [], []
     for k, (trial_result, points, seed, cache) in enumerate(sets):
@@ -167,13 +166,7 @@ def evaluate_point_sets(sets: Sequence[tuple], n_jobs: int, backend: str) -> lis
             tasks += [(fn, x.tolist(), int(seed)) for x in points]
             owners += [k] * len(points)
     if tasks:
-        jobs = 1 if backend == "sequential" else n_jobs
-        executor = make_executor("sequential" if jobs == 1 else "loky", jobs, None,
-                                 TrialLimits(POINT_TIMEOUT_S, 5.0))
-        try:
-            results = executor.run_batch(tasks)
-        finally:
-            executor.close()
+        results = execute_tasks(tasks, n_jobs, backend)
         for k in sorted(set(owners)):
             mine = [_point_record(t[1], r) for t, r, o in zip(tasks, results, owners) if o == k]
             out[k] = mine
@@ -184,6 +177,36 @@ def evaluate_point_sets(sets: Sequence[tuple], n_jobs: int, backend: str) -> lis
 
 
 POINT_TIMEOUT_S = 300.0
+
+
+def execute_tasks(tasks: Sequence[tuple], n_jobs: int, backend: str) -> list[dict]:
+    """(trial, x, seed) tasks as one batch on the runner's executor (loky processes, or this
+    process for "sequential"; a Dask backend runs these on local processes)."""
+    from hybrid.runner_exec import TrialLimits, make_executor
+    jobs = 1 if backend == "sequential" else n_jobs
+    executor = make_executor("sequential" if jobs == 1 else "loky", jobs, None,
+                             TrialLimits(POINT_TIMEOUT_S, 5.0))
+    try:
+        return executor.run_batch(list(tasks))
+    finally:
+        executor.close()
+
+
+def run_calls(calls: Sequence[Callable[[], dict]], n_jobs: int, backend: str) -> list[dict]:
+    """``call() -> dict`` (JSON-able) for every call, side by side on the runner's executor
+    (``execute_tasks``); a call that raises, times out or kills its worker raises here."""
+    tasks = [(functools.partial(_call_outcome, call), [0.0], 0) for call in calls]
+    out = []
+    for result in execute_tasks(tasks, n_jobs, backend):
+        if result["status"] != "ok":
+            raise RuntimeError(f"a study run failed ({result['status']}): {result['error']}")
+        out.append(result["metrics"]["value"])
+    return out
+
+
+def _call_outcome(call, x, seed: int):
+    from hybrid import Outcome
+    return Outcome(True, 0.0, {"value": call()})
 
 
 def _cached(cache: Path | None, points: np.ndarray) -> list[dict] | None:

@@ -24,11 +24,22 @@ first pattern's own-terrain check walks, plus --threshold-margin. On --resume th
 options come from the command line: the learnt maps are reused, the pattern checks
 (patterns.json) and the switching runs are redone only if their settings changed.
 The filmstrips of Fig. 13 (b, d) are not drawn.
+
+Seeds and the detector's signal (issue #17): every learning run runs --seeds times (seeds
+--seed, --seed + 1, ...), all side by side on the cores (``hybrid.runner_many``) while each
+learns after every trial (--batch-size 1, the paper's loop); each table row is the median and
+the range over the seeds (``studies.paper_runs.AGREE_RULE``). --box-trials uniform draws of Omega
+on the uphill, without screening, measure the uphill's success share (the cause of its N_s/N_f
+row). The switching walks use the first seed's maps. --detector-signal ankle_correction (the
+default, a departure) detects the terrain change on the inertial ankle controller's correction
+(``robots.switching.ankle_correction``) instead of the torso pitch the controller holds level
+(--detector-signal torso_pitch, the paper's cue); its directions are measured
+(``SIGNAL_DIRECTIONS``).
 """
 from __future__ import annotations
 
+import functools
 import json
-import os
 import sys
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -36,14 +47,13 @@ from pathlib import Path
 import numpy as np
 
 from hybrid.errors import UsageError
-from hybrid.runner_worker import watched
 from robots.spec import TrialResult, TrialSpec
-from robots.switching import (DetectorConfig, Pattern, SwitchingSpec, filtered_extreme,
+from robots.switching import (SIGNALS, DetectorConfig, Pattern, SwitchingSpec, filtered_extreme,
                               run_switching_trial, slope_ankle_offset)
 from studies import common, figures
 from studies import paper_runs as pr
 from studies.atlas import physical_of
-from studies.learning import LearningRun, execute, success_maps
+from studies.learning import LearningRun, PlannedRun, execute_many, success_maps
 from studies.nao import NAMES
 from studies.trials import RobotTrial
 
@@ -66,6 +76,12 @@ DEFAULT_THRESHOLDS_DEG = {"flat_to_up10": None, "down10_to_flat": None}
 # maps, 10 noisy walks each): stepping onto the uphill tips it back (a filtered dip to -3 deg),
 # walking off the downhill tips it forward (+5 -> +20 deg within 0.5 s, the fall).
 DIRECTIONS = {"flat_to_up10": "below", "down10_to_flat": "above"}
+# The ankle correction (+ dorsiflexion), measured without switching (a flat walker, issue #17):
+# onto the uphill the controller dorsiflexes the ankles by about the slope to hold the torso (to
+# its limit of 17 deg while the robot stalls); off the downhill it plantarflexes (to -17 deg).
+SIGNAL_DIRECTIONS = {"torso_pitch": DIRECTIONS,
+                     "ankle_correction": {"flat_to_up10": "above", "down10_to_flat": "below"}}
+BOX_TERRAIN = "up10"        # where --box-trials measure the success share of Omega
 PATTERN_CHOICES = ("reliable", "best")
 CHECK_SEED0 = 1000          # seeds of the own-terrain check walks (not the switching runs' 0..)
 PAPER = {"ratio_fixed_up10": 0.1, "ratio_adaptive_up10": "rising towards 1",
@@ -89,17 +105,25 @@ class PatternTrial(RobotTrial):
 def build_parser():
     parser = common.study_parser("python -m studies.slopes", DESCRIPTION, budget=300)
     pr.add_paper_trial_options(parser)
-    parser.add_argument("--repeats", type=common.positive_int, default=10,
+    parser.add_argument("--repeats", type=common.positive_int, default=20,
                         help="switching runs per transition and condition (falls are counted)")
+    parser.add_argument("--detector-signal", choices=SIGNALS, default="ankle_correction",
+                        help="what the terrain detector reads: the inertial ankle controller's "
+                             "correction (default, a departure: it moves by about the slope and "
+                             "stays) or the torso pitch (the paper's cue, which that controller "
+                             "holds level)")
+    parser.add_argument("--box-trials", type=common.non_negative_int, default=50,
+                        help=f"uniform draws of Omega on {BOX_TERRAIN} run as trials without "
+                             "screening (its success share); 0: none")
     parser.add_argument("--init-noise", type=common.finite_float, default=0.01,
                         help="initial joint noise (rad) of the repeated switching runs")
     for transition, default in DEFAULT_THRESHOLDS_DEG.items():
         parser.add_argument(f"--threshold-{transition.replace('_', '-')}", type=common.finite_float,
                             default=default, dest=f"threshold_{transition}",
-                            help=f"detector threshold on {transition} (deg of torso pitch, + "
-                                 "forward); default: measured on the first terrain (the "
+                            help=f"detector threshold on {transition} (deg of the detector's "
+                                 "signal); default: measured on the first terrain (the "
                                  "extreme of its own-terrain walks beyond --threshold-margin). "
-                                 f"Fires {DIRECTIONS[transition]} it (measured direction)")
+                                 "Fires in the measured direction (SIGNAL_DIRECTIONS)")
     parser.add_argument("--threshold-margin", type=common.finite_float, default=0.5,
                         help="measured thresholds: deg beyond the own-terrain extreme")
     parser.add_argument("--hold", type=common.finite_float, default=0.1, help="detector hold time (s)")
@@ -131,14 +155,15 @@ def build_parser():
 
 def settings(args) -> dict:
     """The learning runs' identity (a resume must match it)."""
-    budget, duration = args.budget, args.duration
+    budget, duration, seeds, box = args.budget, args.duration, args.seeds, args.box_trials
     if args.quick:
         budget, duration = min(budget, 4), min(duration, 3.0)
+        seeds, box = min(seeds, 2), min(box, 2)
     switching_settings(args, bool(args.quick))      # validates the switching options too
     return {"study": "slopes", "robot": "nao", "space": "paper", "target_m": args.target,
             "lane_m": 0.5, "duration_s": duration, "budget": budget,
-            "batch_size": args.batch_size, "seed": args.seed, "quality": "efficiency",
-            "quick": bool(args.quick)}
+            "batch_size": args.batch_size, "seed": args.seed, "seeds": seeds,
+            "box_trials": box, "quality": "efficiency", "quick": bool(args.quick)}
 
 
 def switching_settings(args, quick: bool) -> dict:
@@ -157,11 +182,12 @@ def switching_settings(args, quick: bool) -> dict:
     for transition in TRANSITIONS:
         deg = getattr(args, f"threshold_{transition}")
         d = DetectorConfig(threshold_rad=0.0 if deg is None else float(np.radians(deg)),
-                           direction=DIRECTIONS[transition],
-                           filter_s=args.filter, hold_s=args.hold, arm_after_s=args.arm_after)
+                           direction=SIGNAL_DIRECTIONS[args.detector_signal][transition],
+                           filter_s=args.filter, hold_s=args.hold, arm_after_s=args.arm_after,
+                           signal=args.detector_signal)
         detectors[transition] = {"threshold_deg": deg, "direction": d.direction,
                                  "filter_s": d.filter_s, "hold_s": d.hold_s,
-                                 "arm_after_s": d.arm_after_s}
+                                 "arm_after_s": d.arm_after_s, "signal": d.signal}
     candidates, checks = args.pattern_candidates, args.pattern_checks
     if quick:
         candidates, checks = min(candidates, 2), min(checks, 1)
@@ -188,15 +214,37 @@ def make_trial(cfg: dict, terrain: str) -> PatternTrial:
                         ankle_offset_rad=slope_ankle_offset(SLOPES[terrain]))
 
 
-def run_learning(name: str, cfg: dict, out: Path, args, resume: bool):
-    terrain, adaptive = RUNS[name]
-    plan = LearningRun(optimizer="qarl", dim=pr.PAPER_DIM, budget=cfg["budget"],
-                       seed=cfg["seed"], batch_size=cfg["batch_size"],
-                       options=pr.qarl_options(qarl=True, adaptive=adaptive))
-    common.say(f"[slopes] {name}: learning on {terrain} from scratch, "
-               f"{'adaptive' if adaptive else 'fixed'} vigilance, {cfg['budget']} trials")
-    return execute(plan, make_trial(cfg, terrain), out / name, args,
-                   describe={**cfg, "run": name}, resume=resume, physical=physical_of(cfg))
+BOX = "box_uniform"      # the run of --box-trials uniform draws on BOX_TERRAIN
+
+
+def planned_runs(cfg: dict, out: Path) -> dict:
+    """{(seed, run name): PlannedRun} of every learning run, and (None, BOX) for the box."""
+    runs = {}
+    for seed in pr.seed_list(cfg):
+        for name, (terrain, adaptive) in RUNS.items():
+            plan = LearningRun(optimizer="qarl", dim=pr.PAPER_DIM, budget=cfg["budget"],
+                               seed=seed, batch_size=cfg["batch_size"],
+                               options=pr.qarl_options(qarl=True, adaptive=adaptive))
+            runs[seed, name] = PlannedRun(plan, make_trial(cfg, terrain),
+                                          pr.seed_dir(out, seed) / name,
+                                          {**cfg, "run": name, "run_seed": seed})
+    if cfg.get("box_trials"):
+        plan = LearningRun(optimizer="random", dim=pr.PAPER_DIM, budget=cfg["box_trials"],
+                           seed=cfg["seed"], batch_size=cfg["batch_size"])
+        runs[None, BOX] = PlannedRun(plan, make_trial(cfg, BOX_TERRAIN), out / BOX,
+                                     {**cfg, "run": BOX})
+    return runs
+
+
+def run_all(cfg: dict, out: Path, args, resume: bool) -> dict:
+    """Every learning run from scratch on its terrain, side by side: {(seed, name): result}."""
+    runs = planned_runs(cfg, out)
+    common.say(f"[slopes] {len(runs)} runs side by side: {len(RUNS)} runs x seeds "
+               f"{pr.seed_list(cfg)} x {cfg['budget']} trials, batches of {cfg['batch_size']}"
+               + (f", and {cfg['box_trials']} uniform trials on {BOX_TERRAIN}"
+                  if cfg.get("box_trials") else ""))
+    results = execute_many(list(runs.values()), args, resume=resume, physical=physical_of(cfg))
+    return dict(zip(runs, results))
 
 
 def terrain_pattern(terrain: str, result) -> dict:
@@ -230,43 +278,51 @@ def candidate_params(result, best: list[float], limit: int) -> list[list[float]]
     return out[:limit]
 
 
-def check_walks(sw: dict, terrain: str, params, detector: dict) -> list[dict]:
+def check_walk_specs(sw: dict, terrain: str, params, detector: dict) -> list[SwitchingSpec]:
     """``pattern_checks`` noisy walks of a pattern on its own terrain (the switching walks'
-    target, duration and noise, seeds CHECK_SEED0...): outcome and the filtered torso pitch's
-    extremes after arming (up to 0.5 s before a fall: the fall itself is not walking)."""
+    target, duration and noise, seeds CHECK_SEED0...), no switching."""
     pattern = Pattern(tuple(params), slope_ankle_offset(SLOPES[terrain]))
-    cfg = DetectorConfig(**{k: detector[k] for k in ("filter_s", "hold_s", "arm_after_s")},
+    cfg = DetectorConfig(**{k: detector[k] for k in ("filter_s", "hold_s", "arm_after_s",
+                                                     "signal")},
                          threshold_rad=0.0, direction=detector["direction"])
-    walks = []
-    for i in range(sw["pattern_checks"]):
-        trial = TrialSpec(robot="nao", terrain=terrain, params=tuple(params), space="paper",
-                          duration_s=sw["duration_s"], target_m=sw["target_m"], lane_m=0.5,
-                          seed=CHECK_SEED0 + i, init_noise_rad=sw["init_noise_rad"])
-        out = run_switching_trial(SwitchingSpec(trial, pattern, detector=cfg))
-        r = out.result
-        until = r.survival_s - 0.5 if r.fell else None
-        low, high = (filtered_extreme(out.trace, d, cfg.arm_after_s, until)
-                     for d in ("below", "above"))
-        walks.append({"seed": trial.seed, "success": r.success, "fell": r.fell,
-                      "survival_s": r.survival_s, "distance_m": r.distance_m,
-                      "pitch_min_rad": low, "pitch_max_rad": high})
-    return walks
+    return [SwitchingSpec(TrialSpec(robot="nao", terrain=terrain, params=tuple(params),
+                                    space="paper", duration_s=sw["duration_s"],
+                                    target_m=sw["target_m"], lane_m=0.5, seed=CHECK_SEED0 + i,
+                                    init_noise_rad=sw["init_noise_rad"]), pattern, detector=cfg)
+            for i in range(sw["pattern_checks"])]
 
 
-def choose_pattern(sw: dict, terrain: str, result) -> dict:
+def _check_walk(spec: SwitchingSpec) -> dict:
+    """A check walk's outcome and the extremes of the detector's filtered signal after arming
+    (pitch_min_rad / pitch_max_rad: of the torso pitch or of the ankle correction, whichever
+    the detector reads), up to 0.5 s before a fall (the fall itself is not walking)."""
+    out = run_switching_trial(spec)
+    r = out.result
+    until = r.survival_s - 0.5 if r.fell else None
+    low, high = (filtered_extreme(out.trace, d, spec.detector.arm_after_s, until)
+                 for d in ("below", "above"))
+    return {"seed": spec.trial.seed, "success": r.success, "fell": r.fell,
+            "survival_s": r.survival_s, "distance_m": r.distance_m,
+            "pitch_min_rad": low, "pitch_max_rad": high}
+
+
+def pattern_candidates(sw: dict, terrain: str, result) -> tuple[dict, list]:
+    """The paper's neuron (``terrain_pattern``) and the candidates 'reliable' checks."""
+    best = terrain_pattern(terrain, result)
+    if sw["pattern"] == "best" or best["source"] != "success_map":
+        return best, [best["params"]]
+    return best, candidate_params(result, best["params"], sw["pattern_candidates"])
+
+
+def choose_pattern(sw: dict, terrain: str, best: dict, candidates: list, walks: list) -> dict:
     """The terrain's switching pattern with its check walks: 'best' = the paper's neuron; else
     the candidate with the most successful check walks (ties: candidate order)."""
-    best = terrain_pattern(terrain, result)
-    candidates = [best["params"]] if sw["pattern"] == "best" or best["source"] != "success_map" \
-        else candidate_params(result, best["params"], sw["pattern_candidates"])
-    detector = next(iter(sw["detectors"].values()))      # filter and arming are shared
     tried = []
-    for params in candidates:
-        walks = check_walks(sw, terrain, params, detector)
-        tried.append({"params": params, "successes": sum(w["success"] for w in walks),
-                      "falls": sum(w["fell"] for w in walks), "walks": walks})
+    for params, mine in zip(candidates, walks):
+        tried.append({"params": params, "successes": sum(w["success"] for w in mine),
+                      "falls": sum(w["fell"] for w in mine), "walks": mine})
         common.say(f"[slopes] pattern check on {terrain}: {np.round(params, 3).tolist()} "
-                   f"{tried[-1]['successes']}/{len(walks)} reach {sw['target_m']} m, "
+                   f"{tried[-1]['successes']}/{len(mine)} reach {sw['target_m']} m, "
                    f"{tried[-1]['falls']} falls")
     chosen = max(range(len(tried)), key=lambda i: (tried[i]["successes"], -i))
     source = best["source"] if chosen == 0 else "success_map_reliable"
@@ -275,17 +331,29 @@ def choose_pattern(sw: dict, terrain: str, result) -> dict:
             "candidates": [{k: c[k] for k in ("params", "successes", "falls")} for c in tried]}
 
 
-def choose_patterns(sw: dict, results: dict, out: Path) -> dict:
-    """Per terrain, ``choose_pattern``; cached in patterns.json (reused on the same settings)."""
+def choose_patterns(sw: dict, results: dict, out: Path, args) -> dict:
+    """Per terrain, ``choose_pattern`` on ``results[terrain + "_adaptive"]``, every check walk
+    side by side on the runner's executor; cached in patterns.json (reused on the same
+    settings)."""
     keys = ("pattern", "pattern_candidates", "pattern_checks", "target_m", "duration_s",
             "init_noise_rad")
-    key = {k: sw[k] for k in keys} | {"filters": {t: {k: d[k] for k in ("filter_s", "arm_after_s")}
-                                                  for t, d in sw["detectors"].items()}}
+    key = {k: sw[k] for k in keys} | {"filters": {
+        t: {k: d[k] for k in ("filter_s", "arm_after_s", "signal")}
+        for t, d in sw["detectors"].items()}}
     cache = out / "patterns.json"
     stored = json.loads(cache.read_text()) if cache.exists() else None
     if stored is not None and stored.get("key") == key:
         return stored["patterns"]
-    patterns = {t: choose_pattern(sw, t, results[f"{t}_adaptive"]) for t in SLOPES}
+    detector = next(iter(sw["detectors"].values()))      # filter, arming, signal are shared
+    plans = {t: pattern_candidates(sw, t, results[f"{t}_adaptive"]) for t in SLOPES}
+    specs = [spec for t, (_, cands) in plans.items() for params in cands
+             for spec in check_walk_specs(sw, t, params, detector)]
+    walks = iter(pr.run_calls([functools.partial(_check_walk, spec) for spec in specs],
+                              args.n_jobs, args.backend))
+    n = sw["pattern_checks"]
+    patterns = {t: choose_pattern(sw, t, best, cands,
+                                  [[next(walks) for _ in range(n)] for _ in cands])
+                for t, (best, cands) in plans.items()}
     common.write_json(cache, {"key": key, "patterns": patterns})
     return patterns
 
@@ -316,11 +384,11 @@ def calibrate_detectors(sw: dict, patterns: dict) -> dict:
         extreme = None if not seen else (min(seen) if d["direction"] == "below" else max(seen))
         if d["threshold_deg"] is not None:
             threshold, source = float(np.radians(d["threshold_deg"])), "command line"
-        else:       # no armed walking sample (every check walk fell early): upright +- margin
+        else:       # no armed walking sample (every check walk fell early): zero +- margin
             base = 0.0 if extreme is None else extreme
             threshold = base - margin if d["direction"] == "below" else base + margin
             source = "measured" if extreme is not None else "unmeasured: upright +- margin"
-        fields = {k: d[k] for k in ("direction", "filter_s", "hold_s", "arm_after_s")}
+        fields = {k: d[k] for k in ("direction", "filter_s", "hold_s", "arm_after_s", "signal")}
         DetectorConfig(threshold_rad=threshold, **fields)        # validates
         detectors[transition] = {"threshold_rad": threshold, **fields,
                                  "threshold_source": source, "own_terrain_extreme_rad": extreme}
@@ -337,7 +405,7 @@ def switching_spec(sw: dict, transition: str, patterns: dict, seed: int, switch:
                       seed=seed, record=record,
                       init_noise_rad=sw["init_noise_rad"] if seed > 0 else 0.0)
     after = Pattern(tuple(b["params"]), b["ankle_offset_rad"]) if switch else None
-    fields = ("threshold_rad", "direction", "filter_s", "hold_s", "arm_after_s")
+    fields = ("threshold_rad", "direction", "filter_s", "hold_s", "arm_after_s", "signal")
     detector = DetectorConfig(**{k: sw["calibrated"][transition][k] for k in fields})
     return SwitchingSpec(trial, Pattern(tuple(a["params"]), a["ankle_offset_rad"]), after,
                          detector, sw["ramp_s"])
@@ -352,46 +420,68 @@ def _switch_run(spec: SwitchingSpec) -> dict:
             "trace": out.trace}
 
 
+SIGNAL_LABELS = {"torso_pitch": "filtered torso pitch (deg, + forward)",
+                 "ankle_correction": "filtered ankle correction (deg, + dorsiflexion)"}
+
+
 def switching_study(sw: dict, patterns: dict, out: Path, args) -> tuple[dict, list[Path]]:
-    """Per transition: a traced run with and without switching, then falls over repeats."""
-    from joblib import Parallel, delayed
-    jobs = 1 if args.backend == "sequential" else args.n_jobs
-    parallel = Parallel(n_jobs=jobs, backend="loky" if jobs != 1 else "sequential")
-    summary, paths = {}, []
+    """Per transition: ``repeats`` walks with and without switching (seed 0 noise-free, the
+    others with initial joint noise), all side by side on the runner's executor; falls counted."""
+    runs_of, pending = {}, []
     for transition in TRANSITIONS:
-        common.say(f"[slopes] switching on {transition}: {sw['repeats']} runs with and without")
-        specs = [switching_spec(sw, transition, patterns, seed, switch, record=(seed == 0))
-                 for switch in (False, True) for seed in range(sw["repeats"])]
         cache = out / f"switching_{transition}.json"
         stored = json.loads(cache.read_text()) if cache.exists() else None
         if stored is not None and stored.get("settings") == sw \
                 and stored.get("patterns") == patterns:     # finished before: not repeated
-            runs = stored["without"] + stored["with"]
+            runs_of[transition] = stored["without"] + stored["with"]
         else:
-            runs = parallel(delayed(watched)(_switch_run, os.getpid(), s) for s in specs)
-        without, with_ = runs[:sw["repeats"]], runs[sw["repeats"]:]
-        summary[transition] = {
-            "without": _fall_count(without), "with": _fall_count(with_),
-            "switch_times_s": [r["switch_time_s"] for r in with_],
-            "switched": sum(r["switch_time_s"] is not None for r in with_)}
-        shown = figure_seed(with_)
-        summary[transition]["figure_seed"] = shown
-        traced = {"without switching": without[shown], "with switching": with_[shown]}
-        paths.append(figures.switching_pitch(
-            {label: {"t": r["trace"]["t"], "pitch": r["trace"]["filtered"],
-                     "switch_t": r["switch_time_s"],
-                     "fell_t": r["survival_s"] if r["fell"] else None}
-             for label, r in traced.items()},
-            out / f"fig13_{transition}.png",
-            threshold=sw["calibrated"][transition]["threshold_rad"],
-            title=f"{transition}, seed {shown}: filtered torso pitch (what the detector reads) "
-                  "with and without switching (paper Fig. 13)"))
-        for i, r in enumerate(without + with_):             # keep the drawn pair's traces only
-            if i % sw["repeats"] != shown:
-                r["trace"] = None
-        common.write_json(cache, {"settings": sw, "patterns": patterns, "without": without,
-                                  "with": with_})
+            pending += [(transition, switching_spec(sw, transition, patterns, seed, switch,
+                                                    record=(seed == 0)))
+                        for switch in (False, True) for seed in range(sw["repeats"])]
+    if pending:
+        common.say(f"[slopes] switching: {len(pending)} walks "
+                   f"({sw['repeats']} per transition with and without switching)")
+        done = pr.run_calls([functools.partial(_switch_run, spec) for _, spec in pending],
+                            args.n_jobs, args.backend)
+        for transition in TRANSITIONS:
+            mine = [r for (t, _), r in zip(pending, done) if t == transition]
+            if mine:
+                runs_of[transition] = mine
+    summary, paths = {}, []
+    for transition in TRANSITIONS:
+        s, path = _transition_summary(sw, transition, runs_of[transition], out)
+        common.write_json(out / f"switching_{transition}.json",
+                          {"settings": sw, "patterns": patterns,
+                           "without": runs_of[transition][:sw["repeats"]],
+                           "with": runs_of[transition][sw["repeats"]:]})
+        summary[transition] = s
+        paths.append(path)
     return summary, paths
+
+
+def _transition_summary(sw: dict, transition: str, runs: list[dict], out: Path):
+    """Fall counts of a transition's walks and its Fig. 13 (the drawn pair keeps its traces)."""
+    without, with_ = runs[:sw["repeats"]], runs[sw["repeats"]:]
+    summary = {"without": _fall_count(without), "with": _fall_count(with_),
+               "switch_times_s": [r["switch_time_s"] for r in with_],
+               "switched": sum(r["switch_time_s"] is not None for r in with_)}
+    shown = figure_seed(with_)
+    summary["figure_seed"] = shown
+    traced = {"without switching": without[shown], "with switching": with_[shown]}
+    signal = sw["calibrated"][transition].get("signal", "torso_pitch")
+    path = figures.switching_pitch(
+        {label: {"t": r["trace"]["t"], "pitch": r["trace"]["filtered"],
+                 "switch_t": r["switch_time_s"],
+                 "fell_t": r["survival_s"] if r["fell"] else None}
+         for label, r in traced.items() if r["trace"] is not None},
+        out / f"fig13_{transition}.png", ylabel=SIGNAL_LABELS[signal],
+        threshold=sw["calibrated"][transition]["threshold_rad"],
+        title=f"{transition}, seed {shown}: what the detector reads, with and without "
+              "switching (paper Fig. 13)")
+    for i, r in enumerate(without + with_):             # keep the drawn pair's traces only
+        if i % sw["repeats"] != shown:
+            r["trace"] = None
+    return summary, path
 
 
 def figure_seed(with_runs: list[dict]) -> int:
@@ -414,22 +504,43 @@ def _fall_count(runs: list[dict]) -> dict:
 
 
 def table_rows(summary: dict) -> list[dict]:
-    runs, sw, spread = summary["runs"], summary["switching"], summary["map_spread"]
+    per = summary["seeds"]
+
+    def late(name):
+        return [per[seed]["runs"][name]["mean_ratio_late"] for seed in per]
+
+    sizes = [(per[seed]["map_spread"]["down10"], per[seed]["map_spread"]["up10"]) for seed in per]
+    larger = [d / u for d, u in sizes if d is not None and u is not None and u > 0]
+    up_successes = ", ".join(str(per[seed]["runs"]["up10_fixed"]["successes"]) for seed in per)
     rows = [
         {"quantity": "N_s/N_f, 10° uphill, fixed s_vig = -0.15 (late mean)",
-         "ours": runs["up10_fixed"]["mean_ratio_late"], "paper": "~0.1", "paper_value": 0.1,
-         "tolerance": 0.05, "note": f"final {common._cell(runs['up10_fixed']['final_ratio'])}"},
+         "values": late("up10_fixed"), "paper": "~0.1", "paper_value": 0.1,
+         "tolerance": 0.05, "note": f"successes per seed: {up_successes}"},
         {"quantity": "N_s/N_f, 10° uphill, adaptive vigilance (late mean)",
-         "ours": runs["up10_adaptive"]["mean_ratio_late"], "paper": "rising towards 1",
-         "note": f"final {common._cell(runs['up10_adaptive']['final_ratio'])}"},
-        {"quantity": "N_s/N_f, 10° downhill, fixed / adaptive (late mean)",
-         "ours": _pair(runs["down10_fixed"]["mean_ratio_late"],
-                       runs["down10_adaptive"]["mean_ratio_late"]), "paper": "-",
-         "note": "not in the paper"},
-        {"quantity": "success-map size, downhill vs uphill (mean std)",
-         "ours": _pair(spread["down10"], spread["up10"]), "paper": "downhill > uphill",
-         "note": _size_note(spread)},
+         "values": late("up10_adaptive"), "paper": "rising towards 1", "note": ""},
+        {"quantity": "N_s/N_f, 10° downhill, fixed (late mean)",
+         "values": late("down10_fixed"), "paper": "-", "note": "not in the paper"},
+        {"quantity": "N_s/N_f, 10° downhill, adaptive (late mean)",
+         "values": late("down10_adaptive"), "paper": "-", "note": "not in the paper"},
+        {"quantity": "success-map size, downhill / uphill (mean std)",
+         "values": larger, "paper": "downhill > uphill",
+         "note": f"downhill larger in {sum(v > 1 for v in larger)} of {len(sizes)} seeds "
+                 "(a seed without a map on either slope is left out)"},
     ]
+    box = summary.get("box")
+    if box:
+        rows.append({"quantity": f"cause: N_s/N_f of uniform draws on {BOX_TERRAIN} "
+                                 "(no screening)",
+                     "values": [box["final_ratio"] if box["failures"] else None],
+                     "paper": "-", "note": f"{box['successes']}/{box['trials']} succeed: the "
+                                           "uphill's success share of Omega"})
+    return rows + switching_rows(summary)
+
+
+def switching_rows(summary: dict) -> list[dict]:
+    """Falls and arrivals over the switching walks, with and without switching."""
+    sw, rows = summary["switching"], []
+    signal = summary["switching_settings"]["calibrated"]["flat_to_up10"]["signal"]
     for transition, paper_without in (("flat_to_up10", "falls"), ("down10_to_flat", "-")):
         s = sw[transition]
         rows.append({"quantity": f"{transition}: falls without / with switching",
@@ -438,7 +549,7 @@ def table_rows(summary: dict) -> list[dict]:
                      "paper": f"{paper_without} / no fall",
                      "note": f"reach the target {s['without']['successes']} / "
                              f"{s['with']['successes']}; switched {s['switched']}/"
-                             f"{s['with']['runs']}"})
+                             f"{s['with']['runs']}; detector on {signal}"})
     return rows
 
 
@@ -454,6 +565,7 @@ def _size_note(spread: dict) -> str:
 
 
 def draw(cfg: dict, results: dict, out: Path) -> list[Path]:
+    """Figs. 11-12 from the first seed's runs (``results``: {name: result})."""
     maps = {}
     for name, label in (("down10_adaptive", "10° downhill"), ("up10_adaptive", "10° uphill"),
                         ("flat_adaptive", "flat")):
@@ -475,7 +587,7 @@ def draw(cfg: dict, results: dict, out: Path) -> list[Path]:
 SWITCHING_OPTIONS = ("repeats", "init_noise", *(f"threshold_{t}" for t in TRANSITIONS),
                      "threshold_margin", "hold", "filter", "arm_after", "pattern",
                      "pattern_candidates", "pattern_checks", "ramp", "switch_target",
-                     "switch_duration")
+                     "switch_duration", "detector_signal")
 
 
 def main(argv=None) -> int:
@@ -488,21 +600,31 @@ def _main(argv=None) -> int:
                                                        resume_may_change=SWITCHING_OPTIONS)
     switching_settings(args, cfg["quick"])      # a resume's switching options, checked first
     common.say(f"slopes study (QARL paper §V-VI): {len(RUNS)} learning runs x {cfg['budget']} "
-               f"trials, then switching walks -> {out}")
-    results = {name: run_learning(name, cfg, out, args, resume) for name in RUNS}
+               f"trials x {cfg['seeds']} seeds, then switching walks -> {out}")
+    all_results = run_all(cfg, out, args, resume)
+    first = pr.seed_list(cfg)[0]
+    results = {name: all_results[first, name] for name in RUNS}     # the switching maps
     sw = switching_settings(args, cfg["quick"])
-    patterns = choose_patterns(sw, results, out)
+    patterns = choose_patterns(sw, results, out, args)
     sw["calibrated"] = calibrate_detectors(sw, patterns)
-    summary = {"study": "slopes", "settings": cfg,
-               "runs": {name: {**pr.ratio_stats(r.records), "wall_s": r.wall_s,
-                               "final_vigilance": r.optimizer.status().get("vigilance")}
-                        for name, r in results.items()},
-               "map_spread": {t: _spread(results[f"{t}_adaptive"]) for t in SLOPES},
+    summary = {"study": "slopes", "settings": cfg, "switching_seed": first,
+               "seeds": {seed: seed_summary(all_results, seed) for seed in pr.seed_list(cfg)},
                "patterns": patterns}
+    if (None, BOX) in all_results:
+        summary["box"] = pr.ratio_stats(all_results[None, BOX].records)
     summary["switching_settings"] = sw
     summary["switching"], switch_figs = switching_study(sw, patterns, out, args)
     figures = draw(cfg, results, out) + switch_figs
     return pr.finish(summary, cfg, table_rows(summary), PAPER, figures, out, watch)
+
+
+def seed_summary(all_results: dict, seed: int) -> dict:
+    return {"runs": {name: {**pr.ratio_stats(all_results[seed, name].records),
+                            "final_vigilance":
+                                all_results[seed, name].optimizer.status().get("vigilance"),
+                            **pr.saturation_causes(all_results[seed, name].records)}
+                     for name in RUNS},
+            "map_spread": {t: _spread(all_results[seed, f"{t}_adaptive"]) for t in SLOPES}}
 
 
 if __name__ == "__main__":

@@ -61,7 +61,8 @@ def test_detector_direction_above():
 
 @pytest.mark.parametrize("field, value, match", [
     ("direction", "sideways", "below"), ("threshold_rad", math.nan, "threshold_rad"),
-    ("hold_s", -1.0, "hold_s"), ("filter_s", "0.1", "filter_s")])
+    ("hold_s", -1.0, "hold_s"), ("filter_s", "0.1", "filter_s"),
+    ("signal", "foot_pitch", "ankle_correction")])
 def test_detector_config_rejects_bad_values(field, value, match):
     with pytest.raises(ValueError, match=match):
         DetectorConfig(**{field: value})
@@ -152,6 +153,34 @@ def test_controller_blends_the_cpg_parameters_and_keeps_the_rhythm():
     assert ctl.network.config.per_joint("stance")["l_ankle_pitch"] == pytest.approx(ankle - 0.1)
     weights = ctl.trace["weight"]
     assert weights == sorted(weights) and len(weights) == len(ctl.trace["t"])
+
+
+def test_the_ankle_correction_detector_reads_the_controllers_output_not_the_pitch():
+    robot = NAO()
+    detector = DetectorConfig(threshold_rad=0.05, direction="above", filter_s=0.0, hold_s=0.0,
+                              arm_after_s=0.0, signal="ankle_correction")
+    ctl = SwitchingController(robot, "paper", SwitchingSpec(TrialSpec(), Pattern(A), Pattern(B),
+                                                            detector, ramp_s=0.1))
+    target = ctl.network.config.target_torso_pitch
+    for _ in range(5):                      # the torso held at its target: no correction
+        ctl.step(0.01, Sensors(torso_pitch=target))
+    assert ctl.switch_time_s is None
+    assert ctl.trace["correction"][-1] == pytest.approx(0.0)
+    for _ in range(100):                    # tipped back (onto an uphill): it dorsiflexes
+        ctl.step(0.01, Sensors(torso_pitch=target - 0.1))
+        if ctl.switch_time_s is not None:
+            break
+    assert ctl.switch_time_s is not None
+    fired = ctl.trace["t"].index(ctl.switch_time_s)
+    assert ctl.trace["correction"][fired] > 0.05 > ctl.trace["correction"][fired - 1]
+    assert ctl.trace["filtered"][fired] == pytest.approx(ctl.trace["correction"][fired])
+    pitch_only = DetectorConfig(threshold_rad=0.05, direction="above", filter_s=0.0, hold_s=0.0,
+                                arm_after_s=0.0)            # the pitch never rises above 0.05
+    ctl2 = SwitchingController(robot, "paper", SwitchingSpec(TrialSpec(), Pattern(A), Pattern(B),
+                                                             pitch_only, ramp_s=0.1))
+    for _ in range(fired + 5):
+        ctl2.step(0.01, Sensors(torso_pitch=target - 0.1))
+    assert ctl2.switch_time_s is None
 
 
 # ---------------------------------------------------------------------- real trials (short)

@@ -8,8 +8,9 @@ from hybrid.errors import UsageError
 from robots.switching import slope_ankle_offset
 from studies import figures, slopes
 
-SUMMARY_KEYS = {"study", "settings", "runs", "map_spread", "patterns", "switching", "table",
-                "paper", "figures", "wall_s", "departures"}
+SUMMARY_KEYS = {"study", "settings", "seeds", "switching_seed", "box", "patterns", "switching",
+                "table", "paper", "figures", "wall_s", "departures", "agree_rule"}
+SEEDS = (0, 1)                       # --quick runs two seeds
 FIGURES = ("fig11_success_maps.png", "fig12_ratio_up10.png", "fig12_ratio_down10.png",
            "fig13_flat_to_up10.png", "fig13_down10_to_flat.png")
 
@@ -26,10 +27,17 @@ def test_quick_run_writes_the_summary_the_table_and_the_figures(quick_run):
     assert code == 0
     summary = json.loads((out / "summary.json").read_text())
     assert SUMMARY_KEYS <= set(summary)
-    assert set(summary["runs"]) == set(slopes.RUNS)
-    for name, run in summary["runs"].items():
-        assert run["trials"] == 4 == run["successes"] + run["failures"]
-        assert len((out / name / "trials.jsonl").read_text().splitlines()) == 4
+    for seed in SEEDS:
+        runs = summary["seeds"][str(seed)]["runs"]
+        assert set(runs) == set(slopes.RUNS)
+        for name, run in runs.items():
+            assert run["trials"] == 4 == run["successes"] + run["failures"]
+            log = out / f"seed{seed}" / name / "trials.jsonl"
+            assert [json.loads(line)["batch"] for line in log.read_text().splitlines()] == [
+                0, 1, 2, 3]                                       # batch 1: the paper's loop
+    assert summary["box"]["trials"] == 2
+    box = json.loads((out / "box_uniform" / "manifest.json").read_text())
+    assert box["identity"]["describe"]["run"] == "box_uniform"
     for transition in slopes.TRANSITIONS:
         sw = summary["switching"][transition]
         assert sw["without"]["runs"] == sw["with"]["runs"] == 2
@@ -38,11 +46,13 @@ def test_quick_run_writes_the_summary_the_table_and_the_figures(quick_run):
         shown = sw["figure_seed"]
         assert stored["without"][shown]["trace"]["filtered"]           # the drawn pair
         assert stored["with"][shown]["trace"]["pitch"]
+        assert stored["with"][shown]["trace"]["correction"]
         assert all(r["trace"] is None for i, r in enumerate(stored["with"]) if i != shown)
         assert all(r["switch_time_s"] is None for r in stored["without"])
         assert sw["switched"] == sum(t is not None for t in sw["switch_times_s"])
         cal = summary["switching_settings"]["calibrated"][transition]
-        assert cal["direction"] == slopes.DIRECTIONS[transition]
+        assert cal["direction"] == slopes.SIGNAL_DIRECTIONS["ankle_correction"][transition]
+        assert cal["signal"] == "ankle_correction"
     patterns_json = json.loads((out / "patterns.json").read_text())["patterns"]
     assert all(len(p["check"]["walks"]) == 1 for p in patterns_json.values())
     assert set(summary["patterns"]) == set(slopes.SLOPES)
@@ -53,7 +63,7 @@ def test_quick_run_writes_the_summary_the_table_and_the_figures(quick_run):
 def test_slope_runs_learn_on_their_terrain_with_its_posture(quick_run):
     _, out = quick_run
     for name, (terrain, _) in slopes.RUNS.items():
-        first = json.loads((out / name / "trials.jsonl").read_text().splitlines()[0])
+        first = json.loads((out / "seed0" / name / "trials.jsonl").read_text().splitlines()[0])
         assert first["status"] == "ok"
         assert first["metrics"]["survival_s"] > 0
     patterns = json.loads((out / "summary.json").read_text())["patterns"]
@@ -63,7 +73,7 @@ def test_slope_runs_learn_on_their_terrain_with_its_posture(quick_run):
 
 def test_resume_does_not_repeat_trials_or_switching_runs(quick_run):
     _, out = quick_run
-    names = [f"{n}/trials.jsonl" for n in slopes.RUNS] + [
+    names = [f"seed{s}/{n}/trials.jsonl" for s in SEEDS for n in slopes.RUNS] + [
         f"switching_{t}.json" for t in slopes.TRANSITIONS]
     before = {n: (out / n).read_text() for n in names}
     assert slopes.main(["--resume", str(out), "--backend", "sequential", "--no-progress"]) == 0
@@ -89,10 +99,16 @@ def test_bad_detector_options_are_refused(capsys):
 
 def test_detector_directions_are_the_measured_ones_whatever_the_threshold_sign():
     args = slopes.build_parser().parse_args(["--threshold-flat-to-up10", "7",
-                                             "--threshold-down10-to-flat", "-4"])
+                                             "--threshold-down10-to-flat", "-4",
+                                             "--detector-signal", "torso_pitch"])
     detectors = slopes.switching_settings(args, quick=False)["detectors"]
     assert detectors["flat_to_up10"]["direction"] == "below"       # onto the uphill: back
     assert detectors["down10_to_flat"]["direction"] == "above"     # off the downhill: forward
+    assert detectors["flat_to_up10"]["signal"] == "torso_pitch"
+    correction = slopes.switching_settings(slopes.build_parser().parse_args([]), False)
+    assert correction["detectors"]["flat_to_up10"]["direction"] == "above"   # dorsiflexes
+    assert correction["detectors"]["down10_to_flat"]["direction"] == "below"
+    assert correction["detectors"]["flat_to_up10"]["signal"] == "ankle_correction"
     assert detectors["flat_to_up10"]["threshold_deg"] == 7
     default = slopes.switching_settings(slopes.build_parser().parse_args([]), quick=False)
     assert all(d["threshold_deg"] is None for d in default["detectors"].values())
@@ -106,7 +122,7 @@ def _walks(lows, highs):
 
 def test_measured_thresholds_lie_beyond_the_own_terrain_extreme_by_the_margin():
     sw = slopes.switching_settings(slopes.build_parser().parse_args(
-        ["--threshold-margin", "1"]), quick=False)
+        ["--threshold-margin", "1", "--detector-signal", "torso_pitch"]), quick=False)
     patterns = {"flat": _walks([0.02, -0.01, None], [0.09, 0.12, None]),
                 "down10": _walks([0.0, 0.01], [0.08, 0.11])}
     cal = slopes.calibrate_detectors(sw, patterns)
@@ -116,13 +132,20 @@ def test_measured_thresholds_lie_beyond_the_own_terrain_extreme_by_the_margin():
     assert cal["flat_to_up10"]["threshold_source"] == "measured"
     # a command-line threshold wins; nothing measured falls back to upright +- margin
     sw2 = slopes.switching_settings(slopes.build_parser().parse_args(
-        ["--threshold-flat-to-up10", "-3", "--threshold-margin", "1"]), quick=False)
+        ["--threshold-flat-to-up10", "-3", "--threshold-margin", "1",
+         "--detector-signal", "torso_pitch"]), quick=False)
     cal2 = slopes.calibrate_detectors(sw2, {"flat": _walks([None], [None]),
                                             "down10": _walks([None], [None])})
     assert cal2["flat_to_up10"]["threshold_rad"] == pytest.approx(np.radians(-3))
     assert cal2["flat_to_up10"]["threshold_source"] == "command line"
     assert cal2["down10_to_flat"]["threshold_rad"] == pytest.approx(margin)
     assert cal2["down10_to_flat"]["threshold_source"].startswith("unmeasured")
+    # on the ankle correction, onto the uphill fires above the flat walks' highest correction
+    sw3 = slopes.switching_settings(slopes.build_parser().parse_args(
+        ["--threshold-margin", "1"]), quick=False)
+    cal3 = slopes.calibrate_detectors(sw3, patterns)
+    assert cal3["flat_to_up10"]["threshold_rad"] == pytest.approx(0.12 + margin)
+    assert cal3["down10_to_flat"]["threshold_rad"] == pytest.approx(0.0 - margin)
 
 
 def test_bad_switching_options_are_refused():
@@ -138,10 +161,10 @@ def test_resume_with_other_switching_settings_reruns_only_the_switching(quick_ru
     _, out = quick_run
     copy = tmp_path / "copy"
     shutil.copytree(out, copy)
-    logs = {n: (copy / n / "trials.jsonl").read_text() for n in slopes.RUNS}
+    logs = {n: (copy / "seed0" / n / "trials.jsonl").read_text() for n in slopes.RUNS}
     assert slopes.main(["--resume", str(copy), "--backend", "sequential", "--no-progress",
                         "--repeats", "1", "--threshold-flat-to-up10", "3"]) == 0
-    assert logs == {n: (copy / n / "trials.jsonl").read_text() for n in slopes.RUNS}
+    assert logs == {n: (copy / "seed0" / n / "trials.jsonl").read_text() for n in slopes.RUNS}
     stored = json.loads((copy / "switching_flat_to_up10.json").read_text())
     assert stored["settings"]["repeats"] == 1 and len(stored["with"]) == 1
 

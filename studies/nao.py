@@ -111,15 +111,11 @@ def planned_runs(cfg: dict, trial, out: Path) -> dict:
     runs = {}
     for seed in pr.seed_list(cfg):
         for name, (qarl, adaptive) in VARIANTS.items():
-            plan = LearningRun(optimizer="qarl", dim=pr.PAPER_DIM, budget=cfg["budget"],
-                               seed=seed, batch_size=cfg["batch_size"],
-                               options=pr.qarl_options(qarl=qarl, adaptive=adaptive))
-            runs[seed, name] = PlannedRun(plan, trial, pr.seed_dir(out, seed) / name,
+            runs[seed, name] = PlannedRun(pr.paper_plan(cfg, seed, qarl=qarl, adaptive=adaptive),
+                                          trial, pr.seed_dir(out, seed) / name,
                                           {**cfg, "variant": name, "run_seed": seed})
     if cfg["box_trials"]:
-        plan = LearningRun(optimizer="random", dim=pr.PAPER_DIM, budget=cfg["box_trials"],
-                           seed=cfg["seed"], batch_size=cfg["batch_size"])
-        runs[None, BOX] = PlannedRun(plan, trial, out / BOX, {**cfg, "variant": BOX})
+        runs[None, BOX] = PlannedRun(pr.box_plan(cfg), trial, out / BOX, {**cfg, "variant": BOX})
     return runs
 
 

@@ -58,6 +58,22 @@ def seed_dir(out: Path, seed: int) -> Path:
     return out / f"seed{seed}"
 
 
+def paper_plan(cfg: Mapping, seed: int, *, qarl: bool, adaptive: bool):
+    """The LearningRun of one of the paper's QARL variants for one seed."""
+    from studies.learning import LearningRun
+    return LearningRun(optimizer="qarl", dim=PAPER_DIM, budget=cfg["budget"], seed=seed,
+                       batch_size=cfg["batch_size"],
+                       options=qarl_options(qarl=qarl, adaptive=adaptive))
+
+
+def box_plan(cfg: Mapping):
+    """The LearningRun of --box-trials uniform draws of Omega (optimizer "random": no maps, no
+    screening), seeded by --seed."""
+    from studies.learning import LearningRun
+    return LearningRun(optimizer="random", dim=PAPER_DIM, budget=cfg["box_trials"],
+                       seed=cfg["seed"], batch_size=cfg["batch_size"])
+
+
 # ----------------------------------------------------------------------------- statistics
 def ratio_series(records: Sequence[Mapping]) -> np.ndarray:
     """N_s/N_f after each trial (nan while N_f = 0)."""

@@ -222,16 +222,12 @@ def planned_runs(cfg: dict, out: Path) -> dict:
     runs = {}
     for seed in pr.seed_list(cfg):
         for name, (terrain, adaptive) in RUNS.items():
-            plan = LearningRun(optimizer="qarl", dim=pr.PAPER_DIM, budget=cfg["budget"],
-                               seed=seed, batch_size=cfg["batch_size"],
-                               options=pr.qarl_options(qarl=True, adaptive=adaptive))
-            runs[seed, name] = PlannedRun(plan, make_trial(cfg, terrain),
+            runs[seed, name] = PlannedRun(pr.paper_plan(cfg, seed, qarl=True, adaptive=adaptive),
+                                          make_trial(cfg, terrain),
                                           pr.seed_dir(out, seed) / name,
                                           {**cfg, "run": name, "run_seed": seed})
     if cfg.get("box_trials"):
-        plan = LearningRun(optimizer="random", dim=pr.PAPER_DIM, budget=cfg["box_trials"],
-                           seed=cfg["seed"], batch_size=cfg["batch_size"])
-        runs[None, BOX] = PlannedRun(plan, make_trial(cfg, BOX_TERRAIN), out / BOX,
+        runs[None, BOX] = PlannedRun(pr.box_plan(cfg), make_trial(cfg, BOX_TERRAIN), out / BOX,
                                      {**cfg, "run": BOX})
     return runs
 

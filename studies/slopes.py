@@ -393,13 +393,14 @@ def calibrate_detectors(sw: dict, patterns: dict) -> dict:
 
 def switching_spec(sw: dict, transition: str, patterns: dict, seed: int, switch: bool,
                    record: bool) -> SwitchingSpec:
-    """Run ``seed`` of a transition; seed 0 is the nominal (noise-free) run, traced."""
+    """Run ``seed`` of a transition: every run starts with the initial joint noise (its seed
+    draws it); seed 0 is also traced."""
     first, second = TRANSITIONS[transition]
     a, b = patterns[first], patterns[second]
     trial = TrialSpec(robot="nao", terrain=transition, params=tuple(a["params"]), space="paper",
                       duration_s=sw["duration_s"], target_m=sw["target_m"], lane_m=0.5,
                       seed=seed, record=record,
-                      init_noise_rad=sw["init_noise_rad"] if seed > 0 else 0.0)
+                      init_noise_rad=sw["init_noise_rad"])
     after = Pattern(tuple(b["params"]), b["ankle_offset_rad"]) if switch else None
     fields = ("threshold_rad", "direction", "filter_s", "hold_s", "arm_after_s", "signal")
     detector = DetectorConfig(**{k: sw["calibrated"][transition][k] for k in fields})
@@ -421,8 +422,8 @@ SIGNAL_LABELS = {"torso_pitch": "filtered torso pitch (deg, + forward)",
 
 
 def switching_study(sw: dict, patterns: dict, out: Path, args) -> tuple[dict, list[Path]]:
-    """Per transition: ``repeats`` walks with and without switching (seed 0 noise-free, the
-    others with initial joint noise), all side by side on the runner's executor; falls counted."""
+    """Per transition: ``repeats`` walks with and without switching, each with initial joint
+    noise, all side by side on the runner's executor; falls counted."""
     runs_of, pending = {}, []
     for transition in TRANSITIONS:
         cache = out / f"switching_{transition}.json"
@@ -481,7 +482,7 @@ def _transition_summary(sw: dict, transition: str, runs: list[dict], out: Path):
 
 
 def figure_seed(with_runs: list[dict]) -> int:
-    """The run Fig. 13 draws: the first that switched (seed 0, the noise-free run, if none)."""
+    """The run Fig. 13 draws: the first that switched (seed 0 if none did)."""
     return next((i for i, r in enumerate(with_runs) if r["switch_time_s"] is not None), 0)
 
 

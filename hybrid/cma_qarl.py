@@ -70,6 +70,10 @@ class HybridConfig(QARLConfig, CMAConfig):
                                         "no-go samples")
     screen_memory: str = option(ScreenConfig.memory, 'what the screened phase measures '
                                                      'against: "trials" or "maps" (neurons)')
+    region_sigma_factor: float = option(ScreenConfig.region_sigma_factor,
+                                        "the screened phase starts CMA-ES at the best success "
+                                        "with sigma = this x its distance to the nearest "
+                                        "failure / sqrt(dim) (0: the search's CMA-ES goes on)")
     restart_sigma: float = option(ScreenConfig.restart_sigma,
                                   "unit-box step size of a region-phase restart at the best "
                                   "success")
@@ -98,7 +102,8 @@ class HybridConfig(QARLConfig, CMAConfig):
 
     def screen_config(self) -> ScreenConfig:
         return ScreenConfig(self.target_success_ratio, self.screen_vigilance_step,
-                            self.screen_max_rejections, self.screen_memory, self.restart_sigma)
+                            self.screen_max_rejections, self.screen_memory, self.restart_sigma,
+                            self.region_sigma_factor)
 
 
 @register("hybrid")
@@ -110,13 +115,13 @@ class HybridCMAQARL(Optimizer):
     ``target_success_ratio=9``, and from ``cmaes``'s in ``x0="center"``: without knowledge of
     where the success region lies, the box centre is the start with the smallest expected (and
     worst-case) distance to it (``x0="random"`` is ``cmaes``'s uniform start, drawn from the same
-    stream). ``restart_without_success=False`` hands off on any stop, as the report does (QARL
+    stream), and ``evaluate_x0=True``: that start is the first trial, as in Nevergrad's CMA. ``restart_without_success=False`` hands off on any stop, as the report does (QARL
     has no success region to work in yet otherwise).
     """
 
     Options = HybridConfig
     defaults = replace(HybridConfig(), failure_reward="adaptive", explore="maps",
-                       target_success_ratio=9.0, x0="center")
+                       target_success_ratio=9.0, x0="center", evaluate_x0=True)
     presets = {"paper": PAPER_PRESET}
 
     def __init__(self, bounds, seed: int = 0, **options):

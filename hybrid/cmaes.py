@@ -67,6 +67,8 @@ class CMAConfig:
     popsize: int | None = option(None, "population size; None: pycma's 4 + 3 ln dim")
     x0: str = option("random", 'the start: "random" (uniform, drawn from the seed) or '
                                '"center"')
+    evaluate_x0: bool = option(False, "make the start itself the first sample (pycma's "
+                                      "inject), not only the mean of the first generation")
 
     def __post_init__(self):
         s = self.sigma0
@@ -78,6 +80,8 @@ class CMAConfig:
             raise ValueError(f"popsize={p!r}: expected None (pycma's default) or an int >= 2")
         if self.x0 not in X0_CHOICES:
             raise ValueError(f"x0={self.x0!r} is not valid; expected one of {list(X0_CHOICES)}")
+        if not isinstance(self.evaluate_x0, bool):
+            raise ValueError(f"evaluate_x0={self.evaluate_x0!r}: expected True or False")
 
 
 class CMAEngine:
@@ -93,6 +97,8 @@ class CMAEngine:
         import cma  # imported here: it pulls in scipy.stats (~2 s), which workers never need
 
         self.es = cma.CMAEvolutionStrategy(mean, config.sigma0, opts)
+        if config.evaluate_x0:
+            self.es.inject([mean], force=True)
         self.generation: list[np.ndarray] = []   # pycma's solutions of the current generation
         self.handed = 0                           # how many of them were asked
         self.told: list[Outcome] = []             # outcomes of generation[:len(told)]

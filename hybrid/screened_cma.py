@@ -17,6 +17,11 @@ evaluated outcome of its generation and, among the virtual ones, by its margin d
 CMA-ES learns to move away from predicted falls for free, and its step-size and covariance
 adaptation see the whole generation instead of a resampled, centre-biased one.
 
+The start. The region phase restarts CMA-ES at the best success with step size
+sigma = ``region_sigma_factor`` x d_f / sqrt(dim), d_f the distance from that success to its
+nearest failure: the search phase's step was set by how far away the region was, while the region
+is no wider than d_f where it was found (0 continues the search phase's distribution instead).
+
 Vigilance. Algorithm 1 with a target: after every region-phase trial, s_vig falls by
 ``vigilance_step`` when N_s > r N_f and rises when N_s < r N_f, where N_s / N_f count the
 region phase's trials and r = ``target_success_ratio`` (the paper's Algorithm 1 is r = 1, which
@@ -62,6 +67,7 @@ class ScreenConfig:
     max_rejections: int = 1000          # saturation rule, in consecutive no-go samples
     memory: str = "trials"
     restart_sigma: float = 0.05         # unit-box step size of a restart at the best success
+    region_sigma_factor: float = 0.5    # kappa of the region start (0: continue the search's CMA-ES)
 
     def __post_init__(self):
         _check_positive("target_success_ratio", self.target_success_ratio)
@@ -75,6 +81,7 @@ class ScreenConfig:
         _check_positive("restart_sigma", self.restart_sigma)
         if self.restart_sigma > 1.0:
             raise ValueError(f"restart_sigma={self.restart_sigma!r}: expected a number in (0, 1]")
+        _check_positive("region_sigma_factor", self.region_sigma_factor, allow_zero=True)
 
 
 Memory = Callable[[], tuple[np.ndarray, np.ndarray]]   # () -> (points (m, dim), success (m,))
@@ -100,11 +107,30 @@ class ScreenedCMA:
         # The generation: [unit point, kind, Outcome (real, once told) or margin (virtual)].
         self.generation: list[list] = []
         self.handed: list[int] = []   # generation indices asked and not yet told, in ask order
-        self._adopt(engine)
+        if not self._start_at_the_region():
+            self._adopt(engine)
 
     @property
     def es(self):
         return self.engine.es
+
+    def _start_at_the_region(self) -> bool:
+        """CMA-ES restarted at the best success with sigma = kappa d_f / sqrt(dim), d_f the
+        success's distance to its nearest failure (unit box): the search phase's step size was
+        set by how far away the region was, but the region is no wider than d_f where it was
+        found. False (and nothing changed) with kappa = 0 or without a failure."""
+        points, success = self.memory()
+        if self.config.region_sigma_factor == 0 or not success.any() or success.all():
+            return False
+        start = np.clip(self.best_point(), 0.0, 1.0)
+        d_f = float(np.min(np.linalg.norm(points[~success] - start, axis=1)))
+        sigma = self.config.region_sigma_factor * d_f / math.sqrt(len(start))
+        sigma = float(np.clip(sigma, 1e-6, 1.0))
+        import cma
+        inopts = dict(self.engine.es.inopts)
+        self.engine.generation, self.engine.handed, self.engine.told = [], 0, []
+        self.engine.es = cma.CMAEvolutionStrategy(start, sigma, inopts)
+        return True
 
     def _adopt(self, engine: CMAEngine) -> None:
         """Take over the search phase's generation: told points stay real, unasked ones are

@@ -104,3 +104,28 @@ def test_preset_paper_is_the_reports_hybrid():
             b.tell(Y, land.evaluate(Y))
     with pytest.raises(ValueError, match="preset='nope' is not valid"):
         hybrid.make("hybrid", bounds=land.bounds, preset="nope")
+
+
+def test_the_region_phase_starts_at_the_best_success_on_the_scale_of_its_clearance():
+    opt, _ = into_region(dim=3, seed=1, x0="random")
+    points = np.array(opt.trial_points)
+    success = np.array(opt.trial_success)
+    best = opt.to_unit(np.array([opt.best[0]]))[0]
+    d_f = np.min(np.linalg.norm(points[~success] - best, axis=1))
+    es = opt.region.es
+    assert es.countiter == 0 and np.allclose(es.mean, best)
+    assert es.sigma0 == pytest.approx(0.5 * d_f / np.sqrt(3))
+
+
+def test_region_sigma_factor_zero_continues_the_search_distribution():
+    opt, _ = into_region(dim=3, seed=1, x0="random", region_sigma_factor=0)
+    assert opt.region.es is opt.region.engine.es
+    assert opt.region.es.countiter > 0      # the search phase's generations go on
+
+
+def test_evaluate_x0_makes_the_start_the_first_trial():
+    opt = hybrid.make("cmaes", bounds=[(0.0, 1.0)] * 4, seed=2, x0="center", evaluate_x0=True)
+    assert np.allclose(opt.ask(3)[0], 0.5)
+    plain = hybrid.make("cmaes", bounds=[(0.0, 1.0)] * 4, seed=2, x0="center")
+    assert not np.allclose(plain.ask(3)[0], 0.5)
+    assert np.allclose(hybrid.make("hybrid", bounds=[(0.0, 1.0)] * 4, seed=2).ask(1)[0], 0.5)

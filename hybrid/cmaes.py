@@ -68,11 +68,14 @@ class CMAConfig:
     popsize: int | None = option(None, "population size; None: pycma's 4 + 3 ln dim")
     x0: str = option("random", 'the start: "random" (uniform, drawn from the seed) or '
                                '"center"')
+    evaluate_x0: bool = option(False, "make the start itself the first sample (pycma's "
+                                      "inject), not only the mean of the first generation")
 
     def __post_init__(self):
         checks.positive("sigma0", self.sigma0, 1.0)
         checks.integer("popsize", self.popsize, 2, none=True)
         checks.choice("x0", self.x0, X0_CHOICES)
+        checks.flag("evaluate_x0", self.evaluate_x0)
 
 
 class CMAEngine:
@@ -88,6 +91,8 @@ class CMAEngine:
         import cma  # imported here: it pulls in scipy.stats (~2 s), which workers never need
 
         self.es = cma.CMAEvolutionStrategy(mean, config.sigma0, opts)
+        if config.evaluate_x0:
+            self.es.inject([mean], force=True)
         self.generation: list[np.ndarray] = []   # pycma's solutions of the current generation
         self.handed = 0                           # how many of them were asked
         self.told: list[Outcome] = []             # outcomes of generation[:len(told)]

@@ -2,7 +2,7 @@
 from .base import Optimizer, Outcome
 from .registry import available, make, options, register, restore
 from .scores import rank_score
-from . import cma_qarl, cmaes, qarl, random_search  # noqa: F401  (@register adds the built-ins)
+from .optimizers import cma_qarl, cmaes, qarl, random_search  # noqa: F401  (@register adds the built-ins)
 from . import peers  # noqa: F401  (registers the peers lazily: hybrid.peers)
 from . import landscapes
 

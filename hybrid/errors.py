@@ -56,7 +56,7 @@ def one_line(exc: BaseException) -> str:
 
 
 def expected_errors() -> tuple[type[BaseException], ...]:
-    from .runner_store import RunDirectoryError
+    from .runner.store import RunDirectoryError
     return (UsageError, RunDirectoryError, OSError, ValueError)
 
 

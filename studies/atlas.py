@@ -15,12 +15,12 @@ import cpg
 import numpy as np
 from robots.registry import ROBOTS, task_defaults
 from robots.spec import TrialSpec
-from studies import common, figures, robustness
-from studies.learning import (LearningRun, best_success, checked_options, compared_optimizers,
+from studies.lib import common, figures, robustness
+from studies.lib.learning import (LearningRun, best_success, checked_options, compared_optimizers,
                               physical_of,
                               execute, first_success, handoff_trial, option_arg, phase_records,
                               success_maps)
-from studies.trials import FAILURE_REWARDS, QUALITIES, RobotTrial
+from studies.lib.trials import FAILURE_REWARDS, QUALITIES, RobotTrial
 
 DESCRIPTION = __doc__.split("\n\n")[0] + (
     " Writes trials.jsonl, summary.json and PNG figures to --out and prints a table.")
@@ -83,7 +83,7 @@ def build_parser():
                              "success (medoid) or the one farthest from every failure "
                              "(deepest) -- departures from the seeds, for a gait that survives "
                              "perturbations -- or the paper's Sec. II-F neuron nearest the best "
-                             "trial (best); see hybrid/qarl.py")
+                             "trial (best); see hybrid/optimizers/qarl.py")
     robustness.add_option(parser)
     return parser
 

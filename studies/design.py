@@ -1,6 +1,6 @@
 """python -m studies.design — the compliant humanoid's design search, reproducible.
 
-The compliant robot walks from 18 design constants (``robots.compliant_gait.GaitConstants``, the
+The compliant robot walks from 18 design constants (``robots.compliant.gait.GaitConstants``, the
 gains of ``ReflexConfig`` and ``ImpedanceConfig.kp``; ``DESIGN`` below). This study searches them
 with the project's ``cmaes`` (``hybrid.make``) through the project's runner
 (``hybrid.runner.run``): every design is one runner trial, logged in ``trials.jsonl`` with its
@@ -10,7 +10,7 @@ The box: each constant in [c (1 - span), c (1 + span)] (by |c| for a negative on
 robot's current constants c (``--span``, default 0.25), so the current design is the box centre
 and CMA-ES starts there (``x0="center"``). The search refines and validates the current design;
 it is not a search from scratch (the first search of these constants was a feasibility script
-outside the repository, see ``robots/compliant_gait.py``).
+outside the repository, see ``robots/compliant/gait.py``).
 
 OBJECTIVE (one design = one trial; every simulation is counted):
 
@@ -47,11 +47,11 @@ import numpy as np
 
 from hybrid import Outcome
 from robots.compliant import CompliantHumanoid, ImpedanceConfig
-from robots.compliant_gait import GaitConstants, ReflexConfig
+from robots.compliant.gait import GaitConstants, ReflexConfig
 from robots.spec import Perturbations, TrialSpec
 from robots.trial import run_trial
-from studies import common
-from studies.learning import LearningRun, execute
+from studies.lib import common
+from studies.lib.learning import LearningRun, execute
 
 # (group, field) of every design constant; group is the dataclass holding it on the robot.
 DESIGN: tuple[tuple[str, str], ...] = (

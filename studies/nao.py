@@ -7,9 +7,9 @@ rho in [0.1, 2.5]. Then the success-map neurons of the fixed-vigilance runs are 
 trials (the paper's +60 % / +40 %). Figures 8-10 and a table of our numbers beside the paper's.
 
 Seeds: every variant runs --seeds times (seeds --seed, --seed + 1, ...), all runs side by side
-on the cores (``hybrid.runner_many``) while each learns after every trial (--batch-size 1, the
+on the cores (``hybrid.runner.many``) while each learns after every trial (--batch-size 1, the
 paper's loop); each table row is the median and the range over the seeds and ``agree?`` follows
-``studies.paper_runs.AGREE_RULE``. The rows below the paper's are measured causes of its gaps:
+``studies.lib.paper_runs.AGREE_RULE``. The rows below the paper's are measured causes of its gaps:
 the efficiency headroom of the walks our NAO model finds (the largest gain a success-map neuron
 could show), the success share of --box-trials uniform draws of Omega (what a risky fixed
 vigilance samples), and why Algorithm 1 hits the saturation rule (the share of trials asked
@@ -28,9 +28,9 @@ import sys
 from pathlib import Path
 
 from robots.spec import TrialSpec
-from studies import common, figures, robustness
-from studies import paper_runs as pr
-from studies.learning import (
+from studies.lib import common, figures, robustness
+from studies.lib import paper_runs as pr
+from studies.lib.learning import (
     LearningRun,
     physical_of,
     PlannedRun,
@@ -38,7 +38,7 @@ from studies.learning import (
     execute_many,
     success_maps,
 )
-from studies.trials import RobotTrial
+from studies.lib.trials import RobotTrial
 
 DESCRIPTION = __doc__.split("\n\n")[0] + (
     " Writes one sub-folder per variant, summary.json and PNG figures to --out, prints a table.")

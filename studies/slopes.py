@@ -25,16 +25,16 @@ options come from the command line: the learnt maps are reused, the pattern chec
 (patterns.json) and the switching runs are redone only if their settings changed.
 The filmstrips of Fig. 13 (b, d) are not drawn.
 
-``--robust`` (``studies.robustness``): a learning trial succeeds only if its nominal run and
+``--robust`` (``studies.lib.robustness``): a learning trial succeeds only if its nominal run and
 the perturbation set succeed (on its terrain, with its ankle posture). The study ends by
 re-running the downhill run's (``CHECKED``) best trial and recommendation under the whole set
 (``robustness`` in summary.json); ``simulations`` counts the learning runs' simulations and
 those of that check (the pattern checks and switching walks are counted in their sections).
 
 Seeds and the detector's signal (issue #17): every learning run runs --seeds times (seeds
---seed, --seed + 1, ...), all side by side on the cores (``hybrid.runner_many``) while each
+--seed, --seed + 1, ...), all side by side on the cores (``hybrid.runner.many``) while each
 learns after every trial (--batch-size 1, the paper's loop); each table row is the median and
-the range over the seeds (``studies.paper_runs.AGREE_RULE``). --box-trials uniform draws of Omega
+the range over the seeds (``studies.lib.paper_runs.AGREE_RULE``). --box-trials uniform draws of Omega
 on the uphill, without screening, measure the uphill's success share (the cause of its N_s/N_f
 row). The switching walks use the first seed's maps. --detector-signal ankle_correction (the
 default, a departure) detects the terrain change on the inertial ankle controller's correction
@@ -57,10 +57,10 @@ from robots.spec import TrialResult, TrialSpec
 from robots.trial import run_robust
 from robots.switching import (SIGNALS, DetectorConfig, Pattern, SwitchingSpec, filtered_extreme,
                               run_switching_trial, slope_ankle_offset)
-from studies import common, figures, robustness
-from studies import paper_runs as pr
-from studies.learning import LearningRun, PlannedRun, execute_many, physical_of, success_maps
-from studies.trials import RobotTrial
+from studies.lib import common, figures, robustness
+from studies.lib import paper_runs as pr
+from studies.lib.learning import LearningRun, PlannedRun, execute_many, physical_of, success_maps
+from studies.lib.trials import RobotTrial
 
 DESCRIPTION = __doc__.split("\n\n")[0] + (
     " Writes one sub-folder per learning run, summary.json and PNG figures to --out.")

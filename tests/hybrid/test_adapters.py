@@ -9,7 +9,7 @@ import hybrid
 from hybrid import registry
 from hybrid.adapters import HandleOptimizer
 from hybrid.base import Outcome
-from hybrid.random_search import RandomSearch
+from hybrid.optimizers.random_search import RandomSearch
 from hybrid.scores import rank_score, squash
 from hybrid.testing import CHECKS, check_optimizer, contract_trial
 

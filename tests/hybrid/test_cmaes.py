@@ -6,7 +6,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 import hybrid
-from hybrid.cmaes import CMAConfig, outcome_costs
+from hybrid.optimizers.cmaes import CMAConfig, outcome_costs
 from hybrid.landscapes import make_landscape
 
 rewards = st.floats(-1e12, 1e12, allow_nan=False)

@@ -6,7 +6,7 @@ import pytest
 
 import hybrid
 from hybrid.landscapes import make_landscape
-from hybrid.qarl import QARLConfig
+from hybrid.optimizers.qarl import QARLConfig
 from som import SOM
 
 FAIL, WIN = hybrid.Outcome(False, 0.2), hybrid.Outcome(True, 0.7)

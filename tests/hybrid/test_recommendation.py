@@ -83,7 +83,7 @@ def test_the_medoid_is_the_most_central_success_and_ignores_failures():
 
 
 def test_the_blockwise_distances_match_the_direct_ones(monkeypatch):
-    import hybrid.qarl as q
+    import hybrid.optimizers.qarl as q
     A, B = np.random.default_rng(0).random((7, 3)), np.random.default_rng(1).random((5, 3))
     direct = np.sqrt(((A[:, None] - B[None]) ** 2).sum(-1)).min(axis=1)
     monkeypatch.setattr(q, "PAIRWISE_ROWS", 2)

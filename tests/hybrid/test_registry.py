@@ -4,7 +4,7 @@ import pytest
 
 import hybrid
 from hybrid import registry
-from hybrid.random_search import RandomSearch
+from hybrid.optimizers.random_search import RandomSearch
 
 
 @pytest.fixture

@@ -10,8 +10,8 @@ import pytest
 import hybrid
 from hybrid.runner import (RunConfig, RunDirectoryError, record_outcome, read_log, run,
                            trial_seed)
-from hybrid.runner_progress import Progress, format_duration
-from hybrid.runner_worker import to_json_value
+from hybrid.runner.progress import Progress, format_duration
+from hybrid.runner.worker import to_json_value
 
 from tests.hybrid import runner_helpers as h
 

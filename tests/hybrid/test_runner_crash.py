@@ -119,7 +119,7 @@ def test_unserialisable_metrics_are_an_error_of_that_trial():
 def test_the_watchdog_is_armed_and_cancelled_even_without_a_real_stderr(monkeypatch):
     import io
 
-    from hybrid.runner_worker import execute_trial
+    from hybrid.runner.worker import execute_trial
     monkeypatch.setattr("sys.stderr", io.StringIO())
     # runner = another process: the watchdog is armed (60 s) around the trial, then cancelled
     result = execute_trial(h.pendulum_trial, [0.1, 1.0, 12.0], 3, timeout_s=30.0,

@@ -19,7 +19,7 @@ from tests.hybrid.test_runner import comparable
 import hybrid
 from hybrid.landscapes import make_landscape
 from hybrid.runner import RunConfig, RunDirectoryError, read_log, run
-from hybrid.runner_store import LOCK, FolderLock, FolderLockedError
+from hybrid.runner.store import LOCK, FolderLock, FolderLockedError
 
 SCRIPT = Path(__file__).with_name("runner_script.py")
 DELAY = 0.05
@@ -84,7 +84,7 @@ def test_a_second_run_on_a_folder_is_refused_naming_the_holder(tmp_path):
 
 
 def test_the_lock_is_reentrant_in_a_process_and_exclusive_between_processes(tmp_path):
-    probe = ("import sys; from hybrid.runner_store import FolderLock\n"
+    probe = ("import sys; from hybrid.runner.store import FolderLock\n"
              "try:\n    FolderLock(sys.argv[1]).acquire()\nexcept Exception as e:\n"
              "    print(e); sys.exit(3)\n")
 

@@ -1,4 +1,4 @@
-"""hybrid.runner_many: several runs side by side, each exactly as ``run`` would run it."""
+"""hybrid.runner.many: several runs side by side, each exactly as ``run`` would run it."""
 from __future__ import annotations
 
 import functools
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from hybrid.runner import RunConfig, read_log, run
-from hybrid.runner_many import RunJob, run_many
+from hybrid.runner.many import RunJob, run_many
 import runner_helpers as h
 
 TRIAL = functools.partial(h.pendulum_trial, steps=50)
@@ -77,13 +77,13 @@ def test_asks_all_runs_before_running_any_round(tmp_path):
     class Recording:
         def run_batch(self, tasks):
             calls.append(len(tasks))
-            from hybrid.runner_worker import execute_trial
+            from hybrid.runner.worker import execute_trial
             return [execute_trial(*t) for t in tasks]
 
         def close(self, kill_workers=False):
             pass
 
-    import hybrid.runner_many as rm
+    import hybrid.runner.many as rm
     original = rm.make_executor
     rm.make_executor = lambda *a, **k: Recording()
     try:

@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 from hybrid.runner import RunConfig, RunDirectoryError, read_log, run
-from hybrid.runner_store import RunStore
+from hybrid.runner.store import RunStore
 
 from tests.hybrid import runner_helpers as h
 

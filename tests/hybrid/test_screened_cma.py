@@ -6,7 +6,7 @@ import pytest
 
 import hybrid
 from hybrid.landscapes import make_landscape
-from hybrid.screened_cma import ScreenConfig
+from hybrid.optimizers.screened_cma import ScreenConfig
 
 
 def into_region(dim=3, seed=0, **options):

@@ -1,4 +1,4 @@
-"""Tests of the compliant Atlas-sized humanoid (robots/compliant.py, robots/compliant_model.py)."""
+"""Tests of the compliant Atlas-sized humanoid (robots/compliant/__init__.py, robots/compliant/model.py)."""
 import math
 
 import numpy as np
@@ -8,7 +8,7 @@ from pybullet_utils.bullet_client import BulletClient
 
 from robots.base import JOINT_ORDER
 from robots.compliant import CompliantHumanoid, ImpedanceConfig
-from robots import compliant_model
+from robots.compliant import model as compliant_model
 
 
 @pytest.fixture(scope="module")
@@ -167,7 +167,7 @@ def test_a_walking_trial_is_deterministic():
 
 # -- the robot-side reflexes (pure functions of cpg.Sensors) ------------------------------------
 from cpg.sensors import Sensors                                  # noqa: E402
-from robots.compliant_gait import BalanceReflexes, ReflexConfig  # noqa: E402
+from robots.compliant.gait import BalanceReflexes, ReflexConfig  # noqa: E402
 
 _I = {n: i for i, n in enumerate(JOINT_ORDER)}
 
@@ -222,7 +222,7 @@ def test_bad_reflex_settings_raise(field, value):
 @pytest.mark.parametrize("field,value", [("sigma_s", 0.0), ("amp_knee", -0.1),
                                          ("sway_entrainment_gain", float("nan"))])
 def test_bad_gait_constants_raise_naming_the_field(field, value):
-    from robots.compliant_gait import GaitConstants
+    from robots.compliant.gait import GaitConstants
     with pytest.raises(ValueError, match=f"GaitConstants.{field}=.*: expected a finite number"):
         GaitConstants(**{field: value})
 
@@ -230,7 +230,7 @@ def test_bad_gait_constants_raise_naming_the_field(field, value):
 def test_the_gait_constants_reach_the_cpg_and_survive_a_new_dt():
     from dataclasses import replace
 
-    from robots.compliant_gait import GaitConstants
+    from robots.compliant.gait import GaitConstants
     gait = replace(GaitConstants(), sigma_s=5.0, amp_knee=0.4)
     robot = CompliantHumanoid(gait=gait).with_dt(1.0 / 1000.0)
     config = robot.cpg_config()

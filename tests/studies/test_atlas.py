@@ -52,7 +52,7 @@ def test_resume_of_a_missing_folder_is_refused(tmp_path, capsys):
 
 
 def test_optimizer_option_values_are_json_literals_else_strings():
-    from studies.learning import option_arg
+    from studies.lib.learning import option_arg
     assert option_arg("sigma0=0.3") == ("sigma0", 0.3)
     assert option_arg("multivariate=true") == ("multivariate", True)
     assert option_arg("popsize=null") == ("popsize", None)
@@ -83,7 +83,7 @@ def test_bad_optimizer_options_get_a_one_line_error(tmp_path, capsys, argv, mess
 
 def test_compare_runs_hybrid_the_chosen_optimizer_and_the_installed_peers():
     import hybrid
-    from studies.learning import compared_optimizers
+    from studies.lib.learning import compared_optimizers
     names = compared_optimizers("optuna_tpe" if "optuna_tpe" in hybrid.available() else "random")
     assert names[0] in ("optuna_tpe", "random") and "hybrid" in names
     assert set(hybrid.peers.installed()) <= set(names) and len(set(names)) == len(names)
@@ -108,7 +108,7 @@ def test_options_reach_the_optimizer_and_the_plan_reaches_it_too(tmp_path):
 @pytest.mark.parametrize("text, seeds", [("0-4", [0, 1, 2, 3, 4]), ("3,1,7", [3, 1, 7]),
                                          ("2", [2])])
 def test_seed_lists_are_ranges_or_lists(text, seeds):
-    from studies import common
+    from studies.lib import common
     assert common.seed_list(text) == seeds
 
 
@@ -116,7 +116,7 @@ def test_seed_lists_are_ranges_or_lists(text, seeds):
 def test_bad_seed_lists_are_refused(text):
     import argparse
 
-    from studies import common
+    from studies.lib import common
     with pytest.raises(argparse.ArgumentTypeError, match="expected"):
         common.seed_list(text)
 

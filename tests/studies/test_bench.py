@@ -5,11 +5,11 @@ from dataclasses import replace
 import pytest
 
 from studies import bench
-from studies.bench_config import (DEFAULT_OPTIMIZERS, LearningConfig, SpeedConfig,
+from studies.bench.config import (DEFAULT_OPTIMIZERS, LearningConfig, SpeedConfig,
                                   default_optimizers)
-from studies.bench_learning import (RunSummary, all_runs, censored_median, learning_run,
+from studies.bench.learning import (RunSummary, all_runs, censored_median, learning_run,
                                     summarise)
-from studies.bench_targets import learning_verdicts, speed_verdicts
+from studies.bench.targets import learning_verdicts, speed_verdicts
 
 OPTIMIZERS = default_optimizers()   # the built-ins and the installed peers
 LEARNING_KEYS = {"first_success_median", "failure_share", "best_quality_median",

@@ -7,7 +7,9 @@ import pytest
 
 cocoex = pytest.importorskip("cocoex")
 
-from studies import bench, bench_coco  # noqa: E402
+from studies import bench  # noqa: E402
+
+from studies.bench import coco as bench_coco  # noqa: E402
 
 
 def test_a_coco_trial_succeeds_exactly_when_feasible_and_the_optimum_scores_zero():

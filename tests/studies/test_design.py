@@ -64,7 +64,7 @@ def test_quick_run_writes_the_constants_it_found_and_how(quick_run):
 
 
 def test_the_robots_constants_name_the_design_run_that_validated_them():
-    from robots.compliant_gait import DESIGN_PROVENANCE
+    from robots.compliant.gait import DESIGN_PROVENANCE
     run = DESIGN_PROVENANCE["validated_by"]
     assert run["command"].startswith("python -m studies.design")
     assert isinstance(run["seed"], int) and isinstance(run["adopted"], bool)

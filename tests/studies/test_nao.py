@@ -3,8 +3,10 @@ import json
 import numpy as np
 import pytest
 
-from studies import figures, nao
-from studies import paper_runs as pr
+from studies.lib import figures
+
+from studies import nao
+from studies.lib import paper_runs as pr
 
 SUMMARY_KEYS = {"study", "settings", "seeds", "box", "table", "paper", "figures", "wall_s",
                 "departures", "agree_rule"}

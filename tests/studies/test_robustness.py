@@ -1,10 +1,11 @@
-"""Robust successes in the studies and the final robustness check (studies/robustness.py)."""
+"""Robust successes in the studies and the final robustness check (studies/lib/robustness.py)."""
 import json
 from dataclasses import replace
 
 from robots import Perturbations, TrialSpec
-from studies import atlas, robustness
-from studies.trials import RobotTrial
+from studies import atlas
+from studies.lib import robustness
+from studies.lib.trials import RobotTrial
 
 WALKER = (0.0287, 0.1479, 0.9282)          # the NAO walker of tests/robots/test_walk.py
 
@@ -62,7 +63,7 @@ def test_the_best_gait_rerun_writes_filmstrip_animation_and_stride_plot(tmp_path
 
 def test_a_robust_failure_whose_nominal_run_succeeded_ranks_above_every_nominal_failure():
     from robots.spec import TrialResult
-    from studies.trials import FAILURE_REWARDS, robust_failure_bonus
+    from studies.lib.trials import FAILURE_REWARDS, robust_failure_bonus
     spec = replace(_easy_trial().spec, robust=robustness.perturbations(True))
     base = {f: None for f in TrialResult.__dataclass_fields__}
     base.update(fell=False, fall_reason="", survival_s=1.5, distance_m=0.5, speed_mps=0.3,

@@ -7,7 +7,8 @@ import pytest
 from hybrid.errors import UsageError
 from robots.spec import Perturbations
 from robots.switching import slope_ankle_offset
-from studies import figures, slopes
+from studies.lib import figures
+from studies import slopes
 
 SUMMARY_KEYS = {"study", "settings", "seeds", "switching_seed", "box", "patterns", "switching",
                 "table", "paper", "figures", "wall_s", "departures", "agree_rule"}

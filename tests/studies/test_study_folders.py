@@ -15,7 +15,7 @@ from tests.fault_helpers import checkout_env, process_group, wait_for
 
 from hybrid.errors import UsageError, one_line
 from hybrid.runner import RunDirectoryError
-from hybrid.runner_store import LOCK
+from hybrid.runner.store import LOCK
 from robots import __main__ as robots_cli
 from studies import atlas, bench, nao, slopes
 

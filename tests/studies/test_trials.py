@@ -3,7 +3,7 @@ import pytest
 
 from robots.spec import TrialResult, TrialSpec
 from studies import atlas
-from studies.trials import FAILURE_REWARDS, RobotTrial
+from studies.lib.trials import FAILURE_REWARDS, RobotTrial
 
 
 def _result(**changes) -> TrialResult:

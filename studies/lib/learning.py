@@ -12,7 +12,7 @@ import numpy as np
 import cpg
 import hybrid
 from hybrid.runner import RunConfig, RunResult, holds_a_run, run
-from hybrid.runner_many import RunJob, run_many
+from hybrid.runner.many import RunJob, run_many
 
 
 @dataclass(frozen=True)
@@ -98,7 +98,7 @@ class PlannedRun:
 
 def execute_many(runs: Sequence[PlannedRun], args, *, resume: bool,
                  physical=None) -> list[RunResult]:
-    """Run several plans side by side (``hybrid.runner_many``): each learns after each of its
+    """Run several plans side by side (``hybrid.runner.many``): each learns after each of its
     own batches (batch 1: after every trial) while the cores run the trials of all of them."""
     jobs = []
     for r in runs:

@@ -1,6 +1,6 @@
 """How cost grows: the QARL decision phase, the SOM update and PyBullet stepping against joints.
 
-Decision throughput times the screening path of ``hybrid.qarl`` (``SuccessFailureLearner``):
+Decision throughput times the screening path of ``hybrid.optimizers.qarl`` (``SuccessFailureLearner``):
 d_f - d_s against the success and the failure map (eqs. (1)-(2)) and the go/no-go comparison
 with the vigilance (eq. (3)), on M uniform candidates, with and without drawing the candidates.
 
@@ -18,9 +18,9 @@ import numpy as np
 
 import hybrid
 from som import SOM
-from studies.bench_config import SpeedConfig
+from studies.bench.config import SpeedConfig
 from robots.world import bullet_client
-from studies.bench_speed import WARMUP_STEPS
+from studies.bench.speed import WARMUP_STEPS
 
 CHAIN_LINK_LENGTH_M = 0.12
 CHAIN_LINK_MASS_KG = 0.3

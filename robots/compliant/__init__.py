@@ -1,7 +1,7 @@
 """The compliant Atlas-sized humanoid: torque-controlled joint impedance, no position servo.
 
 The body table (link sizes, masses, inertias) and its URDF generator live in
-``robots.compliant_model``; this module holds the actuator tables, the impedance law and the
+``robots.compliant.model``; this module holds the actuator tables, the impedance law and the
 robot's CPG configuration.
 
 Joint impedance (no position servo).  Every step each joint gets the explicit PD torque
@@ -31,9 +31,9 @@ from typing import Any
 
 import numpy as np
 
-from robots import compliant_model
+from robots.compliant import model as compliant_model
 from robots.urdf import link_indices, load_urdf
-from robots.compliant_gait import (
+from robots.compliant.gait import (
     BalanceReflexes,
     GaitConstants,
     ReflexConfig,
@@ -220,7 +220,7 @@ class CompliantHumanoid(RobotModel):
         return base_cpg_config(self)
 
     def reflexes(self, sensors, q_target: np.ndarray) -> np.ndarray:
-        """Robot-side balance reflexes on top of the CPG (see ``robots.compliant_gait``)."""
+        """Robot-side balance reflexes on top of the CPG (see ``robots.compliant.gait``)."""
         return self._reflexes(sensors, q_target)
 
 

@@ -45,7 +45,7 @@ import numpy as np
 
 import checks
 
-from .base import Outcome
+from ..base import Outcome
 from .cmaes import MATCH_TOLERANCE, CMAEngine, outcome_costs
 
 MEMORIES = ("trials", "maps")

@@ -13,7 +13,7 @@ import numpy as np
 import cpg
 from hybrid.runner import evaluate
 from som import AdaptiveReward
-from studies import common
+from studies.lib import common
 
 PAPER_MAP_SHAPE = (5, 5, 5)          # §IV-B
 PAPER_RHO = (0.1, 2.5)               # §IV-B
@@ -44,7 +44,7 @@ def qarl_options(*, adaptive_reward: bool, adaptive_vigilance: bool) -> dict:
     """Options of the registered "qarl" optimizer for one of the paper's variants.
 
     Adaptive vigilance (Algorithm 1) starts at s_vig = 0; the fixed variant holds s_vig = -0.15
-    (§IV-C) -- the saturation rule of hybrid.qarl still lowers it after 1000 rejections in a row.
+    (§IV-C) -- the saturation rule of hybrid.optimizers.qarl still lowers it after 1000 rejections in a row.
     """
     return {"map_shape": list(PAPER_MAP_SHAPE), "adaptive_reward": bool(adaptive_reward),
             "adaptive_vigilance": bool(adaptive_vigilance),
@@ -63,7 +63,7 @@ def seed_dir(out: Path, seed: int) -> Path:
 
 def paper_plan(cfg: Mapping, seed: int, *, qarl: bool, adaptive: bool):
     """The LearningRun of one of the paper's QARL variants for one seed."""
-    from studies.learning import LearningRun
+    from studies.lib.learning import LearningRun
     return LearningRun(optimizer="qarl", dim=PAPER_DIM, budget=cfg["budget"], seed=seed,
                        batch_size=cfg["batch_size"],
                        options=qarl_options(adaptive_reward=qarl, adaptive_vigilance=adaptive))
@@ -72,7 +72,7 @@ def paper_plan(cfg: Mapping, seed: int, *, qarl: bool, adaptive: bool):
 def box_plan(cfg: Mapping):
     """The LearningRun of --box-trials uniform draws of Omega (optimizer "random": no maps, no
     screening), seeded by --seed."""
-    from studies.learning import LearningRun
+    from studies.lib.learning import LearningRun
     return LearningRun(optimizer="random", dim=PAPER_DIM, budget=cfg["box_trials"],
                        seed=cfg["seed"], batch_size=cfg["batch_size"])
 
@@ -369,7 +369,7 @@ def finish(summary: dict, cfg: Mapping, table: list, paper: Mapping, figures: Se
     common.say(f"{AGREE_RULE}; {len(seed_list(cfg))} seed(s) {seed_list(cfg)}")
     rob = summary.get("robustness")
     if rob and rob.get("runs"):
-        from studies import robustness
+        from studies.lib import robustness
         common.say(f"\nrobustness of {rob.get('run', 'the run')}: best {rob['best']}, "
                    f"recommendation {rob['recommendation']}")
         common.say(common.format_table(robustness.headers(rob), robustness.table(rob)))

@@ -47,10 +47,10 @@ import numpy as np
 import checks
 from som import SOM, AdaptiveReward, SOMConfig
 
-from .base import Optimizer, Outcome, rng_from_state, rng_state
-from .declaration import option
-from .presets import check_preset
-from .registry import register
+from ..base import Optimizer, Outcome, rng_from_state, rng_state
+from ..declaration import option
+from ..presets import check_preset
+from ..registry import register
 
 FAILURE_REWARDS = ("constant", "adaptive")
 SAMPLINGS = ("uniform", "near_success")

@@ -5,8 +5,8 @@ from typing import Mapping
 
 import numpy as np
 
-from .base import Optimizer, Outcome, rng_from_state, rng_state
-from .registry import register
+from ..base import Optimizer, Outcome, rng_from_state, rng_state
+from ..registry import register
 
 
 @register("random")

@@ -21,7 +21,7 @@ Backends:
 ``sequential``
     a plain loop in the runner's process, for debugging; no crash isolation.
 
-Crash attribution: trial exceptions never leave the worker (see ``runner_worker``). What can fail
+Crash attribution: trial exceptions never leave the worker (see ``hybrid.runner.worker``). What can fail
 is the worker itself (segfault, the hard watchdog, a lost dask worker) or the runner's backstop
 timeout. Then the results that did arrive are kept and the unfinished trials of the batch are run
 again one per call, so the crash is attributed to the trial that causes it (trials are
@@ -41,11 +41,11 @@ import joblib
 from joblib.externals.loky import ProcessPoolExecutor
 from joblib.externals.loky.process_executor import TerminatedWorkerError
 
-from .runner_worker import execute_indexed, execute_trial
+from .worker import execute_indexed, execute_trial
 
 BACKENDS = ("loky", "dask", "ray", "threading", "sequential")
 # A loky worker waiting this long for a task exits (respawned when needed). Workers also end
-# within a second of their runner's death (``runner_worker``); this covers one that never ran a
+# within a second of their runner's death (``hybrid.runner.worker``); this covers one that never ran a
 # trial, so no worker outlives a SIGKILLed runner by more than this.
 WORKER_IDLE_TIMEOUT_S = 30
 

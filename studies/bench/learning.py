@@ -26,7 +26,7 @@ import numpy as np
 import hybrid
 from hybrid.landscapes import make_landscape
 from hybrid.runner import RunConfig, run
-from studies.bench_config import LearningConfig
+from studies.bench.config import LearningConfig
 
 
 @dataclass(frozen=True)

@@ -15,7 +15,7 @@ from __future__ import annotations
 from typing import Mapping, Sequence
 
 from robots.spec import Perturbations
-from studies.learning import best_success
+from studies.lib.learning import best_success
 
 STUDY_SET = Perturbations(stop_at_failure=True)   # --robust: stop at the first failing run
 CHECK_SET = Perturbations()                       # the final check: every run, for the table
@@ -43,7 +43,7 @@ def simulations(records: Sequence[Mapping]) -> int:
 def check(trial, points: Mapping[str, Sequence[float] | None], seed: int = 0) -> dict:
     """Re-run each named point (e.g. best, recommendation) under the whole perturbation set.
 
-    ``trial`` is a ``studies.trials.RobotTrial``; a None point is skipped (reported as None).
+    ``trial`` is a ``studies.lib.trials.RobotTrial``; a None point is skipped (reported as None).
     Returns {name: "k/n", ..., "variants": {variant: {name: passed}}, "runs": {name: [...]},
     "simulations": n}.
     """

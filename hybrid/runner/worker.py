@@ -5,7 +5,7 @@ wrong return type or a timeout all become a result dict with a ``status`` and an
 Only the death of the whole process (a segfault, or the hard watchdog below) escapes it, and the
 runner attributes that from the outside.
 
-Two layers enforce the per-trial timeout here (the runner adds a third, see ``runner_exec``):
+Two layers enforce the per-trial timeout here (the runner adds a third, see ``hybrid.runner.executors``):
 
 1. ``SIGALRM`` through ``signal.setitimer`` when the trial runs in the main thread of its process
    (loky workers, the sequential backend): the trial is interrupted with ``TrialTimeout``, the
@@ -29,7 +29,7 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 
-from .base import Outcome
+from ..base import Outcome
 
 STATUSES = ("ok", "error", "timeout", "nonfinite", "worker-died")
 

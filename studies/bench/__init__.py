@@ -6,13 +6,13 @@
 ``--suite speed``: per robot, bare PyBullet stepping, the full trial and their ratio, the CPG
 cost per step, the real-time factor per core, the runner's parallel efficiency on all cores; the
 QARL decision throughput against 125-neuron maps, the SOM update cost, and how costs grow (steps/s
-against joints, decision cost against map size and dimension). See ``studies.bench_speed`` and
-``studies.bench_scaling`` for what each figure measures.
+against joints, decision cost against map size and dimension). See ``studies.bench.speed`` and
+``studies.bench.scaling`` for what each figure measures.
 
 ``--suite learning``: hybrid, qarl, cmaes, random and the installed peers (optuna_tpe,
 optuna_cmaes, nevergrad; ``--optimizers`` picks others) on the toy landscapes (``hybrid.landscapes``)
 at a fixed budget: trials to first success, failure share, best and recommended quality; a table
-and a plot. See ``studies.bench_learning``.
+and a plot. See ``studies.bench.learning``.
 
 Each figure is printed beside its target with PASS / MISS; ``--json`` writes one object whose keys
 include physics_steps_per_s, trial_steps_per_s, trial_vs_physics, cpg_us_per_step,
@@ -31,9 +31,10 @@ from datetime import datetime
 from pathlib import Path
 
 from hybrid.errors import UsageError, add_debug_option, cli_main
-from studies import bench_tables, common
-from studies.bench_config import SUITES, LearningConfig, SpeedConfig
-from studies.bench_targets import all_verdicts
+from studies.bench import tables as bench_tables
+from studies.lib import common
+from studies.bench.config import SUITES, LearningConfig, SpeedConfig
+from studies.bench.targets import all_verdicts
 
 PER_ROBOT_KEYS = ("physics_steps_per_s", "trial_steps_per_s", "trial_vs_physics",
                   "cpg_us_per_step", "real_time_factor_per_core", "parallel_efficiency")
@@ -108,7 +109,7 @@ def coco_config(args):
     """The COCO suite's configuration from the command line, or None when not asked for."""
     if args.suite != "coco":
         return None
-    from studies.bench_coco import CocoConfig, default_coco_optimizers
+    from studies.bench.coco import CocoConfig, default_coco_optimizers
     preset = CocoConfig.quick if args.quick else CocoConfig.full
     return preset(**_changes(optimizers=args.optimizers or default_coco_optimizers(),
                              seeds=args.seeds, budget=args.budget, dims=args.dims,
@@ -117,7 +118,7 @@ def coco_config(args):
 
 
 def coco_report(config, plot_path: Path) -> dict:
-    from studies.bench_coco import coco_benchmarks, plot_coco, render_coco
+    from studies.bench.coco import coco_benchmarks, plot_coco, render_coco
     common.say(f"coco: {len(config.optimizers)} optimizers x dims {list(config.dims)} x "
                f"{config.problems_per_dim} narrow problems x {config.seeds} seeds ...")
     report = coco_benchmarks(config)
@@ -142,8 +143,8 @@ def make_configs(args) -> tuple[SpeedConfig | None, LearningConfig | None]:
 
 
 def speed_report(config: SpeedConfig) -> dict:
-    from studies.bench_scaling import scaling_benchmarks
-    from studies.bench_speed import robot_benchmarks
+    from studies.bench.scaling import scaling_benchmarks
+    from studies.bench.speed import robot_benchmarks
     from robots.registry import make_robot
     details = {}
     for robot in config.robots:
@@ -166,7 +167,7 @@ def speed_report(config: SpeedConfig) -> dict:
 
 
 def learning_report(config: LearningConfig, plot_path: Path) -> dict:
-    from studies.bench_learning import learning_benchmarks, plot_learning
+    from studies.bench.learning import learning_benchmarks, plot_learning
     common.say(f"learning: {len(config.optimizers)} optimizers x {len(config.landscapes)} "
                f"landscapes x {len(config.dims)} dims x {config.seeds} seeds ...")
     report = learning_benchmarks(config)
@@ -240,7 +241,7 @@ def _main(argv: list[str] | None = None) -> int:
 
 
 def _coco_main(args, parser) -> int:
-    from studies.bench_coco import coco_available
+    from studies.bench.coco import coco_available
     if not coco_available():
         common.say('coco: skipped -- COCO is not installed (pip install "hybrid-qarl[coco]", '
                    "which brings the coco-experiment package, import name cocoex)")

@@ -23,7 +23,7 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
-from .runner import (
+from . import (
     RunConfig,
     RunResult,
     _as_optimizer,
@@ -33,9 +33,9 @@ from .runner import (
     run_identity,
     terminate_on_sigterm,
 )
-from .runner_exec import TrialLimits, make_executor
-from .runner_progress import Progress
-from .runner_store import RunStore
+from .executors import TrialLimits, make_executor
+from .progress import Progress
+from .store import RunStore
 
 SHARED = ("n_jobs", "backend", "scheduler", "timeout_s", "kill_grace_s")
 

@@ -26,7 +26,7 @@ worker-died), ``error`` (the reason, or None), ``phase`` / ``vigilance`` / ``opt
 the worker died) and ``wall_s`` (the trial's time in its worker). Only ``worker`` and ``wall_s``
 differ between executions of the same run.
 
-Run directory (``out_dir``; None = no files): see ``hybrid.runner_store``. ``resume=True``
+Run directory (``out_dir``; None = no files): see ``hybrid.runner.store``. ``resume=True``
 continues after the last complete batch: the optimizer is restored from the checkpoint, a batch
 logged after the checkpoint (the runner was killed between the two writes) is re-asked, checked
 point by point against the log and told the logged outcomes without running it again, and an
@@ -36,21 +36,21 @@ names, ``describe``) differs from the stored one is refused with ``RunDirectoryE
 into a directory that holds a run is refused too. Nothing is ever overwritten. ``n_jobs``,
 ``backend`` and ``scheduler`` may differ between sessions of the same run. ``resume=True`` on an
 empty or missing directory starts the run. The run holds the directory's lock from start to end
-(``runner_store.FolderLock``): a second process on it gets ``FolderLockedError`` naming the
+(``hybrid.runner.store.FolderLock``): a second process on it gets ``FolderLockedError`` naming the
 holder's PID. A damaged checkpoint, log line or manifest raises ``RunDirectoryError`` naming the
 file and the remedy (a garbage checkpoint: delete it, the log replays the run).
 
 Signals. While ``run`` runs, SIGTERM raises ``RunTerminated`` in it, so the executor is closed
 with its workers killed before the exception leaves ``run`` (the log and checkpoint are consistent
 at every instant, so the run resumes). Loky and local Dask workers also exit within a second of
-their runner's death (``runner_worker.watch_runner``), e.g. after a SIGKILL.
+their runner's death (``hybrid.runner.worker.watch_runner``), e.g. after a SIGKILL.
 
 Crash policy. A trial that raises (``error``), returns a non-finite value or builds an Outcome
 with one (``nonfinite``), exceeds ``timeout_s`` (``timeout``) or kills its worker process
 (``worker-died``) is logged with that status and the reason, and told to the optimizer as a
 failure with zero reward, ``Outcome(False, 0.0, {"status": status})``. The run goes on; a dead
-worker is replaced by the backend. See ``hybrid.runner_exec`` for how a crash is attributed to
-its trial and ``hybrid.runner_worker`` for the timeout layers. Non-finite floats in metrics are
+worker is replaced by the backend. See ``hybrid.runner.executors`` for how a crash is attributed to
+its trial and ``hybrid.runner.worker`` for the timeout layers. Non-finite floats in metrics are
 logged (and told) as ``None``.
 
 Pointing a study at a cluster. Start a Dask scheduler and workers (one thread per worker
@@ -66,7 +66,7 @@ trial kills one worker, not four. With ``scheduler=None`` the run starts a priva
 ``LocalCluster`` of ``n_jobs`` processes on loopback (allowed-failures 0), so the calling script
 needs the ``if __name__ == "__main__":`` guard. Trials go to the dask client as one future per
 trial rather than through joblib's dask backend, which never reports a task whose worker died
-(see ``hybrid.runner_exec.DaskExecutor``). Ray: ``backend="ray"`` through ``ray.util.joblib``
+(see ``hybrid.runner.executors.DaskExecutor``). Ray: ``backend="ray"`` through ``ray.util.joblib``
 (``scheduler`` = the Ray address, e.g. ``"ray://head:10001"``; needs ``pip install ray``).
 """
 from __future__ import annotations
@@ -88,13 +88,13 @@ import numpy as np
 
 import checks
 
-from .base import Optimizer, Outcome
-from .runner_exec import BACKENDS, TrialLimits, make_executor
-from .runner_progress import Progress
-from .runner_store import LOCK, FolderLock  # noqa: F401  (public: a study folder's lock)
-from .runner_store import (CHECKPOINT_REMEDY, LOG_REMEDY, FolderLockedError, RunDirectoryError, RunStore,
+from ..base import Optimizer, Outcome
+from .executors import BACKENDS, TrialLimits, make_executor
+from .progress import Progress
+from .store import LOCK, FolderLock  # noqa: F401  (public: a study folder's lock)
+from .store import (CHECKPOINT_REMEDY, LOG_REMEDY, FolderLockedError, RunDirectoryError, RunStore,
                            read_log, read_log_lines)
-from .runner_worker import STATUSES, to_json_value
+from .worker import STATUSES, to_json_value
 
 __all__ = ["RunConfig", "RunResult", "RunDirectoryError", "FolderLockedError", "RunTerminated",
            "run", "trial_seed", "read_log", "record_outcome", "BACKENDS", "STATUSES"]

@@ -1,7 +1,7 @@
 """``hybrid``: a CMA-ES phase training the maps, then the region phase (the report, Sec. 3.5).
 
 The region phase is, by default, CMA-ES continued inside the success region with every sample
-screened by eq. (3) (``region_search="screened_cma"``, ``hybrid.screened_cma``); what follows
+screened by eq. (3) (``region_search="screened_cma"``, ``hybrid.optimizers.screened_cma``); what follows
 describes the report's pure QARL phase, ``region_search="qarl"`` (and ``preset="paper"``).
 
 Phase "cmaes": pycma searches (ranking as in ``cmaes``: every success above every failure). Every
@@ -38,11 +38,11 @@ import numpy as np
 
 import checks
 
-from .base import Optimizer, Outcome
+from ..base import Optimizer, Outcome
 from .cmaes import CMAConfig, CMAEngine
-from .declaration import option
+from ..declaration import option
 from .qarl import QARLConfig, SuccessFailureLearner, SuccessFailureMaps
-from .registry import register
+from ..registry import register
 from .screened_cma import ScreenConfig, ScreenedCMA
 
 PHASES = ("cmaes", "qarl", "region")

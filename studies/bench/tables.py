@@ -1,8 +1,8 @@
 """The printed tables of ``python -m studies.bench``: each figure beside its target."""
 from __future__ import annotations
 
-from studies.common import format_table
-from studies.bench_targets import Verdict
+from studies.lib.common import format_table
+from studies.bench.targets import Verdict
 
 SPEED_HEADERS = ("figure", "robot", "value", "target", "verdict")
 

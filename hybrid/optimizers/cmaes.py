@@ -9,7 +9,7 @@ equally).
 
 Determinism: pycma's ``seed`` option seeds numpy's *global* RNG, so it is set to NaN ("do
 nothing") and ``randn`` draws from the optimizer's own ``np.random.Generator``; the global RNG is
-never touched. The state is plain JSON data (``hybrid.cma_state``: pycma's mean, sigma, C/B/D,
+never touched. The state is plain JSON data (``hybrid.optimizers.cma_state``: pycma's mean, sigma, C/B/D,
 paths, histories and counters; the Generator's state; the buffers of handed-out and told
 points), loaded onto a freshly built strategy with validation, never unpickled; it is meant for
 the pycma version that wrote it (``state["es"]["pycma"]``).
@@ -29,10 +29,10 @@ import numpy as np
 
 import checks
 
-from .base import Optimizer, Outcome, rng_from_state, rng_state
+from ..base import Optimizer, Outcome, rng_from_state, rng_state
 from .cma_state import check_engine_state, es_state, load_es_state
-from .declaration import option
-from .registry import register
+from ..declaration import option
+from ..registry import register
 
 DEFAULT_SIGMA0 = 0.25
 X0_CHOICES = ("random", "center")
@@ -142,7 +142,7 @@ class CMAEngine:
             self.generation, self.handed, self.told = [], 0, []
 
     def state_dict(self) -> dict:
-        """Plain JSON data: pycma's strategy (``hybrid.cma_state``), the Generator behind its
+        """Plain JSON data: pycma's strategy (``hybrid.optimizers.cma_state``), the Generator behind its
         ``randn`` and the population buffer. No pickle: loading it can only set numbers."""
         return {"es": es_state(self.es), "rng": rng_state(self.rng),
                 "generation": [x.tolist() for x in self.generation],

@@ -36,8 +36,8 @@ from robots.terrain import make_terrain
 from robots.sensing import positions_velocities
 from robots.trial import cpg_for, run_trial
 from robots.world import bullet_client, build_world
-from studies.bench_config import SpeedConfig
-from studies.trials import RobotTrial
+from studies.bench.config import SpeedConfig
+from studies.lib.trials import RobotTrial
 
 HOLD_MODES = ("motors", "per_step")
 WARMUP_STEPS = 50

@@ -5,6 +5,7 @@ naming the value and what was expected: ``name=value: expected <what>``. A bool 
 number (``True`` is refused where a number is expected); numpy scalars are numbers. Pure Python:
 every package (som, cpg, hybrid, robots, studies) may import it.
 """
+
 from __future__ import annotations
 
 import math
@@ -16,8 +17,11 @@ INF = math.inf
 
 def is_number(value) -> bool:
     """A real number that is not a bool (numpy scalars included)."""
-    return isinstance(value, numbers.Real) and not isinstance(value, bool) \
+    return (
+        isinstance(value, numbers.Real)
+        and not isinstance(value, bool)
         and type(value).__name__ != "bool_"
+    )
 
 
 def _span(low: float, high: float, low_open: bool, high_open: bool) -> str:
@@ -34,14 +38,27 @@ def _fail(name: str, value, what: str, none: bool):
     raise ValueError(f"{name}={value!r}: expected {'None or ' if none else ''}{what}")
 
 
-def number(name: str, value, low: float = -INF, high: float = INF, *, low_open: bool = False,
-           high_open: bool = False, none: bool = False) -> float | None:
+def number(
+    name: str,
+    value,
+    low: float = -INF,
+    high: float = INF,
+    *,
+    low_open: bool = False,
+    high_open: bool = False,
+    none: bool = False,
+) -> float | None:
     """A finite number in the span [low, high] (``low_open`` / ``high_open``: the bound itself
     excluded); ``none=True`` accepts None too."""
     if value is None and none:
         return None
-    ok = is_number(value) and math.isfinite(value) and low <= value <= high \
-        and not (low_open and value == low) and not (high_open and value == high)
+    ok = (
+        is_number(value)
+        and math.isfinite(value)
+        and low <= value <= high
+        and not (low_open and value == low)
+        and not (high_open and value == high)
+    )
     if not ok:
         _fail(name, value, "a finite number" + _span(low, high, low_open, high_open), none)
     return float(value)
@@ -52,13 +69,18 @@ def positive(name: str, value, high: float = INF, *, none: bool = False) -> floa
     return number(name, value, 0.0, high, low_open=True, none=none)
 
 
-def integer(name: str, value, low: float = -INF, high: float = INF, *,
-            none: bool = False) -> int | None:
+def integer(
+    name: str, value, low: float = -INF, high: float = INF, *, none: bool = False
+) -> int | None:
     """An int in [low, high] (numpy integers accepted, bools and floats refused)."""
     if value is None and none:
         return None
-    ok = isinstance(value, numbers.Integral) and not isinstance(value, bool) \
-        and type(value).__name__ != "bool_" and low <= value <= high
+    ok = (
+        isinstance(value, numbers.Integral)
+        and not isinstance(value, bool)
+        and type(value).__name__ != "bool_"
+        and low <= value <= high
+    )
     if not ok:
         _fail(name, value, "an int" + _span(low, high, False, False), none)
     return int(value)

@@ -51,7 +51,22 @@ from cpg.sensors import NO_FEEDBACK, Sensors
 from cpg.spaces import PAPER_SPACE, REPORT_SPACE, Dimension, ParameterSpace, get_space
 
 __all__ = [
-    "BEHAVIOURS", "behaviour_map", "CELLS", "JOINTS", "NO_FEEDBACK", "PAPER_SPACE", "REPORT_SPACE",
-    "CPGConfig", "CPGNetwork", "Dimension", "ParameterSpace", "Sensors", "Synapse",
-    "classify_behaviour", "coupling_matrix", "default_wiring", "get_space", "neuron_index",
+    "BEHAVIOURS",
+    "behaviour_map",
+    "CELLS",
+    "JOINTS",
+    "NO_FEEDBACK",
+    "PAPER_SPACE",
+    "REPORT_SPACE",
+    "CPGConfig",
+    "CPGNetwork",
+    "Dimension",
+    "ParameterSpace",
+    "Sensors",
+    "Synapse",
+    "classify_behaviour",
+    "coupling_matrix",
+    "default_wiring",
+    "get_space",
+    "neuron_index",
 ]

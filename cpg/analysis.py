@@ -7,14 +7,19 @@ from typing import Callable, Optional
 
 import numpy as np
 
-from cpg.config import CPGConfig, N_JOINTS
+from cpg.config import N_JOINTS, CPGConfig
 from cpg.network import CPGNetwork
 from cpg.sensors import NO_FEEDBACK, Sensors
 
 
-def simulate(config: CPGConfig, duration: float, dt: float,
-             sensors: Optional[Callable[[float], Sensors]] = None, V0=None,
-             q0=None) -> np.ndarray:
+def simulate(
+    config: CPGConfig,
+    duration: float,
+    dt: float,
+    sensors: Optional[Callable[[float], Sensors]] = None,
+    V0=None,
+    q0=None,
+) -> np.ndarray:
     """Commands (n_steps, 12) of a fresh network run for `duration` s at control step dt.
 
     sensors: optional callable t -> Sensors (default: no feedback).

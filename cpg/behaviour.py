@@ -27,30 +27,59 @@ from typing import Optional, Tuple
 
 import numpy as np
 
-from cpg.rg import simulate_single
 import checks
+from cpg.rg import simulate_single
 
 BEHAVIOURS = ("quiescence", "almost-oscillator", "oscillator", "plateau")
 _STARTS = (-2.0, -0.2, 0.2, 2.0)
 
 
-def classify_behaviour(sigma_s: float, sigma_f: float, *, tau_m: float = 0.05,
-                       tau_s: float = 1.0, A_f: float = 1.0, E_s: float = 0.0,
-                       i_inj: float = 0.0, duration: float = 30.0, dt: float = 1e-3,
-                       amplitude_tol: float = 0.05) -> Tuple[str, Optional[float]]:
+def classify_behaviour(
+    sigma_s: float,
+    sigma_f: float,
+    *,
+    tau_m: float = 0.05,
+    tau_s: float = 1.0,
+    A_f: float = 1.0,
+    E_s: float = 0.0,
+    i_inj: float = 0.0,
+    duration: float = 30.0,
+    dt: float = 1e-3,
+    amplitude_tol: float = 0.05,
+) -> Tuple[str, Optional[float]]:
     """(label, frequency_hz or None) of an uncoupled RG neuron; labels in BEHAVIOURS."""
-    for name, value in (("sigma_s", sigma_s), ("sigma_f", sigma_f), ("tau_m", tau_m),
-                        ("tau_s", tau_s), ("A_f", A_f), ("duration", duration), ("dt", dt)):
+    for name, value in (
+        ("sigma_s", sigma_s),
+        ("sigma_f", sigma_f),
+        ("tau_m", tau_m),
+        ("tau_s", tau_s),
+        ("A_f", A_f),
+        ("duration", duration),
+        ("dt", dt),
+    ):
         checks.number(name, value, 0.0)
     if min(tau_m, tau_s, A_f, dt) <= 0 or duration < 40 * dt:
-        raise ValueError("tau_m, tau_s, A_f and dt must be > 0 and duration >= 40 dt, got "
-                         f"tau_m={tau_m}, tau_s={tau_s}, A_f={A_f}, dt={dt}, duration={duration}")
+        raise ValueError(
+            "tau_m, tau_s, A_f and dt must be > 0 and duration >= 40 dt, got "
+            f"tau_m={tau_m}, tau_s={tau_s}, A_f={A_f}, dt={dt}, duration={duration}"
+        )
     rests = []
     for v0 in _STARTS:
-        V = simulate_single(sigma_s, sigma_f, v0 * A_f, 0.0, duration, dt, tau_m=tau_m,
-                            tau_s=tau_s, A_f=A_f, E_s=E_s, i_inj=i_inj)
+        V = simulate_single(
+            sigma_s,
+            sigma_f,
+            v0 * A_f,
+            0.0,
+            duration,
+            dt,
+            tau_m=tau_m,
+            tau_s=tau_s,
+            A_f=A_f,
+            E_s=E_s,
+            i_inj=i_inj,
+        )
         if _sustained(V, amplitude_tol * A_f):
-            return "oscillator", _crossing_frequency(V[len(V) // 2:], dt)
+            return "oscillator", _crossing_frequency(V[len(V) // 2 :], dt)
         rests.append(V[-1])
     if max(rests) - min(rests) > amplitude_tol * A_f:
         return "plateau", None
@@ -62,7 +91,7 @@ def classify_behaviour(sigma_s: float, sigma_f: float, *, tau_m: float = 0.05,
 
 def _sustained(V: np.ndarray, tol: float) -> bool:
     quarter = len(V) // 4
-    last, before = np.ptp(V[-quarter:]), np.ptp(V[-2 * quarter:-quarter])
+    last, before = np.ptp(V[-quarter:]), np.ptp(V[-2 * quarter : -quarter])
     return bool(last > tol and last >= 0.8 * before)
 
 
@@ -76,8 +105,9 @@ def _crossing_frequency(V: np.ndarray, dt: float) -> Optional[float]:
     return float((len(t) - 1) / (t[-1] - t[0]))
 
 
-def _jacobian_eigenvalues(V: float, sigma_s: float, sigma_f: float, tau_m: float, tau_s: float,
-                          A_f: float) -> np.ndarray:
+def _jacobian_eigenvalues(
+    V: float, sigma_s: float, sigma_f: float, tau_m: float, tau_s: float, A_f: float
+) -> np.ndarray:
     """Eigenvalues of eqs. (7)-(8) linearised at the resting potential V."""
     d_fast = 1.0 - sigma_f / math.cosh(sigma_f * V / A_f) ** 2
     J = np.array([[-d_fast / tau_m, -1.0 / tau_m], [sigma_s / tau_s, -1.0 / tau_s]])

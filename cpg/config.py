@@ -21,13 +21,22 @@ from typing import Tuple, Union
 
 import numpy as np
 
-from cpg.rg import linear_part_stable
 import checks
+from cpg.rg import linear_part_stable
 
 JOINTS: Tuple[str, ...] = (
-    "l_hip_roll", "l_hip_pitch", "l_knee", "l_ankle_pitch", "l_ankle_roll",
-    "r_hip_roll", "r_hip_pitch", "r_knee", "r_ankle_pitch", "r_ankle_roll",
-    "l_shoulder_pitch", "r_shoulder_pitch",
+    "l_hip_roll",
+    "l_hip_pitch",
+    "l_knee",
+    "l_ankle_pitch",
+    "l_ankle_roll",
+    "r_hip_roll",
+    "r_hip_pitch",
+    "r_knee",
+    "r_ankle_pitch",
+    "r_ankle_roll",
+    "l_shoulder_pitch",
+    "r_shoulder_pitch",
 )
 N_JOINTS = len(JOINTS)
 CELLS: Tuple[str, ...] = ("F", "E")
@@ -114,8 +123,12 @@ def _check_finite_range(name: str, value, low: float, high: float) -> None:
 def _valid_pf_source(value) -> bool:
     if isinstance(value, str):
         return value in PF_SOURCES
-    return (isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))
-            and math.isfinite(value) and -180.0 <= value <= 180.0)
+    return (
+        isinstance(value, numbers.Real)
+        and not isinstance(value, (bool, np.bool_))
+        and math.isfinite(value)
+        and -180.0 <= value <= 180.0
+    )
 
 
 def pf_mix_angle(source) -> float:
@@ -142,19 +155,38 @@ PF_SOURCES = ("V", "q")
 
 # Ranges accepted by validation (generous, to keep all learner ranges inside).
 _SCALAR_RANGES = {
-    "tau_m": (1e-3, 1.0), "tau_s": (1e-2, 20.0), "A_f": (0.05, 10.0), "sigma_f": (0.0, 10.0),
-    "sigma_s": (0.0, 50.0), "E_s": (-10.0, 10.0), "i_inj": (-10.0, 10.0),
+    "tau_m": (1e-3, 1.0),
+    "tau_s": (1e-2, 20.0),
+    "A_f": (0.05, 10.0),
+    "sigma_f": (0.0, 10.0),
+    "sigma_s": (0.0, 50.0),
+    "E_s": (-10.0, 10.0),
+    "i_inj": (-10.0, 10.0),
     "max_substep": (1e-4, 0.01),
-    "q_to_pf_scale": (0.0, 100.0), "pf_alpha": (0.0, 100.0), "pf_theta": (-10.0, 10.0),
-    "mn_alpha": (0.0, 100.0), "mn_theta": (-10.0, 10.0),
-    "mn_gain_pitch": (0.0, 10.0), "mn_gain_roll": (0.0, 10.0),
-    "fall_alpha": (0.0, 1e4), "fall_threshold": (0.0, 1.0),
-    "fall_ankle_gain": (0.0, 10.0), "fall_hip_gain": (0.0, 10.0), "lateral_fall_gain": (0.0, 10.0),
-    "es_alpha": (0.0, 1e3), "es_threshold": (0.0, 3.0), "es_gain": (0.0, 10.0),
-    "as_threshold": (-3.0, 3.0), "as_release": (-3.0, 3.0), "as_gain": (0.0, 10.0),
-    "target_torso_pitch": (-1.5, 1.5), "ankle_pitch_kp": (0.0, 10.0),
-    "ankle_pitch_ki": (0.0, 100.0), "ankle_offset_max": (0.0, 1.5),
-    "sway_entrainment_gain": (-500.0, 500.0), "sway_half_spacing_m": (0.0, 1.0),
+    "q_to_pf_scale": (0.0, 100.0),
+    "pf_alpha": (0.0, 100.0),
+    "pf_theta": (-10.0, 10.0),
+    "mn_alpha": (0.0, 100.0),
+    "mn_theta": (-10.0, 10.0),
+    "mn_gain_pitch": (0.0, 10.0),
+    "mn_gain_roll": (0.0, 10.0),
+    "fall_alpha": (0.0, 1e4),
+    "fall_threshold": (0.0, 1.0),
+    "fall_ankle_gain": (0.0, 10.0),
+    "fall_hip_gain": (0.0, 10.0),
+    "lateral_fall_gain": (0.0, 10.0),
+    "es_alpha": (0.0, 1e3),
+    "es_threshold": (0.0, 3.0),
+    "es_gain": (0.0, 10.0),
+    "as_threshold": (-3.0, 3.0),
+    "as_release": (-3.0, 3.0),
+    "as_gain": (0.0, 10.0),
+    "target_torso_pitch": (-1.5, 1.5),
+    "ankle_pitch_kp": (0.0, 10.0),
+    "ankle_pitch_ki": (0.0, 100.0),
+    "ankle_offset_max": (0.0, 1.5),
+    "sway_entrainment_gain": (-500.0, 500.0),
+    "sway_half_spacing_m": (0.0, 1.0),
 }
 
 
@@ -240,29 +272,36 @@ class CPGConfig:
         self._check_per_joint("amplitude", 0.0, 3.0)
         self._check_per_joint("stance", -math.pi, math.pi)
         if len(self.flexion_sign) != N_JOINTS or any(s not in (-1, 1) for s in self.flexion_sign):
-            raise ValueError(f"flexion_sign must be {N_JOINTS} values of +1/-1, "
-                             f"got {self.flexion_sign!r}")
+            raise ValueError(
+                f"flexion_sign must be {N_JOINTS} values of +1/-1, got {self.flexion_sign!r}"
+            )
         if len(self.pf_source) != N_JOINTS or not all(map(_valid_pf_source, self.pf_source)):
-            raise ValueError(f"pf_source must be {N_JOINTS} values, each one of "
-                             f"{list(PF_SOURCES)} or a phase in degrees in [-180, 180], "
-                             f"got {self.pf_source!r}")
+            raise ValueError(
+                f"pf_source must be {N_JOINTS} values, each one of "
+                f"{list(PF_SOURCES)} or a phase in degrees in [-180, 180], "
+                f"got {self.pf_source!r}"
+            )
         if not all(isinstance(s, Synapse) for s in self.wiring):
             raise ValueError("wiring must be a tuple of Synapse")
         if not linear_part_stable(self.max_substep, self.tau_m, self.tau_s, self.sigma_s):
-            raise ValueError(f"max_substep={self.max_substep} is too large for tau_m={self.tau_m}, "
-                             f"tau_s={self.tau_s}, sigma_s={self.sigma_s}: the integrator's linear "
-                             "part would be unstable (see cpg.rg); use a smaller max_substep")
+            raise ValueError(
+                f"max_substep={self.max_substep} is too large for tau_m={self.tau_m}, "
+                f"tau_s={self.tau_s}, sigma_s={self.sigma_s}: the integrator's linear "
+                "part would be unstable (see cpg.rg); use a smaller max_substep"
+            )
         if self.as_release > self.as_threshold:
-            raise ValueError(f"as_release ({self.as_release}) must not exceed "
-                             f"as_threshold ({self.as_threshold})")
+            raise ValueError(
+                f"as_release ({self.as_release}) must not exceed as_threshold ({self.as_threshold})"
+            )
         # Coerce to plain floats and tuples so configs stay hashable, immutable and JSON-able.
         for name in _SCALAR_RANGES:
             object.__setattr__(self, name, float(getattr(self, name)))
         for name in ("rg_to_pf", "amplitude", "stance"):
             object.__setattr__(self, name, tuple(float(v) for v in getattr(self, name)))
         object.__setattr__(self, "flexion_sign", tuple(int(v) for v in self.flexion_sign))
-        object.__setattr__(self, "pf_source", tuple(
-            v if isinstance(v, str) else float(v) for v in self.pf_source))
+        object.__setattr__(
+            self, "pf_source", tuple(v if isinstance(v, str) else float(v) for v in self.pf_source)
+        )
         object.__setattr__(self, "wiring", tuple(self.wiring))
 
     def _check_per_joint(self, name: str, low: float, high: float) -> None:
@@ -272,8 +311,9 @@ class CPGConfig:
         except TypeError:
             raise ValueError(f"{name} must be a sequence of {N_JOINTS} numbers, got {values!r}")
         if len(values) != N_JOINTS:
-            raise ValueError(f"{name} must have {N_JOINTS} values (one per joint in JOINTS), "
-                             f"got {len(values)}")
+            raise ValueError(
+                f"{name} must have {N_JOINTS} values (one per joint in JOINTS), got {len(values)}"
+            )
         for joint, v in zip(JOINTS, values):
             _check_finite_range(f"{name}[{joint}]", v, low, high)
 
@@ -290,4 +330,5 @@ class CPGConfig:
             _joint_index(joint)
         current.update(values)
         from dataclasses import replace
+
         return replace(self, **{name: tuple(current[j] for j in JOINTS)})

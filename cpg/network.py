@@ -20,12 +20,20 @@ from typing import Optional
 import numpy as np
 from scipy.special import expit
 
-from cpg.config import (ANKLE_PITCH_JOINTS, JOINTS, N_JOINTS, N_NEURONS, ROLL_JOINTS,
-                        CPGConfig, neuron_index, pf_mix_angle)
+import checks
+from cpg.config import (
+    ANKLE_PITCH_JOINTS,
+    JOINTS,
+    N_JOINTS,
+    N_NEURONS,
+    ROLL_JOINTS,
+    CPGConfig,
+    neuron_index,
+    pf_mix_angle,
+)
 from cpg.rg import n_substeps
 from cpg.sensors import NO_FEEDBACK, Sensors
 from cpg.sensory import SensoryLayer
-import checks
 
 
 def coupling_matrix(config: CPGConfig) -> np.ndarray:
@@ -90,8 +98,8 @@ class CPGNetwork:
         n = N_NEURONS
         self._z = np.zeros(4 * n)
         z = self._z  # views, made once: slicing costs more than the arithmetic at this size
-        self._z_V, self._z_state, self._z_nonlin = z[:n], z[:2 * n], z[2 * n:]
-        self._z_q, self._z_kV, self._z_tanhV = z[n:2 * n], z[2 * n:3 * n], z[3 * n:]
+        self._z_V, self._z_state, self._z_nonlin = z[:n], z[: 2 * n], z[2 * n :]
+        self._z_q, self._z_kV, self._z_tanhV = z[n : 2 * n], z[2 * n : 3 * n], z[3 * n :]
         self._k_fast = c.sigma_f / c.A_f
         self._mn_alpha = c.mn_alpha
         self._next = np.empty(2 * N_NEURONS)
@@ -129,13 +137,13 @@ class CPGNetwork:
     @property
     def q(self) -> np.ndarray:
         """Slow currents of the 24 RG neurons (view)."""
-        return self._z[N_NEURONS:2 * N_NEURONS]
+        return self._z[N_NEURONS : 2 * N_NEURONS]
 
     def reset(self, V0=None, q0=None) -> None:
         """Restart from `default_initial_state()` or from the given RG state (24,) each."""
         V, q = default_initial_state()
         self._z[:N_NEURONS] = self._state_vector("V0", V if V0 is None else V0)
-        self._z[N_NEURONS:2 * N_NEURONS] = self._state_vector("q0", q if q0 is None else q0)
+        self._z[N_NEURONS : 2 * N_NEURONS] = self._state_vector("q0", q if q0 is None else q0)
         self.time = 0.0
         self._ankle_integral = 0.0
         self._set_ankle_offset(0.0)
@@ -146,11 +154,15 @@ class CPGNetwork:
 
     def state_dict(self) -> dict:
         """Everything that evolves in time, as plain JSON-able values (for `load_state_dict`)."""
-        return {"V": self.V.tolist(), "q": self.q.tolist(), "time": float(self.time),
-                "ankle_integral": float(self._ankle_integral),
-                "ankle_offset": float(self._ankle_offset),
-                "knee_latch": [bool(v) for v in self._sensory.knee_latch],
-                "sway_y": float(self._sway_y)}
+        return {
+            "V": self.V.tolist(),
+            "q": self.q.tolist(),
+            "time": float(self.time),
+            "ankle_integral": float(self._ankle_integral),
+            "ankle_offset": float(self._ankle_offset),
+            "knee_latch": [bool(v) for v in self._sensory.knee_latch],
+            "sway_y": float(self._sway_y),
+        }
 
     def load_state_dict(self, state: dict) -> None:
         """Continue from `state_dict()` of a network (possibly one with another config)."""
@@ -177,8 +189,9 @@ class CPGNetwork:
     def _state_vector(name: str, value) -> np.ndarray:
         arr = np.array(value, dtype=float).reshape(-1)
         if arr.shape != (N_NEURONS,) or not np.all(np.isfinite(arr)):
-            raise ValueError(f"{name} must be {N_NEURONS} finite values (2 per joint, F then E), "
-                             f"got {value!r}")
+            raise ValueError(
+                f"{name} must be {N_NEURONS} finite values (2 per joint, F then E), got {value!r}"
+            )
         return arr
 
     @property
@@ -194,11 +207,16 @@ class CPGNetwork:
     def outputs(self) -> dict:
         """Copies of the layer outputs: V, q, PF, MN (24,), activity, command (12,) and the
         sensory neurons (cpg.sensory order: FF, FB, FL, FR, FS x 12, ES x 12; 0 = not measured)."""
-        return {"V": self.V.copy(), "q": self.q.copy(), "PF": self._pf.copy(),
-                "sensory": self._sensory.activity.copy(),
-                "knee_latch": list(self._sensory.knee_latch),
-                "MN": self._mn.copy(), "activity": self.activity,
-                "command": self._command.copy()}
+        return {
+            "V": self.V.copy(),
+            "q": self.q.copy(),
+            "PF": self._pf.copy(),
+            "sensory": self._sensory.activity.copy(),
+            "knee_latch": list(self._sensory.knee_latch),
+            "MN": self._mn.copy(),
+            "activity": self.activity,
+            "command": self._command.copy(),
+        }
 
     # ------------------------------------------------------------------------------------ step
     def step(self, dt: float, sensors: Sensors = NO_FEEDBACK) -> np.ndarray:
@@ -207,8 +225,9 @@ class CPGNetwork:
             self._prepare_dt(dt)
         self._k_active = self._k_const
         if self.config.sway_entrainment_gain != 0.0 and self._sway_y != 0.0:
-            self._k_active = self._k_const + (self.config.sway_entrainment_gain
-                                              * self._sway_y) * self._k_sway
+            self._k_active = (
+                self._k_const + (self.config.sway_entrainment_gain * self._sway_y) * self._k_sway
+            )
         for _ in range(self._n_sub):
             self._rg_substep()
         self.time += dt
@@ -235,10 +254,9 @@ class CPGNetwork:
         eye = np.eye(n)
         rows_V = np.hstack([dm * eye, -gm * eye, gm * c.A_f * eye, gm * self._W])
         rows_q = gs * rows_V
-        rows_q[:, n:2 * n] += ds * eye
+        rows_q[:, n : 2 * n] += ds * eye
         K = np.vstack([rows_V, rows_q])
-        const = np.concatenate([np.full(n, gm * c.i_inj),
-                                np.full(n, gs * (gm * c.i_inj - c.E_s))])
+        const = np.concatenate([np.full(n, gm * c.i_inj), np.full(n, gs * (gm * c.i_inj - c.E_s))])
         return K, const
 
     def _current_operator(self, h: float) -> np.ndarray:

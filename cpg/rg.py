@@ -41,9 +41,19 @@ def n_substeps(dt: float, max_substep: float) -> int:
     return max(1, int(math.ceil(dt / max_substep - 1e-9)))
 
 
-def simulate_single(sigma_s: float, sigma_f: float, V0: float, q0: float, duration: float,
-                    dt: float, tau_m: float = 0.05, tau_s: float = 1.0, A_f: float = 1.0,
-                    E_s: float = 0.0, i_inj: float = 0.0) -> np.ndarray:
+def simulate_single(
+    sigma_s: float,
+    sigma_f: float,
+    V0: float,
+    q0: float,
+    duration: float,
+    dt: float,
+    tau_m: float = 0.05,
+    tau_s: float = 1.0,
+    A_f: float = 1.0,
+    E_s: float = 0.0,
+    i_inj: float = 0.0,
+) -> np.ndarray:
     """Trajectory V(t) of an uncoupled neuron, sampled every dt (same scheme as the network)."""
     n = int(round(duration / dt))
     decay_m = math.exp(-dt / tau_m)

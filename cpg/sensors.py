@@ -51,14 +51,22 @@ class Sensors:
     right_contact: Optional[float] = None
 
     def __post_init__(self) -> None:
-        for name in ("com_x", "com_y", "torso_pitch", "torso_roll", "left_contact",
-                     "right_contact"):
+        for name in (
+            "com_x",
+            "com_y",
+            "torso_pitch",
+            "torso_roll",
+            "left_contact",
+            "right_contact",
+        ):
             object.__setattr__(self, name, _optional_finite(name, getattr(self, name)))
         if self.joint_angles is not None:
             angles = np.array(self.joint_angles, dtype=float).reshape(-1)
             if angles.shape != (N_JOINTS,):
-                raise ValueError(f"joint_angles must have {N_JOINTS} values in order {JOINTS}, "
-                                 f"got shape {np.shape(self.joint_angles)}")
+                raise ValueError(
+                    f"joint_angles must have {N_JOINTS} values in order {JOINTS}, "
+                    f"got shape {np.shape(self.joint_angles)}"
+                )
             if not math.isfinite(float(angles.sum())):  # any NaN/inf (or overflow) -> reject
                 raise ValueError(f"joint_angles must be finite, got {angles.tolist()}")
             angles.setflags(write=False)

@@ -84,9 +84,11 @@ class SensoryLayer:
 
     def uses(self, com_x: Optional[float], com_y: Optional[float], angles) -> bool:
         c = self.config
-        return ((com_x is not None and (c.fall_ankle_gain > 0 or c.fall_hip_gain > 0))
-                or (com_y is not None and c.lateral_fall_gain > 0)
-                or (angles is not None and (c.es_gain > 0 or c.as_gain > 0)))
+        return (
+            (com_x is not None and (c.fall_ankle_gain > 0 or c.fall_hip_gain > 0))
+            or (com_y is not None and c.lateral_fall_gain > 0)
+            or (angles is not None and (c.es_gain > 0 or c.as_gain > 0))
+        )
 
     def compute(self, com_x, com_y, angles, out_pf: np.ndarray, out_mn: np.ndarray) -> None:
         """Write alpha (G s - theta) into out_pf and out_mn (24,) each."""

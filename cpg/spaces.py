@@ -24,8 +24,9 @@ class Dimension:
     def __post_init__(self) -> None:
         names = {f.name for f in fields(CPGConfig)}
         if self.field not in names:
-            raise ValueError(f"unknown CPGConfig field {self.field!r}; expected one of "
-                             f"{sorted(names)}")
+            raise ValueError(
+                f"unknown CPGConfig field {self.field!r}; expected one of {sorted(names)}"
+            )
         for joint in self.joints:
             if joint not in JOINTS:
                 raise ValueError(f"unknown joint {joint!r}; expected one of {list(JOINTS)}")
@@ -64,12 +65,16 @@ class ParameterSpace:
     def validate_unit(self, u) -> np.ndarray:
         arr = np.array(u, dtype=float)
         if arr.shape != (self.dim,):
-            raise ValueError(f"{self.name}: u must have shape ({self.dim},) for {self.names}, "
-                             f"got shape {arr.shape}: {u!r}")
+            raise ValueError(
+                f"{self.name}: u must have shape ({self.dim},) for {self.names}, "
+                f"got shape {arr.shape}: {u!r}"
+            )
         for name, value in zip(self.names, arr.tolist()):
             if not math.isfinite(value) or not (0.0 <= value <= 1.0):
-                raise ValueError(f"{self.name}: {name} = {value!r} is outside the normalised "
-                                 f"box [0, 1] (u = {arr.tolist()})")
+                raise ValueError(
+                    f"{self.name}: {name} = {value!r} is outside the normalised "
+                    f"box [0, 1] (u = {arr.tolist()})"
+                )
         return arr
 
     def to_physical(self, u) -> np.ndarray:
@@ -99,19 +104,25 @@ class ParameterSpace:
 # The paper (§IV): motor-neuron gain in pitch, in roll, and sigma_s (the oscillation frequency).
 # sigma_s 1.2-14 gives 0.50-2.54 Hz for the default coupled network (sigma_f 1.5, tau_s 1; the
 # coupling slows the rhythm: a lone neuron runs at 0.68-2.6 Hz over the same range).
-PAPER_SPACE = ParameterSpace("paper", (
-    Dimension("mn_gain_pitch", 0.2, 2.0, "mn_gain_pitch"),
-    Dimension("mn_gain_roll", 0.0, 2.0, "mn_gain_roll"),
-    Dimension("sigma_s", 1.2, 14.0, "sigma_s"),
-))
+PAPER_SPACE = ParameterSpace(
+    "paper",
+    (
+        Dimension("mn_gain_pitch", 0.2, 2.0, "mn_gain_pitch"),
+        Dimension("mn_gain_roll", 0.0, 2.0, "mn_gain_roll"),
+        Dimension("sigma_s", 1.2, 14.0, "sigma_s"),
+    ),
+)
 
 # The report (§3.5.1.3): RG -> PF weights of hip roll, hip pitch, knee and ankle pitch (both legs).
-REPORT_SPACE = ParameterSpace("report", (
-    Dimension("w_hip_roll", 0.0, 2.0, "rg_to_pf", ("l_hip_roll", "r_hip_roll")),
-    Dimension("w_hip_pitch", 0.0, 2.0, "rg_to_pf", ("l_hip_pitch", "r_hip_pitch")),
-    Dimension("w_knee", 0.0, 2.0, "rg_to_pf", ("l_knee", "r_knee")),
-    Dimension("w_ankle_pitch", 0.0, 2.0, "rg_to_pf", ("l_ankle_pitch", "r_ankle_pitch")),
-))
+REPORT_SPACE = ParameterSpace(
+    "report",
+    (
+        Dimension("w_hip_roll", 0.0, 2.0, "rg_to_pf", ("l_hip_roll", "r_hip_roll")),
+        Dimension("w_hip_pitch", 0.0, 2.0, "rg_to_pf", ("l_hip_pitch", "r_hip_pitch")),
+        Dimension("w_knee", 0.0, 2.0, "rg_to_pf", ("l_knee", "r_knee")),
+        Dimension("w_ankle_pitch", 0.0, 2.0, "rg_to_pf", ("l_ankle_pitch", "r_ankle_pitch")),
+    ),
+)
 
 SPACES = {"paper": PAPER_SPACE, "report": REPORT_SPACE}
 

@@ -26,6 +26,7 @@ bookkeeping so an adapter is three methods::
   that is not deterministic for a fixed seed is reported, not silently continued). Pending asks
   survive: their handles are re-created by the replay. Loading costs one replay of the run.
 """
+
 from __future__ import annotations
 
 from abc import abstractmethod
@@ -56,9 +57,9 @@ class HandleOptimizer(Optimizer):
     def _reset(self) -> None:
         self._library = None
         self.batch_size: int | None = None
-        self._points: list[np.ndarray] = []   # every asked point, by ask id
-        self._pending: dict[int, Any] = {}    # ask id -> handle, for asks not yet told
-        self._events: list[list] = []         # ["ask", n] | ["tell", [ids], [scores]]
+        self._points: list[np.ndarray] = []  # every asked point, by ask id
+        self._pending: dict[int, Any] = {}  # ask id -> handle, for asks not yet told
+        self._events: list[list] = []  # ["ask", n] | ["tell", [ids], [scores]]
 
     # ----- what an adapter implements -----------------------------------------------------------
     @abstractmethod
@@ -113,12 +114,20 @@ class HandleOptimizer(Optimizer):
         for i, u in enumerate(U):
             hit = next((k for k in free if np.array_equal(self._points[k], u)), None)
             if hit is None:
-                hit = next((k for k in free if np.allclose(self._points[k], u, rtol=0.0,
-                                                           atol=MATCH_TOLERANCE)), None)
+                hit = next(
+                    (
+                        k
+                        for k in free
+                        if np.allclose(self._points[k], u, rtol=0.0, atol=MATCH_TOLERANCE)
+                    ),
+                    None,
+                )
             if hit is None:
-                raise ValueError(f"tell: point {i} is not a pending ask of {self.name!r} (not "
-                                 f"asked, or told already); it learns only from the points it "
-                                 f"asked ({len(self._pending)} pending)")
+                raise ValueError(
+                    f"tell: point {i} is not a pending ask of {self.name!r} (not "
+                    f"asked, or told already); it learns only from the points it "
+                    f"asked ({len(self._pending)} pending)"
+                )
             free.remove(hit)
             ids.append(hit)
         return ids
@@ -128,8 +137,9 @@ class HandleOptimizer(Optimizer):
         scores = [float(self.score(o)) for o in outcomes]
         bad = [s for s in scores if not np.isfinite(s)]
         if bad:
-            raise ValueError(f"{type(self).__name__}.score returned {bad[0]!r}; expected a "
-                             "finite number")
+            raise ValueError(
+                f"{type(self).__name__}.score returned {bad[0]!r}; expected a finite number"
+            )
         self._tell_ids(ids, scores)
         self._events.append(["tell", ids, scores])
 
@@ -138,13 +148,19 @@ class HandleOptimizer(Optimizer):
             self._library_tell(self._library, self._pending.pop(k), s)
 
     def status(self) -> dict:
-        return {"phase": self.name or type(self).__name__, "asked": len(self._points),
-                "pending": len(self._pending)}
+        return {
+            "phase": self.name or type(self).__name__,
+            "asked": len(self._points),
+            "pending": len(self._pending),
+        }
 
     # ----- state by replay ----------------------------------------------------------------------
     def _state(self) -> dict:
-        return {"batch_size": self.batch_size, "points": [p.tolist() for p in self._points],
-                "events": [list(e) for e in self._events]}
+        return {
+            "batch_size": self.batch_size,
+            "points": [p.tolist() for p in self._points],
+            "events": [list(e) for e in self._events],
+        }
 
     def _load_state(self, state: Mapping) -> None:
         self._reset()
@@ -159,10 +175,12 @@ class HandleOptimizer(Optimizer):
                 for _ in range(int(event[1])):
                     k = len(self._points)
                     if k >= len(points) or not np.array_equal(self._ask_one(), points[k]):
-                        raise RuntimeError(f"{self.name!r}: replaying the state, ask {k} gave "
-                                           "another point than the stored one; the library is "
-                                           "not deterministic for a fixed seed (or its version "
-                                           "changed), so the state cannot be continued")
+                        raise RuntimeError(
+                            f"{self.name!r}: replaying the state, ask {k} gave "
+                            "another point than the stored one; the library is "
+                            "not deterministic for a fixed seed (or its version "
+                            "changed), so the state cannot be continued"
+                        )
             elif event[0] == "tell":
                 self._tell_ids([int(k) for k in event[1]], [float(s) for s in event[2]])
             else:

@@ -14,6 +14,7 @@ The plan. ``configure(budget=, batch_size=)`` tells an optimizer the run's budge
 before its first ask (the runner calls it); ``planned_budget`` / ``planned_batch_size`` hold them
 (None when not told), and the state carries them.
 """
+
 from __future__ import annotations
 
 import math
@@ -66,9 +67,9 @@ class Outcome:
         return cls(bool(data["success"]), float(data["reward"]), dict(data.get("metrics", {})))
 
 
-MAX_BOUND = 1e12          # |lo|, |hi| above this leave no precision for unit-box steps
-MIN_SPAN_REL = 1e-9       # hi - lo below this fraction of the bounds' magnitude: no steps
-MAX_ASK = 100_000         # points per ask(n): beyond it, ask in several calls
+MAX_BOUND = 1e12  # |lo|, |hi| above this leave no precision for unit-box steps
+MIN_SPAN_REL = 1e-9  # hi - lo below this fraction of the bounds' magnitude: no steps
+MAX_ASK = 100_000  # points per ask(n): beyond it, ask in several calls
 
 
 def validate_bounds(bounds) -> np.ndarray:
@@ -85,12 +86,15 @@ def validate_bounds(bounds) -> np.ndarray:
         raise ValueError(f"bounds[{i}] = {tuple(arr[i])}: expected lo < hi")
     for i, (lo, hi) in enumerate(arr):
         if max(abs(lo), abs(hi)) > MAX_BOUND:
-            raise ValueError(f"bounds[{i}] = {(float(lo), float(hi))}: expected values within "
-                             f"+-{MAX_BOUND:g}")
+            raise ValueError(
+                f"bounds[{i}] = {(float(lo), float(hi))}: expected values within +-{MAX_BOUND:g}"
+            )
         if hi - lo < MIN_SPAN_REL * max(1.0, abs(lo), abs(hi)):
-            raise ValueError(f"bounds[{i}] = {(float(lo), float(hi))}: the span {hi - lo:g} is "
-                             f"too small to sample (expected at least {MIN_SPAN_REL:g} of the "
-                             "bounds' magnitude)")
+            raise ValueError(
+                f"bounds[{i}] = {(float(lo), float(hi))}: the span {hi - lo:g} is "
+                f"too small to sample (expected at least {MIN_SPAN_REL:g} of the "
+                "bounds' magnitude)"
+            )
     return arr
 
 
@@ -121,7 +125,7 @@ class Optimizer(ABC):
         self.n_told = 0
         self.planned_budget: int | None = None
         self.planned_batch_size: int | None = None
-        self._asked: list[np.ndarray] = []   # unit points asked and not yet told, in ask order
+        self._asked: list[np.ndarray] = []  # unit points asked and not yet told, in ask order
 
     def configure(self, *, budget: int | None = None, batch_size: int | None = None) -> None:
         """The run's plan, told before the first ask: ``budget`` trials asked ``batch_size`` at a
@@ -130,8 +134,9 @@ class Optimizer(ABC):
         ``planned_batch_size`` when it first asks, later calls change nothing it has built.
         Subclasses overriding it call ``super().configure(...)``."""
         for what, value in (("budget", budget), ("batch_size", batch_size)):
-            if value is not None and (not isinstance(value, (int, np.integer))
-                                      or isinstance(value, bool) or value < 1):
+            if value is not None and (
+                not isinstance(value, (int, np.integer)) or isinstance(value, bool) or value < 1
+            ):
                 raise ValueError(f"configure: {what}={value!r}: expected a positive int or None")
         self.planned_budget = None if budget is None else int(budget)
         self.planned_batch_size = None if batch_size is None else int(batch_size)
@@ -141,17 +146,21 @@ class Optimizer(ABC):
         if not isinstance(n, (int, np.integer)) or isinstance(n, bool) or n < 1:
             raise ValueError(f"ask(n): n must be a positive int, got {n!r}")
         if n > MAX_ASK:
-            raise ValueError(f"ask(n): n={n} is more than {MAX_ASK} points per call; ask in "
-                             "batches of at most that many")
+            raise ValueError(
+                f"ask(n): n={n} is more than {MAX_ASK} points per call; ask in "
+                "batches of at most that many"
+            )
         if self.stopped:
             raise RuntimeError(f"{self.name or type(self).__name__} has stopped; nothing to ask")
         unit = np.asarray(self._ask_unit(int(n)), dtype=float)
         if unit.shape != (n, self.dim):
-            raise RuntimeError(f"{type(self).__name__}._ask_unit returned shape {unit.shape}, "
-                               f"expected {(n, self.dim)}")
+            raise RuntimeError(
+                f"{type(self).__name__}._ask_unit returned shape {unit.shape}, "
+                f"expected {(n, self.dim)}"
+            )
         unit = np.clip(unit, 0.0, 1.0)
         self._asked.extend(u.copy() for u in unit)
-        del self._asked[:max(0, len(self._asked) - ASKED_MEMORY)]
+        del self._asked[: max(0, len(self._asked) - ASKED_MEMORY)]
         return self.to_physical(unit)
 
     def tell(self, X, outcomes: Sequence[Outcome]) -> None:
@@ -231,11 +240,14 @@ class Optimizer(ABC):
             raise ValueError(f"state plan={plan!r}: expected a mapping")
         asked = state.get("asked", [])
         if not isinstance(asked, list) or any(
-                not isinstance(u, list) or len(u) != self.dim
-                or any(type(v) not in (int, float) or not math.isfinite(v) for v in u)
-                for u in asked):
-            raise ValueError(f"state asked: expected a list of points with {self.dim} finite "
-                             "numbers")
+            not isinstance(u, list)
+            or len(u) != self.dim
+            or any(type(v) not in (int, float) or not math.isfinite(v) for v in u)
+            for u in asked
+        ):
+            raise ValueError(
+                f"state asked: expected a list of points with {self.dim} finite numbers"
+            )
         previous_plan = (self.planned_budget, self.planned_batch_size)
         try:
             self.configure(budget=plan.get("budget"), batch_size=plan.get("batch_size"))
@@ -248,8 +260,9 @@ class Optimizer(ABC):
             if isinstance(exc, KeyError):
                 raise ValueError(f"state.state: field {exc} is missing") from None
             if isinstance(exc, (TypeError, AttributeError, IndexError)):
-                raise ValueError(f"state.state is malformed ({type(exc).__name__}: {exc})") \
-                    from None
+                raise ValueError(
+                    f"state.state is malformed ({type(exc).__name__}: {exc})"
+                ) from None
             raise
         self._best, self.n_told = best, n_told
         self._asked = [np.asarray(u, dtype=float) for u in asked]
@@ -257,12 +270,18 @@ class Optimizer(ABC):
     def _checked_best(self, best) -> tuple[np.ndarray, float] | None:
         if best is None:
             return None
-        ok = isinstance(best, (list, tuple)) and len(best) == 2 \
-            and isinstance(best[0], (list, tuple)) and len(best[0]) == self.dim \
-            and all(type(v) in (int, float) for v in best[0]) and type(best[1]) in (int, float)
+        ok = (
+            isinstance(best, (list, tuple))
+            and len(best) == 2
+            and isinstance(best[0], (list, tuple))
+            and len(best[0]) == self.dim
+            and all(type(v) in (int, float) for v in best[0])
+            and type(best[1]) in (int, float)
+        )
         if not ok:
-            raise ValueError(f"state best={best!r}: expected None or [x ({self.dim} numbers), "
-                             "reward]")
+            raise ValueError(
+                f"state best={best!r}: expected None or [x ({self.dim} numbers), reward]"
+            )
         x, reward = np.asarray(best[0], dtype=float), float(best[1])
         if not (np.all(np.isfinite(x)) and math.isfinite(reward)):
             raise ValueError(f"state best={best!r}: x and reward must be finite")
@@ -324,8 +343,9 @@ class Optimizer(ABC):
         outside = np.argwhere((X < lo - tol) | (X > hi + tol))
         if outside.size:
             i, j = outside[0]
-            raise ValueError(f"tell: X[{i}, {j}] = {X[i, j]!r} is outside the bounds "
-                             f"[{lo[j]}, {hi[j]}]")
+            raise ValueError(
+                f"tell: X[{i}, {j}] = {X[i, j]!r} is outside the bounds [{lo[j]}, {hi[j]}]"
+            )
         return X
 
     # ----- what subclasses implement ----------------------------------------------------------
@@ -358,8 +378,9 @@ def rng_from_state(state: Mapping) -> np.random.Generator:
     """The Generator of ``rng_state``; a malformed state raises ValueError (nothing else runs)."""
     name = state.get("bit_generator") if isinstance(state, Mapping) else None
     if name not in BIT_GENERATORS:
-        raise ValueError(f"RNG state: bit_generator {name!r}; expected one of "
-                         f"{list(BIT_GENERATORS)}")
+        raise ValueError(
+            f"RNG state: bit_generator {name!r}; expected one of {list(BIT_GENERATORS)}"
+        )
     bit_generator = getattr(np.random, name)()
     try:
         bit_generator.state = dict(state)

@@ -17,6 +17,7 @@ and nowhere else. From that declaration
 A plugin that declares no ``Options`` may still take keyword-only ``__init__`` arguments; the
 registry then reads those.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -55,17 +56,27 @@ def describe(cls) -> list[OptionInfo]:
     defaults = defaults_of(cls)
     if defaults is None:
         params = inspect.signature(cls.__init__).parameters.values()
-        return [OptionInfo(p.name, p.default, "", _annotation(p.annotation)) for p in params
-                if p.kind is inspect.Parameter.KEYWORD_ONLY]
-    return [OptionInfo(f.name, getattr(defaults, f.name), f.metadata.get("doc", ""),
-                       _annotation(f.type)) for f in dataclasses.fields(defaults)]
+        return [
+            OptionInfo(p.name, p.default, "", _annotation(p.annotation))
+            for p in params
+            if p.kind is inspect.Parameter.KEYWORD_ONLY
+        ]
+    return [
+        OptionInfo(
+            f.name, getattr(defaults, f.name), f.metadata.get("doc", ""), _annotation(f.type)
+        )
+        for f in dataclasses.fields(defaults)
+    ]
 
 
 def _annotation(annotation) -> str:
     if annotation is inspect.Parameter.empty:
         return ""
-    return annotation if isinstance(annotation, str) else getattr(annotation, "__name__",
-                                                                  str(annotation))
+    return (
+        annotation
+        if isinstance(annotation, str)
+        else getattr(annotation, "__name__", str(annotation))
+    )
 
 
 def names(cls) -> list[str]:
@@ -78,17 +89,28 @@ def check_names(cls, given: Mapping[str, Any]) -> None:
     valid = names(cls)
     unknown = sorted(set(given) - set(valid))
     if unknown:
-        raise ValueError(f"unknown option(s) {unknown} for optimizer "
-                         f"{getattr(cls, 'name', '') or cls.__name__!r}; "
-                         f"valid: {', '.join(valid) or '(none)'}")
+        raise ValueError(
+            f"unknown option(s) {unknown} for optimizer "
+            f"{getattr(cls, 'name', '') or cls.__name__!r}; "
+            f"valid: {', '.join(valid) or '(none)'}"
+        )
 
 
 def signature(cls) -> inspect.Signature:
     """``(bounds, seed=0, *, <option>=<default>, ...)`` for an optimizer class with a config."""
-    head = [inspect.Parameter("bounds", inspect.Parameter.POSITIONAL_OR_KEYWORD),
-            inspect.Parameter("seed", inspect.Parameter.POSITIONAL_OR_KEYWORD, default=0)]
-    tail = [inspect.Parameter(info.name, inspect.Parameter.KEYWORD_ONLY, default=info.default,
-                              annotation=info.annotation) for info in describe(cls)]
+    head = [
+        inspect.Parameter("bounds", inspect.Parameter.POSITIONAL_OR_KEYWORD),
+        inspect.Parameter("seed", inspect.Parameter.POSITIONAL_OR_KEYWORD, default=0),
+    ]
+    tail = [
+        inspect.Parameter(
+            info.name,
+            inspect.Parameter.KEYWORD_ONLY,
+            default=info.default,
+            annotation=info.annotation,
+        )
+        for info in describe(cls)
+    ]
     return inspect.Signature(head + tail)
 
 

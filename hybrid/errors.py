@@ -9,6 +9,7 @@ to stderr and returns exit code 2; SIGTERM and Ctrl-C end the command with one l
 143 / 130) after the runner has shut its workers down. ``--debug`` (declared by
 ``add_debug_option``) or the environment variable ``HYBRID_DEBUG=1`` shows the traceback instead.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -26,8 +27,11 @@ class UsageError(Exception):
 
 
 def add_debug_option(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument(DEBUG_FLAG, action="store_true",
-                        help=f"show the traceback of an error (also: {DEBUG_ENV}=1)")
+    parser.add_argument(
+        DEBUG_FLAG,
+        action="store_true",
+        help=f"show the traceback of an error (also: {DEBUG_ENV}=1)",
+    )
 
 
 def debug_requested(argv: Sequence[str] | None) -> bool:
@@ -57,14 +61,17 @@ def one_line(exc: BaseException) -> str:
 
 def expected_errors() -> tuple[type[BaseException], ...]:
     from .runner.store import RunDirectoryError
+
     return (UsageError, RunDirectoryError, OSError, ValueError)
 
 
-def cli_main(main: Callable[[list[str] | None], int], argv: list[str] | None, prog: str,
-             stop_hint: str = "") -> int:
+def cli_main(
+    main: Callable[[list[str] | None], int], argv: list[str] | None, prog: str, stop_hint: str = ""
+) -> int:
     """Run ``main(argv)``; expected errors become one line and exit code 2 (see the module).
     ``stop_hint`` is appended to the line of a SIGTERM or Ctrl-C (e.g. how to resume)."""
     from .runner import RunTerminated, terminate_on_sigterm
+
     debug = debug_requested(argv)
     try:
         with terminate_on_sigterm():

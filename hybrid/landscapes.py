@@ -12,6 +12,7 @@ the box and do not overlap) and a known best quality (``best_quality`` at ``best
 ``make_landscape(name, dim, **options)`` builds one by name: "band", "ball", "islands",
 "ellipsoid".
 """
+
 from __future__ import annotations
 
 import math
@@ -75,8 +76,10 @@ class Landscape:
         X = np.asarray(X, dtype=float)
         X2 = X.reshape(1, -1) if X.ndim == 1 else X
         if X2.ndim != 2 or X2.shape[1] != self.dim:
-            raise ValueError(f"{self.name}: points must have shape ({self.dim},) or "
-                             f"(n, {self.dim}), got {X.shape}")
+            raise ValueError(
+                f"{self.name}: points must have shape ({self.dim},) or "
+                f"(n, {self.dim}), got {X.shape}"
+            )
         return X2
 
     def distance(self, X) -> np.ndarray:
@@ -97,10 +100,14 @@ class Landscape:
         X = self._points(X)
         dist = self._distance(X)
         quality = self._quality(X)
-        return [Outcome(True, float(q), {"distance": 0.0}) if d <= 0.0 else
-                Outcome(False, float(1.0 / (1.0 + d / self.survival_scale)),
-                        {"distance": float(d)})
-                for d, q in zip(dist, quality)]
+        return [
+            Outcome(True, float(q), {"distance": 0.0})
+            if d <= 0.0
+            else Outcome(
+                False, float(1.0 / (1.0 + d / self.survival_scale)), {"distance": float(d)}
+            )
+            for d, q in zip(dist, quality)
+        ]
 
     def __call__(self, x, seed: int = 0) -> Outcome:
         """One trial; ``seed`` is accepted for the runner's trial signature (deterministic)."""
@@ -135,14 +142,22 @@ class ThinBand(Landscape):
         checks.positive("waves", self.waves)
         half_width = fraction / 2.0
         if not 0.0 <= self.amplitude <= 0.5 - half_width:
-            raise ValueError(f"amplitude={self.amplitude!r}: expected [0, {0.5 - half_width}] so "
-                             "that the band stays inside the box")
+            raise ValueError(
+                f"amplitude={self.amplitude!r}: expected [0, {0.5 - half_width}] so "
+                "that the band stays inside the box"
+            )
         rng = self._placement_rng()
         phase = float(rng.random())
         best_x = rng.uniform(0.2, 0.8, self.dim)
         best_x[1] = self._curve(best_x[0], phase)
-        self._set(half_width=half_width, phase=phase, best_x=best_x, success_fraction=fraction,
-                  best_quality=float(self.peak), length=0.25)
+        self._set(
+            half_width=half_width,
+            phase=phase,
+            best_x=best_x,
+            success_fraction=fraction,
+            best_quality=float(self.peak),
+            length=0.25,
+        )
 
     def _curve(self, t, phase=None):
         phase = self.phase if phase is None else phase
@@ -168,14 +183,22 @@ class SmallBall(Landscape):
         fraction = _check_fraction(self.fraction)
         radius = (fraction / ball_volume(self.dim, 1.0)) ** (1.0 / self.dim)
         if radius >= 0.5:
-            raise ValueError(f"fraction={fraction!r} needs radius {radius:.3f} >= 0.5 in "
-                             f"dim={self.dim}: the ball would not fit in the box")
+            raise ValueError(
+                f"fraction={fraction!r} needs radius {radius:.3f} >= 0.5 in "
+                f"dim={self.dim}: the ball would not fit in the box"
+            )
         rng = self._placement_rng()
         centre = rng.uniform(radius, 1.0 - radius, self.dim)
         direction = rng.standard_normal(self.dim)
         best_x = centre + 0.5 * radius * direction / np.linalg.norm(direction)
-        self._set(radius=radius, centre=centre, best_x=best_x, success_fraction=fraction,
-                  best_quality=float(self.peak), length=radius)
+        self._set(
+            radius=radius,
+            centre=centre,
+            best_x=best_x,
+            success_fraction=fraction,
+            best_quality=float(self.peak),
+            length=radius,
+        )
 
     def _distance(self, X):
         return np.maximum(0.0, np.linalg.norm(X - self.centre, axis=1) - self.radius)
@@ -211,8 +234,10 @@ class Islands(Landscape):
         side = (fraction / len(peaks)) ** (1.0 / self.dim)
         slack = (1.0 - 2.0 * side - self.gap) / 2.0
         if slack < 0.0:
-            raise ValueError(f"fraction={fraction!r} gives islands of side {side:.3f}: too large "
-                             f"for {len(peaks)} islands {self.gap} apart in dim={self.dim}")
+            raise ValueError(
+                f"fraction={fraction!r} gives islands of side {side:.3f}: too large "
+                f"for {len(peaks)} islands {self.gap} apart in dim={self.dim}"
+            )
         rng = self._placement_rng()
         codes = rng.choice(2**self.dim, size=len(peaks), replace=False)
         bits = (codes[:, None] >> np.arange(self.dim)) & 1
@@ -220,9 +245,15 @@ class Islands(Landscape):
         lows = np.where(bits == 1, 1.0 - side - margin, margin)
         centres = lows + side / 2.0
         best = int(np.argmax(peaks))
-        self._set(side=side, lows=lows, highs=lows + side, centres=centres,
-                  best_x=centres[best].copy(), best_quality=peaks[best],
-                  success_fraction=fraction)
+        self._set(
+            side=side,
+            lows=lows,
+            highs=lows + side,
+            centres=centres,
+            best_x=centres[best].copy(),
+            best_quality=peaks[best],
+            success_fraction=fraction,
+        )
 
     def island_distances(self, X) -> np.ndarray:
         """(n, k) Euclidean distances of the points to each cube (0 inside)."""
@@ -269,17 +300,27 @@ class ThinEllipsoid(Landscape):
         long_axis = self._long_axis(fraction, aspect)
         extent = self._extent(long_axis, aspect)
         if extent > 0.5:
-            raise ValueError(f"fraction={fraction!r}, aspect={aspect!r}: the ellipsoid reaches "
-                             f"{extent:.3f} > 0.5 from the centre in dim={self.dim}")
+            raise ValueError(
+                f"fraction={fraction!r}, aspect={aspect!r}: the ellipsoid reaches "
+                f"{extent:.3f} > 0.5 from the centre in dim={self.dim}"
+            )
         rng = self._placement_rng()
         signs = np.where(rng.random(self.dim) < 0.5, -1.0, 1.0)
         axis = signs / math.sqrt(self.dim)
         # The centre depends on the seed (anywhere the ellipsoid still fits in the box), so a
         # method that starts at the box centre is not handed the region.
         centre = rng.uniform(extent, 1.0 - extent, self.dim)
-        self._set(long_axis=long_axis, thin_axis=long_axis / aspect, axis=axis, centre=centre,
-                  best_x=centre + 0.5 * long_axis * axis, best_quality=float(self.peak),
-                  success_fraction=fraction, aspect_used=float(aspect), length=long_axis / 2)
+        self._set(
+            long_axis=long_axis,
+            thin_axis=long_axis / aspect,
+            axis=axis,
+            centre=centre,
+            best_x=centre + 0.5 * long_axis * axis,
+            best_quality=float(self.peak),
+            success_fraction=fraction,
+            aspect_used=float(aspect),
+            length=long_axis / 2,
+        )
 
     def _long_axis(self, fraction, aspect) -> float:
         # fraction = V_d(1) * a * (a / aspect)^(d - 1)
@@ -325,6 +366,7 @@ def make_landscape(name: str, dim: int, **options) -> Landscape:
     try:
         cls = LANDSCAPES[name]
     except (KeyError, TypeError):
-        raise ValueError(f"unknown landscape {name!r}; valid: {', '.join(sorted(LANDSCAPES))}") \
-            from None
+        raise ValueError(
+            f"unknown landscape {name!r}; valid: {', '.join(sorted(LANDSCAPES))}"
+        ) from None
     return cls(dim=dim, **options)

@@ -5,6 +5,7 @@ depart from them (each optimizer lists those options in its ``PAPER_PRESET``, it
 ``presets["paper"]``); an option the user sets explicitly to a non-default value keeps that
 value. ``preset="default"`` changes nothing.
 """
+
 from __future__ import annotations
 
 from typing import Any, Mapping

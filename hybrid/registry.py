@@ -5,6 +5,7 @@ Built-ins register with ``@register("name")``; third-party packages add theirs t
 Adapters that need an optional library register lazily with ``register_lazy``: they are listed
 once the library is importable and their module is imported on first use (``hybrid.peers``).
 """
+
 from __future__ import annotations
 
 import importlib
@@ -54,13 +55,16 @@ def _load_lazy(name: str) -> None:
     entry = _LAZY[name]
     missing = entry.missing()
     if missing:
-        raise ValueError(f"optimizer {name!r} needs {', '.join(missing)}, which is not "
-                         f"installed: {entry.install}")
+        raise ValueError(
+            f"optimizer {name!r} needs {', '.join(missing)}, which is not "
+            f"installed: {entry.install}"
+        )
     try:
         importlib.import_module(entry.module)
     except ImportError as exc:
-        raise ValueError(f"optimizer {name!r}: importing {entry.module} failed ({exc}); "
-                         f"{entry.install}") from None
+        raise ValueError(
+            f"optimizer {name!r}: importing {entry.module} failed ({exc}); {entry.install}"
+        ) from None
     if name not in _REGISTRY:
         raise RuntimeError(f"{entry.module} did not register optimizer {name!r}")
 
@@ -74,8 +78,10 @@ def register(name: str):
         if not (isinstance(cls, type) and issubclass(cls, Optimizer)):
             raise TypeError(f"@register({name!r}) needs an Optimizer subclass, got {cls!r}")
         if name in _REGISTRY:
-            raise ValueError(f"optimizer {name!r} is already registered "
-                             f"(by {_REGISTRY[name].__module__}.{_REGISTRY[name].__qualname__})")
+            raise ValueError(
+                f"optimizer {name!r} is already registered "
+                f"(by {_REGISTRY[name].__module__}.{_REGISTRY[name].__qualname__})"
+            )
         cls.name = name
         if declaration.defaults_of(cls) is not None:
             cls.__signature__ = declaration.signature(cls)
@@ -134,7 +140,12 @@ def make(name: str, bounds, seed: int = 0, **options) -> Optimizer:
 def restore(state: Mapping) -> Optimizer:
     """Rebuild an optimizer from ``state_dict()`` output; the next ``ask`` is identical."""
     try:
-        name, bounds, seed, options = state["name"], state["bounds"], state["seed"], state["options"]
+        name, bounds, seed, options = (
+            state["name"],
+            state["bounds"],
+            state["seed"],
+            state["options"],
+        )
     except (KeyError, TypeError):
         raise ValueError("restore: expected the dict returned by Optimizer.state_dict()") from None
     opt = make(name, bounds, seed=seed, **options)

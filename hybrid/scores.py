@@ -19,6 +19,7 @@ rewards near ``scale`` spread out, much larger ones compressed towards the class
 
 Minimisers take ``-rank_score(outcome)``.
 """
+
 from __future__ import annotations
 
 import math

@@ -28,6 +28,7 @@ The rules checked (the README's plugin section lists the same):
 6. ``configure(budget=, batch_size=)`` before the first ask is accepted, the optimizer then runs
    that plan, and the plan survives the state.
 """
+
 from __future__ import annotations
 
 import copy
@@ -57,8 +58,10 @@ def contract_trial(opt: Optimizer, X: np.ndarray) -> list[Outcome]:
     """A success ball (radius 0.3 of the unit box) with quality peaking at its centre."""
     lo, hi = opt.bounds[:, 0], opt.bounds[:, 1]
     dist = np.linalg.norm((X - lo) / (hi - lo) - _CENTRE[: X.shape[1]], axis=1)
-    return [Outcome(True, float(1.0 - d)) if d < 0.3 else Outcome(False, float(1.0 / (1.0 + d)))
-            for d in dist]
+    return [
+        Outcome(True, float(1.0 - d)) if d < 0.3 else Outcome(False, float(1.0 / (1.0 + d)))
+        for d in dist
+    ]
 
 
 def _run(opt: Optimizer, rounds: int, batch: int) -> list[np.ndarray]:
@@ -77,11 +80,13 @@ def check_ask_shape_and_bounds(factory: Factory) -> None:
     bounds = np.asarray(CONTRACT_BOUNDS)
     for n in (1, 3, 8, 13):
         X = opt.ask(n)
-        assert isinstance(X, np.ndarray) and X.shape == (n, len(CONTRACT_BOUNDS)), \
+        assert isinstance(X, np.ndarray) and X.shape == (n, len(CONTRACT_BOUNDS)), (
             f"ask({n}) returned shape {np.shape(X)}, expected {(n, len(CONTRACT_BOUNDS))}"
+        )
         assert np.all(np.isfinite(X)), f"ask({n}) returned non-finite values"
-        assert np.all(X >= bounds[:, 0]) and np.all(X <= bounds[:, 1]), \
+        assert np.all(X >= bounds[:, 0]) and np.all(X <= bounds[:, 1]), (
             f"ask({n}) returned points outside the bounds"
+        )
         opt.tell(X, contract_trial(opt, X))
 
 
@@ -123,8 +128,7 @@ def _not_json(value, path: str = "state") -> str | None:
     if isinstance(value, float):
         return None if math.isfinite(value) else f"{path} = {value!r} (not a finite number)"
     if isinstance(value, (list, tuple)):
-        return next((w for i, v in enumerate(value) if (w := _not_json(v, f"{path}[{i}]"))),
-                    None)
+        return next((w for i, v in enumerate(value) if (w := _not_json(v, f"{path}[{i}]"))), None)
     if isinstance(value, dict):
         for k, v in value.items():
             if not isinstance(k, str):
@@ -139,8 +143,10 @@ def json_state(opt: Optimizer) -> dict:
     """``opt.state_dict()`` after a JSON round trip; AssertionError naming a non-JSON part."""
     state = opt.state_dict()
     where = _not_json(state)
-    assert where is None, (f"state_dict() must be JSON data (dict, list, str, finite number, "
-                           f"bool, None; e.g. base64 text for bytes): {where}")
+    assert where is None, (
+        f"state_dict() must be JSON data (dict, list, str, finite number, "
+        f"bool, None; e.g. base64 text for bytes): {where}"
+    )
     return json.loads(json.dumps(state))
 
 
@@ -166,10 +172,13 @@ def check_state_dict_round_trip(factory: Factory) -> None:
             try:
                 o.tell(X, contract_trial(o, X))
             except ValueError as exc:
-                raise AssertionError(f"the restored optimizer refused the tell of points asked "
-                                     f"before the state was taken: {exc}") from None
-        assert np.array_equal(half.ask(batch), twin.ask(batch)), \
+                raise AssertionError(
+                    f"the restored optimizer refused the tell of points asked "
+                    f"before the state was taken: {exc}"
+                ) from None
+        assert np.array_equal(half.ask(batch), twin.ask(batch)), (
             "telling the points pending at the round trip changed the next ask"
+        )
 
 
 def check_pickle_and_deepcopy(factory: Factory) -> None:
@@ -216,18 +225,26 @@ def check_best_and_status(factory: Factory) -> None:
 def check_configure(factory: Factory) -> None:
     opt = factory(CONTRACT_BOUNDS, 2)
     opt.configure(budget=24, batch_size=6)
-    assert (opt.planned_budget, opt.planned_batch_size) == (24, 6), \
+    assert (opt.planned_budget, opt.planned_batch_size) == (24, 6), (
         "configure(budget=24, batch_size=6) was not kept in planned_budget / planned_batch_size"
+    )
     asked = _run(opt, rounds=4, batch=6)
     assert sum(len(X) for X in asked) == 24 or opt.stopped, "the configured run asked too few"
     twin = restore(json_state(opt))
-    assert (twin.planned_budget, twin.planned_batch_size) == (24, 6), \
+    assert (twin.planned_budget, twin.planned_batch_size) == (24, 6), (
         "the plan did not survive the state"
+    )
 
 
-CHECKS = (check_ask_shape_and_bounds, check_tell_validation, check_state_dict_round_trip,
-          check_pickle_and_deepcopy, check_seed_determinism, check_best_and_status,
-          check_configure)
+CHECKS = (
+    check_ask_shape_and_bounds,
+    check_tell_validation,
+    check_state_dict_round_trip,
+    check_pickle_and_deepcopy,
+    check_seed_determinism,
+    check_best_and_status,
+    check_configure,
+)
 
 DEFAULT_TIMEOUT_S = 60.0
 
@@ -261,15 +278,18 @@ class ContractReport(tuple):
     def raise_if_failed(self) -> None:
         """AssertionError listing every failed check (nothing if all passed)."""
         if not self.passed:
-            raise AssertionError(f"{len(self.failed)} of {len(self)} contract checks failed:\n"
-                                 + "\n".join(str(r) for r in self.failed))
+            raise AssertionError(
+                f"{len(self.failed)} of {len(self)} contract checks failed:\n"
+                + "\n".join(str(r) for r in self.failed)
+            )
 
     def __str__(self) -> str:
         return "\n".join(str(r) for r in self)
 
 
-def run_check(check: Callable[[Factory], None], factory: Factory,
-              timeout_s: float | None = DEFAULT_TIMEOUT_S) -> CheckResult:
+def run_check(
+    check: Callable[[Factory], None], factory: Factory, timeout_s: float | None = DEFAULT_TIMEOUT_S
+) -> CheckResult:
     """Run one check in a daemon thread; a failure, exception or timeout becomes its message."""
     name = getattr(check, "__name__", repr(check))
     outcome: list[BaseException | None] = []
@@ -287,9 +307,14 @@ def run_check(check: Callable[[Factory], None], factory: Factory,
     thread.join(timeout_s)
     seconds = time.perf_counter() - start
     if thread.is_alive():
-        return CheckResult(name, False, f"timed out after {timeout_s:g} s (an ask or tell that "
-                           "never returns? e.g. a sequential library asked for several points "
-                           "before any is told)", seconds)
+        return CheckResult(
+            name,
+            False,
+            f"timed out after {timeout_s:g} s (an ask or tell that "
+            "never returns? e.g. a sequential library asked for several points "
+            "before any is told)",
+            seconds,
+        )
     exc = outcome[0] if outcome else None
     if exc is None:
         return CheckResult(name, True, "", seconds)
@@ -298,16 +323,21 @@ def run_check(check: Callable[[Factory], None], factory: Factory,
     return CheckResult(name, False, f"unexpected {type(exc).__name__}: {exc}", seconds)
 
 
-def check_optimizer(factory: Factory, *, timeout_s: float | None = DEFAULT_TIMEOUT_S,
-                    checks: Sequence[Callable[[Factory], None]] = CHECKS) -> ContractReport:
+def check_optimizer(
+    factory: Factory,
+    *,
+    timeout_s: float | None = DEFAULT_TIMEOUT_S,
+    checks: Sequence[Callable[[Factory], None]] = CHECKS,
+) -> ContractReport:
     """Run every contract check on ``factory(bounds, seed) -> Optimizer``; see the module
     docstring. ``timeout_s`` is per check (None = no limit)."""
     positive("check_optimizer: timeout_s", timeout_s, none=True)
     return ContractReport(run_check(check, factory, timeout_s) for check in checks)
 
 
-def assert_optimizer_contract(factory: Factory, *,
-                              timeout_s: float | None = DEFAULT_TIMEOUT_S) -> ContractReport:
+def assert_optimizer_contract(
+    factory: Factory, *, timeout_s: float | None = DEFAULT_TIMEOUT_S
+) -> ContractReport:
     """``check_optimizer(...)`` that raises AssertionError listing the failed checks."""
     report = check_optimizer(factory, timeout_s=timeout_s)
     report.raise_if_failed()

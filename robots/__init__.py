@@ -6,11 +6,24 @@
 
 Importing this package does not import pybullet; a trial does.
 """
+
 from robots.base import JointSpec, MotorSpec, RobotModel
 from robots.registry import ROBOTS, make_robot
 from robots.spec import Perturbations, TrialResult, TrialSpec
 from robots.terrain import TERRAINS, Terrain, make_terrain
 from robots.trial import run_trial
 
-__all__ = ["JointSpec", "MotorSpec", "RobotModel", "ROBOTS", "make_robot", "Perturbations",
-           "TrialResult", "TrialSpec", "TERRAINS", "Terrain", "make_terrain", "run_trial"]
+__all__ = [
+    "JointSpec",
+    "MotorSpec",
+    "RobotModel",
+    "ROBOTS",
+    "make_robot",
+    "Perturbations",
+    "TrialResult",
+    "TrialSpec",
+    "TERRAINS",
+    "Terrain",
+    "make_terrain",
+    "run_trial",
+]

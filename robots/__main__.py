@@ -1,4 +1,5 @@
 """python -m robots --robot nao --params 0.5,0.3,0.8 [--terrain flat] ... : one trial as JSON."""
+
 from __future__ import annotations
 
 import argparse
@@ -19,43 +20,81 @@ def _params(text: str) -> tuple[float, ...]:
         return tuple(float(v) for v in text.split(","))
     except ValueError:
         raise argparse.ArgumentTypeError(
-            f"--params must be comma-separated numbers in [0, 1], got {text!r}") from None
+            f"--params must be comma-separated numbers in [0, 1], got {text!r}"
+        ) from None
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="python -m robots", description="Run one robot trial, print JSON.")
+    p = argparse.ArgumentParser(
+        prog="python -m robots", description="Run one robot trial, print JSON."
+    )
     p.add_argument("--robot", default="nao", help=f"one of {sorted(ROBOTS)}")
-    p.add_argument("--params", type=_params, required=True, help="normalised CPG parameters, e.g. 0.5,0.3,0.8")
+    p.add_argument(
+        "--params", type=_params, required=True, help="normalised CPG parameters, e.g. 0.5,0.3,0.8"
+    )
     p.add_argument("--space", default="paper", help=f"one of {list(SPACES)}")
-    p.add_argument("--terrain", default="flat",
-                   help=f"one of {sorted(TERRAINS)} or a pattern like up7.5, down3, flat_to_up8")
+    p.add_argument(
+        "--terrain",
+        default="flat",
+        help=f"one of {sorted(TERRAINS)} or a pattern like up7.5, down3, flat_to_up8",
+    )
     p.add_argument("--duration", type=float, default=20.0, help="trial duration (s)")
-    p.add_argument("--target", type=float, default=None,
-                   help="target distance (m; default 1.5 for nao as the paper, 3 for compliant as "
-                        "the Atlas study)")
-    p.add_argument("--lane", type=float, default=None,
-                   help="lane half-width (m; default 0.5 for nao, 1 for compliant)")
-    p.add_argument("--settle", type=float, default=1.0,
-                   help="a success must still be up this long after the target (s; the Atlas "
-                        "study uses the whole trial: --settle 20)")
-    p.add_argument("--whole", action="store_true",
-                   help="walk the whole --duration: no stop at the target, and a success must "
-                        "stay up to the end (settle = duration); the stride report (n_strides, "
-                        "stride_time_cv, stride_length_cv, steady) then judges the long walk")
-    p.add_argument("--push", type=float, default=0.0, metavar="MPS",
-                   help="lateral push on the torso at --push-at s: a +y velocity change of the "
-                        "whole robot in m/s, applied over 0.1 s (0 = none)")
+    p.add_argument(
+        "--target",
+        type=float,
+        default=None,
+        help="target distance (m; default 1.5 for nao as the paper, 3 for compliant as "
+        "the Atlas study)",
+    )
+    p.add_argument(
+        "--lane",
+        type=float,
+        default=None,
+        help="lane half-width (m; default 0.5 for nao, 1 for compliant)",
+    )
+    p.add_argument(
+        "--settle",
+        type=float,
+        default=1.0,
+        help="a success must still be up this long after the target (s; the Atlas "
+        "study uses the whole trial: --settle 20)",
+    )
+    p.add_argument(
+        "--whole",
+        action="store_true",
+        help="walk the whole --duration: no stop at the target, and a success must "
+        "stay up to the end (settle = duration); the stride report (n_strides, "
+        "stride_time_cv, stride_length_cv, steady) then judges the long walk",
+    )
+    p.add_argument(
+        "--push",
+        type=float,
+        default=0.0,
+        metavar="MPS",
+        help="lateral push on the torso at --push-at s: a +y velocity change of the "
+        "whole robot in m/s, applied over 0.1 s (0 = none)",
+    )
     p.add_argument("--push-at", type=float, default=5.0, metavar="S", help="time of --push (s)")
-    p.add_argument("--stride-plot", default=None, metavar="PNG",
-                   help="write the stride times and lengths against time (matplotlib)")
+    p.add_argument(
+        "--stride-plot",
+        default=None,
+        metavar="PNG",
+        help="write the stride times and lengths against time (matplotlib)",
+    )
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--friction", type=float, default=None, help="ground friction (default: terrain's)")
+    p.add_argument(
+        "--friction", type=float, default=None, help="ground friction (default: terrain's)"
+    )
     p.add_argument("--dt", type=float, default=None, help="physics step (default: the robot's)")
     p.add_argument("--robust", action="store_true", help="re-run under the default Perturbations")
     p.add_argument("--record", action="store_true", help="include the per-step torso trace")
     p.add_argument("--render", default=None, metavar="PNG", help="write a filmstrip (TinyRenderer)")
-    p.add_argument("--animate", default=None, metavar="GIF",
-                   help="write an animated GIF of the walk, the camera following the robot")
+    p.add_argument(
+        "--animate",
+        default=None,
+        metavar="GIF",
+        help="write an animated GIF of the walk, the camera following the robot",
+    )
     add_debug_option(p)
     return p
 
@@ -93,21 +132,34 @@ def _main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     task = task_defaults(args.robot)
     target, lane = task.target_m, task.lane_m
-    spec = TrialSpec(robot=args.robot, terrain=args.terrain, params=args.params, space=args.space,
-                     duration_s=args.duration,
-                     target_m=target if args.target is None else args.target,
-                     lane_m=lane if args.lane is None else args.lane,
-                     settle_s=args.duration if args.whole else args.settle,
-                     stop_at_target=not args.whole, push_mps=args.push, push_at_s=args.push_at,
-                     seed=args.seed, friction=args.friction, dt=args.dt,
-                     robust=Perturbations() if args.robust else None, record=args.record,
-                     render=args.render, animate=args.animate)
+    spec = TrialSpec(
+        robot=args.robot,
+        terrain=args.terrain,
+        params=args.params,
+        space=args.space,
+        duration_s=args.duration,
+        target_m=target if args.target is None else args.target,
+        lane_m=lane if args.lane is None else args.lane,
+        settle_s=args.duration if args.whole else args.settle,
+        stop_at_target=not args.whole,
+        push_mps=args.push,
+        push_at_s=args.push_at,
+        seed=args.seed,
+        friction=args.friction,
+        dt=args.dt,
+        robust=Perturbations() if args.robust else None,
+        record=args.record,
+        render=args.render,
+        animate=args.animate,
+    )
     _check_render_path(args.render)
     _check_render_path(args.animate, "--animate")
     from robots.trial import run_trial
+
     res = run_trial(spec)
     if args.stride_plot:
         from robots.strides import plot_strides
+
         plot_strides(res, args.stride_plot, title=f"{spec.robot} {spec.terrain} {spec.params}")
     result = res.to_dict()
     if not args.record:

@@ -16,6 +16,7 @@ at every physics step between control steps with the latest joint targets and fr
 states, for a joint-level law such as an impedance that must run at the physics rate), ``with_dt`` (a copy at another physics step, for the robust re-runs), ``joint_names``,
 ``stance_vector`` and ``validate`` (checks a model's tables against ``cpg.JOINTS``).
 """
+
 from __future__ import annotations
 
 import abc
@@ -24,6 +25,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
+
 import checks
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
@@ -32,9 +34,18 @@ if TYPE_CHECKING:  # pragma: no cover - typing only
 # The 12 actuated joints in cpg.JOINTS order.  Duplicated here (and checked against cpg.JOINTS in
 # tests) so that importing robots.base never depends on cpg being importable.
 JOINT_ORDER: tuple[str, ...] = (
-    "l_hip_roll", "l_hip_pitch", "l_knee", "l_ankle_pitch", "l_ankle_roll",
-    "r_hip_roll", "r_hip_pitch", "r_knee", "r_ankle_pitch", "r_ankle_roll",
-    "l_shoulder_pitch", "r_shoulder_pitch",
+    "l_hip_roll",
+    "l_hip_pitch",
+    "l_knee",
+    "l_ankle_pitch",
+    "l_ankle_roll",
+    "r_hip_roll",
+    "r_hip_pitch",
+    "r_knee",
+    "r_ankle_pitch",
+    "r_ankle_roll",
+    "l_shoulder_pitch",
+    "r_shoulder_pitch",
 )
 
 
@@ -80,23 +91,30 @@ class MotorSpec:
 class JointSpec:
     """One actuated revolute joint: limits at the joint side and the motor driving it."""
 
-    name: str            # one of cpg.JOINTS
-    lower: float         # rad
-    upper: float         # rad
-    effort: float        # Nm at the joint
-    velocity: float      # rad/s at the joint
+    name: str  # one of cpg.JOINTS
+    lower: float  # rad
+    upper: float  # rad
+    effort: float  # Nm at the joint
+    velocity: float  # rad/s at the joint
     motor: MotorSpec
 
     def __post_init__(self) -> None:
         if self.name not in JOINT_ORDER:
-            raise ValueError(f"JointSpec.name {self.name!r} is not a CPG joint; valid: {JOINT_ORDER}")
-        if not (math.isfinite(self.lower) and math.isfinite(self.upper) and self.lower < self.upper):
             raise ValueError(
-                f"JointSpec {self.name!r}: need finite lower < upper, got {self.lower!r}, {self.upper!r}")
+                f"JointSpec.name {self.name!r} is not a CPG joint; valid: {JOINT_ORDER}"
+            )
+        if not (
+            math.isfinite(self.lower) and math.isfinite(self.upper) and self.lower < self.upper
+        ):
+            raise ValueError(
+                f"JointSpec {self.name!r}: need finite lower < upper, got {self.lower!r}, {self.upper!r}"
+            )
         _require_positive(f"JointSpec[{self.name}]", "effort", self.effort)
         _require_positive(f"JointSpec[{self.name}]", "velocity", self.velocity)
         if not isinstance(self.motor, MotorSpec):
-            raise ValueError(f"JointSpec {self.name!r}: motor must be a MotorSpec, got {self.motor!r}")
+            raise ValueError(
+                f"JointSpec {self.name!r}: motor must be a MotorSpec, got {self.motor!r}"
+            )
 
 
 class RobotModel(abc.ABC):
@@ -132,13 +150,17 @@ class RobotModel(abc.ABC):
     max_tilt_rad: float
     foot_links: tuple[str, ...] = ("l_foot", "r_foot")
     applied_torque_readback: bool = False
-    control_period_s: float | None = None     # None: control at every physics step
-    command_every_step: bool = False          # re-run command() each physics step (joint-level law)
-    task: ClassVar[TaskDefaults]               # the default task (robots.registry.task_defaults)
+    control_period_s: float | None = None  # None: control at every physics step
+    command_every_step: bool = False  # re-run command() each physics step (joint-level law)
+    task: ClassVar[TaskDefaults]  # the default task (robots.registry.task_defaults)
 
     @abc.abstractmethod
-    def load(self, client: Any, position: tuple[float, float, float],
-             orientation: tuple[float, float, float, float]) -> int:
+    def load(
+        self,
+        client: Any,
+        position: tuple[float, float, float],
+        orientation: tuple[float, float, float, float],
+    ) -> int:
         """Build the URDF from the model's own table, load it into ``client``, return the body id.
 
         ``position``/``orientation`` are those of the URDF root link frame (not its CoM frame).
@@ -149,8 +171,15 @@ class RobotModel(abc.ABC):
         """The robot's base CPG configuration (parameter spaces map into it)."""
 
     @abc.abstractmethod
-    def command(self, client: Any, body: int, joint_ids: list[int], q_target: np.ndarray,
-                q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+    def command(
+        self,
+        client: Any,
+        body: int,
+        joint_ids: list[int],
+        q_target: np.ndarray,
+        q: np.ndarray,
+        qd: np.ndarray,
+    ) -> np.ndarray:
         """Apply this step's commands; return the joint torques (Nm), shape (12,), JOINTS order.
 
         For torque control return the torques commanded; for position control the applied torques
@@ -167,6 +196,7 @@ class RobotModel(abc.ABC):
     def with_dt(self, dt: float) -> "RobotModel":
         """A copy of this model at physics step ``dt`` (default: a shallow copy with dt replaced)."""
         import copy
+
         clone = copy.copy(self)
         clone.dt = float(dt)
         return clone
@@ -183,14 +213,18 @@ class RobotModel(abc.ABC):
     def validate(self) -> None:
         """Raise ValueError if the tables break the contract."""
         if self.joint_names != JOINT_ORDER:
-            raise ValueError(f"{type(self).__name__}.joints must be in cpg.JOINTS order "
-                             f"{JOINT_ORDER}, got {self.joint_names}")
+            raise ValueError(
+                f"{type(self).__name__}.joints must be in cpg.JOINTS order "
+                f"{JOINT_ORDER}, got {self.joint_names}"
+            )
         missing = set(JOINT_ORDER) - set(self.stance)
         if missing:
             raise ValueError(f"{type(self).__name__}.stance lacks joints {sorted(missing)}")
         for j in self.joints:
             if not j.lower <= self.stance[j.name] <= j.upper:
-                raise ValueError(f"stance {j.name}={self.stance[j.name]!r} outside [{j.lower}, {j.upper}]")
+                raise ValueError(
+                    f"stance {j.name}={self.stance[j.name]!r} outside [{j.lower}, {j.upper}]"
+                )
         for field in ("mass_kg", "height_m", "dt", "torso_fall_height_m", "max_tilt_rad"):
             _require_positive(type(self).__name__, field, getattr(self, field))
         if not self.foot_links:

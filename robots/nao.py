@@ -51,6 +51,7 @@ oscillate under the inertial (torso pitch -> ankle) feedback; lower gains cut it
 lost the walkers.  Gait: ``NAO_GAIT`` (stance, amplitudes, sensory gains) and the
 flat-foot reflex (:meth:`NAO.reflexes`) are robot-side settings found by search, see there.
 """
+
 from __future__ import annotations
 
 import math
@@ -68,30 +69,67 @@ SUPPLY_V = 12.0
 def _dc_motor(no_load_rpm: float, stall_torque_nm: float, gear: float) -> MotorSpec:
     w0 = no_load_rpm * RPM
     k_t = SUPPLY_V / w0
-    return MotorSpec(resistance_ohm=SUPPLY_V * k_t / stall_torque_nm, torque_constant_nm_per_a=k_t,
-                     gear_ratio=gear)
+    return MotorSpec(
+        resistance_ohm=SUPPLY_V * k_t / stall_torque_nm,
+        torque_constant_nm_per_a=k_t,
+        gear_ratio=gear,
+    )
 
 
 NAO_TABLE = {
     "height_m": 0.5732,
-    "length_m": {"hip_offset_z": 0.085, "hip_offset_y": 0.050, "thigh": 0.100, "tibia": 0.1029,
-                 "foot_height": 0.04519, "shoulder_offset_y": 0.098, "shoulder_offset_z": 0.100,
-                 "neck_offset_z": 0.1265, "arm": 0.105 + 0.05595 + 0.05775},
-    "mass_kg": {"torso": 1.0496, "neck": 0.07842, "head": 0.60533, "pelvis": 0.07118,
-                "shoulder": 0.09304, "biceps": 0.15777, "elbow": 0.06483, "forearm": 0.07761,
-                "hand": 0.18533, "hip": 0.13053, "thigh": 0.38976, "tibia": 0.29163,
-                "ankle": 0.13415, "foot": 0.16171},
-    "range_deg": {"l_hip_roll": (-21.74, 45.29), "hip_pitch": (-88.00, 27.73),
-                  "knee": (-5.29, 121.04), "ankle_pitch": (-68.15, 52.86),
-                  "l_ankle_roll": (-22.79, 44.06), "shoulder_pitch": (-119.5, 119.5)},
+    "length_m": {
+        "hip_offset_z": 0.085,
+        "hip_offset_y": 0.050,
+        "thigh": 0.100,
+        "tibia": 0.1029,
+        "foot_height": 0.04519,
+        "shoulder_offset_y": 0.098,
+        "shoulder_offset_z": 0.100,
+        "neck_offset_z": 0.1265,
+        "arm": 0.105 + 0.05595 + 0.05775,
+    },
+    "mass_kg": {
+        "torso": 1.0496,
+        "neck": 0.07842,
+        "head": 0.60533,
+        "pelvis": 0.07118,
+        "shoulder": 0.09304,
+        "biceps": 0.15777,
+        "elbow": 0.06483,
+        "forearm": 0.07761,
+        "hand": 0.18533,
+        "hip": 0.13053,
+        "thigh": 0.38976,
+        "tibia": 0.29163,
+        "ankle": 0.13415,
+        "foot": 0.16171,
+    },
+    "range_deg": {
+        "l_hip_roll": (-21.74, 45.29),
+        "hip_pitch": (-88.00, 27.73),
+        "knee": (-5.29, 121.04),
+        "ankle_pitch": (-68.15, 52.86),
+        "l_ankle_roll": (-22.79, 44.06),
+        "shoulder_pitch": (-119.5, 119.5),
+    },
     "motor": {"RE-max 24": (8000.0, 0.0595), "RE-max 17": (11900.0, 0.0151)},  # rpm, Nm
-    "drive": {"hip_roll": ("RE-max 24", 201.3), "hip_pitch": ("RE-max 24", 130.85),
-              "knee": ("RE-max 24", 130.85), "ankle_pitch": ("RE-max 24", 130.85),
-              "ankle_roll": ("RE-max 24", 201.3), "shoulder_pitch": ("RE-max 17", 150.27)},
+    "drive": {
+        "hip_roll": ("RE-max 24", 201.3),
+        "hip_pitch": ("RE-max 24", 130.85),
+        "knee": ("RE-max 24", 130.85),
+        "ankle_pitch": ("RE-max 24", 130.85),
+        "ankle_roll": ("RE-max 24", 201.3),
+        "shoulder_pitch": ("RE-max 17", 150.27),
+    },
     # primitive solids (our choice, sized to NAO's outline): box sizes x, y, z in m
-    "foot_box": (0.16, 0.08, 0.02), "foot_centre_x": 0.02,
-    "thigh_box": (0.055, 0.055, 0.08), "tibia_box": (0.05, 0.05, 0.085),
-    "torso_box": (0.09, 0.13, 0.16), "torso_box_z": 0.03, "arm_box": (0.045, 0.04, 0.20),
+    "foot_box": (0.16, 0.08, 0.02),
+    "foot_centre_x": 0.02,
+    "thigh_box": (0.055, 0.055, 0.08),
+    "tibia_box": (0.05, 0.05, 0.085),
+    "torso_box": (0.09, 0.13, 0.16),
+    "torso_box_z": 0.03,
+    "arm_box": (0.045, 0.04, 0.20),
 }
 
 
@@ -111,8 +149,14 @@ def _joint_spec(name: str) -> JointSpec:
     motor_name, gear = NAO_TABLE["drive"][name[2:]]
     rpm, stall = NAO_TABLE["motor"][motor_name]
     lo, hi = _joint_range(name)
-    return JointSpec(name=name, lower=lo, upper=hi, effort=stall * gear, velocity=rpm * RPM / gear,
-                     motor=_dc_motor(rpm, stall, gear))
+    return JointSpec(
+        name=name,
+        lower=lo,
+        upper=hi,
+        effort=stall * gear,
+        velocity=rpm * RPM / gear,
+        motor=_dc_motor(rpm, stall, gear),
+    )
 
 
 NAO_JOINTS: tuple[JointSpec, ...] = tuple(_joint_spec(n) for n in JOINT_ORDER)
@@ -122,21 +166,37 @@ NAO_JOINTS: tuple[JointSpec, ...] = tuple(_joint_spec(n) for n in JOINT_ORDER)
 # (score: survival + distance of 20 s trials on flat ground; see the robots report).  Not from
 # the paper, which gives none of these numbers for its NAO.
 NAO_GAIT = {
-    "stance_hip_pitch": -0.278, "stance_knee": 0.798, "stance_lean": 0.076,   # rad
-    "amplitude": {"hip_roll": 0.024, "hip_pitch": 0.084, "knee": 0.055, "ankle_pitch": 0.0,
-                  "ankle_roll": 0.024, "shoulder_pitch": 0.0},
-    "fall_ankle_gain": 0.675, "lateral_fall_gain": 2.653,
-    "ankle_pitch_kp": 2.902, "ankle_pitch_ki": 1.292, "target_torso_pitch": 0.05,
+    "stance_hip_pitch": -0.278,
+    "stance_knee": 0.798,
+    "stance_lean": 0.076,  # rad
+    "amplitude": {
+        "hip_roll": 0.024,
+        "hip_pitch": 0.084,
+        "knee": 0.055,
+        "ankle_pitch": 0.0,
+        "ankle_roll": 0.024,
+        "shoulder_pitch": 0.0,
+    },
+    "fall_ankle_gain": 0.675,
+    "lateral_fall_gain": 2.653,
+    "ankle_pitch_kp": 2.902,
+    "ankle_pitch_ki": 1.292,
+    "target_torso_pitch": 0.05,
 }
 
 
 def _stance(gait: dict) -> dict[str, float]:
     """Crouch with the soles parallel to the torso's transverse plane, leaned by stance_lean."""
     hip, knee, lean = gait["stance_hip_pitch"], gait["stance_knee"], gait["stance_lean"]
-    legs = {"hip_roll": 0.0, "hip_pitch": hip, "knee": knee, "ankle_pitch": -(hip + knee) + lean,
-            "ankle_roll": 0.0}
+    legs = {
+        "hip_roll": 0.0,
+        "hip_pitch": hip,
+        "knee": knee,
+        "ankle_pitch": -(hip + knee) + lean,
+        "ankle_roll": 0.0,
+    }
     stance = {f"{side}_{k}": v for side in "lr" for k, v in legs.items()}
-    stance.update(l_shoulder_pitch=1.40, r_shoulder_pitch=1.40)       # arms hanging, slightly forward
+    stance.update(l_shoulder_pitch=1.40, r_shoulder_pitch=1.40)  # arms hanging, slightly forward
     return {n: stance[n] for n in JOINT_ORDER}
 
 
@@ -146,7 +206,7 @@ NAO_STANCE: dict[str, float] = _stance(NAO_GAIT)
 def _head_radius() -> float:
     L = NAO_TABLE["length_m"]
     sole_to_torso = L["hip_offset_z"] + L["thigh"] + L["tibia"] + L["foot_height"]
-    top = NAO_TABLE["height_m"] - sole_to_torso          # head top above the torso origin
+    top = NAO_TABLE["height_m"] - sole_to_torso  # head top above the torso origin
     # the head sphere sits on the neck: centre at neck + r, top at neck + 2r
     return (top - L["neck_offset_z"]) / 2
 
@@ -156,12 +216,27 @@ def nao_robot_description(prefix: str = "") -> Robot:
     L, M, T = NAO_TABLE["length_m"], NAO_TABLE["mass_kg"], NAO_TABLE
     r_head = _head_radius()
     torso_mass = M["torso"] + M["neck"] + M["head"] + 2 * M["pelvis"]
-    torso = Link("torso", torso_mass, (
-        Solid("box", T["torso_box"], (0.0, 0.0, T["torso_box_z"]), mass=M["torso"]),
-        Solid("sphere", (r_head,), (0.0, 0.0, L["neck_offset_z"] + r_head), mass=M["neck"] + M["head"]),
-        Solid("box", (0.05, 0.12, 0.03), (0.0, 0.0, -L["hip_offset_z"] + 0.02), collide=False,
-              mass=2 * M["pelvis"]),
-    ), rgba=(0.9, 0.9, 0.92, 1))
+    torso = Link(
+        "torso",
+        torso_mass,
+        (
+            Solid("box", T["torso_box"], (0.0, 0.0, T["torso_box_z"]), mass=M["torso"]),
+            Solid(
+                "sphere",
+                (r_head,),
+                (0.0, 0.0, L["neck_offset_z"] + r_head),
+                mass=M["neck"] + M["head"],
+            ),
+            Solid(
+                "box",
+                (0.05, 0.12, 0.03),
+                (0.0, 0.0, -L["hip_offset_z"] + 0.02),
+                collide=False,
+                mass=2 * M["pelvis"],
+            ),
+        ),
+        rgba=(0.9, 0.9, 0.92, 1),
+    )
     links, joints = [torso], []
     specs = {j.name: j for j in NAO_JOINTS}
 
@@ -173,22 +248,50 @@ def nao_robot_description(prefix: str = "") -> Robot:
     ax, ay, az = T["arm_box"]
     for side, sign in (("l", 1.0), ("r", -1.0)):
         arm = f"{side}_arm"
-        links.append(Link(arm, arm_mass, (Solid("box", (az, ay, ax), (az / 2, 0.0, 0.0)),),
-                          rgba=(0.9, 0.9, 0.92, 1)))
-        joint(f"{side}_shoulder_pitch", "torso", arm,
-              (0.0, sign * L["shoulder_offset_y"], L["shoulder_offset_z"]), (0, 1, 0))
-        hip, thigh, tibia, ankle, foot = (f"{side}_{n}" for n in ("hip", "thigh", "tibia", "ankle", "foot"))
+        links.append(
+            Link(
+                arm,
+                arm_mass,
+                (Solid("box", (az, ay, ax), (az / 2, 0.0, 0.0)),),
+                rgba=(0.9, 0.9, 0.92, 1),
+            )
+        )
+        joint(
+            f"{side}_shoulder_pitch",
+            "torso",
+            arm,
+            (0.0, sign * L["shoulder_offset_y"], L["shoulder_offset_z"]),
+            (0, 1, 0),
+        )
+        hip, thigh, tibia, ankle, foot = (
+            f"{side}_{n}" for n in ("hip", "thigh", "tibia", "ankle", "foot")
+        )
         tiny = lambda: (Solid("sphere", (0.015,), collide=False),)  # noqa: E731 - inertia carrier
         links += [
             Link(hip, M["hip"], tiny(), rgba=(0.3, 0.3, 0.35, 1)),
             Link(thigh, M["thigh"], (Solid("box", T["thigh_box"], (0.0, 0.0, -L["thigh"] / 2)),)),
             Link(tibia, M["tibia"], (Solid("box", T["tibia_box"], (0.0, 0.0, -L["tibia"] / 2)),)),
             Link(ankle, M["ankle"], tiny(), rgba=(0.3, 0.3, 0.35, 1)),
-            Link(foot, M["foot"], (Solid("box", T["foot_box"], (
-                T["foot_centre_x"], 0.0, -L["foot_height"] + T["foot_box"][2] / 2)),),
-                rgba=(0.25, 0.3, 0.7, 1)),
+            Link(
+                foot,
+                M["foot"],
+                (
+                    Solid(
+                        "box",
+                        T["foot_box"],
+                        (T["foot_centre_x"], 0.0, -L["foot_height"] + T["foot_box"][2] / 2),
+                    ),
+                ),
+                rgba=(0.25, 0.3, 0.7, 1),
+            ),
         ]
-        joint(f"{side}_hip_roll", "torso", hip, (0.0, sign * L["hip_offset_y"], -L["hip_offset_z"]), (1, 0, 0))
+        joint(
+            f"{side}_hip_roll",
+            "torso",
+            hip,
+            (0.0, sign * L["hip_offset_y"], -L["hip_offset_z"]),
+            (1, 0, 0),
+        )
         joint(f"{side}_hip_pitch", hip, thigh, (0.0, 0.0, 0.0), (0, 1, 0))
         joint(f"{side}_knee", thigh, tibia, (0.0, 0.0, -L["thigh"]), (0, 1, 0))
         joint(f"{side}_ankle_pitch", tibia, ankle, (0.0, 0.0, -L["tibia"]), (0, 1, 0))
@@ -204,18 +307,24 @@ class NAOSettings:
     """Tunable, validated settings of the NAO model (defaults are the documented model)."""
 
     dt: float = 1.0 / 240.0
-    position_gain_per_rad: float = 10.0      # Kp of the motor board: full voltage at 0.1 rad error
-    speed_torque_limit: bool = True          # False: torque bound τ_stall at any speed
-    servo: str = "dc_motor"                  # "dc_motor" (above) | "pybullet" (default POSITION_CONTROL,
-                                             # forces = τ_stall, no speed limit; for comparison only)
-    self_collision: bool = True              # between the legs (arms never collide with legs)
-    foot_flat: bool = True                   # the flat-foot reflex (NAO.reflexes)
-    foot_friction: float = 1.0               # multiplied by the ground friction in PyBullet
-    torso_fall_height_m: float = 0.22        # torso CoM above the ground (standing ≈ 0.395)
+    position_gain_per_rad: float = 10.0  # Kp of the motor board: full voltage at 0.1 rad error
+    speed_torque_limit: bool = True  # False: torque bound τ_stall at any speed
+    servo: str = "dc_motor"  # "dc_motor" (above) | "pybullet" (default POSITION_CONTROL,
+    # forces = τ_stall, no speed limit; for comparison only)
+    self_collision: bool = True  # between the legs (arms never collide with legs)
+    foot_flat: bool = True  # the flat-foot reflex (NAO.reflexes)
+    foot_friction: float = 1.0  # multiplied by the ground friction in PyBullet
+    torso_fall_height_m: float = 0.22  # torso CoM above the ground (standing ≈ 0.395)
     max_tilt_rad: float = 0.8
 
     def __post_init__(self) -> None:
-        for name in ("dt", "position_gain_per_rad", "foot_friction", "torso_fall_height_m", "max_tilt_rad"):
+        for name in (
+            "dt",
+            "position_gain_per_rad",
+            "foot_friction",
+            "torso_fall_height_m",
+            "max_tilt_rad",
+        ):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ValueError(f"NAOSettings.{name} must be a finite number > 0, got {v!r}")
@@ -229,10 +338,10 @@ class NAO(RobotModel):
     """NAO H25 proportions, position-controlled through NAO's speed/torque limits."""
 
     name = "nao"
-    task = TaskDefaults(space="paper", target_m=1.5, lane_m=0.5)   # the paper's task
+    task = TaskDefaults(space="paper", target_m=1.5, lane_m=0.5)  # the paper's task
     foot_links = ("l_foot", "r_foot")
     applied_torque_readback = True
-    control_period_s = 0.01     # paper §IV: joint commands are sent to NAO's motor boards every 10 ms
+    control_period_s = 0.01  # paper §IV: joint commands are sent to NAO's motor boards every 10 ms
 
     def __init__(self, settings: NAOSettings | None = None) -> None:
         self.settings = settings or NAOSettings()
@@ -255,6 +364,7 @@ class NAO(RobotModel):
 
     def with_dt(self, dt: float) -> "NAO":
         from dataclasses import replace
+
         return NAO(replace(self.settings, dt=dt))
 
     def urdf(self) -> str:
@@ -263,7 +373,9 @@ class NAO(RobotModel):
     def load(self, client, position, orientation) -> int:
         flags = client.URDF_USE_INERTIA_FROM_FILE
         if self.settings.self_collision:
-            flags |= client.URDF_USE_SELF_COLLISION | client.URDF_USE_SELF_COLLISION_EXCLUDE_ALL_PARENTS
+            flags |= (
+                client.URDF_USE_SELF_COLLISION | client.URDF_USE_SELF_COLLISION_EXCLUDE_ALL_PARENTS
+            )
         body = load_urdf(client, self.urdf(), "nao_", position, orientation, flags)
         self._configure_links(client, body)
         return body
@@ -273,7 +385,7 @@ class NAO(RobotModel):
         for link in names.values():
             client.changeDynamics(body, link, lateralFriction=self.settings.foot_friction)
         client.changeDynamics(body, -1, lateralFriction=self.settings.foot_friction)
-        if self.settings.self_collision:   # legs collide with each other, never with the arms
+        if self.settings.self_collision:  # legs collide with each other, never with the arms
             legs = [i for n, i in names.items() if not n.endswith("_arm")]
             for arm in (names["l_arm"], names["r_arm"]):
                 for leg in legs:
@@ -285,6 +397,7 @@ class NAO(RobotModel):
 
     def cpg_config(self):
         import cpg
+
         return nao_cpg_config(cpg, self.stance)
 
     def reflexes(self, sensors, q_target: np.ndarray) -> np.ndarray:
@@ -312,16 +425,26 @@ class NAO(RobotModel):
         by the trial after the step (``applied_torque_readback``); those enter the energy.
         """
         if self.settings.servo == "pybullet":
-            client.setJointMotorControlArray(body, joint_ids, client.POSITION_CONTROL,
-                                             targetPositions=q_target, forces=self._stall)
+            client.setJointMotorControlArray(
+                body,
+                joint_ids,
+                client.POSITION_CONTROL,
+                targetPositions=q_target,
+                forces=self._stall,
+            )
             return self._stall
         u = self.motor_voltage(q_target, q)
         if self.settings.speed_torque_limit:
             bound = self._stall * np.abs(u - qd * self._inv_w_max)
         else:
             bound = self._stall
-        client.setJointMotorControlArray(body, joint_ids, client.VELOCITY_CONTROL,
-                                         targetVelocities=(self._w_max * u).tolist(), forces=bound.tolist())
+        client.setJointMotorControlArray(
+            body,
+            joint_ids,
+            client.VELOCITY_CONTROL,
+            targetVelocities=(self._w_max * u).tolist(),
+            forces=bound.tolist(),
+        )
         return bound
 
 
@@ -333,9 +456,18 @@ class NAO(RobotModel):
 # each ankle roll mirrors its hip roll to keep the sole flat.  (Both mappings were searched; only
 # this one walked.)
 NAO_FLEXION_SIGN: dict[str, int] = {
-    "l_hip_roll": 1, "l_hip_pitch": -1, "l_knee": 1, "l_ankle_pitch": -1, "l_ankle_roll": -1,
-    "r_hip_roll": -1, "r_hip_pitch": -1, "r_knee": 1, "r_ankle_pitch": -1, "r_ankle_roll": 1,
-    "l_shoulder_pitch": -1, "r_shoulder_pitch": -1,
+    "l_hip_roll": 1,
+    "l_hip_pitch": -1,
+    "l_knee": 1,
+    "l_ankle_pitch": -1,
+    "l_ankle_roll": -1,
+    "r_hip_roll": -1,
+    "r_hip_pitch": -1,
+    "r_knee": 1,
+    "r_ankle_pitch": -1,
+    "r_ankle_roll": 1,
+    "l_shoulder_pitch": -1,
+    "r_shoulder_pitch": -1,
 }
 
 
@@ -344,9 +476,14 @@ def nao_cpg_config(cpg_module, stance: dict[str, float], gait: dict | None = Non
     gait = NAO_GAIT if gait is None else gait
     joints = cpg_module.JOINTS
     from cpg.config import CPGConfig
-    return CPGConfig(stance=tuple(stance[n] for n in joints),
-                     flexion_sign=tuple(NAO_FLEXION_SIGN[n] for n in joints),
-                     amplitude=tuple(gait["amplitude"][n[2:]] for n in joints),
-                     fall_ankle_gain=gait["fall_ankle_gain"], lateral_fall_gain=gait["lateral_fall_gain"],
-                     ankle_pitch_kp=gait["ankle_pitch_kp"], ankle_pitch_ki=gait["ankle_pitch_ki"],
-                     target_torso_pitch=gait["target_torso_pitch"])
+
+    return CPGConfig(
+        stance=tuple(stance[n] for n in joints),
+        flexion_sign=tuple(NAO_FLEXION_SIGN[n] for n in joints),
+        amplitude=tuple(gait["amplitude"][n[2:]] for n in joints),
+        fall_ankle_gain=gait["fall_ankle_gain"],
+        lateral_fall_gain=gait["lateral_fall_gain"],
+        ankle_pitch_kp=gait["ankle_pitch_kp"],
+        ankle_pitch_ki=gait["ankle_pitch_ki"],
+        target_torso_pitch=gait["target_torso_pitch"],
+    )

@@ -1,5 +1,6 @@
 """Robots by name.  Entries are zero-argument factories so heavy/optional models load lazily;
 each robot carries its default task (``task_defaults``)."""
+
 from __future__ import annotations
 
 from typing import Callable
@@ -9,11 +10,13 @@ from robots.base import RobotModel, TaskDefaults
 
 def _nao() -> RobotModel:
     from robots.nao import NAO
+
     return NAO()
 
 
 def _compliant() -> RobotModel:
     from robots.compliant import CompliantHumanoid
+
     return CompliantHumanoid()
 
 

@@ -1,6 +1,7 @@
 """What a trial reads from the world: joint states, contacts, the centre of mass, the torso's
 pose as ``cpg.Sensors``, and the checks that end a trial (fall, instability, a non-foot
 contact)."""
+
 from __future__ import annotations
 
 import math
@@ -11,8 +12,8 @@ from robots.terrain import Terrain
 from robots.urdf import link_name
 from robots.world import World
 
-MAX_JOINT_SPEED = 100.0           # rad/s: beyond this the simulation is numerically unstable
-MAX_BASE_SPEED = 20.0             # m/s
+MAX_JOINT_SPEED = 100.0  # rad/s: beyond this the simulation is numerically unstable
+MAX_BASE_SPEED = 20.0  # m/s
 
 
 def centre_of_mass(world: World, link_states: list | None = None) -> tuple[float, float, float]:
@@ -35,7 +36,9 @@ def centre_of_mass(world: World, link_states: list | None = None) -> tuple[float
 def ground_contacts(world: World) -> list:
     """(link index, normal force) of every robot-ground contact."""
     ground = world.ground_ids
-    return [(cp[3], cp[9]) for cp in world.client.getContactPoints(bodyA=world.body) if cp[2] in ground]
+    return [
+        (cp[3], cp[9]) for cp in world.client.getContactPoints(bodyA=world.body) if cp[2] in ground
+    ]
 
 
 def support_centre(feet: list, loaded: tuple) -> tuple[float, float]:
@@ -54,16 +57,22 @@ def positions_velocities(states) -> tuple[np.ndarray, np.ndarray]:
 def sense(world: World, q: np.ndarray, quat, contacts: list | None = None):
     """cpg.Sensors from the simulator: joint angles, CoM vs support centre, torso pitch/roll, contacts."""
     from cpg.sensors import Sensors
-    links = world.client.getLinkStates(world.body, world.link_ids)   # one query for CoM and feet
+
+    links = world.client.getLinkStates(world.body, world.link_ids)  # one query for CoM and feet
     com = centre_of_mass(world, links)
     feet = [links[row][0] for row in world.foot_rows]
     loaded = loaded_feet(world, ground_contacts(world) if contacts is None else contacts)
     support = support_centre(feet, loaded)
     axis_x, axis_y = torso_up(quat)[:2]
-    return Sensors(joint_angles=q, com_x=float(com[0] - support[0]), com_y=float(com[1] - support[1]),
-                   torso_pitch=math.asin(max(-1.0, min(1.0, axis_x))),
-                   torso_roll=math.asin(max(-1.0, min(1.0, axis_y))),
-                   left_contact=float(loaded[0]), right_contact=float(loaded[1]))
+    return Sensors(
+        joint_angles=q,
+        com_x=float(com[0] - support[0]),
+        com_y=float(com[1] - support[1]),
+        torso_pitch=math.asin(max(-1.0, min(1.0, axis_x))),
+        torso_roll=math.asin(max(-1.0, min(1.0, axis_y))),
+        left_contact=float(loaded[0]),
+        right_contact=float(loaded[1]),
+    )
 
 
 def loaded_feet(world: World, contacts: list) -> tuple:
@@ -79,13 +88,13 @@ def torso_up(quat) -> tuple[float, float, float]:
 def instability(c, body, states, pos) -> str:
     total = pos[0] + pos[1] + pos[2]
     for s in states:
-        if not -MAX_JOINT_SPEED < s[1] < MAX_JOINT_SPEED:     # also catches NaN
+        if not -MAX_JOINT_SPEED < s[1] < MAX_JOINT_SPEED:  # also catches NaN
             return "unstable"
         total += s[0]
     if not math.isfinite(total):
         return "unstable"
     vx, vy, vz = c.getBaseVelocity(body)[0]
-    if not vx * vx + vy * vy + vz * vz < MAX_BASE_SPEED ** 2:
+    if not vx * vx + vy * vy + vz * vz < MAX_BASE_SPEED**2:
         return "unstable"
     return ""
 

@@ -1,15 +1,16 @@
 """TrialSpec, Perturbations and TrialResult: the validated inputs and the JSON-able output of a trial."""
+
 from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
-from robots.terrain import Terrain, make_terrain
 import checks
 from cpg.spaces import SPACES as CPG_SPACES
+from robots.terrain import Terrain, make_terrain
 
-SPACES = tuple(CPG_SPACES)                                   # the cpg parameter spaces' names
+SPACES = tuple(CPG_SPACES)  # the cpg parameter spaces' names
 SPACE_DIMS = {name: space.dim for name, space in CPG_SPACES.items()}
 
 
@@ -62,12 +63,16 @@ class Perturbations:
             checks.positive("Perturbations.friction_scales[i]", s, 10.0)
         if not (isinstance(self.init_noise_rad, (int, float)) and 0 <= self.init_noise_rad <= 0.2):
             raise ValueError(f"init_noise_rad must be in [0, 0.2], got {self.init_noise_rad!r}")
-        if isinstance(self.push_mps, bool) or not isinstance(self.push_mps, (int, float)) \
-                or not -5.0 <= self.push_mps <= 5.0:
+        if (
+            isinstance(self.push_mps, bool)
+            or not isinstance(self.push_mps, (int, float))
+            or not -5.0 <= self.push_mps <= 5.0
+        ):
             raise ValueError(f"push_mps must be a number in [-5, 5] m/s, got {self.push_mps!r}")
         if not (isinstance(self.push_at, (int, float)) and 0 <= self.push_at < 1):
-            raise ValueError(f"push_at must be a fraction of the duration in [0, 1), "
-                             f"got {self.push_at!r}")
+            raise ValueError(
+                f"push_at must be a fraction of the duration in [0, 1), got {self.push_at!r}"
+            )
         if self.walk_factor is not None:
             checks.positive("walk_factor", self.walk_factor, 100.0)
         if not isinstance(self.stop_at_failure, bool):
@@ -75,10 +80,14 @@ class Perturbations:
 
     def count(self) -> int:
         """The number of perturbed runs (the nominal run not included)."""
-        return (len(self.friction_scales) + self.n_jitter
-                + (self.n_init_noise if self.init_noise_rad > 0 else 0)
-                + (1 if self.push_mps else 0) + len(self.dts)
-                + (1 if self.walk_factor else 0))
+        return (
+            len(self.friction_scales)
+            + self.n_jitter
+            + (self.n_init_noise if self.init_noise_rad > 0 else 0)
+            + (1 if self.push_mps else 0)
+            + len(self.dts)
+            + (1 if self.walk_factor else 0)
+        )
 
 
 @dataclass(frozen=True)
@@ -112,19 +121,20 @@ class TrialSpec:
     robust: Perturbations | None = None
     record: bool = False
     render: str | None = None
-    animate: str | None = None    # an animated GIF of the walk, camera following the torso
+    animate: str | None = None  # an animated GIF of the walk, camera following the torso
     stop_at_target: bool = True
     init_noise_rad: float = 0.0
-    startup_ramp_s: float = 1.0           # the CPG's swing is blended in from the stance over this time
-    settle_s: float = 1.0         # still standing this long after the finish line
-    push_mps: float = 0.0         # lateral (+y) push on the torso: velocity change of the whole
-    push_at_s: float = 5.0        # robot's mass, applied over 0.1 s from push_at_s (0 = none)
+    startup_ramp_s: float = 1.0  # the CPG's swing is blended in from the stance over this time
+    settle_s: float = 1.0  # still standing this long after the finish line
+    push_mps: float = 0.0  # lateral (+y) push on the torso: velocity change of the whole
+    push_at_s: float = 5.0  # robot's mass, applied over 0.1 s from push_at_s (0 = none)
 
     def __post_init__(self) -> None:
         from robots.registry import ROBOTS
+
         if self.robot not in ROBOTS:
             raise ValueError(f"unknown robot {self.robot!r}; valid robots: {sorted(ROBOTS)}")
-        make_terrain(self.terrain)   # raises with the valid names
+        make_terrain(self.terrain)  # raises with the valid names
         if self.space not in SPACES:
             raise ValueError(f"unknown space {self.space!r}; valid spaces: {list(SPACES)}")
         object.__setattr__(self, "params", validate_params(self.params, SPACE_DIMS[self.space]))
@@ -155,9 +165,13 @@ def validate_params(params: Any, dim: int) -> tuple[float, ...]:
     try:
         values = tuple(float(v) for v in params)
     except (TypeError, ValueError):
-        raise ValueError(f"params must be a sequence of {dim} numbers in [0, 1], got {params!r}") from None
+        raise ValueError(
+            f"params must be a sequence of {dim} numbers in [0, 1], got {params!r}"
+        ) from None
     if len(values) != dim:
-        raise ValueError(f"params must have {dim} values for this space, got {len(values)}: {values}")
+        raise ValueError(
+            f"params must have {dim} values for this space, got {len(values)}: {values}"
+        )
     for i, v in enumerate(values):
         if not math.isfinite(v) or not 0.0 <= v <= 1.0:
             raise ValueError(f"params[{i}] = {v!r} is outside the normalised box [0, 1]")
@@ -174,18 +188,18 @@ class TrialResult:
 
     success: bool
     fell: bool
-    fall_reason: str              # "" | "torso_height" | "tilt" | "contact:<link>" | "unstable"
-    failure_reason: str           # "" | "fell" | "unstable" | "left_lane" | "short"
+    fall_reason: str  # "" | "torso_height" | "tilt" | "contact:<link>" | "unstable"
+    failure_reason: str  # "" | "fell" | "unstable" | "left_lane" | "short"
     survival_s: float
-    distance_m: float             # along the surface in the walking direction (+x)
+    distance_m: float  # along the surface in the walking direction (+x)
     time_to_target_s: float | None
     speed_mps: float
-    lateral_m: float              # final y offset from the start (+ left)
+    lateral_m: float  # final y offset from the start (+ left)
     max_lateral_m: float
-    heading_rad: float            # final yaw change (+ left turn)
-    energy_J: float               # E_e, eqs. (10)-(11)
-    kinetic_J: float              # E_k, eq. (12)
-    efficiency: float             # eta, eq. (13)
+    heading_rad: float  # final yaw change (+ left turn)
+    energy_J: float  # E_e, eqs. (10)-(11)
+    kinetic_J: float  # E_k, eq. (12)
+    efficiency: float  # eta, eq. (13)
     robot: str
     terrain: str
     params: tuple[float, ...]
@@ -193,9 +207,9 @@ class TrialResult:
     seed: int
     dt: float
     steps: int
-    wall_s: float                 # the simulation loop's wall time
-    steps_per_s: float            # steps / wall_s
-    cpu_s: float                  # the loop's CPU time in this process (robust to other load)
+    wall_s: float  # the simulation loop's wall time
+    steps_per_s: float  # steps / wall_s
+    cpu_s: float  # the loop's CPU time in this process (robust to other load)
     robust_success: bool | None = None
     robust_passed: int | None = None
     robust_total: int | None = None
@@ -205,14 +219,14 @@ class TrialResult:
     n_strides: int = 0
     stride_times_s: tuple[float, ...] = field(default=(), repr=False)
     stride_lengths_m: tuple[float, ...] = field(default=(), repr=False)
-    stride_feet: tuple[int, ...] = field(default=(), repr=False)         # 0 left, 1 right
+    stride_feet: tuple[int, ...] = field(default=(), repr=False)  # 0 left, 1 right
     stride_end_s: tuple[float, ...] = field(default=(), repr=False)
-    stride_time_cv: float | None = None          # over the last robots.strides.STEADY_STRIDES
+    stride_time_cv: float | None = None  # over the last robots.strides.STEADY_STRIDES
     stride_length_cv: float | None = None
     stride_time_mean_s: float | None = None
     stride_length_mean_m: float | None = None
     steady: bool = False
-    simulations: int = 1          # simulations run for this result (1 + robust re-runs)
+    simulations: int = 1  # simulations run for this result (1 + robust re-runs)
 
     def to_dict(self) -> dict:
         d = asdict(self)

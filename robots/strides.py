@@ -12,14 +12,15 @@ coefficient of variation (std / mean) of the stride times is at most ``STEADY_TI
 of the stride lengths at most ``STEADY_LENGTH_CV``, with a mean stride length of at least
 ``MIN_STRIDE_M`` (stepping in place is not a walk).
 """
+
 from __future__ import annotations
 
 import math
 
 import numpy as np
 
-MIN_SWING_S = 0.05          # a foot unloaded for less than this did not take a step
-STEADY_STRIDES = 10         # the last strides judged (5 per foot)
+MIN_SWING_S = 0.05  # a foot unloaded for less than this did not take a step
+STEADY_STRIDES = 10  # the last strides judged (5 per foot)
 STEADY_TIME_CV = 0.10
 STEADY_LENGTH_CV = 0.15
 MIN_STRIDE_M = 0.05
@@ -67,44 +68,67 @@ def judge(strides: list, walked_through: bool) -> dict:
     ``STEADY_STRIDES`` strides, the mean stride over those, and ``steady`` (module docstring)."""
     times = np.array([s[2] for s in strides], dtype=float)
     lengths = np.array([s[3] for s in strides], dtype=float)
-    report = {"n_strides": len(strides), "stride_times_s": [round(float(v), 4) for v in times],
-              "stride_lengths_m": [round(float(v), 4) for v in lengths],
-              "stride_feet": [int(s[0]) for s in strides],
-              "stride_end_s": [round(float(s[1]), 4) for s in strides],
-              "stride_time_cv": None, "stride_length_cv": None,
-              "stride_time_mean_s": None, "stride_length_mean_m": None, "steady": False}
+    report = {
+        "n_strides": len(strides),
+        "stride_times_s": [round(float(v), 4) for v in times],
+        "stride_lengths_m": [round(float(v), 4) for v in lengths],
+        "stride_feet": [int(s[0]) for s in strides],
+        "stride_end_s": [round(float(s[1]), 4) for s in strides],
+        "stride_time_cv": None,
+        "stride_length_cv": None,
+        "stride_time_mean_s": None,
+        "stride_length_mean_m": None,
+        "steady": False,
+    }
     if len(strides) < STEADY_STRIDES:
         return report
     last_t, last_l = times[-STEADY_STRIDES:], lengths[-STEADY_STRIDES:]
     time_cv, length_cv = _cv(last_t), _cv(last_l)
-    report.update(stride_time_cv=time_cv, stride_length_cv=length_cv,
-                  stride_time_mean_s=float(np.mean(last_t)),
-                  stride_length_mean_m=float(np.mean(last_l)))
-    report["steady"] = bool(walked_through and time_cv is not None and length_cv is not None
-                            and time_cv <= STEADY_TIME_CV and length_cv <= STEADY_LENGTH_CV
-                            and float(np.mean(last_l)) >= MIN_STRIDE_M)
+    report.update(
+        stride_time_cv=time_cv,
+        stride_length_cv=length_cv,
+        stride_time_mean_s=float(np.mean(last_t)),
+        stride_length_mean_m=float(np.mean(last_l)),
+    )
+    report["steady"] = bool(
+        walked_through
+        and time_cv is not None
+        and length_cv is not None
+        and time_cv <= STEADY_TIME_CV
+        and length_cv <= STEADY_LENGTH_CV
+        and float(np.mean(last_l)) >= MIN_STRIDE_M
+    )
     return report
 
 
 def plot_strides(result, path: str, title: str = "") -> str:
     """Stride times and lengths against the time each stride ended, per foot (PNG at ``path``)."""
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
     fig, (ax_t, ax_l) = plt.subplots(2, 1, figsize=(7.0, 4.8), sharex=True)
     feet = np.array(result.stride_feet, dtype=int)
     ends = np.array(result.stride_end_s, dtype=float)
     for foot, (name, marker) in enumerate((("left", "o"), ("right", "s"))):
         chosen = feet == foot
-        ax_t.plot(ends[chosen], np.array(result.stride_times_s)[chosen], marker, ms=3,
-                  label=f"{name} foot")
+        ax_t.plot(
+            ends[chosen],
+            np.array(result.stride_times_s)[chosen],
+            marker,
+            ms=3,
+            label=f"{name} foot",
+        )
         ax_l.plot(ends[chosen], np.array(result.stride_lengths_m)[chosen], marker, ms=3)
     ax_t.set_ylabel("stride time (s)")
     ax_l.set_ylabel("stride length (m)")
     ax_l.set_xlabel("time the stride ended (s)")
     ax_t.legend(fontsize=8)
-    cv = (f"CV of the last {STEADY_STRIDES}: time {_fmt(result.stride_time_cv)}, "
-          f"length {_fmt(result.stride_length_cv)}")
+    cv = (
+        f"CV of the last {STEADY_STRIDES}: time {_fmt(result.stride_time_cv)}, "
+        f"length {_fmt(result.stride_length_cv)}"
+    )
     verdict = "steady" if result.steady else "not steady"
     fall = f", fell at {result.survival_s:.1f} s" if result.fell else ""
     fig.suptitle(f"{title}\n{result.n_strides} strides, {verdict}{fall}; {cv}".strip(), fontsize=9)

@@ -27,6 +27,7 @@ It runs the same simulation loop as ``robots.trial.run_trial`` (by import: the w
 the loop, the fall checks and the result are robots.trial's), with the switching controller in
 place of the CPG network.
 """
+
 from __future__ import annotations
 
 import copy
@@ -35,10 +36,10 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+import checks
 from robots.registry import make_robot
 from robots.spec import SPACE_DIMS, TrialResult, TrialSpec, validate_params
 from robots.trial import simulate
-import checks
 
 DIRECTIONS = ("below", "above")
 SIGNALS = ("torso_pitch", "ankle_correction")
@@ -51,8 +52,12 @@ def slope_ankle_offset(slope_deg: float) -> float:
 
     NAO's ankle pitch axis is +y, toes up is negative: an uphill (+) slope needs toes up.
     """
-    if isinstance(slope_deg, bool) or not isinstance(slope_deg, (int, float)) \
-            or not math.isfinite(slope_deg) or abs(slope_deg) >= 45:
+    if (
+        isinstance(slope_deg, bool)
+        or not isinstance(slope_deg, (int, float))
+        or not math.isfinite(slope_deg)
+        or abs(slope_deg) >= 45
+    ):
         raise ValueError(f"slope_deg must be a finite number in (-45, 45), got {slope_deg!r}")
     return -math.radians(slope_deg)
 
@@ -78,8 +83,9 @@ class DetectorConfig:
     def __post_init__(self):
         checks.number("threshold_rad", self.threshold_rad, -math.pi / 2, math.pi / 2)
         if self.direction not in DIRECTIONS:
-            raise ValueError(f"direction={self.direction!r} is not valid; expected one of "
-                             f"{list(DIRECTIONS)}")
+            raise ValueError(
+                f"direction={self.direction!r} is not valid; expected one of {list(DIRECTIONS)}"
+            )
         checks.choice("signal", self.signal, SIGNALS)
         checks.number("filter_s", self.filter_s, 0.0, 10.0)
         checks.number("hold_s", self.hold_s, 0.0, 10.0)
@@ -125,22 +131,28 @@ class PitchDetector:
         return False
 
 
-def filtered_extreme(trace: dict, direction: str, arm_after_s: float,
-                     until_s: float | None = None) -> float | None:
+def filtered_extreme(
+    trace: dict, direction: str, arm_after_s: float, until_s: float | None = None
+) -> float | None:
     """The filtered pitch's extreme towards ``direction`` (its min for "below", max for "above")
     over the armed samples of a controller trace up to ``until_s``; None without any."""
     if direction not in DIRECTIONS:
-        raise ValueError(f"direction={direction!r} is not valid; expected one of "
-                         f"{list(DIRECTIONS)}")
-    values = [f for t, f in zip(trace["t"], trace["filtered"])
-              if f is not None and t >= arm_after_s and (until_s is None or t <= until_s)]
+        raise ValueError(
+            f"direction={direction!r} is not valid; expected one of {list(DIRECTIONS)}"
+        )
+    values = [
+        f
+        for t, f in zip(trace["t"], trace["filtered"])
+        if f is not None and t >= arm_after_s and (until_s is None or t <= until_s)
+    ]
     if not values:
         return None
     return min(values) if direction == "below" else max(values)
 
 
-def blend_weight(t: float, switch_t: float | None, switch_ramp_s: float,
-                 steps: int | None = None) -> float:
+def blend_weight(
+    t: float, switch_t: float | None, switch_ramp_s: float, steps: int | None = None
+) -> float:
     """Share of pattern B at time t: 0 before the switch, linear to 1 over switch_ramp_s after it
     (in ``steps`` equal increments when given: the CPG is rebuilt only when the share moves)."""
     if switch_t is None or t < switch_t:
@@ -167,8 +179,9 @@ class Pattern:
     def __post_init__(self):
         object.__setattr__(self, "params", tuple(float(v) for v in self.params))
         validate_params(self.params, len(self.params))
-        checks.number("ankle_offset_rad", self.ankle_offset_rad, -MAX_ANKLE_OFFSET_RAD,
-                      MAX_ANKLE_OFFSET_RAD)
+        checks.number(
+            "ankle_offset_rad", self.ankle_offset_rad, -MAX_ANKLE_OFFSET_RAD, MAX_ANKLE_OFFSET_RAD
+        )
 
 
 @dataclass(frozen=True)
@@ -181,7 +194,7 @@ class SwitchingSpec:
     after: Pattern | None = None
     detector: DetectorConfig = field(default_factory=DetectorConfig)
     switch_ramp_s: float = 1.0
-    blend_steps: int = 50          # increments of the linear blend over switch_ramp_s
+    blend_steps: int = 50  # increments of the linear blend over switch_ramp_s
 
     def __post_init__(self):
         if not isinstance(self.trial, TrialSpec):
@@ -199,8 +212,11 @@ class SwitchingSpec:
         if not isinstance(self.detector, DetectorConfig):
             raise ValueError(f"detector must be a DetectorConfig, got {self.detector!r}")
         checks.number("switch_ramp_s", self.switch_ramp_s, 0.0, 60.0)
-        if isinstance(self.blend_steps, bool) or not isinstance(self.blend_steps, int) \
-                or not 1 <= self.blend_steps <= 10_000:
+        if (
+            isinstance(self.blend_steps, bool)
+            or not isinstance(self.blend_steps, int)
+            or not 1 <= self.blend_steps <= 10_000
+        ):
             raise ValueError(f"blend_steps must be an int in [1, 10000], got {self.blend_steps!r}")
 
 
@@ -215,8 +231,11 @@ class SwitchingResult:
     trace: dict = field(repr=False)
 
     def to_dict(self) -> dict:
-        return {"result": self.result.to_dict(), "switch_time_s": self.switch_time_s,
-                "trace": self.trace}
+        return {
+            "result": self.result.to_dict(),
+            "switch_time_s": self.switch_time_s,
+            "trace": self.trace,
+        }
 
 
 # ------------------------------------------------------------------------------- controller
@@ -247,8 +266,9 @@ class SwitchingController:
     def __init__(self, robot, space: str, spec: SwitchingSpec):
         from cpg.network import CPGNetwork
         from cpg.spaces import get_space
+
         self._network_class, self._space = CPGNetwork, get_space(space)
-        self._base = robot.cpg_config()          # the robot with pattern A's ankle posture
+        self._base = robot.cpg_config()  # the robot with pattern A's ankle posture
         self._base_ankle = np.array([robot.stance[n] for n in ANKLE_PITCH])
         self.before, self.after, self.switch_ramp_s = spec.before, spec.after, spec.switch_ramp_s
         self.blend_steps = spec.blend_steps
@@ -263,8 +283,11 @@ class SwitchingController:
         return self.detector.fired_at if self.after is not None else None
 
     def _network_for(self, w: float):
-        params = self.before.params if self.after is None else blend(
-            self.before.params, self.after.params, w)
+        params = (
+            self.before.params
+            if self.after is None
+            else blend(self.before.params, self.after.params, w)
+        )
         config = self._space.to_config(np.clip(params, 0.0, 1.0), self._base)
         if self.after is not None and w > 0:
             shift = w * (self.after.ankle_offset_rad - self.before.ankle_offset_rad)
@@ -274,15 +297,17 @@ class SwitchingController:
 
     def step(self, dt: float, sensors) -> np.ndarray:
         pitch = sensors.torso_pitch
-        correction = ankle_correction(self.network)      # as of the last control step
+        correction = ankle_correction(self.network)  # as of the last control step
         cue = pitch if self.detector.config.signal == "torso_pitch" else correction
         if cue is not None:
             self.detector.update(self.time, cue)
         if self.after is not None:
-            w = blend_weight(self.time, self.detector.fired_at, self.switch_ramp_s, self.blend_steps)
+            w = blend_weight(
+                self.time, self.detector.fired_at, self.switch_ramp_s, self.blend_steps
+            )
             if w != self.weight:
                 network = self._network_for(w)
-                network.load_state_dict(self.network.state_dict())   # the rhythm carries on
+                network.load_state_dict(self.network.state_dict())  # the rhythm carries on
                 self.network, self.weight = network, w
         q = self.network.step(dt, sensors)
         values = (self.time, pitch, correction, self.detector.filtered, self.weight)
@@ -305,5 +330,6 @@ def run_switching_trial(spec: SwitchingSpec) -> SwitchingResult:
     controller = SwitchingController(robot, base.space, spec)
     # The pattern's posture, not robots.trial.initial_posture: the pattern sets the ankles.
     result = simulate(base, robot, controller, robot.stance_vector())
-    return SwitchingResult(result=result, switch_time_s=controller.switch_time_s,
-                           trace=controller.trace)
+    return SwitchingResult(
+        result=result, switch_time_s=controller.switch_time_s, trace=controller.trace
+    )

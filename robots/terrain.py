@@ -9,6 +9,7 @@ Distances along the walking direction are measured along the surface (:meth:`Ter
 on flat ground this is the x progress, on a ramp it is the path length a start/finish line pair on
 the ramp would measure (the paper's 1.5 m walk).
 """
+
 from __future__ import annotations
 
 import bisect
@@ -18,6 +19,7 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
+
 import checks
 
 BOX_THICKNESS_M = 0.5
@@ -27,20 +29,26 @@ BOX_WIDTH_M = 20.0
 @dataclass(frozen=True)
 class Terrain:
     name: str
-    segments: tuple[tuple[float, float], ...]     # (length along the surface m, slope deg)
+    segments: tuple[tuple[float, float], ...]  # (length along the surface m, slope deg)
     friction: float = 1.0
-    apron_m: float = 1.0                          # ground behind the start point x = 0
+    apron_m: float = 1.0  # ground behind the start point x = 0
 
     def __post_init__(self) -> None:
         if not self.segments:
             raise ValueError(f"terrain {self.name!r}: needs at least one segment")
         for length, slope in self.segments:
             checks.positive(f"terrain {self.name!r}: segment length", length)
-            checks.number(f"terrain {self.name!r}: slope", slope, -45.0, 45.0, low_open=True,
-                          high_open=True)
+            checks.number(
+                f"terrain {self.name!r}: slope", slope, -45.0, 45.0, low_open=True, high_open=True
+            )
         checks.positive(f"terrain {self.name!r}: friction", self.friction)
-        checks.number(f"terrain {self.name!r}: apron_m", self.apron_m, 0.0, self.segments[0][0],
-                      high_open=True)
+        checks.number(
+            f"terrain {self.name!r}: apron_m",
+            self.apron_m,
+            0.0,
+            self.segments[0][0],
+            high_open=True,
+        )
 
     # -- profile ---------------------------------------------------------------------------------
     def vertices(self) -> np.ndarray:
@@ -106,14 +114,20 @@ class Terrain:
             mid = start + 0.5 * length * np.array([math.cos(a), math.sin(a)])
             centre = mid - 0.5 * BOX_THICKNESS_M * normal
             shape = client.createCollisionShape(
-                client.GEOM_BOX, halfExtents=[length / 2, BOX_WIDTH_M / 2, BOX_THICKNESS_M / 2])
+                client.GEOM_BOX, halfExtents=[length / 2, BOX_WIDTH_M / 2, BOX_THICKNESS_M / 2]
+            )
             visual = client.createVisualShape(
-                client.GEOM_BOX, halfExtents=[length / 2, BOX_WIDTH_M / 2, BOX_THICKNESS_M / 2],
-                rgbaColor=[0.55, 0.62, 0.5, 1] if slope == 0 else [0.62, 0.55, 0.45, 1])
+                client.GEOM_BOX,
+                halfExtents=[length / 2, BOX_WIDTH_M / 2, BOX_THICKNESS_M / 2],
+                rgbaColor=[0.55, 0.62, 0.5, 1] if slope == 0 else [0.62, 0.55, 0.45, 1],
+            )
             body = client.createMultiBody(
-                baseMass=0, baseCollisionShapeIndex=shape, baseVisualShapeIndex=visual,
+                baseMass=0,
+                baseCollisionShapeIndex=shape,
+                baseVisualShapeIndex=visual,
                 basePosition=[centre[0], 0.0, centre[1]],
-                baseOrientation=client.getQuaternionFromEuler([0.0, -a, 0.0]))
+                baseOrientation=client.getQuaternionFromEuler([0.0, -a, 0.0]),
+            )
             client.changeDynamics(body, -1, lateralFriction=mu)
             ids.append(body)
         return ids
@@ -128,14 +142,23 @@ def slope(deg: float, friction: float = 1.0) -> Terrain:
     return Terrain(f"{'up' if deg >= 0 else 'down'}{abs(deg):g}", ((15.0, float(deg)),), friction)
 
 
-def transition(first_deg: float, second_deg: float, at_m: float = 0.5,
-               friction: float = 1.0, name: str | None = None) -> Terrain:
+def transition(
+    first_deg: float,
+    second_deg: float,
+    at_m: float = 0.5,
+    friction: float = 1.0,
+    name: str | None = None,
+) -> Terrain:
     """``first_deg`` ground until ``at_m`` (along the surface) ahead of the start, then ``second_deg``."""
     if not (math.isfinite(at_m) and at_m > 0):
         raise ValueError(f"transition point at_m must be > 0, got {at_m!r}")
     apron = 1.0
-    return Terrain(name or f"{_slope_name(first_deg)}_to_{_slope_name(second_deg)}",
-                   ((apron + at_m, float(first_deg)), (15.0, float(second_deg))), friction, apron)
+    return Terrain(
+        name or f"{_slope_name(first_deg)}_to_{_slope_name(second_deg)}",
+        ((apron + at_m, float(first_deg)), (15.0, float(second_deg))),
+        friction,
+        apron,
+    )
 
 
 def _slope_name(deg: float) -> str:
@@ -177,5 +200,7 @@ def make_terrain(terrain: "str | Terrain") -> Terrain:
         pair = re.fullmatch(_PART + "_to_" + _PART, terrain)
         if pair:
             return transition(_parse_part(pair.group(1)), _parse_part(pair.group(2)))
-    raise ValueError(f"unknown terrain {terrain!r}; valid: {sorted(TERRAINS)} or a pattern "
-                     f"like 'up7.5', 'down3', 'flat_to_up8' (slopes in degrees, below 45)")
+    raise ValueError(
+        f"unknown terrain {terrain!r}; valid: {sorted(TERRAINS)} or a pattern "
+        f"like 'up7.5', 'down3', 'flat_to_up8' (slopes in degrees, below 45)"
+    )

@@ -21,6 +21,7 @@ ground.  Non-finite or huge states end the trial as
 "unstable", never as a success.  Success is hard: the torso reached ``target_m`` along the surface
 in +x, inside the lane |y| <= lane_m, before ``duration_s`` and without a fall or leaving the lane.
 """
+
 from __future__ import annotations
 
 import math
@@ -32,16 +33,23 @@ import numpy as np
 
 from robots.base import RobotModel
 from robots.registry import make_robot
+from robots.result import trial_result, wrap_angle
+from robots.sensing import (
+    ground_contacts,
+    instability,
+    non_foot_contact,
+    positions_velocities,
+    sense,
+    torso_fall,
+)
 from robots.spec import Perturbations, TrialResult, TrialSpec
 from robots.strides import StrideLog
 from robots.terrain import Terrain
-from robots.result import trial_result, wrap_angle
-from robots.sensing import (ground_contacts, instability, non_foot_contact, positions_velocities, sense, torso_fall)
-from robots.world import World, bullet_client, build_world, initial_posture
+from robots.world import World, build_world, bullet_client, initial_posture
 
-RENDER_PERIOD_S = 0.25            # filmstrip frame interval (at least)
-MAX_FRAMES = 24                   # longer trials space their frames out to this many
-PUSH_S = 0.1                      # a lateral push (spec.push_mps) lasts this long
+RENDER_PERIOD_S = 0.25  # filmstrip frame interval (at least)
+MAX_FRAMES = 24  # longer trials space their frames out to this many
+PUSH_S = 0.1  # a lateral push (spec.push_mps) lasts this long
 
 
 # ------------------------------------------------------------------------------------- world
@@ -55,6 +63,7 @@ def cpg_for(spec_params: tuple, space: str, robot: RobotModel):
     """The CPG network for the normalised parameters in the named space."""
     from cpg.network import CPGNetwork
     from cpg.spaces import get_space
+
     config = get_space(space).to_config(np.asarray(spec_params, dtype=float), robot.cpg_config())
     return CPGNetwork(config)
 
@@ -77,8 +86,10 @@ def run_trial(spec: TrialSpec, robot: RobotModel | None = None) -> TrialResult:
     if not isinstance(spec, TrialSpec):
         raise ValueError(f"run_trial needs a TrialSpec, got {type(spec).__name__}")
     if robot is not None and getattr(robot, "name", None) != spec.robot:
-        raise ValueError(f"run_trial: robot {getattr(robot, 'name', robot)!r} does not match "
-                         f"spec.robot {spec.robot!r}")
+        raise ValueError(
+            f"run_trial: robot {getattr(robot, 'name', robot)!r} does not match "
+            f"spec.robot {spec.robot!r}"
+        )
     return run_robust(spec, lambda s: _run_single(s, robot))
 
 
@@ -100,14 +111,26 @@ def run_robust(spec: TrialSpec, single: Callable[[TrialSpec], TrialResult]) -> T
                 break
     passed = sum(r["success"] for r in runs)
     complete = len(runs) == spec.robust.count() + 1
-    return replace(nominal, robust_success=complete and passed == len(runs), robust_passed=passed,
-                   robust_total=len(runs), robust_runs=tuple(runs), simulations=len(runs))
+    return replace(
+        nominal,
+        robust_success=complete and passed == len(runs),
+        robust_passed=passed,
+        robust_total=len(runs),
+        robust_runs=tuple(runs),
+        simulations=len(runs),
+    )
 
 
 def _summary(label: str, res: TrialResult) -> dict:
-    return {"variant": label, "success": res.success, "failure_reason": res.failure_reason,
-            "fall_reason": res.fall_reason, "distance_m": res.distance_m,
-            "survival_s": res.survival_s, "steady": res.steady}
+    return {
+        "variant": label,
+        "success": res.success,
+        "failure_reason": res.failure_reason,
+        "fall_reason": res.fall_reason,
+        "distance_m": res.distance_m,
+        "survival_s": res.survival_s,
+        "steady": res.steady,
+    }
 
 
 def perturbed_specs(spec: TrialSpec, p: Perturbations):
@@ -118,21 +141,29 @@ def perturbed_specs(spec: TrialSpec, p: Perturbations):
     for s in p.friction_scales:
         yield f"friction x{s:g}", replace(base, friction=mu * s)
     for k in range(p.n_jitter):
-        jittered = np.clip(np.array(spec.params) + rng.normal(0.0, p.jitter_sigma, len(spec.params)), 0, 1)
+        jittered = np.clip(
+            np.array(spec.params) + rng.normal(0.0, p.jitter_sigma, len(spec.params)), 0, 1
+        )
         yield f"jitter{k}", replace(base, params=tuple(float(v) for v in jittered))
     if p.init_noise_rad > 0:
         for k in range(p.n_init_noise):
-            yield f"noise{k}", replace(base, init_noise_rad=p.init_noise_rad,
-                                       seed=int(rng.integers(0, 2**31)))
+            yield (
+                f"noise{k}",
+                replace(base, init_noise_rad=p.init_noise_rad, seed=int(rng.integers(0, 2**31))),
+            )
     if p.push_mps:
-        yield f"push {p.push_mps:g} m/s", replace(base, push_mps=p.push_mps,
-                                                  push_at_s=p.push_at * spec.duration_s)
+        yield (
+            f"push {p.push_mps:g} m/s",
+            replace(base, push_mps=p.push_mps, push_at_s=p.push_at * spec.duration_s),
+        )
     for dt in p.dts:
         yield f"dt={dt:.6g}", replace(base, dt=dt)
     if p.walk_factor:
         long = spec.duration_s * p.walk_factor
-        yield f"walk x{p.walk_factor:g}", replace(base, duration_s=long, settle_s=long,
-                                                 stop_at_target=False)
+        yield (
+            f"walk x{p.walk_factor:g}",
+            replace(base, duration_s=long, settle_s=long, stop_at_target=False),
+        )
 
 
 def _run_single(spec: TrialSpec, robot: RobotModel | None = None) -> TrialResult:
@@ -140,8 +171,9 @@ def _run_single(spec: TrialSpec, robot: RobotModel | None = None) -> TrialResult
     if spec.dt is not None:
         robot = robot.with_dt(spec.dt)
     terrain = spec.resolved_terrain()
-    return simulate(spec, robot, cpg_for(spec.params, spec.space, robot),
-                    initial_posture(robot, terrain))
+    return simulate(
+        spec, robot, cpg_for(spec.params, spec.space, robot), initial_posture(robot, terrain)
+    )
 
 
 def simulate(spec: TrialSpec, robot: RobotModel, controller, q0: np.ndarray) -> TrialResult:
@@ -166,24 +198,35 @@ def simulate(spec: TrialSpec, robot: RobotModel, controller, q0: np.ndarray) -> 
         wall, cpu = time.perf_counter() - t0, time.process_time() - cpu0
         if spec.render:
             from robots.render import save_filmstrip
+
             save_filmstrip(frames, spec.render, title=f"{spec.robot} {terrain.name} {spec.params}")
         if spec.animate:
             from robots.render import gif_period, save_gif
+
             save_gif(gif, spec.animate, gif_period(spec.duration_s))
     finally:
         client.disconnect()
     return trial_result(spec, robot, terrain, outcome, wall, cpu)
 
 
-def _simulate(world: World, terrain: Terrain, network, spec: TrialSpec, frames, q0: np.ndarray,
-              gif: list | None = None) -> dict:
+def _simulate(
+    world: World,
+    terrain: Terrain,
+    network,
+    spec: TrialSpec,
+    frames,
+    q0: np.ndarray,
+    gif: list | None = None,
+) -> dict:
     c, robot, body, ids = world.client, world.robot, world.body, world.joint_ids
     dt = robot.dt
     n_steps = int(round(spec.duration_s / dt))
     control_every = control_steps(robot)
     control_dt = control_every * dt
-    coef = [j.motor.resistance_ohm / (j.motor.torque_constant_nm_per_a * j.motor.gear_ratio) ** 2
-            for j in robot.joints]            # P = Σ R_i I_i², I_i = τ_i / (k_t g)   eq. (10)
+    coef = [
+        j.motor.resistance_ohm / (j.motor.torque_constant_nm_per_a * j.motor.gear_ratio) ** 2
+        for j in robot.joints
+    ]  # P = Σ R_i I_i², I_i = τ_i / (k_t g)   eq. (10)
     readback = robot.applied_torque_readback
     every_step = robot.command_every_step
     start_pos, start_quat = c.getBasePositionAndOrientation(body)
@@ -194,33 +237,40 @@ def _simulate(world: World, terrain: Terrain, network, spec: TrialSpec, frames, 
     ramp_steps = int(round(spec.startup_ramp_s / dt))
     fall_z, cos_tilt = robot.torso_fall_height_m, math.cos(robot.max_tilt_rad)
     tally = _Tally()
-    trace = {"t": [], "x": [], "y": [], "z": [], "roll": [], "pitch": [], "yaw": []} if spec.record else None
+    trace = (
+        {"t": [], "x": [], "y": [], "z": [], "roll": [], "pitch": [], "yaw": []}
+        if spec.record
+        else None
+    )
     period = max(RENDER_PERIOD_S, spec.duration_s / MAX_FRAMES)
     render_every = max(1, int(round(period / dt))) if frames is not None else 0
     if gif is not None:
         from robots.render import gif_period
+
         gif_every = max(1, int(round(gif_period(spec.duration_s) / dt)))
     fall_reason, failure, step = "", "", 0
     strides = StrideLog(len(world.foot_ids))
     push_from = int(round(spec.push_at_s / dt))
     push_to = push_from + int(round(PUSH_S / dt)) if spec.push_mps else -1
-    push_force = (0.0, world.total_mass * spec.push_mps / PUSH_S, 0.0)   # +y, Δv = push_mps
+    push_force = (0.0, world.total_mass * spec.push_mps / PUSH_S, 0.0)  # +y, Δv = push_mps
     settle_steps = int(round(spec.settle_s / dt))
-    settle_end = n_steps + 1                      # the step by which a success has settled
-    power = 0.0                                   # copper power of the commanded torques
+    settle_end = n_steps + 1  # the step by which a success has settled
+    power = 0.0  # copper power of the commanded torques
     x, y = start_x, start_y
     while step < n_steps:
         states = c.getJointStates(body, ids)
         if readback and step > 0:
             power = sum(k * s[3] * s[3] for k, s in zip(coef, states))
-            tally.energy += power * dt                                  # eq. (11), applied torques
+            tally.energy += power * dt  # eq. (11), applied torques
         elif step > 0:
-            tally.energy += power * dt                                  # eq. (11), commanded torques
+            tally.energy += power * dt  # eq. (11), commanded torques
         pos, quat = c.getBasePositionAndOrientation(body)
         x, y, z = pos
         control = step % control_every == 0
-        if control:             # fall and stability checks at the control rate (every ≤ 10 ms)
-            fall_reason = instability(c, body, states, pos) or torso_fall(terrain, pos, quat, fall_z, cos_tilt)
+        if control:  # fall and stability checks at the control rate (every ≤ 10 ms)
+            fall_reason = instability(c, body, states, pos) or torso_fall(
+                terrain, pos, quat, fall_z, cos_tilt
+            )
             if not fall_reason:
                 contacts = ground_contacts(world)
                 fall_reason = non_foot_contact(world, contacts)
@@ -242,33 +292,37 @@ def _simulate(world: World, terrain: Terrain, network, spec: TrialSpec, frames, 
             _record(trace, c, step * dt, pos, quat)
         if frames is not None and step % render_every == 0:
             from robots.render import camera_frame
+
             frames.append((step * dt, camera_frame(c, pos, robot.height_m)))
         if gif is not None and step % gif_every == 0:
             from robots.render import camera_frame
+
             gif.append((step * dt, camera_frame(c, pos, robot.height_m), pos[0]))
         if control:
             q, qd = positions_velocities(states)
             sensors = sense(world, q, quat, contacts)
-            strides.update(step * dt, (sensors.left_contact > 0, sensors.right_contact > 0),
-                           lambda i: terrain.surface_position(
-                               c.getLinkState(body, world.foot_ids[i])[0][0]))
+            strides.update(
+                step * dt,
+                (sensors.left_contact > 0, sensors.right_contact > 0),
+                lambda i: terrain.surface_position(c.getLinkState(body, world.foot_ids[i])[0][0]),
+            )
             q_cpg = network.step(control_dt, sensors)
-            if step < ramp_steps:      # blend from the initial posture into the CPG's output
+            if step < ramp_steps:  # blend from the initial posture into the CPG's output
                 q_cpg = start_posture + (step / ramp_steps) * (q_cpg - start_posture)
             q_target = robot.reflexes(sensors, q_cpg)
             commanded = robot.command(c, body, ids, q_target, q, qd)
             if not readback:
                 power = float(np.dot(coef, np.square(commanded)))
-        elif every_step:        # the joint-level law between control steps, latest targets
+        elif every_step:  # the joint-level law between control steps, latest targets
             q, qd = positions_velocities(states)
             commanded = robot.command(c, body, ids, q_target, q, qd)
             if not readback:
                 power = float(np.dot(coef, np.square(commanded)))
-        if push_from <= step < push_to:     # external forces last one step: re-apply each
+        if push_from <= step < push_to:  # external forces last one step: re-apply each
             c.applyExternalForce(body, -1, push_force, pos, c.WORLD_FRAME)
         c.stepSimulation()
         step += 1
-    else:   # ran the full duration: account the last step, then read the final pose
+    else:  # ran the full duration: account the last step, then read the final pose
         if readback:
             power = sum(k * s_[3] * s_[3] for k, s_ in zip(coef, c.getJointStates(body, ids)))
         tally.energy += power * dt
@@ -276,10 +330,18 @@ def _simulate(world: World, terrain: Terrain, network, spec: TrialSpec, frames, 
     end_quat = c.getBasePositionAndOrientation(body)[1]
     heading = wrap_angle(c.getEulerFromQuaternion(end_quat)[2] - start_yaw)
     settled = tally.time_to_target is not None and (not failure or step >= settle_end)
-    return {"steps": step, "fall_reason": fall_reason, "failure": failure, "tally": tally,
-            "settled": settled,
-            "distance": terrain.surface_position(x) - start_s, "lateral": y - start_y,
-            "heading": heading, "trace": trace, "strides": strides.strides()}
+    return {
+        "steps": step,
+        "fall_reason": fall_reason,
+        "failure": failure,
+        "tally": tally,
+        "settled": settled,
+        "distance": terrain.surface_position(x) - start_s,
+        "lateral": y - start_y,
+        "heading": heading,
+        "trace": trace,
+        "strides": strides.strides(),
+    }
 
 
 def control_steps(robot: RobotModel) -> int:
@@ -292,5 +354,3 @@ def _record(trace: dict, c, t: float, pos, quat) -> None:
     roll, pitch, yaw = c.getEulerFromQuaternion(quat)
     for key, val in zip(trace, (t, pos[0], pos[1], pos[2], roll, pitch, yaw)):
         trace[key].append(float(val))
-
-

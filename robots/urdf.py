@@ -10,6 +10,7 @@ consistent with its geometry.  ``Link.armature_kgm2`` adds rotor-like inertia on
 body's link (or joint) names to pybullet indices; the client is passed in, so this module never
 imports pybullet.
 """
+
 from __future__ import annotations
 
 import os
@@ -31,14 +32,16 @@ class Solid:
     xyz: tuple[float, float, float] = (0.0, 0.0, 0.0)
     rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)
     collide: bool = True
-    mass: float | None = None          # None: share of the link mass by volume
+    mass: float | None = None  # None: share of the link mass by volume
 
     def __post_init__(self) -> None:
         expected = {"box": 3, "sphere": 1, "cylinder": 2}
         if self.shape not in expected:
             raise ValueError(f"unknown solid shape {self.shape!r}; valid: {SHAPES}")
         if len(self.size) != expected[self.shape] or min(self.size) <= 0:
-            raise ValueError(f"{self.shape} needs {expected[self.shape]} positive sizes, got {self.size}")
+            raise ValueError(
+                f"{self.shape} needs {expected[self.shape]} positive sizes, got {self.size}"
+            )
 
     def volume(self) -> float:
         if self.shape == "box":
@@ -75,8 +78,8 @@ class Link:
     name: str
     mass: float
     solids: tuple[Solid, ...]
-    rgba: tuple[float, float, float, float] | None = (0.8, 0.8, 0.85, 1.0)   # None: no material
-    armature_kgm2: float = 0.0         # added to each principal moment (rotor-like inertia)
+    rgba: tuple[float, float, float, float] | None = (0.8, 0.8, 0.85, 1.0)  # None: no material
+    armature_kgm2: float = 0.0  # added to each principal moment (rotor-like inertia)
 
     def __post_init__(self) -> None:
         if not self.mass > 0:
@@ -85,7 +88,9 @@ class Link:
             raise ValueError(f"link {self.name!r}: needs at least one solid for its inertia")
         fixed = sum(s.mass for s in self.solids if s.mass is not None)
         if fixed > self.mass + 1e-12:
-            raise ValueError(f"link {self.name!r}: solid masses {fixed} exceed the link mass {self.mass}")
+            raise ValueError(
+                f"link {self.name!r}: solid masses {fixed} exceed the link mass {self.mass}"
+            )
 
     def solid_masses(self) -> list[float]:
         fixed = sum(s.mass for s in self.solids if s.mass is not None)
@@ -93,7 +98,10 @@ class Link:
         free_volume = sum(s.volume() for s in free)
         rest = self.mass - fixed
         if free and free_volume > 0:
-            return [s.mass if s.mass is not None else rest * s.volume() / free_volume for s in self.solids]
+            return [
+                s.mass if s.mass is not None else rest * s.volume() / free_volume
+                for s in self.solids
+            ]
         return [s.mass for s in self.solids]  # all fixed; they must sum to the link mass
 
     def inertial(self) -> tuple[np.ndarray, np.ndarray]:
@@ -125,7 +133,7 @@ class Joint:
 @dataclass(frozen=True)
 class Robot:
     name: str
-    links: tuple[Link, ...]            # links[0] is the root
+    links: tuple[Link, ...]  # links[0] is the root
     joints: tuple[Joint, ...] = field(default=())
 
     def total_mass(self) -> float:
@@ -159,26 +167,35 @@ def _link_xml(link: Link, inertia_floor: float) -> str:
         inertia = inertia + link.armature_kgm2 * np.eye(3)
     if inertia_floor:
         inertia = inertia + np.eye(3) * inertia_floor
-    rows = [f'<link name="{escape(link.name)}">',
-            f'<inertial><origin xyz="{_fmt(com)}" rpy="0 0 0"/><mass value="{link.mass:.6g}"/>'
-            f'<inertia ixx="{inertia[0, 0]:.6g}" ixy="{inertia[0, 1]:.6g}" ixz="{inertia[0, 2]:.6g}" '
-            f'iyy="{inertia[1, 1]:.6g}" iyz="{inertia[1, 2]:.6g}" izz="{inertia[2, 2]:.6g}"/></inertial>']
-    material = "" if link.rgba is None else (f'<material name="{escape(link.name)}_c">'
-                                             f'<color rgba="{_fmt(link.rgba)}"/></material>')
+    rows = [
+        f'<link name="{escape(link.name)}">',
+        f'<inertial><origin xyz="{_fmt(com)}" rpy="0 0 0"/><mass value="{link.mass:.6g}"/>'
+        f'<inertia ixx="{inertia[0, 0]:.6g}" ixy="{inertia[0, 1]:.6g}" ixz="{inertia[0, 2]:.6g}" '
+        f'iyy="{inertia[1, 1]:.6g}" iyz="{inertia[1, 2]:.6g}" izz="{inertia[2, 2]:.6g}"/></inertial>',
+    ]
+    material = (
+        ""
+        if link.rgba is None
+        else (
+            f'<material name="{escape(link.name)}_c"><color rgba="{_fmt(link.rgba)}"/></material>'
+        )
+    )
     for s in link.solids:
         origin = f'<origin xyz="{_fmt(s.xyz)}" rpy="{_fmt(s.rpy)}"/>'
-        rows.append(f'<visual>{origin}<geometry>{s.geometry_xml()}</geometry>{material}</visual>')
+        rows.append(f"<visual>{origin}<geometry>{s.geometry_xml()}</geometry>{material}</visual>")
         if s.collide:
-            rows.append(f'<collision>{origin}<geometry>{s.geometry_xml()}</geometry></collision>')
+            rows.append(f"<collision>{origin}<geometry>{s.geometry_xml()}</geometry></collision>")
     rows.append("</link>")
     return "".join(rows)
 
 
 def _joint_xml(j: Joint) -> str:
-    return (f'<joint name="{escape(j.name)}" type="{j.kind}"><parent link="{escape(j.parent)}"/>'
-            f'<child link="{escape(j.child)}"/><origin xyz="{_fmt(j.xyz)}" rpy="0 0 0"/>'
-            f'<axis xyz="{_fmt(j.axis)}"/><limit lower="{j.lower:.6g}" upper="{j.upper:.6g}" '
-            f'effort="{j.effort:.6g}" velocity="{j.velocity:.6g}"/></joint>')
+    return (
+        f'<joint name="{escape(j.name)}" type="{j.kind}"><parent link="{escape(j.parent)}"/>'
+        f'<child link="{escape(j.child)}"/><origin xyz="{_fmt(j.xyz)}" rpy="0 0 0"/>'
+        f'<axis xyz="{_fmt(j.axis)}"/><limit lower="{j.lower:.6g}" upper="{j.upper:.6g}" '
+        f'effort="{j.effort:.6g}" velocity="{j.velocity:.6g}"/></joint>'
+    )
 
 
 def load_urdf(client, text: str, prefix: str, position, orientation, flags: int) -> int:
@@ -192,13 +209,14 @@ def load_urdf(client, text: str, prefix: str, position, orientation, flags: int)
         os.unlink(path)
 
 
-JOINT_NAME, LINK_NAME = 1, 12   # fields of pybullet's getJointInfo
+JOINT_NAME, LINK_NAME = 1, 12  # fields of pybullet's getJointInfo
 
 
 def link_indices(client, body: int, field: int = LINK_NAME) -> dict[str, int]:
     """{link name (or, with ``field=JOINT_NAME``, joint name): index} of a loaded body."""
-    return {client.getJointInfo(body, i)[field].decode(): i
-            for i in range(client.getNumJoints(body))}
+    return {
+        client.getJointInfo(body, i)[field].decode(): i for i in range(client.getNumJoints(body))
+    }
 
 
 def link_name(client, body: int, link: int) -> str:

@@ -1,5 +1,6 @@
 """Building a trial's world: the PyBullet client, the terrain, the robot in its initial posture
 placed on the ground (``build_world`` -> ``World``)."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -10,7 +11,7 @@ from robots.base import RobotModel
 from robots.terrain import Terrain
 from robots.urdf import JOINT_NAME, link_indices
 
-SPAWN_CLEARANCE_M = 0.002         # sole above the ground at spawn
+SPAWN_CLEARANCE_M = 0.002  # sole above the ground at spawn
 
 
 @dataclass
@@ -21,14 +22,14 @@ class World:
     joint_ids: list
     ground_ids: set
     foot_ids: tuple
-    link_masses: np.ndarray       # (n_links + 1,) base first
+    link_masses: np.ndarray  # (n_links + 1,) base first
     link_ids: list
     torso_com_offset: np.ndarray  # base CoM in the torso link frame
 
     def __post_init__(self) -> None:
         self.link_mass_list = [float(m) for m in self.link_masses]
         self.total_mass = float(sum(self.link_mass_list))
-        self.foot_rows = [self.link_ids.index(f) for f in self.foot_ids]   # in getLinkStates
+        self.foot_rows = [self.link_ids.index(f) for f in self.foot_ids]  # in getLinkStates
 
 
 class CachedClient:
@@ -48,8 +49,10 @@ def bullet_client():
     """A fresh DIRECT client (method lookups cached); PyBullet's C-level banner on stdout is swallowed (stdout stays JSON)."""
     import os
     import sys
+
     import pybullet
     from pybullet_utils.bullet_client import BulletClient
+
     sys.stdout.flush()
     saved = os.dup(1)
     try:
@@ -62,8 +65,9 @@ def bullet_client():
     return CachedClient(client)
 
 
-def build_world(client, robot: RobotModel, terrain: Terrain, friction: float | None,
-                q0: np.ndarray) -> World:
+def build_world(
+    client, robot: RobotModel, terrain: Terrain, friction: float | None, q0: np.ndarray
+) -> World:
     client.setGravity(0, 0, -9.81)
     client.setTimeStep(robot.dt)
     ground = set(terrain.build(client, friction))
@@ -102,8 +106,9 @@ def place_on_ground(world: World, terrain: Terrain) -> None:
     ground_z = terrain.height(heel if terrain.slope_rad(0.0) >= 0 else toe)
     dz = ground_z + SPAWN_CLEARANCE_M - lowest
     target_origin = np.array([0.0, 0.0, torso_origin[2] + dz])
-    c.resetBasePositionAndOrientation(body, (target_origin + world.torso_com_offset).tolist(),
-                                      (0.0, 0.0, 0.0, 1.0))
+    c.resetBasePositionAndOrientation(
+        body, (target_origin + world.torso_com_offset).tolist(), (0.0, 0.0, 0.0, 1.0)
+    )
 
 
 def initial_posture(robot: RobotModel, terrain: Terrain) -> np.ndarray:
@@ -115,5 +120,5 @@ def initial_posture(robot: RobotModel, terrain: Terrain) -> np.ndarray:
         for name in ("l_ankle_pitch", "r_ankle_pitch"):
             i = robot.joint_names.index(name)
             spec_ = robot.joints[i]
-            q0[i] = min(max(q0[i] - slope, spec_.lower), spec_.upper)   # +y pitch: toes up < 0
+            q0[i] = min(max(q0[i] - slope, spec_.lower), spec_.upper)  # +y pitch: toes up < 0
     return q0

@@ -2,6 +2,7 @@
 
 Pure numpy: no pybullet.
 """
+
 from .config import DECAYS, INITS, NEIGHBOURHOODS, SOMConfig
 from .map import SOM, nearest_neurons
 from .reward import AdaptiveReward, RewardScale

@@ -1,4 +1,5 @@
 """Input checks shared by the map and the reward: clear errors naming the bad value."""
+
 from __future__ import annotations
 
 import math
@@ -17,8 +18,14 @@ def check_choice(name: str, value: object, valid: Iterable[str]) -> str:
     return checks.choice(name, value, sorted(valid))
 
 
-def check_finite(name: str, value: object, low: float = -math.inf, high: float = math.inf, *,
-                 low_open: bool = False) -> float:
+def check_finite(
+    name: str,
+    value: object,
+    low: float = -math.inf,
+    high: float = math.inf,
+    *,
+    low_open: bool = False,
+) -> float:
     """``checks.number``, a 0-d array taken as its scalar."""
     if isinstance(value, np.ndarray) and value.ndim == 0:
         value = value[()]
@@ -57,7 +64,5 @@ def as_vectors(name: str, v: object, dim: int) -> tuple[np.ndarray, bool]:
     if single:
         array = array[np.newaxis, :]
     if array.ndim != 2 or array.shape[1] != dim:
-        raise ValueError(
-            f"{name} has shape {np.shape(v)}; expected ({dim},) or (M, {dim})"
-        )
+        raise ValueError(f"{name} has shape {np.shape(v)}; expected ({dim},) or (M, {dim})")
     return check_unit_box(name, array), single

@@ -1,4 +1,5 @@
 """Typed, validated configuration of a Kohonen map."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -49,9 +50,7 @@ class SOMConfig:
         if self.radius is not None:
             radius = check_finite("radius", self.radius)
             if radius < radius_final:
-                raise ValueError(
-                    f"radius={radius!r} must be >= radius_final={radius_final!r}"
-                )
+                raise ValueError(f"radius={radius!r} must be >= radius_final={radius_final!r}")
         check_finite("decay_steps", self.decay_steps, 0.0, low_open=True)
         check_choice("decay", self.decay, DECAYS)
         check_choice("neighbourhood", self.neighbourhood, NEIGHBOURHOODS)

@@ -1,4 +1,5 @@
 """A Kohonen self-organising map on a rectangular grid with weights in Omega = [0, 1]^dim."""
+
 from __future__ import annotations
 
 from typing import Sequence
@@ -124,7 +125,7 @@ class SOM:
         vectors, single = as_vectors("v", v, self.dim)
         if not single:
             raise ValueError(f"update takes one vector of shape ({self.dim},), got {np.shape(v)}")
-        rho = check_finite("reward", reward, 0.0)   # rho of eq. (5) is in [rho_min, rho_max]
+        rho = check_finite("reward", reward, 0.0)  # rho of eq. (5) is in [rho_min, rho_max]
         vector = vectors[0]
         old = self._weights
         winner = int(nearest_neurons(vectors, old)[0][0])  # eqs. (1)-(2)

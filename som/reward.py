@@ -1,4 +1,5 @@
 """The qualitative adaptive reward of QARL, eqs. (5)-(6)."""
+
 from __future__ import annotations
 
 import math
@@ -106,6 +107,4 @@ class AdaptiveReward:
         self.__dict__.update(type(self).from_state_dict(d).__dict__)
 
     def __repr__(self) -> str:
-        return (
-            f"AdaptiveReward(rho_min={self.rho_min}, rho_max={self.rho_max}, count={self.count})"
-        )
+        return f"AdaptiveReward(rho_min={self.rho_min}, rho_max={self.rho_max}, count={self.count})"

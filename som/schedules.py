@@ -1,4 +1,5 @@
 """Decays of the learning rate and radius, and neighbourhood kernels, chosen by name."""
+
 from __future__ import annotations
 
 import math

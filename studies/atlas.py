@@ -5,85 +5,149 @@ survival time; once successes are found CMA-ES is switched off for good and pure
 speed and energy inside the region (report §3.5). The report's 4 parameters: the RG->PF weights of
 hip roll, hip pitch, knee and ankle pitch (report §3.5.1.3).
 """
+
 from __future__ import annotations
 
 import sys
 from pathlib import Path
 
+import numpy as np
 
 import cpg
-import numpy as np
 from robots.registry import ROBOTS, task_defaults
 from robots.spec import TrialSpec
 from studies.lib import common, figures, robustness
-from studies.lib.learning import (LearningRun, best_success, checked_options, compared_optimizers,
-                              physical_of,
-                              execute, first_success, handoff_trial, option_arg, phase_records,
-                              success_maps)
+from studies.lib.learning import (
+    LearningRun,
+    best_success,
+    checked_options,
+    compared_optimizers,
+    execute,
+    first_success,
+    handoff_trial,
+    option_arg,
+    phase_records,
+    physical_of,
+    success_maps,
+)
 from studies.lib.trials import FAILURE_REWARDS, QUALITIES, RobotTrial
 
 DESCRIPTION = __doc__.split("\n\n")[0] + (
-    " Writes trials.jsonl, summary.json and PNG figures to --out and prints a table.")
+    " Writes trials.jsonl, summary.json and PNG figures to --out and prints a table."
+)
 
 RECOMMENDATIONS = ("medoid", "deepest", "best")
 
 
 def build_parser():
     parser = common.study_parser("python -m studies.atlas", DESCRIPTION, budget=300)
-    parser.add_argument("--robot", choices=sorted(ROBOTS), default="compliant",
-                        help="the compliant Atlas-sized humanoid (the report) or the NAO")
-    parser.add_argument("--optimizer", default="hybrid",
-                        help="optimizer from the registry (see hybrid.available())")
-    parser.add_argument("--optimizer-option", type=option_arg, action="append", default=[],
-                        metavar="KEY=VALUE",
-                        help="an option of --optimizer (repeatable), VALUE a JSON literal "
-                             "(0.3, true, null) or a string, e.g. --optimizer nevergrad "
-                             "--optimizer-option optimizer=CMA; checked against the optimizer's "
-                             "declared options")
-    parser.add_argument("--batch-size", type=common.positive_int, default=8,
-                        help="trials asked and run per batch (the optimizer is told the budget "
-                             "and this batch size before its first ask)")
-    parser.add_argument("--compare", action="store_true",
-                        help="also run hybrid, cmaes, qarl, random and every installed peer "
-                             "(optuna_tpe, optuna_cmaes, nevergrad: pip install "
-                             "\"hybrid-qarl[peers]\") with the same budget and seed, with their "
-                             "default options; curves side by side and a comparison table")
-    parser.add_argument("--seeds", type=common.seed_list, default=None, metavar="A-B|A,B,C",
-                        help="run at these seeds (the first is the main run, with the figures "
-                             "and the checks); the optimizer, and with --compare every compared "
-                             "one, runs at each; summary.json 'seeds' and the printed table give "
-                             "each one's median and range over the seeds")
-    parser.add_argument("--compare-with", default=None, metavar="NAMES",
-                        help="comma-separated optimizers --compare runs beside --optimizer "
-                             "(default: hybrid, cmaes, qarl, random and every installed peer)")
-    parser.add_argument("--probe", type=common.non_negative_int, default=100,
-                        help="uniform random parameter vectors tried to measure the share of the "
-                             "box that succeeds (0 = skip)")
-    parser.add_argument("--target", type=common.finite_float, default=None,
-                        help="success distance in m (default 3 for compliant, 1.5 for nao)")
-    parser.add_argument("--duration", type=common.finite_float, default=20.0,
-                        help="trial length in s, in (0, 3600]")
-    parser.add_argument("--settle", type=common.finite_float, default=None,
-                        help="a success must still be up this many s after the finish line "
-                             "(default: to the end of the trial, i.e. no fall within the trial "
-                             "time; a walk that crosses the line in a forward runaway and falls "
-                             "later is a failure)")
-    parser.add_argument("--quality", choices=sorted(QUALITIES), default="speed_energy",
-                        help="success reward: speed, efficiency (eq. 13) or speed with an energy "
-                             "term, v/(1+CoT)")
-    parser.add_argument("--failure-reward", choices=sorted(FAILURE_REWARDS),
-                        default="survival_progress",
-                        help="failure reward: survival time (the report) or survival time plus, "
-                             "for a robot up for the whole trial, its progress towards the "
-                             "target in [0, 1] (so walking ranks above standing still; default)")
-    parser.add_argument("--handoff-successes", type=common.positive_int, default=3,
-                        help="successes after which the hybrid switches CMA-ES off")
-    parser.add_argument("--recommendation", choices=RECOMMENDATIONS, default="medoid",
-                        help="what recommend() of qarl / hybrid returns: the most central told "
-                             "success (medoid) or the one farthest from every failure "
-                             "(deepest) -- departures from the seeds, for a gait that survives "
-                             "perturbations -- or the paper's Sec. II-F neuron nearest the best "
-                             "trial (best); see hybrid/optimizers/qarl.py")
+    parser.add_argument(
+        "--robot",
+        choices=sorted(ROBOTS),
+        default="compliant",
+        help="the compliant Atlas-sized humanoid (the report) or the NAO",
+    )
+    parser.add_argument(
+        "--optimizer", default="hybrid", help="optimizer from the registry (see hybrid.available())"
+    )
+    parser.add_argument(
+        "--optimizer-option",
+        type=option_arg,
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="an option of --optimizer (repeatable), VALUE a JSON literal "
+        "(0.3, true, null) or a string, e.g. --optimizer nevergrad "
+        "--optimizer-option optimizer=CMA; checked against the optimizer's "
+        "declared options",
+    )
+    parser.add_argument(
+        "--batch-size",
+        type=common.positive_int,
+        default=8,
+        help="trials asked and run per batch (the optimizer is told the budget "
+        "and this batch size before its first ask)",
+    )
+    parser.add_argument(
+        "--compare",
+        action="store_true",
+        help="also run hybrid, cmaes, qarl, random and every installed peer "
+        "(optuna_tpe, optuna_cmaes, nevergrad: pip install "
+        '"hybrid-qarl[peers]") with the same budget and seed, with their '
+        "default options; curves side by side and a comparison table",
+    )
+    parser.add_argument(
+        "--seeds",
+        type=common.seed_list,
+        default=None,
+        metavar="A-B|A,B,C",
+        help="run at these seeds (the first is the main run, with the figures "
+        "and the checks); the optimizer, and with --compare every compared "
+        "one, runs at each; summary.json 'seeds' and the printed table give "
+        "each one's median and range over the seeds",
+    )
+    parser.add_argument(
+        "--compare-with",
+        default=None,
+        metavar="NAMES",
+        help="comma-separated optimizers --compare runs beside --optimizer "
+        "(default: hybrid, cmaes, qarl, random and every installed peer)",
+    )
+    parser.add_argument(
+        "--probe",
+        type=common.non_negative_int,
+        default=100,
+        help="uniform random parameter vectors tried to measure the share of the "
+        "box that succeeds (0 = skip)",
+    )
+    parser.add_argument(
+        "--target",
+        type=common.finite_float,
+        default=None,
+        help="success distance in m (default 3 for compliant, 1.5 for nao)",
+    )
+    parser.add_argument(
+        "--duration", type=common.finite_float, default=20.0, help="trial length in s, in (0, 3600]"
+    )
+    parser.add_argument(
+        "--settle",
+        type=common.finite_float,
+        default=None,
+        help="a success must still be up this many s after the finish line "
+        "(default: to the end of the trial, i.e. no fall within the trial "
+        "time; a walk that crosses the line in a forward runaway and falls "
+        "later is a failure)",
+    )
+    parser.add_argument(
+        "--quality",
+        choices=sorted(QUALITIES),
+        default="speed_energy",
+        help="success reward: speed, efficiency (eq. 13) or speed with an energy term, v/(1+CoT)",
+    )
+    parser.add_argument(
+        "--failure-reward",
+        choices=sorted(FAILURE_REWARDS),
+        default="survival_progress",
+        help="failure reward: survival time (the report) or survival time plus, "
+        "for a robot up for the whole trial, its progress towards the "
+        "target in [0, 1] (so walking ranks above standing still; default)",
+    )
+    parser.add_argument(
+        "--handoff-successes",
+        type=common.positive_int,
+        default=3,
+        help="successes after which the hybrid switches CMA-ES off",
+    )
+    parser.add_argument(
+        "--recommendation",
+        choices=RECOMMENDATIONS,
+        default="medoid",
+        help="what recommend() of qarl / hybrid returns: the most central told "
+        "success (medoid) or the one farthest from every failure "
+        "(deepest) -- departures from the seeds, for a gait that survives "
+        "perturbations -- or the paper's Sec. II-F neuron nearest the best "
+        "trial (best); see hybrid/optimizers/qarl.py",
+    )
     robustness.add_option(parser)
     return parser
 
@@ -97,18 +161,30 @@ def settings(args) -> dict:
         budget, duration, probe = min(budget, 8), min(duration, 3.0), min(probe, 4)
     seeds = args.seeds or [args.seed]
     return {
-        "study": "atlas", "robot": args.robot, "space": space,
-        "target_m": args.target if args.target is not None else target, "lane_m": lane,
-        "duration_s": duration, "budget": budget, "seed": seeds[0], "seeds": seeds,
-        "probe": probe, "compare_with": _names(args.compare_with),
+        "study": "atlas",
+        "robot": args.robot,
+        "space": space,
+        "target_m": args.target if args.target is not None else target,
+        "lane_m": lane,
+        "duration_s": duration,
+        "budget": budget,
+        "seed": seeds[0],
+        "seeds": seeds,
+        "probe": probe,
+        "compare_with": _names(args.compare_with),
         "settle_s": duration if args.settle is None else args.settle,
-        "optimizer": args.optimizer, "quality": args.quality, "compare": bool(args.compare),
-        "optimizer_options": checked_options(args.optimizer, args.optimizer_option,
-                                             len(_space({"space": space}).names)),
+        "optimizer": args.optimizer,
+        "quality": args.quality,
+        "compare": bool(args.compare),
+        "optimizer_options": checked_options(
+            args.optimizer, args.optimizer_option, len(_space({"space": space}).names)
+        ),
         "batch_size": args.batch_size,
         "failure_reward": args.failure_reward,
-        "handoff_successes": args.handoff_successes, "quick": bool(args.quick),
-        "robust": bool(args.robust), "recommendation": args.recommendation,
+        "handoff_successes": args.handoff_successes,
+        "quick": bool(args.quick),
+        "robust": bool(args.robust),
+        "recommendation": args.recommendation,
     }
 
 
@@ -136,16 +212,29 @@ def check_settings(cfg: dict) -> None:
     make_trial(cfg)
     names = [*run_names(cfg), "random"]
     for name in names:
-        plan = LearningRun(optimizer=name, dim=_dim(cfg), budget=cfg["budget"],
-                           seed=cfg["seed"], options=optimizer_options(name, cfg))
+        plan = LearningRun(
+            optimizer=name,
+            dim=_dim(cfg),
+            budget=cfg["budget"],
+            seed=cfg["seed"],
+            options=optimizer_options(name, cfg),
+        )
         plan.make_optimizer()
 
 
 def make_trial(cfg: dict) -> RobotTrial:
-    spec = TrialSpec(robot=cfg["robot"], terrain="flat", params=(0.5,) * _dim(cfg),
-                     space=cfg["space"], duration_s=cfg["duration_s"], target_m=cfg["target_m"],
-                     lane_m=cfg["lane_m"], seed=0, settle_s=cfg["settle_s"],
-                     robust=robustness.perturbations(cfg.get("robust", False)))
+    spec = TrialSpec(
+        robot=cfg["robot"],
+        terrain="flat",
+        params=(0.5,) * _dim(cfg),
+        space=cfg["space"],
+        duration_s=cfg["duration_s"],
+        target_m=cfg["target_m"],
+        lane_m=cfg["lane_m"],
+        seed=0,
+        settle_s=cfg["settle_s"],
+        robust=robustness.perturbations(cfg.get("robust", False)),
+    )
     return RobotTrial(spec=spec, quality=cfg["quality"], failure_reward=cfg["failure_reward"])
 
 
@@ -161,8 +250,9 @@ def optimizer_options(name: str, cfg: dict) -> dict:
     """``--handoff-successes`` and ``--recommendation`` for the hybrid (the recommendation for
     qarl too), then ``--optimizer-option`` for --optimizer."""
     # a study stored before --recommendation existed used the paper's recommendation
-    options = {"recommendation": cfg.get("recommendation", "best")} \
-        if name in ("hybrid", "qarl") else {}
+    options = (
+        {"recommendation": cfg.get("recommendation", "best")} if name in ("hybrid", "qarl") else {}
+    )
     if name == "hybrid":
         options["handoff_successes"] = cfg["handoff_successes"]
     if name == cfg["optimizer"]:
@@ -171,41 +261,74 @@ def optimizer_options(name: str, cfg: dict) -> dict:
 
 
 def run_one(name: str, cfg: dict, trial: RobotTrial, out: Path, args, resume: bool):
-    plan = LearningRun(optimizer=name, dim=_dim(cfg), budget=cfg["budget"], seed=cfg["seed"],
-                       batch_size=cfg.get("batch_size", 8), options=optimizer_options(name, cfg))
+    plan = LearningRun(
+        optimizer=name,
+        dim=_dim(cfg),
+        budget=cfg["budget"],
+        seed=cfg["seed"],
+        batch_size=cfg.get("batch_size", 8),
+        options=optimizer_options(name, cfg),
+    )
     describe = {**cfg, "run_optimizer": name}
-    return execute(plan, trial, out, args, describe=describe, resume=resume,
-                   physical=physical_of(cfg))
+    return execute(
+        plan, trial, out, args, describe=describe, resume=resume, physical=physical_of(cfg)
+    )
 
 
 def probe_share(cfg: dict, trial: RobotTrial, out: Path, args, resume: bool):
     """Uniform random draws: the measured share of the box that succeeds."""
-    plan = LearningRun(optimizer="random", dim=_dim(cfg), budget=cfg["probe"],
-                       seed=cfg["seed"] + 10_000)
-    result = execute(plan, trial, out, args, describe={**cfg, "run_optimizer": "probe"},
-                     resume=resume, physical=physical_of(cfg))
+    plan = LearningRun(
+        optimizer="random", dim=_dim(cfg), budget=cfg["probe"], seed=cfg["seed"] + 10_000
+    )
+    result = execute(
+        plan,
+        trial,
+        out,
+        args,
+        describe={**cfg, "run_optimizer": "probe"},
+        resume=resume,
+        physical=physical_of(cfg),
+    )
     n = len(result.records)
     successes = sum(r["success"] for r in result.records)
-    return {"draws": n, "successes": successes, "share": successes / n if n else None,
-            "simulations": robustness.simulations(result.records)}
+    return {
+        "draws": n,
+        "successes": successes,
+        "share": successes / n if n else None,
+        "simulations": robustness.simulations(result.records),
+    }
 
 
 def best_gait(trial: RobotTrial, record: dict, out: Path) -> dict:
     """Re-run the best success with a trace, a filmstrip (the report's Fig. 13, forward), an
     animated GIF with the camera following the robot and a stride plot."""
     from robots.strides import plot_strides
+
     filmstrip, gif = out / "best_gait_filmstrip.png", out / "best_gait.gif"
-    res = trial.result(record["x"], seed=0, record=True, render=str(filmstrip), animate=str(gif),
-                       robust=None)
-    figures.torso_trajectory(res.trace, out / "best_gait_torso.png",
-                             title=f"best gait: {res.distance_m:.2f} m at {res.speed_mps:.2f} m/s")
-    plot_strides(res, str(out / "best_gait_strides.png"),
-                 title=f"best gait (trial {record['index']}): strides")
-    return {"reproduced": bool(res.success), "filmstrip": str(filmstrip),
-            "torso": str(out / "best_gait_torso.png"), "animation": str(gif),
-            "strides": str(out / "best_gait_strides.png"), "n_strides": res.n_strides,
-            "stride_time_cv": res.stride_time_cv, "stride_length_cv": res.stride_length_cv,
-            "steady": res.steady}
+    res = trial.result(
+        record["x"], seed=0, record=True, render=str(filmstrip), animate=str(gif), robust=None
+    )
+    figures.torso_trajectory(
+        res.trace,
+        out / "best_gait_torso.png",
+        title=f"best gait: {res.distance_m:.2f} m at {res.speed_mps:.2f} m/s",
+    )
+    plot_strides(
+        res,
+        str(out / "best_gait_strides.png"),
+        title=f"best gait (trial {record['index']}): strides",
+    )
+    return {
+        "reproduced": bool(res.success),
+        "filmstrip": str(filmstrip),
+        "torso": str(out / "best_gait_torso.png"),
+        "animation": str(gif),
+        "strides": str(out / "best_gait_strides.png"),
+        "n_strides": res.n_strides,
+        "stride_time_cv": res.stride_time_cv,
+        "stride_length_cv": res.stride_length_cv,
+        "steady": res.steady,
+    }
 
 
 def summarise(name: str, cfg: dict, result, space) -> dict:
@@ -213,44 +336,61 @@ def summarise(name: str, cfg: dict, result, space) -> dict:
     best = best_success(records)
     handoff = handoff_trial(records)
     summary = {
-        "robot": cfg["robot"], "optimizer": name, "trials": len(records),
+        "robot": cfg["robot"],
+        "optimizer": name,
+        "trials": len(records),
         "simulations": robustness.simulations(records),
         "successes": sum(r["success"] for r in records),
         "failures": sum(not r["success"] for r in records),
         "crashed": sum(r.get("status", "ok") != "ok" for r in records),
-        "first_success_trial": first_success(records), "handoff_trial": handoff,
-        "wall_s": result.wall_s, "best": None, "recommendation": None,
+        "first_success_trial": first_success(records),
+        "handoff_trial": handoff,
+        "wall_s": result.wall_s,
+        "best": None,
+        "recommendation": None,
         "furthest_m": max((r["metrics"].get("distance_m") or 0.0 for r in records), default=None),
-        "longest_survival_s": max((r["metrics"].get("survival_s") or 0.0 for r in records),
-                                  default=None),
+        "longest_survival_s": max(
+            (r["metrics"].get("survival_s") or 0.0 for r in records), default=None
+        ),
     }
     if best is not None:
         m = best["metrics"]
         summary["best"] = {
-            "trial": best["index"], "params": best["x"], "physical": best.get("physical"),
-            "reward": best["reward"], "distance_m": m.get("distance_m"),
-            "speed_mps": m.get("speed_mps"), "energy_J": m.get("energy_J"),
-            "efficiency": m.get("efficiency"), "survival_s": m.get("survival_s"),
+            "trial": best["index"],
+            "params": best["x"],
+            "physical": best.get("physical"),
+            "reward": best["reward"],
+            "distance_m": m.get("distance_m"),
+            "speed_mps": m.get("speed_mps"),
+            "energy_J": m.get("energy_J"),
+            "efficiency": m.get("efficiency"),
+            "survival_s": m.get("survival_s"),
             "time_to_target_s": m.get("time_to_target_s"),
         }
     rec = result.optimizer.recommend()
     if rec is not None:
         summary["recommendation"] = [float(v) for v in rec]
     if handoff is not None:
-        summary["phases"] = {phase: _phase_summary(phase_records(records, phase))
-                             for phase in ("cmaes", "qarl", "region")
-                             if phase_records(records, phase)}
+        summary["phases"] = {
+            phase: _phase_summary(phase_records(records, phase))
+            for phase in ("cmaes", "qarl", "region")
+            if phase_records(records, phase)
+        }
     return summary
 
 
 def _phase_summary(records) -> dict:
     best = best_success(records)
-    return {"trials": len(records), "successes": sum(r["success"] for r in records),
-            "failure_share": (sum(not r["success"] for r in records) / len(records)
-                              if records else None),
-            "best_reward": None if best is None else best["reward"],
-            "best_speed_mps": None if best is None else best["metrics"].get("speed_mps"),
-            "best_efficiency": None if best is None else best["metrics"].get("efficiency")}
+    return {
+        "trials": len(records),
+        "successes": sum(r["success"] for r in records),
+        "failure_share": (
+            sum(not r["success"] for r in records) / len(records) if records else None
+        ),
+        "best_reward": None if best is None else best["reward"],
+        "best_speed_mps": None if best is None else best["metrics"].get("speed_mps"),
+        "best_efficiency": None if best is None else best["metrics"].get("efficiency"),
+    }
 
 
 def draw(name: str, cfg: dict, result, out: Path, space) -> list[Path]:
@@ -258,19 +398,41 @@ def draw(name: str, cfg: dict, result, out: Path, space) -> list[Path]:
     handoff = handoff_trial(records)
     title = f"{cfg['robot']} / {name}"
     paths = [
-        figures.reward_per_trial(records, out / "reward_per_trial.png", handoff_trial=handoff,
-                                 title=f"{title}: reward per trial (report Fig. 12)",
-                                 success_label=f"success reward ({cfg['quality']})"),
-        figures.cumulative_counts(records, out / "successes_failures.png", handoff_trial=handoff,
-                                  title=f"{title}: successes, failures, N_s/N_f"),
+        figures.reward_per_trial(
+            records,
+            out / "reward_per_trial.png",
+            handoff_trial=handoff,
+            title=f"{title}: reward per trial (report Fig. 12)",
+            success_label=f"success reward ({cfg['quality']})",
+        ),
+        figures.cumulative_counts(
+            records,
+            out / "successes_failures.png",
+            handoff_trial=handoff,
+            title=f"{title}: successes, failures, N_s/N_f",
+        ),
     ]
     if any(r.get("vigilance") is not None for r in records):
-        paths.append(figures.vigilance_trace(records, out / "vigilance.png", handoff_trial=handoff,
-                                             title=f"{title}: vigilance threshold"))
+        paths.append(
+            figures.vigilance_trace(
+                records,
+                out / "vigilance.png",
+                handoff_trial=handoff,
+                title=f"{title}: vigilance threshold",
+            )
+        )
     s_w, f_w = success_maps(result.optimizer)
     if s_w is not None:
-        paths.append(figures.map_projections(records, s_w, f_w, space.names, out / "maps.png",
-                                             title=f"{title}: success and failure maps"))
+        paths.append(
+            figures.map_projections(
+                records,
+                s_w,
+                f_w,
+                space.names,
+                out / "maps.png",
+                title=f"{title}: success and failure maps",
+            )
+        )
     return paths
 
 
@@ -279,12 +441,15 @@ def main(argv=None) -> int:
 
 
 def _main(argv=None) -> int:
-    args, out, cfg, resume, watch = common.begin_study(build_parser(), argv, "atlas", settings,
-                                                       check=check_settings)
+    args, out, cfg, resume, watch = common.begin_study(
+        build_parser(), argv, "atlas", settings, check=check_settings
+    )
     trial = make_trial(cfg)
     space = _space(cfg)
-    common.say(f"atlas study: {cfg['robot']} robot, {cfg['optimizer']}, budget {cfg['budget']}, "
-               f"target {cfg['target_m']} m in {cfg['duration_s']} s -> {out}")
+    common.say(
+        f"atlas study: {cfg['robot']} robot, {cfg['optimizer']}, budget {cfg['budget']}, "
+        f"target {cfg['target_m']} m in {cfg['duration_s']} s -> {out}"
+    )
 
     result = run_one(cfg["optimizer"], cfg, trial, out, args, resume)
     summary = summarise(cfg["optimizer"], cfg, result, space)
@@ -292,8 +457,9 @@ def _main(argv=None) -> int:
     best = best_success(result.records)
     if best is not None:
         summary["best_gait"] = best_gait(trial, best, out)
-        figs += [Path(summary["best_gait"][k]) for k in ("filmstrip", "torso", "animation",
-                                                         "strides")]
+        figs += [
+            Path(summary["best_gait"][k]) for k in ("filmstrip", "torso", "animation", "strides")
+        ]
 
     if cfg["probe"]:
         summary["random_probe"] = probe_share(cfg, trial, out / "probe", args, resume)
@@ -330,11 +496,18 @@ def total_simulations(summary: dict) -> int:
     total = summary["simulations"] + summary["robustness"]["simulations"]
     total += 1 if "best_gait" in summary else 0
     total += (summary.get("random_probe") or {}).get("simulations", 0)
-    total += sum(c.get("simulations", 0) for n, c in (summary.get("compare") or {}).items()
-                 if n != summary["optimizer"])
+    total += sum(
+        c.get("simulations", 0)
+        for n, c in (summary.get("compare") or {}).items()
+        if n != summary["optimizer"]
+    )
     seeds = summary.get("seeds") or {"seeds": [], "per_seed": {}}
-    total += sum(row["simulations"] for rows in seeds["per_seed"].values()
-                 for seed, row in rows.items() if seed != str(seeds["seeds"][0]))
+    total += sum(
+        row["simulations"]
+        for rows in seeds["per_seed"].values()
+        for seed, row in rows.items()
+        if seed != str(seeds["seeds"][0])
+    )
     return total
 
 
@@ -345,8 +518,9 @@ def compare(cfg, trial, out: Path, args, resume: bool, main_result) -> dict:
         result = run_one(name, cfg, trial, out / "compare" / name, args, resume)
         runs[name] = result.records
         rows[name] = summarise(name, cfg, result, _space(cfg))
-    figures.comparison_curves(runs, out / "compare.png",
-                              title=f"{cfg['robot']}: optimizers at budget {cfg['budget']}")
+    figures.comparison_curves(
+        runs, out / "compare.png", title=f"{cfg['robot']}: optimizers at budget {cfg['budget']}"
+    )
     return {name: _row(s) for name, s in rows.items()}
 
 
@@ -354,10 +528,14 @@ SEED_FIELDS = ("first_success_trial", "successes", "failures", "best_speed_mps")
 
 
 def _row(s: dict) -> dict:
-    return {"first_success_trial": s["first_success_trial"], "successes": s["successes"],
-            "failures": s["failures"], "simulations": s["simulations"],
-            "best_speed_mps": s["best"]["speed_mps"] if s["best"] else None,
-            "best_reward": s["best"]["reward"] if s["best"] else None}
+    return {
+        "first_success_trial": s["first_success_trial"],
+        "successes": s["successes"],
+        "failures": s["failures"],
+        "simulations": s["simulations"],
+        "best_speed_mps": s["best"]["speed_mps"] if s["best"] else None,
+        "best_reward": s["best"]["reward"] if s["best"] else None,
+    }
 
 
 def over_seeds(cfg, trial, out: Path, args, resume: bool, summary: dict) -> dict:
@@ -368,11 +546,15 @@ def over_seeds(cfg, trial, out: Path, args, resume: bool, summary: dict) -> dict
         seeded = {**cfg, "seed": seed}
         for name in run_names(cfg):
             common.say(f"[seeds] {name} at seed {seed}")
-            result = run_one(name, seeded, trial, out / "seeds" / f"seed_{seed}" / name, args,
-                             resume)
+            result = run_one(
+                name, seeded, trial, out / "seeds" / f"seed_{seed}" / name, args, resume
+            )
             per_seed[name][str(seed)] = _row(summarise(name, seeded, result, _space(cfg)))
-    return {"seeds": cfg["seeds"], "per_seed": per_seed,
-            "spread": {name: seed_spread(rows, cfg["budget"]) for name, rows in per_seed.items()}}
+    return {
+        "seeds": cfg["seeds"],
+        "per_seed": per_seed,
+        "spread": {name: seed_spread(rows, cfg["budget"]) for name, rows in per_seed.items()},
+    }
 
 
 def seed_spread(rows: dict, budget: int) -> dict:
@@ -387,8 +569,11 @@ def seed_spread(rows: dict, budget: int) -> dict:
         median = float(np.median(values)) if values else None
         if field == "first_success_trial" and median is not None and median > budget:
             median = None
-        out[field] = {"median": median, "min": min(values, default=None),
-                      "max": max(values, default=None)}
+        out[field] = {
+            "median": median,
+            "min": min(values, default=None),
+            "max": max(values, default=None),
+        }
     out["runs_without_success"] = sum(r["first_success_trial"] is None for r in rows.values())
     return out
 
@@ -396,14 +581,17 @@ def seed_spread(rows: dict, budget: int) -> dict:
 def report(summary: dict) -> str:
     best = summary.get("best") or {}
     rows = [
-        ("robot", summary["robot"]), ("optimizer", summary["optimizer"]),
-        ("trials", summary["trials"]), ("simulations of those trials", summary["simulations"]),
+        ("robot", summary["robot"]),
+        ("optimizer", summary["optimizer"]),
+        ("trials", summary["trials"]),
+        ("simulations of those trials", summary["simulations"]),
         ("simulations in all (probe, re-runs, check)", summary.get("simulations_total")),
         ("successes", summary["successes"]),
         ("failures", summary["failures"]),
         ("first success (trial)", summary["first_success_trial"]),
         ("handoff (trial)", summary["handoff_trial"]),
-        ("best distance (m)", best.get("distance_m")), ("best speed (m/s)", best.get("speed_mps")),
+        ("best distance (m)", best.get("distance_m")),
+        ("best speed (m/s)", best.get("speed_mps")),
         ("best energy E_e (J)", best.get("energy_J")),
         ("best efficiency (eq. 13)", best.get("efficiency")),
         ("furthest any trial got (m)", summary["furthest_m"]),
@@ -414,19 +602,31 @@ def report(summary: dict) -> str:
     if probe:
         rows.append(("random draws that succeed", f"{probe['successes']}/{probe['draws']}"))
     for phase, p in (summary.get("phases") or {}).items():
-        rows.append((f"{phase} phase: trials / successes / best reward",
-                     f"{p['trials']} / {p['successes']} / {common._cell(p['best_reward'])}"))
+        rows.append(
+            (
+                f"{phase} phase: trials / successes / best reward",
+                f"{p['trials']} / {p['successes']} / {common._cell(p['best_reward'])}",
+            )
+        )
     text = common.format_table(("quantity", "value"), rows)
     rob = summary.get("robustness")
     if rob and rob["runs"]:
-        text += ("\n\nrobustness: best " + str(rob["best"]) + ", recommendation "
-                 + str(rob["recommendation"]) + "\n"
-                 + common.format_table(robustness.headers(rob), robustness.table(rob)))
+        text += (
+            "\n\nrobustness: best "
+            + str(rob["best"])
+            + ", recommendation "
+            + str(rob["recommendation"])
+            + "\n"
+            + common.format_table(robustness.headers(rob), robustness.table(rob))
+        )
     if "compare" in summary:
-        comp = [(n, c["first_success_trial"], c["successes"], c["failures"], c["best_speed_mps"])
-                for n, c in summary["compare"].items()]
+        comp = [
+            (n, c["first_success_trial"], c["successes"], c["failures"], c["best_speed_mps"])
+            for n, c in summary["compare"].items()
+        ]
         text += "\n\n" + common.format_table(
-            ("optimizer", "first success", "successes", "failures", "best speed (m/s)"), comp)
+            ("optimizer", "first success", "successes", "failures", "best speed (m/s)"), comp
+        )
     if "seeds" in summary:
         text += "\n\n" + seeds_table(summary["seeds"])
     return text
@@ -437,15 +637,28 @@ def seeds_table(seeds: dict) -> str:
         if v["median"] is None and v["max"] is not None:
             return f"none in budget [{v['min']}, {v['max']}]"
         return f"{common._cell(v['median'])} [{common._cell(v['min'])}, {common._cell(v['max'])}]"
-    rows = [(name, *(cell(sp[f]) for f in SEED_FIELDS), sp["runs_without_success"])
-            for name, sp in seeds["spread"].items()]
+
+    rows = [
+        (name, *(cell(sp[f]) for f in SEED_FIELDS), sp["runs_without_success"])
+        for name, sp in seeds["spread"].items()
+    ]
     title = f"over seeds {seeds['seeds']}: median [min, max]\n"
-    return title + common.format_table(("optimizer", "first success", "successes", "failures",
-                                        "best speed (m/s)", "runs without success"), rows)
+    return title + common.format_table(
+        (
+            "optimizer",
+            "first success",
+            "successes",
+            "failures",
+            "best speed (m/s)",
+            "runs without success",
+        ),
+        rows,
+    )
 
 
 if __name__ == "__main__":
     # run the imported module, so classes stored in a run's identity are named studies.atlas.*
     # whether the study was started with python -m or from Python (a resume then matches)
     from studies import atlas as _study
+
     sys.exit(_study.main())

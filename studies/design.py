@@ -37,6 +37,7 @@ same seed (the run seed), and ``design.json`` holds the objective, the command, 
 the best design's constants by group and ``better``: whether the best design scored above the
 current one. ``--quick`` is a smoke run (2 designs of 2 s trials, no perturbation set).
 """
+
 from __future__ import annotations
 
 import math
@@ -56,13 +57,27 @@ from studies.lib.learning import LearningRun, execute
 # (group, field) of every design constant; group is the dataclass holding it on the robot.
 DESIGN: tuple[tuple[str, str], ...] = (
     *(("gait", f.name) for f in fields(GaitConstants)),
-    *(("reflex", name) for name in (
-        "torso_hip_gain", "target_torso_pitch", "torso_roll_gain", "placement_pos_gain",
-        "placement_vel_gain", "lateral_pos_gain", "lateral_vel_gain", "target_speed")),
+    *(
+        ("reflex", name)
+        for name in (
+            "torso_hip_gain",
+            "target_torso_pitch",
+            "torso_roll_gain",
+            "placement_pos_gain",
+            "placement_vel_gain",
+            "lateral_pos_gain",
+            "lateral_vel_gain",
+            "target_speed",
+        )
+    ),
     ("impedance", "kp"),
 )
-REFERENCE_GAIT = (0.16817794095601424, 0.09467207905932151, 0.26307656905915433,
-                  0.17081585541086208)
+REFERENCE_GAIT = (
+    0.16817794095601424,
+    0.09467207905932151,
+    0.26307656905915433,
+    0.17081585541086208,
+)
 STAND = (0.0, 0.0, 0.0, 0.0)
 STEADY_WEIGHT = 0.5
 GROUPS = {"gait": GaitConstants, "reflex": ReflexConfig, "impedance": ImpedanceConfig}
@@ -91,9 +106,11 @@ def constants_of(unit, span: float) -> dict[str, dict[str, float]]:
 
 
 def robot_of(constants: dict[str, dict[str, float]]) -> CompliantHumanoid:
-    return CompliantHumanoid(impedance=replace(ImpedanceConfig(), **constants["impedance"]),
-                             reflex=replace(ReflexConfig(), **constants["reflex"]),
-                             gait=replace(GaitConstants(), **constants["gait"]))
+    return CompliantHumanoid(
+        impedance=replace(ImpedanceConfig(), **constants["impedance"]),
+        reflex=replace(ReflexConfig(), **constants["reflex"]),
+        gait=replace(GaitConstants(), **constants["gait"]),
+    )
 
 
 @dataclass(frozen=True)
@@ -107,14 +124,25 @@ class DesignTrial:
     perturb: bool = True
 
     def __post_init__(self):
-        if not (isinstance(self.span, (int, float)) and math.isfinite(self.span)
-                and 0.0 < self.span < 1.0):
+        if not (
+            isinstance(self.span, (int, float))
+            and math.isfinite(self.span)
+            and 0.0 < self.span < 1.0
+        ):
             raise ValueError(f"span must be a number in (0, 1), got {self.span!r}")
 
     def spec(self, params, seed: int, robust: Perturbations | None = None) -> TrialSpec:
-        return TrialSpec(robot="compliant", space="report", params=tuple(params),
-                         duration_s=self.duration_s, target_m=self.target_m, lane_m=self.lane_m,
-                         seed=int(seed), settle_s=self.duration_s, robust=robust)
+        return TrialSpec(
+            robot="compliant",
+            space="report",
+            params=tuple(params),
+            duration_s=self.duration_s,
+            target_m=self.target_m,
+            lane_m=self.lane_m,
+            seed=int(seed),
+            settle_s=self.duration_s,
+            robust=robust,
+        )
 
     def physical(self, unit) -> dict:
         c = constants_of(unit, self.span)
@@ -122,18 +150,24 @@ class DesignTrial:
 
     def __call__(self, unit, seed: int) -> Outcome:
         robot = robot_of(constants_of(unit, self.span))
-        stand = run_trial(replace(self.spec(STAND, seed), target_m=1e-3, lane_m=self.lane_m),
-                          robot)
+        stand = run_trial(replace(self.spec(STAND, seed), target_m=1e-3, lane_m=self.lane_m), robot)
         walk = run_trial(self.spec(REFERENCE_GAIT, seed), robot)
-        metrics = {"stand_survival_s": stand.survival_s, "stand_fell": stand.fell,
-                   "walk_success": walk.success, "walk_survival_s": walk.survival_s,
-                   "distance_m": walk.distance_m, "speed_mps": walk.speed_mps,
-                   "walk_steady": walk.steady, "simulations": 2}
+        metrics = {
+            "stand_survival_s": stand.survival_s,
+            "stand_fell": stand.fell,
+            "walk_success": walk.success,
+            "walk_survival_s": walk.survival_s,
+            "distance_m": walk.distance_m,
+            "speed_mps": walk.speed_mps,
+            "walk_steady": walk.steady,
+            "simulations": 2,
+        }
         if stand.fell or not walk.success:
             reward = (stand.survival_s + walk.survival_s) / (2.0 * self.duration_s)
             return Outcome(success=False, reward=float(reward), metrics=metrics)
-        return Outcome(success=True, reward=self._robust_reward(robot, seed, walk, metrics),
-                       metrics=metrics)
+        return Outcome(
+            success=True, reward=self._robust_reward(robot, seed, walk, metrics), metrics=metrics
+        )
 
     def _robust_reward(self, robot, seed: int, walk, metrics: dict) -> float:
         reward = float(walk.speed_mps)
@@ -144,18 +178,26 @@ class DesignTrial:
         held = sum(r["success"] for r in perturbed)
         long_walk = next((r for r in perturbed if r["variant"].startswith("walk x")), None)
         steady = bool(long_walk and long_walk["success"] and long_walk["steady"])
-        metrics.update(held=f"{held}/{len(perturbed)}", long_walk_steady=steady,
-                       failed=[r["variant"] for r in perturbed if not r["success"]],
-                       simulations=metrics["simulations"] + len(res.robust_runs))
+        metrics.update(
+            held=f"{held}/{len(perturbed)}",
+            long_walk_steady=steady,
+            failed=[r["variant"] for r in perturbed if not r["success"]],
+            simulations=metrics["simulations"] + len(res.robust_runs),
+        )
         return held / len(perturbed) + STEADY_WEIGHT * steady + reward
 
 
 def build_parser():
     parser = common.study_parser("python -m studies.design", __doc__.splitlines()[0], budget=48)
-    parser.add_argument("--span", type=common.finite_float, default=0.25,
-                        help="relative half-width of the box around the current constants, in (0, 1)")
-    parser.add_argument("--batch-size", type=common.positive_int, default=8,
-                        help="designs per CMA-ES batch")
+    parser.add_argument(
+        "--span",
+        type=common.finite_float,
+        default=0.25,
+        help="relative half-width of the box around the current constants, in (0, 1)",
+    )
+    parser.add_argument(
+        "--batch-size", type=common.positive_int, default=8, help="designs per CMA-ES batch"
+    )
     return parser
 
 
@@ -163,21 +205,40 @@ def settings(args) -> dict:
     budget, duration, batch = args.budget, 20.0, args.batch_size
     if args.quick:
         budget, duration, batch = min(budget, 2), 2.0, min(batch, 2)
-    return {"study": "design", "budget": budget, "seed": args.seed, "span": args.span,
-            "duration_s": duration, "target_m": 3.0 if not args.quick else 0.05,
-            "batch_size": batch, "perturb": not args.quick, "quick": bool(args.quick),
-            "optimizer": "cmaes", "optimizer_options": {"x0": "center"}}
+    return {
+        "study": "design",
+        "budget": budget,
+        "seed": args.seed,
+        "span": args.span,
+        "duration_s": duration,
+        "target_m": 3.0 if not args.quick else 0.05,
+        "batch_size": batch,
+        "perturb": not args.quick,
+        "quick": bool(args.quick),
+        "optimizer": "cmaes",
+        "optimizer_options": {"x0": "center"},
+    }
 
 
 def make_trial(cfg: dict) -> DesignTrial:
-    return DesignTrial(span=cfg["span"], duration_s=cfg["duration_s"], target_m=cfg["target_m"],
-                       perturb=cfg["perturb"])
+    return DesignTrial(
+        span=cfg["span"],
+        duration_s=cfg["duration_s"],
+        target_m=cfg["target_m"],
+        perturb=cfg["perturb"],
+    )
 
 
 def plan_of(cfg: dict) -> LearningRun:
-    return LearningRun(optimizer=cfg["optimizer"], dim=len(DESIGN), budget=cfg["budget"],
-                       seed=cfg["seed"], batch_size=cfg["batch_size"],
-                       options=cfg["optimizer_options"], timeout_s=1200.0)
+    return LearningRun(
+        optimizer=cfg["optimizer"],
+        dim=len(DESIGN),
+        budget=cfg["budget"],
+        seed=cfg["seed"],
+        batch_size=cfg["batch_size"],
+        options=cfg["optimizer_options"],
+        timeout_s=1200.0,
+    )
 
 
 def check_settings(cfg: dict) -> None:
@@ -188,8 +249,12 @@ def check_settings(cfg: dict) -> None:
 def scored(trial: DesignTrial, unit, seed: int) -> dict:
     """A design scored once more (the validation of the run's best against the current one)."""
     out = trial(np.asarray(unit, dtype=float), seed)
-    return {"success": out.success, "reward": out.reward, "metrics": dict(out.metrics),
-            "constants": constants_of(unit, trial.span)}
+    return {
+        "success": out.success,
+        "reward": out.reward,
+        "metrics": dict(out.metrics),
+        "constants": constants_of(unit, trial.span),
+    }
 
 
 def summarise(cfg: dict, result, trial: DesignTrial, command: str) -> dict:
@@ -199,31 +264,46 @@ def summarise(cfg: dict, result, trial: DesignTrial, command: str) -> dict:
     baseline = scored(trial, np.full(len(DESIGN), 0.5), cfg["seed"])
     best_score = scored(trial, best["unit"], cfg["seed"])
     simulations = sum(int(r["metrics"].get("simulations", 1)) for r in records)
-    simulations += int(baseline["metrics"]["simulations"]) + int(best_score["metrics"]["simulations"])
+    simulations += int(baseline["metrics"]["simulations"]) + int(
+        best_score["metrics"]["simulations"]
+    )
     return {
-        "objective": OBJECTIVE, "command": command, "seed": cfg["seed"], "span": cfg["span"],
-        "reference_gait": list(REFERENCE_GAIT), "trials": len(records),
-        "successes": len(successes), "simulations": simulations,
-        "best_trial": int(best["index"]), "best": best_score, "current": baseline,
+        "objective": OBJECTIVE,
+        "command": command,
+        "seed": cfg["seed"],
+        "span": cfg["span"],
+        "reference_gait": list(REFERENCE_GAIT),
+        "trials": len(records),
+        "successes": len(successes),
+        "simulations": simulations,
+        "best_trial": int(best["index"]),
+        "best": best_score,
+        "current": baseline,
         "better": bool(best_score["success"] and best_score["reward"] > baseline["reward"]),
     }
 
 
-OBJECTIVE = ("success = stands still 20 s at zero modulation and the reference gait walks 3 m "
-             "in a ±1 m lane without a fall for 20 s; reward = share of the perturbation set held "
-             "at the reference gait + 0.5·(3x walk steady) + speed (m/s); a failure's reward is "
-             "its mean survival share (stand, walk)")
+OBJECTIVE = (
+    "success = stands still 20 s at zero modulation and the reference gait walks 3 m "
+    "in a ±1 m lane without a fall for 20 s; reward = share of the perturbation set held "
+    "at the reference gait + 0.5·(3x walk steady) + speed (m/s); a failure's reward is "
+    "its mean survival share (stand, walk)"
+)
 
 
 def _main(argv=None) -> int:
-    args, out, cfg, resume, watch = common.begin_study(build_parser(), argv, "design", settings,
-                                                       check=check_settings)
+    args, out, cfg, resume, watch = common.begin_study(
+        build_parser(), argv, "design", settings, check=check_settings
+    )
     trial = make_trial(cfg)
     command = " ".join(["python -m studies.design", *(sys.argv[1:] if argv is None else argv)])
-    common.say(f"design study: {len(DESIGN)} constants, ±{cfg['span']:g} around the current "
-               f"ones, cmaes, budget {cfg['budget']}, seed {cfg['seed']} -> {out}")
-    result = execute(plan_of(cfg), trial, out, args, describe=cfg, resume=resume,
-                     physical=trial.physical)
+    common.say(
+        f"design study: {len(DESIGN)} constants, ±{cfg['span']:g} around the current "
+        f"ones, cmaes, budget {cfg['budget']}, seed {cfg['seed']} -> {out}"
+    )
+    result = execute(
+        plan_of(cfg), trial, out, args, describe=cfg, resume=resume, physical=trial.physical
+    )
     summary = summarise(cfg, result, trial, command)
     summary["wall_s"] = watch.elapsed
     common.write_json(out / "design.json", summary)
@@ -232,15 +312,28 @@ def _main(argv=None) -> int:
 
 
 def report(summary: dict) -> str:
-    rows = [(name, s["success"], s["reward"], s["metrics"].get("held", "-"),
-             s["metrics"].get("long_walk_steady", "-"), s["metrics"]["speed_mps"])
-            for name, s in (("current", summary["current"]),
-                            (f"best (trial {summary['best_trial']})", summary["best"]))]
-    table = common.format_table(("design", "success", "reward", "held", "3x walk steady",
-                                 "speed m/s"), rows)
+    rows = [
+        (
+            name,
+            s["success"],
+            s["reward"],
+            s["metrics"].get("held", "-"),
+            s["metrics"].get("long_walk_steady", "-"),
+            s["metrics"]["speed_mps"],
+        )
+        for name, s in (
+            ("current", summary["current"]),
+            (f"best (trial {summary['best_trial']})", summary["best"]),
+        )
+    ]
+    table = common.format_table(
+        ("design", "success", "reward", "held", "3x walk steady", "speed m/s"), rows
+    )
     verdict = "better than" if summary["better"] else "not better than"
-    return (f"{table}\n{summary['successes']} of {summary['trials']} designs succeeded, "
-            f"{summary['simulations']} simulations; the best design is {verdict} the current one")
+    return (
+        f"{table}\n{summary['successes']} of {summary['trials']} designs succeeded, "
+        f"{summary['simulations']} simulations; the best design is {verdict} the current one"
+    )
 
 
 def main(argv=None) -> int:
@@ -251,4 +344,5 @@ if __name__ == "__main__":
     # run the imported module, so the trial class in the run's identity is studies.design.*
     # whether the study was started with python -m or from Python (a resume then matches)
     from studies import design as _study  # noqa: PLW0406
+
     sys.exit(_study.main())

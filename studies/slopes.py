@@ -42,6 +42,7 @@ default, a departure) detects the terrain change on the inertial ankle controlle
 (--detector-signal torso_pitch, the paper's cue); its directions are measured
 (``SIGNAL_DIRECTIONS``).
 """
+
 from __future__ import annotations
 
 import functools
@@ -54,22 +55,32 @@ import numpy as np
 
 from hybrid.errors import UsageError
 from robots.spec import TrialResult, TrialSpec
+from robots.switching import (
+    SIGNALS,
+    DetectorConfig,
+    Pattern,
+    SwitchingSpec,
+    filtered_extreme,
+    run_switching_trial,
+    slope_ankle_offset,
+)
 from robots.trial import run_robust
-from robots.switching import (SIGNALS, DetectorConfig, Pattern, SwitchingSpec, filtered_extreme,
-                              run_switching_trial, slope_ankle_offset)
 from studies.lib import common, figures, robustness
 from studies.lib import paper_runs as pr
 from studies.lib.learning import LearningRun, PlannedRun, execute_many, physical_of, success_maps
 from studies.lib.trials import RobotTrial
 
 DESCRIPTION = __doc__.split("\n\n")[0] + (
-    " Writes one sub-folder per learning run, summary.json and PNG figures to --out.")
+    " Writes one sub-folder per learning run, summary.json and PNG figures to --out."
+)
 
 SLOPES = {"flat": 0.0, "up10": 10.0, "down10": -10.0}
 # run name: (terrain, adaptive vigilance)
 RUNS = {
-    "up10_adaptive": ("up10", True), "up10_fixed": ("up10", False),
-    "down10_adaptive": ("down10", True), "down10_fixed": ("down10", False),
+    "up10_adaptive": ("up10", True),
+    "up10_fixed": ("up10", False),
+    "down10_adaptive": ("down10", True),
+    "down10_fixed": ("down10", False),
     "flat_adaptive": ("flat", True),
 }
 # transition terrain: (terrain walked first, terrain walked next)
@@ -84,15 +95,21 @@ DIRECTIONS = {"flat_to_up10": "below", "down10_to_flat": "above"}
 # The ankle correction (+ dorsiflexion), measured without switching (a flat walker, issue #17):
 # onto the uphill the controller dorsiflexes the ankles by about the slope to hold the torso (to
 # its limit of 17 deg while the robot stalls); off the downhill it plantarflexes (to -17 deg).
-SIGNAL_DIRECTIONS = {"torso_pitch": DIRECTIONS,
-                     "ankle_correction": {"flat_to_up10": "above", "down10_to_flat": "below"}}
-BOX_TERRAIN = "up10"        # where --box-trials measure the success share of Omega
+SIGNAL_DIRECTIONS = {
+    "torso_pitch": DIRECTIONS,
+    "ankle_correction": {"flat_to_up10": "above", "down10_to_flat": "below"},
+}
+BOX_TERRAIN = "up10"  # where --box-trials measure the success share of Omega
 PATTERN_CHOICES = ("reliable", "best")
-CHECKED = "down10_adaptive"   # the run whose best trial and recommendation are re-run
-CHECK_SEED0 = 1000          # seeds of the own-terrain check walks (not the switching runs' 0..)
-PAPER = {"ratio_fixed_up10": 0.1, "ratio_adaptive_up10": "rising towards 1",
-         "map_size": "downhill map larger than uphill", "falls_without": "falls on flat -> up",
-         "falls_with": 0}
+CHECKED = "down10_adaptive"  # the run whose best trial and recommendation are re-run
+CHECK_SEED0 = 1000  # seeds of the own-terrain check walks (not the switching runs' 0..)
+PAPER = {
+    "ratio_fixed_up10": 0.1,
+    "ratio_adaptive_up10": "rising towards 1",
+    "map_size": "downhill map larger than uphill",
+    "falls_without": "falls on flat -> up",
+    "falls_with": 0,
+}
 
 
 @dataclass(frozen=True)
@@ -104,7 +121,7 @@ class PatternTrial(RobotTrial):
     def result(self, x, seed: int, **changes) -> TrialResult:
         params = tuple(float(v) for v in np.asarray(x, dtype=float))
         spec = replace(self.spec, params=params, seed=int(seed), **changes)
-        return run_robust(spec, self._single)     # with spec.robust: the perturbation set too
+        return run_robust(spec, self._single)  # with spec.robust: the perturbation set too
 
     def _single(self, spec: TrialSpec) -> TrialResult:
         pattern = Pattern(spec.params, self.ankle_offset_rad)
@@ -114,51 +131,108 @@ class PatternTrial(RobotTrial):
 def build_parser():
     parser = common.study_parser("python -m studies.slopes", DESCRIPTION, budget=300)
     pr.add_paper_trial_options(parser)
-    parser.add_argument("--repeats", type=common.positive_int, default=20,
-                        help="switching runs per transition and condition (falls are counted)")
-    parser.add_argument("--detector-signal", choices=SIGNALS, default="ankle_correction",
-                        help="what the terrain detector reads: the inertial ankle controller's "
-                             "correction (default, a departure: it moves by about the slope and "
-                             "stays) or the torso pitch (the paper's cue, which that controller "
-                             "holds level)")
-    parser.add_argument("--box-trials", type=common.non_negative_int, default=50,
-                        help=f"uniform draws of Omega on {BOX_TERRAIN} run as trials without "
-                             "screening (its success share); 0: none")
-    parser.add_argument("--init-noise", type=common.finite_float, default=0.01,
-                        help="initial joint noise (rad) of the repeated switching runs")
+    parser.add_argument(
+        "--repeats",
+        type=common.positive_int,
+        default=20,
+        help="switching runs per transition and condition (falls are counted)",
+    )
+    parser.add_argument(
+        "--detector-signal",
+        choices=SIGNALS,
+        default="ankle_correction",
+        help="what the terrain detector reads: the inertial ankle controller's "
+        "correction (default, a departure: it moves by about the slope and "
+        "stays) or the torso pitch (the paper's cue, which that controller "
+        "holds level)",
+    )
+    parser.add_argument(
+        "--box-trials",
+        type=common.non_negative_int,
+        default=50,
+        help=f"uniform draws of Omega on {BOX_TERRAIN} run as trials without "
+        "screening (its success share); 0: none",
+    )
+    parser.add_argument(
+        "--init-noise",
+        type=common.finite_float,
+        default=0.01,
+        help="initial joint noise (rad) of the repeated switching runs",
+    )
     for transition, default in DEFAULT_THRESHOLDS_DEG.items():
-        parser.add_argument(f"--threshold-{transition.replace('_', '-')}", type=common.finite_float,
-                            default=default, dest=f"threshold_{transition}",
-                            help=f"detector threshold on {transition} (deg of the detector's "
-                                 "signal); default: measured on the first terrain (the "
-                                 "extreme of its own-terrain walks beyond --threshold-margin). "
-                                 "Fires in the measured direction (SIGNAL_DIRECTIONS)")
-    parser.add_argument("--threshold-margin", type=common.finite_float, default=0.5,
-                        help="measured thresholds: deg beyond the own-terrain extreme")
-    parser.add_argument("--hold", type=common.finite_float, default=0.1, help="detector hold time (s)")
-    parser.add_argument("--filter", type=common.finite_float, default=0.3,
-                        help="detector low-pass time constant (s); 0.3 s averages out the "
-                             "step's sway (measured: at 0.1 s the flat walk's own dips reach "
-                             "the uphill's, see calibrate_detectors)")
-    parser.add_argument("--arm-after", type=common.finite_float, default=1.5,
-                        help="detector ignores the first ARM_AFTER s (start-up transient)")
-    parser.add_argument("--pattern", choices=PATTERN_CHOICES, default="reliable",
-                        help="switching patterns: 'best' = the paper's best success-map neuron "
-                             "(§II-F); 'reliable' (default, a departure) = among the best neuron "
-                             "and the neurons of the best successes, the one that most often "
-                             "reaches --switch-target on its own terrain in --pattern-checks "
-                             "noisy walks (ties: the paper's order)")
-    parser.add_argument("--pattern-candidates", type=common.positive_int, default=8,
-                        help="'reliable': neurons tried per terrain")
-    parser.add_argument("--pattern-checks", type=common.positive_int, default=5,
-                        help="own-terrain walks per pattern (also measure the thresholds)")
-    parser.add_argument("--ramp", type=common.finite_float, default=1.0,
-                        help="time over which the pattern blends from A to B (s)")
-    parser.add_argument("--switch-target", type=common.finite_float, default=2.0,
-                        help="distance (m) of the switching walks: 0.5 m before the transition, "
-                             "the rest after it")
-    parser.add_argument("--switch-duration", type=common.finite_float, default=40.0,
-                        help="length of the switching walks (s)")
+        parser.add_argument(
+            f"--threshold-{transition.replace('_', '-')}",
+            type=common.finite_float,
+            default=default,
+            dest=f"threshold_{transition}",
+            help=f"detector threshold on {transition} (deg of the detector's "
+            "signal); default: measured on the first terrain (the "
+            "extreme of its own-terrain walks beyond --threshold-margin). "
+            "Fires in the measured direction (SIGNAL_DIRECTIONS)",
+        )
+    parser.add_argument(
+        "--threshold-margin",
+        type=common.finite_float,
+        default=0.5,
+        help="measured thresholds: deg beyond the own-terrain extreme",
+    )
+    parser.add_argument(
+        "--hold", type=common.finite_float, default=0.1, help="detector hold time (s)"
+    )
+    parser.add_argument(
+        "--filter",
+        type=common.finite_float,
+        default=0.3,
+        help="detector low-pass time constant (s); 0.3 s averages out the "
+        "step's sway (measured: at 0.1 s the flat walk's own dips reach "
+        "the uphill's, see calibrate_detectors)",
+    )
+    parser.add_argument(
+        "--arm-after",
+        type=common.finite_float,
+        default=1.5,
+        help="detector ignores the first ARM_AFTER s (start-up transient)",
+    )
+    parser.add_argument(
+        "--pattern",
+        choices=PATTERN_CHOICES,
+        default="reliable",
+        help="switching patterns: 'best' = the paper's best success-map neuron "
+        "(§II-F); 'reliable' (default, a departure) = among the best neuron "
+        "and the neurons of the best successes, the one that most often "
+        "reaches --switch-target on its own terrain in --pattern-checks "
+        "noisy walks (ties: the paper's order)",
+    )
+    parser.add_argument(
+        "--pattern-candidates",
+        type=common.positive_int,
+        default=8,
+        help="'reliable': neurons tried per terrain",
+    )
+    parser.add_argument(
+        "--pattern-checks",
+        type=common.positive_int,
+        default=5,
+        help="own-terrain walks per pattern (also measure the thresholds)",
+    )
+    parser.add_argument(
+        "--ramp",
+        type=common.finite_float,
+        default=1.0,
+        help="time over which the pattern blends from A to B (s)",
+    )
+    parser.add_argument(
+        "--switch-target",
+        type=common.finite_float,
+        default=2.0,
+        help="distance (m) of the switching walks: 0.5 m before the transition, the rest after it",
+    )
+    parser.add_argument(
+        "--switch-duration",
+        type=common.finite_float,
+        default=40.0,
+        help="length of the switching walks (s)",
+    )
     robustness.add_option(parser)
     return parser
 
@@ -169,12 +243,23 @@ def settings(args) -> dict:
     if args.quick:
         budget, duration = min(budget, 4), min(duration, 3.0)
         seeds, box = min(seeds, 2), min(box, 2)
-    switching_settings(args, bool(args.quick))      # validates the switching options too
-    return {"study": "slopes", "robot": "nao", "space": "paper", "target_m": args.target,
-            "lane_m": 0.5, "duration_s": duration, "budget": budget,
-            "batch_size": args.batch_size, "seed": args.seed, "seeds": seeds,
-            "box_trials": box, "quality": "efficiency", "quick": bool(args.quick),
-            "robust": bool(args.robust)}
+    switching_settings(args, bool(args.quick))  # validates the switching options too
+    return {
+        "study": "slopes",
+        "robot": "nao",
+        "space": "paper",
+        "target_m": args.target,
+        "lane_m": 0.5,
+        "duration_s": duration,
+        "budget": budget,
+        "batch_size": args.batch_size,
+        "seed": args.seed,
+        "seeds": seeds,
+        "box_trials": box,
+        "quality": "efficiency",
+        "quick": bool(args.quick),
+        "robust": bool(args.robust),
+    }
 
 
 def switching_settings(args, quick: bool) -> dict:
@@ -192,41 +277,71 @@ def switching_settings(args, quick: bool) -> dict:
     detectors = {}
     for transition in TRANSITIONS:
         deg = getattr(args, f"threshold_{transition}")
-        d = DetectorConfig(threshold_rad=0.0 if deg is None else float(np.radians(deg)),
-                           direction=SIGNAL_DIRECTIONS[args.detector_signal][transition],
-                           filter_s=args.filter, hold_s=args.hold, arm_after_s=args.arm_after,
-                           signal=args.detector_signal)
-        detectors[transition] = {"threshold_deg": deg, "direction": d.direction,
-                                 "filter_s": d.filter_s, "hold_s": d.hold_s,
-                                 "arm_after_s": d.arm_after_s, "signal": d.signal}
+        d = DetectorConfig(
+            threshold_rad=0.0 if deg is None else float(np.radians(deg)),
+            direction=SIGNAL_DIRECTIONS[args.detector_signal][transition],
+            filter_s=args.filter,
+            hold_s=args.hold,
+            arm_after_s=args.arm_after,
+            signal=args.detector_signal,
+        )
+        detectors[transition] = {
+            "threshold_deg": deg,
+            "direction": d.direction,
+            "filter_s": d.filter_s,
+            "hold_s": d.hold_s,
+            "arm_after_s": d.arm_after_s,
+            "signal": d.signal,
+        }
     candidates, checks = args.pattern_candidates, args.pattern_checks
     if quick:
         candidates, checks = min(candidates, 2), min(checks, 1)
-    return {"repeats": repeats, "init_noise_rad": args.init_noise, "ramp_s": args.ramp,
-            "target_m": args.switch_target, "duration_s": duration, "detectors": detectors,
-            "threshold_margin_deg": args.threshold_margin, "pattern": args.pattern,
-            "pattern_candidates": candidates, "pattern_checks": checks}
+    return {
+        "repeats": repeats,
+        "init_noise_rad": args.init_noise,
+        "ramp_s": args.ramp,
+        "target_m": args.switch_target,
+        "duration_s": duration,
+        "detectors": detectors,
+        "threshold_margin_deg": args.threshold_margin,
+        "pattern": args.pattern,
+        "pattern_candidates": candidates,
+        "pattern_checks": checks,
+    }
 
 
 def check_settings(cfg: dict) -> None:
     """A dry build of every learning run's trial and optimizer (ValueError names a bad value)."""
     for name, (terrain, adaptive) in RUNS.items():
         make_trial(cfg, terrain)
-        LearningRun(optimizer="qarl", dim=pr.PAPER_DIM, budget=cfg["budget"], seed=cfg["seed"],
-                    batch_size=cfg["batch_size"],
-                    options=pr.qarl_options(adaptive_reward=True, adaptive_vigilance=adaptive)).make_optimizer()
+        LearningRun(
+            optimizer="qarl",
+            dim=pr.PAPER_DIM,
+            budget=cfg["budget"],
+            seed=cfg["seed"],
+            batch_size=cfg["batch_size"],
+            options=pr.qarl_options(adaptive_reward=True, adaptive_vigilance=adaptive),
+        ).make_optimizer()
 
 
 def make_trial(cfg: dict, terrain: str) -> PatternTrial:
-    spec = TrialSpec(robot="nao", terrain=terrain, params=(0.5, 0.5, 0.5), space="paper",
-                     duration_s=cfg["duration_s"], target_m=cfg["target_m"],
-                     lane_m=cfg["lane_m"], seed=0,
-                     robust=robustness.perturbations(cfg.get("robust", False)))
-    return PatternTrial(spec=spec, quality="efficiency",
-                        ankle_offset_rad=slope_ankle_offset(SLOPES[terrain]))
+    spec = TrialSpec(
+        robot="nao",
+        terrain=terrain,
+        params=(0.5, 0.5, 0.5),
+        space="paper",
+        duration_s=cfg["duration_s"],
+        target_m=cfg["target_m"],
+        lane_m=cfg["lane_m"],
+        seed=0,
+        robust=robustness.perturbations(cfg.get("robust", False)),
+    )
+    return PatternTrial(
+        spec=spec, quality="efficiency", ankle_offset_rad=slope_ankle_offset(SLOPES[terrain])
+    )
 
 
-BOX = "box_uniform"      # the run of --box-trials uniform draws on BOX_TERRAIN
+BOX = "box_uniform"  # the run of --box-trials uniform draws on BOX_TERRAIN
 
 
 def planned_runs(cfg: dict, out: Path) -> dict:
@@ -234,23 +349,31 @@ def planned_runs(cfg: dict, out: Path) -> dict:
     runs = {}
     for seed in pr.seed_list(cfg):
         for name, (terrain, adaptive) in RUNS.items():
-            runs[seed, name] = PlannedRun(pr.paper_plan(cfg, seed, qarl=True, adaptive=adaptive),
-                                          make_trial(cfg, terrain),
-                                          pr.seed_dir(out, seed) / name,
-                                          {**cfg, "run": name, "run_seed": seed})
+            runs[seed, name] = PlannedRun(
+                pr.paper_plan(cfg, seed, qarl=True, adaptive=adaptive),
+                make_trial(cfg, terrain),
+                pr.seed_dir(out, seed) / name,
+                {**cfg, "run": name, "run_seed": seed},
+            )
     if cfg.get("box_trials"):
-        runs[None, BOX] = PlannedRun(pr.box_plan(cfg), make_trial(cfg, BOX_TERRAIN), out / BOX,
-                                     {**cfg, "run": BOX})
+        runs[None, BOX] = PlannedRun(
+            pr.box_plan(cfg), make_trial(cfg, BOX_TERRAIN), out / BOX, {**cfg, "run": BOX}
+        )
     return runs
 
 
 def run_all(cfg: dict, out: Path, args, resume: bool) -> dict:
     """Every learning run from scratch on its terrain, side by side: {(seed, name): result}."""
     runs = planned_runs(cfg, out)
-    common.say(f"[slopes] {len(runs)} runs side by side: {len(RUNS)} runs x seeds "
-               f"{pr.seed_list(cfg)} x {cfg['budget']} trials, batches of {cfg['batch_size']}"
-               + (f", and {cfg['box_trials']} uniform trials on {BOX_TERRAIN}"
-                  if cfg.get("box_trials") else ""))
+    common.say(
+        f"[slopes] {len(runs)} runs side by side: {len(RUNS)} runs x seeds "
+        f"{pr.seed_list(cfg)} x {cfg['budget']} trials, batches of {cfg['batch_size']}"
+        + (
+            f", and {cfg['box_trials']} uniform trials on {BOX_TERRAIN}"
+            if cfg.get("box_trials")
+            else ""
+        )
+    )
     results = execute_many(list(runs.values()), args, resume=resume, physical=physical_of(cfg))
     return dict(zip(runs, results))
 
@@ -262,8 +385,11 @@ def terrain_pattern(terrain: str, result) -> dict:
     if rec is None:
         longest = max(result.records, key=lambda r: r["metrics"].get("survival_s") or 0.0)
         rec, source = longest["unit"], "longest_survival"
-    return {"params": [float(v) for v in rec], "source": source,
-            "ankle_offset_rad": slope_ankle_offset(SLOPES[terrain])}
+    return {
+        "params": [float(v) for v in rec],
+        "source": source,
+        "ankle_offset_rad": slope_ankle_offset(SLOPES[terrain]),
+    }
 
 
 def candidate_params(result, best: list[float], limit: int) -> list[list[float]]:
@@ -272,8 +398,9 @@ def candidate_params(result, best: list[float], limit: int) -> list[list[float]]
     out = [list(best)]
     if result.optimizer.map_weights() is None:
         return out
-    successes = sorted((r for r in result.records if r["success"]),
-                       key=lambda r: -float(r["reward"]))
+    successes = sorted(
+        (r for r in result.records if r["success"]), key=lambda r: -float(r["reward"])
+    )
     for record in successes:
         if len(out) >= limit:
             break
@@ -288,14 +415,29 @@ def check_walk_specs(sw: dict, terrain: str, params, detector: dict) -> list[Swi
     """``pattern_checks`` noisy walks of a pattern on its own terrain (the switching walks'
     target, duration and noise, seeds CHECK_SEED0...), no switching."""
     pattern = Pattern(tuple(params), slope_ankle_offset(SLOPES[terrain]))
-    cfg = DetectorConfig(**{k: detector[k] for k in ("filter_s", "hold_s", "arm_after_s",
-                                                     "signal")},
-                         threshold_rad=0.0, direction=detector["direction"])
-    return [SwitchingSpec(TrialSpec(robot="nao", terrain=terrain, params=tuple(params),
-                                    space="paper", duration_s=sw["duration_s"],
-                                    target_m=sw["target_m"], lane_m=0.5, seed=CHECK_SEED0 + i,
-                                    init_noise_rad=sw["init_noise_rad"]), pattern, detector=cfg)
-            for i in range(sw["pattern_checks"])]
+    cfg = DetectorConfig(
+        **{k: detector[k] for k in ("filter_s", "hold_s", "arm_after_s", "signal")},
+        threshold_rad=0.0,
+        direction=detector["direction"],
+    )
+    return [
+        SwitchingSpec(
+            TrialSpec(
+                robot="nao",
+                terrain=terrain,
+                params=tuple(params),
+                space="paper",
+                duration_s=sw["duration_s"],
+                target_m=sw["target_m"],
+                lane_m=0.5,
+                seed=CHECK_SEED0 + i,
+                init_noise_rad=sw["init_noise_rad"],
+            ),
+            pattern,
+            detector=cfg,
+        )
+        for i in range(sw["pattern_checks"])
+    ]
 
 
 def _check_walk(spec: SwitchingSpec) -> dict:
@@ -305,11 +447,18 @@ def _check_walk(spec: SwitchingSpec) -> dict:
     out = run_switching_trial(spec)
     r = out.result
     until = r.survival_s - 0.5 if r.fell else None
-    low, high = (filtered_extreme(out.trace, d, spec.detector.arm_after_s, until)
-                 for d in ("below", "above"))
-    return {"seed": spec.trial.seed, "success": r.success, "fell": r.fell,
-            "survival_s": r.survival_s, "distance_m": r.distance_m,
-            "pitch_min_rad": low, "pitch_max_rad": high}
+    low, high = (
+        filtered_extreme(out.trace, d, spec.detector.arm_after_s, until) for d in ("below", "above")
+    )
+    return {
+        "seed": spec.trial.seed,
+        "success": r.success,
+        "fell": r.fell,
+        "survival_s": r.survival_s,
+        "distance_m": r.distance_m,
+        "pitch_min_rad": low,
+        "pitch_max_rad": high,
+    }
 
 
 def pattern_candidates(sw: dict, terrain: str, result) -> tuple[dict, list]:
@@ -325,41 +474,70 @@ def choose_pattern(sw: dict, terrain: str, best: dict, candidates: list, walks: 
     the candidate with the most successful check walks (ties: candidate order)."""
     tried = []
     for params, mine in zip(candidates, walks):
-        tried.append({"params": params, "successes": sum(w["success"] for w in mine),
-                      "falls": sum(w["fell"] for w in mine), "walks": mine})
-        common.say(f"[slopes] pattern check on {terrain}: {np.round(params, 3).tolist()} "
-                   f"{tried[-1]['successes']}/{len(mine)} reach {sw['target_m']} m, "
-                   f"{tried[-1]['falls']} falls")
+        tried.append(
+            {
+                "params": params,
+                "successes": sum(w["success"] for w in mine),
+                "falls": sum(w["fell"] for w in mine),
+                "walks": mine,
+            }
+        )
+        common.say(
+            f"[slopes] pattern check on {terrain}: {np.round(params, 3).tolist()} "
+            f"{tried[-1]['successes']}/{len(mine)} reach {sw['target_m']} m, "
+            f"{tried[-1]['falls']} falls"
+        )
     chosen = max(range(len(tried)), key=lambda i: (tried[i]["successes"], -i))
     source = best["source"] if chosen == 0 else "success_map_reliable"
-    return {"params": tried[chosen]["params"], "source": source,
-            "ankle_offset_rad": best["ankle_offset_rad"], "check": tried[chosen],
-            "candidates": [{k: c[k] for k in ("params", "successes", "falls")} for c in tried]}
+    return {
+        "params": tried[chosen]["params"],
+        "source": source,
+        "ankle_offset_rad": best["ankle_offset_rad"],
+        "check": tried[chosen],
+        "candidates": [{k: c[k] for k in ("params", "successes", "falls")} for c in tried],
+    }
 
 
 def choose_patterns(sw: dict, results: dict, out: Path, args) -> dict:
     """Per terrain, ``choose_pattern`` on ``results[terrain + "_adaptive"]``, every check walk
     side by side on the runner's executor; cached in patterns.json (reused on the same
     settings)."""
-    keys = ("pattern", "pattern_candidates", "pattern_checks", "target_m", "duration_s",
-            "init_noise_rad")
-    key = {k: sw[k] for k in keys} | {"filters": {
-        t: {k: d[k] for k in ("filter_s", "arm_after_s", "signal")}
-        for t, d in sw["detectors"].items()}}
+    keys = (
+        "pattern",
+        "pattern_candidates",
+        "pattern_checks",
+        "target_m",
+        "duration_s",
+        "init_noise_rad",
+    )
+    key = {k: sw[k] for k in keys} | {
+        "filters": {
+            t: {k: d[k] for k in ("filter_s", "arm_after_s", "signal")}
+            for t, d in sw["detectors"].items()
+        }
+    }
     cache = out / "patterns.json"
     stored = json.loads(cache.read_text()) if cache.exists() else None
     if stored is not None and stored.get("key") == key:
         return stored["patterns"]
-    detector = next(iter(sw["detectors"].values()))      # filter, arming, signal are shared
+    detector = next(iter(sw["detectors"].values()))  # filter, arming, signal are shared
     plans = {t: pattern_candidates(sw, t, results[f"{t}_adaptive"]) for t in SLOPES}
-    specs = [spec for t, (_, cands) in plans.items() for params in cands
-             for spec in check_walk_specs(sw, t, params, detector)]
-    walks = iter(pr.run_calls([functools.partial(_check_walk, spec) for spec in specs],
-                              args.n_jobs, args.backend))
+    specs = [
+        spec
+        for t, (_, cands) in plans.items()
+        for params in cands
+        for spec in check_walk_specs(sw, t, params, detector)
+    ]
+    walks = iter(
+        pr.run_calls(
+            [functools.partial(_check_walk, spec) for spec in specs], args.n_jobs, args.backend
+        )
+    )
     n = sw["pattern_checks"]
-    patterns = {t: choose_pattern(sw, t, best, cands,
-                                  [[next(walks) for _ in range(n)] for _ in cands])
-                for t, (best, cands) in plans.items()}
+    patterns = {
+        t: choose_pattern(sw, t, best, cands, [[next(walks) for _ in range(n)] for _ in cands])
+        for t, (best, cands) in plans.items()
+    }
     common.write_json(cache, {"key": key, "patterns": patterns})
     return patterns
 
@@ -390,45 +568,67 @@ def calibrate_detectors(sw: dict, patterns: dict) -> dict:
         extreme = None if not seen else (min(seen) if d["direction"] == "below" else max(seen))
         if d["threshold_deg"] is not None:
             threshold, source = float(np.radians(d["threshold_deg"])), "command line"
-        else:       # no armed walking sample (every check walk fell early): zero +- margin
+        else:  # no armed walking sample (every check walk fell early): zero +- margin
             base = 0.0 if extreme is None else extreme
             threshold = base - margin if d["direction"] == "below" else base + margin
             source = "measured" if extreme is not None else "unmeasured: upright +- margin"
         fields = {k: d[k] for k in ("direction", "filter_s", "hold_s", "arm_after_s", "signal")}
-        DetectorConfig(threshold_rad=threshold, **fields)        # validates
-        detectors[transition] = {"threshold_rad": threshold, **fields,
-                                 "threshold_source": source, "own_terrain_extreme_rad": extreme}
+        DetectorConfig(threshold_rad=threshold, **fields)  # validates
+        detectors[transition] = {
+            "threshold_rad": threshold,
+            **fields,
+            "threshold_source": source,
+            "own_terrain_extreme_rad": extreme,
+        }
     return detectors
 
 
-def switching_spec(sw: dict, transition: str, patterns: dict, seed: int, switch: bool,
-                   record: bool) -> SwitchingSpec:
+def switching_spec(
+    sw: dict, transition: str, patterns: dict, seed: int, switch: bool, record: bool
+) -> SwitchingSpec:
     """Run ``seed`` of a transition: every run starts with the initial joint noise (its seed
     draws it); seed 0 is also traced."""
     first, second = TRANSITIONS[transition]
     a, b = patterns[first], patterns[second]
-    trial = TrialSpec(robot="nao", terrain=transition, params=tuple(a["params"]), space="paper",
-                      duration_s=sw["duration_s"], target_m=sw["target_m"], lane_m=0.5,
-                      seed=seed, record=record,
-                      init_noise_rad=sw["init_noise_rad"])
+    trial = TrialSpec(
+        robot="nao",
+        terrain=transition,
+        params=tuple(a["params"]),
+        space="paper",
+        duration_s=sw["duration_s"],
+        target_m=sw["target_m"],
+        lane_m=0.5,
+        seed=seed,
+        record=record,
+        init_noise_rad=sw["init_noise_rad"],
+    )
     after = Pattern(tuple(b["params"]), b["ankle_offset_rad"]) if switch else None
     fields = ("threshold_rad", "direction", "filter_s", "hold_s", "arm_after_s", "signal")
     detector = DetectorConfig(**{k: sw["calibrated"][transition][k] for k in fields})
-    return SwitchingSpec(trial, Pattern(tuple(a["params"]), a["ankle_offset_rad"]), after,
-                         detector, sw["ramp_s"])
+    return SwitchingSpec(
+        trial, Pattern(tuple(a["params"]), a["ankle_offset_rad"]), after, detector, sw["ramp_s"]
+    )
 
 
 def _switch_run(spec: SwitchingSpec) -> dict:
     out = run_switching_trial(spec)
     r = out.result
-    return {"seed": spec.trial.seed, "success": r.success, "fell": r.fell,
-            "failure_reason": r.failure_reason, "survival_s": r.survival_s,
-            "distance_m": r.distance_m, "switch_time_s": out.switch_time_s,
-            "trace": out.trace}
+    return {
+        "seed": spec.trial.seed,
+        "success": r.success,
+        "fell": r.fell,
+        "failure_reason": r.failure_reason,
+        "survival_s": r.survival_s,
+        "distance_m": r.distance_m,
+        "switch_time_s": out.switch_time_s,
+        "trace": out.trace,
+    }
 
 
-SIGNAL_LABELS = {"torso_pitch": "filtered torso pitch (deg, + forward)",
-                 "ankle_correction": "filtered ankle correction (deg, + dorsiflexion)"}
+SIGNAL_LABELS = {
+    "torso_pitch": "filtered torso pitch (deg, + forward)",
+    "ankle_correction": "filtered ankle correction (deg, + dorsiflexion)",
+}
 
 
 def switching_study(sw: dict, patterns: dict, out: Path, args) -> tuple[dict, list[Path]]:
@@ -438,18 +638,29 @@ def switching_study(sw: dict, patterns: dict, out: Path, args) -> tuple[dict, li
     for transition in TRANSITIONS:
         cache = out / f"switching_{transition}.json"
         stored = json.loads(cache.read_text()) if cache.exists() else None
-        if stored is not None and stored.get("settings") == sw \
-                and stored.get("patterns") == patterns:     # finished before: not repeated
+        if (
+            stored is not None
+            and stored.get("settings") == sw
+            and stored.get("patterns") == patterns
+        ):  # finished before: not repeated
             runs_of[transition] = stored["without"] + stored["with"]
         else:
-            pending += [(transition, switching_spec(sw, transition, patterns, seed, switch,
-                                                    record=(seed == 0)))
-                        for switch in (False, True) for seed in range(sw["repeats"])]
+            pending += [
+                (
+                    transition,
+                    switching_spec(sw, transition, patterns, seed, switch, record=(seed == 0)),
+                )
+                for switch in (False, True)
+                for seed in range(sw["repeats"])
+            ]
     if pending:
-        common.say(f"[slopes] switching: {len(pending)} walks "
-                   f"({sw['repeats']} per transition with and without switching)")
-        done = pr.run_calls([functools.partial(_switch_run, spec) for _, spec in pending],
-                            args.n_jobs, args.backend)
+        common.say(
+            f"[slopes] switching: {len(pending)} walks "
+            f"({sw['repeats']} per transition with and without switching)"
+        )
+        done = pr.run_calls(
+            [functools.partial(_switch_run, spec) for _, spec in pending], args.n_jobs, args.backend
+        )
         for transition in TRANSITIONS:
             mine = [r for (t, _), r in zip(pending, done) if t == transition]
             if mine:
@@ -457,10 +668,15 @@ def switching_study(sw: dict, patterns: dict, out: Path, args) -> tuple[dict, li
     summary, paths = {}, []
     for transition in TRANSITIONS:
         s, path = _transition_summary(sw, transition, runs_of[transition], out)
-        common.write_json(out / f"switching_{transition}.json",
-                          {"settings": sw, "patterns": patterns,
-                           "without": runs_of[transition][:sw["repeats"]],
-                           "with": runs_of[transition][sw["repeats"]:]})
+        common.write_json(
+            out / f"switching_{transition}.json",
+            {
+                "settings": sw,
+                "patterns": patterns,
+                "without": runs_of[transition][: sw["repeats"]],
+                "with": runs_of[transition][sw["repeats"] :],
+            },
+        )
         summary[transition] = s
         paths.append(path)
     return summary, paths
@@ -468,24 +684,35 @@ def switching_study(sw: dict, patterns: dict, out: Path, args) -> tuple[dict, li
 
 def _transition_summary(sw: dict, transition: str, runs: list[dict], out: Path):
     """Fall counts of a transition's walks and its Fig. 13 (the drawn pair keeps its traces)."""
-    without, with_ = runs[:sw["repeats"]], runs[sw["repeats"]:]
-    summary = {"without": _fall_count(without), "with": _fall_count(with_),
-               "switch_times_s": [r["switch_time_s"] for r in with_],
-               "switched": sum(r["switch_time_s"] is not None for r in with_)}
+    without, with_ = runs[: sw["repeats"]], runs[sw["repeats"] :]
+    summary = {
+        "without": _fall_count(without),
+        "with": _fall_count(with_),
+        "switch_times_s": [r["switch_time_s"] for r in with_],
+        "switched": sum(r["switch_time_s"] is not None for r in with_),
+    }
     shown = figure_seed(with_)
     summary["figure_seed"] = shown
     traced = {"without switching": without[shown], "with switching": with_[shown]}
     signal = sw["calibrated"][transition].get("signal", "torso_pitch")
     path = figures.switching_pitch(
-        {label: {"t": r["trace"]["t"], "pitch": r["trace"]["filtered"],
-                 "switch_t": r["switch_time_s"],
-                 "fell_t": r["survival_s"] if r["fell"] else None}
-         for label, r in traced.items() if r["trace"] is not None},
-        out / f"fig13_{transition}.png", ylabel=SIGNAL_LABELS[signal],
+        {
+            label: {
+                "t": r["trace"]["t"],
+                "pitch": r["trace"]["filtered"],
+                "switch_t": r["switch_time_s"],
+                "fell_t": r["survival_s"] if r["fell"] else None,
+            }
+            for label, r in traced.items()
+            if r["trace"] is not None
+        },
+        out / f"fig13_{transition}.png",
+        ylabel=SIGNAL_LABELS[signal],
         threshold=sw["calibrated"][transition]["threshold_rad"],
         title=f"{transition}, seed {shown}: what the detector reads, with and without "
-              "switching (paper Fig. 13)")
-    for i, r in enumerate(without + with_):             # keep the drawn pair's traces only
+        "switching (paper Fig. 13)",
+    )
+    for i, r in enumerate(without + with_):  # keep the drawn pair's traces only
         if i % sw["repeats"] != shown:
             r["trace"] = None
     return summary, path
@@ -504,10 +731,13 @@ def _spread(result) -> float | None:
 
 
 def _fall_count(runs: list[dict]) -> dict:
-    return {"runs": len(runs), "falls": sum(r["fell"] for r in runs),
-            "successes": sum(r["success"] for r in runs),
-            "mean_distance_m": float(np.mean([r["distance_m"] for r in runs])),
-            "fall_times_s": [r["survival_s"] for r in runs if r["fell"]]}
+    return {
+        "runs": len(runs),
+        "falls": sum(r["fell"] for r in runs),
+        "successes": sum(r["success"] for r in runs),
+        "mean_distance_m": float(np.mean([r["distance_m"] for r in runs])),
+        "fall_times_s": [r["survival_s"] for r in runs if r["fell"]],
+    }
 
 
 def table_rows(summary: dict) -> list[dict]:
@@ -520,27 +750,51 @@ def table_rows(summary: dict) -> list[dict]:
     larger = [d / u for d, u in sizes if d is not None and u is not None and u > 0]
     up_successes = ", ".join(str(per[seed]["runs"]["up10_fixed"]["successes"]) for seed in per)
     rows = [
-        {"quantity": "N_s/N_f, 10° uphill, fixed s_vig = -0.15 (late mean)",
-         "values": late("up10_fixed"), "paper": "~0.1", "paper_value": 0.1,
-         "tolerance": 0.05, "note": f"successes per seed: {up_successes}"},
-        {"quantity": "N_s/N_f, 10° uphill, adaptive vigilance (late mean)",
-         "values": late("up10_adaptive"), "paper": "rising towards 1", "note": ""},
-        {"quantity": "N_s/N_f, 10° downhill, fixed (late mean)",
-         "values": late("down10_fixed"), "paper": "-", "note": "not in the paper"},
-        {"quantity": "N_s/N_f, 10° downhill, adaptive (late mean)",
-         "values": late("down10_adaptive"), "paper": "-", "note": "not in the paper"},
-        {"quantity": "success-map size, downhill / uphill (mean std)",
-         "values": larger, "paper": "downhill > uphill",
-         "note": f"downhill larger in {sum(v > 1 for v in larger)} of {len(sizes)} seeds "
-                 "(a seed without a map on either slope is left out)"},
+        {
+            "quantity": "N_s/N_f, 10° uphill, fixed s_vig = -0.15 (late mean)",
+            "values": late("up10_fixed"),
+            "paper": "~0.1",
+            "paper_value": 0.1,
+            "tolerance": 0.05,
+            "note": f"successes per seed: {up_successes}",
+        },
+        {
+            "quantity": "N_s/N_f, 10° uphill, adaptive vigilance (late mean)",
+            "values": late("up10_adaptive"),
+            "paper": "rising towards 1",
+            "note": "",
+        },
+        {
+            "quantity": "N_s/N_f, 10° downhill, fixed (late mean)",
+            "values": late("down10_fixed"),
+            "paper": "-",
+            "note": "not in the paper",
+        },
+        {
+            "quantity": "N_s/N_f, 10° downhill, adaptive (late mean)",
+            "values": late("down10_adaptive"),
+            "paper": "-",
+            "note": "not in the paper",
+        },
+        {
+            "quantity": "success-map size, downhill / uphill (mean std)",
+            "values": larger,
+            "paper": "downhill > uphill",
+            "note": f"downhill larger in {sum(v > 1 for v in larger)} of {len(sizes)} seeds "
+            "(a seed without a map on either slope is left out)",
+        },
     ]
     box = summary.get("box")
     if box:
-        rows.append({"quantity": f"cause: N_s/N_f of uniform draws on {BOX_TERRAIN} "
-                                 "(no screening)",
-                     "values": [box["final_ratio"] if box["failures"] else None],
-                     "paper": "-", "note": f"{box['successes']}/{box['trials']} succeed: the "
-                                           "uphill's success share of Omega"})
+        rows.append(
+            {
+                "quantity": f"cause: N_s/N_f of uniform draws on {BOX_TERRAIN} (no screening)",
+                "values": [box["final_ratio"] if box["failures"] else None],
+                "paper": "-",
+                "note": f"{box['successes']}/{box['trials']} succeed: the "
+                "uphill's success share of Omega",
+            }
+        )
     return rows + switching_rows(summary)
 
 
@@ -550,13 +804,17 @@ def switching_rows(summary: dict) -> list[dict]:
     signal = summary["switching_settings"]["calibrated"]["flat_to_up10"]["signal"]
     for transition, paper_without in (("flat_to_up10", "falls"), ("down10_to_flat", "-")):
         s = sw[transition]
-        rows.append({"quantity": f"{transition}: falls without / with switching",
-                     "ours": f"{s['without']['falls']}/{s['without']['runs']} / "
-                             f"{s['with']['falls']}/{s['with']['runs']}",
-                     "paper": f"{paper_without} / no fall",
-                     "note": f"reach the target {s['without']['successes']} / "
-                             f"{s['with']['successes']}; switched {s['switched']}/"
-                             f"{s['with']['runs']}; detector on {signal}"})
+        rows.append(
+            {
+                "quantity": f"{transition}: falls without / with switching",
+                "ours": f"{s['without']['falls']}/{s['without']['runs']} / "
+                f"{s['with']['falls']}/{s['with']['runs']}",
+                "paper": f"{paper_without} / no fall",
+                "note": f"reach the target {s['without']['successes']} / "
+                f"{s['with']['successes']}; switched {s['switched']}/"
+                f"{s['with']['runs']}; detector on {signal}",
+            }
+        )
     return rows
 
 
@@ -574,27 +832,53 @@ def _size_note(spread: dict) -> str:
 def draw(cfg: dict, results: dict, out: Path) -> list[Path]:
     """Figs. 11-12 from the first seed's runs (``results``: {name: result})."""
     maps = {}
-    for name, label in (("down10_adaptive", "10° downhill"), ("up10_adaptive", "10° uphill"),
-                        ("flat_adaptive", "flat")):
+    for name, label in (
+        ("down10_adaptive", "10° downhill"),
+        ("up10_adaptive", "10° uphill"),
+        ("flat_adaptive", "flat"),
+    ):
         weights, _ = success_maps(results[name].optimizer)
         maps[label] = (weights, pr.success_units(results[name].records))
-    paths = [figures.success_maps_3d(maps, pr.PAPER_NAMES, out / "fig11_success_maps.png",
-                                     title="success maps per terrain (paper Fig. 11)")]
+    paths = [
+        figures.success_maps_3d(
+            maps,
+            pr.PAPER_NAMES,
+            out / "fig11_success_maps.png",
+            title="success maps per terrain (paper Fig. 11)",
+        )
+    ]
     for terrain in ("up10", "down10"):
-        paths.append(figures.ratio_curves(
-            {"adaptive vigilance": results[f"{terrain}_adaptive"].records,
-             "fixed s_vig = -0.15": results[f"{terrain}_fixed"].records},
-            out / f"fig12_ratio_{terrain}.png",
-            title=f"N_s/N_f on {terrain} (paper Fig. 12)",
-            reference={"paper fixed uphill ~0.1": 0.1} if terrain == "up10" else None))
+        paths.append(
+            figures.ratio_curves(
+                {
+                    "adaptive vigilance": results[f"{terrain}_adaptive"].records,
+                    "fixed s_vig = -0.15": results[f"{terrain}_fixed"].records,
+                },
+                out / f"fig12_ratio_{terrain}.png",
+                title=f"N_s/N_f on {terrain} (paper Fig. 12)",
+                reference={"paper fixed uphill ~0.1": 0.1} if terrain == "up10" else None,
+            )
+        )
     return paths
 
 
 # options a resume may change: the switching experiment after the learnt maps (module docstring)
-SWITCHING_OPTIONS = ("repeats", "init_noise", *(f"threshold_{t}" for t in TRANSITIONS),
-                     "threshold_margin", "hold", "filter", "arm_after", "pattern",
-                     "pattern_candidates", "pattern_checks", "ramp", "switch_target",
-                     "switch_duration", "detector_signal")
+SWITCHING_OPTIONS = (
+    "repeats",
+    "init_noise",
+    *(f"threshold_{t}" for t in TRANSITIONS),
+    "threshold_margin",
+    "hold",
+    "filter",
+    "arm_after",
+    "pattern",
+    "pattern_candidates",
+    "pattern_checks",
+    "ramp",
+    "switch_target",
+    "switch_duration",
+    "detector_signal",
+)
 
 
 def main(argv=None) -> int:
@@ -602,31 +886,46 @@ def main(argv=None) -> int:
 
 
 def _main(argv=None) -> int:
-    args, out, cfg, resume, watch = common.begin_study(build_parser(), argv, "slopes", settings,
-                                                       check=check_settings,
-                                                       resume_may_change=SWITCHING_OPTIONS)
-    switching_settings(args, cfg["quick"])      # a resume's switching options, checked first
-    common.say(f"slopes study (QARL paper §V-VI): {len(RUNS)} learning runs x {cfg['budget']} "
-               f"trials x {cfg['seeds']} seeds, then switching walks -> {out}")
+    args, out, cfg, resume, watch = common.begin_study(
+        build_parser(),
+        argv,
+        "slopes",
+        settings,
+        check=check_settings,
+        resume_may_change=SWITCHING_OPTIONS,
+    )
+    switching_settings(args, cfg["quick"])  # a resume's switching options, checked first
+    common.say(
+        f"slopes study (QARL paper §V-VI): {len(RUNS)} learning runs x {cfg['budget']} "
+        f"trials x {cfg['seeds']} seeds, then switching walks -> {out}"
+    )
     all_results = run_all(cfg, out, args, resume)
     first = pr.seed_list(cfg)[0]
-    results = {name: all_results[first, name] for name in RUNS}     # the switching maps
+    results = {name: all_results[first, name] for name in RUNS}  # the switching maps
     sw = switching_settings(args, cfg["quick"])
     patterns = choose_patterns(sw, results, out, args)
     sw["calibrated"] = calibrate_detectors(sw, patterns)
-    summary = {"study": "slopes", "settings": cfg, "switching_seed": first,
-               "seeds": {seed: seed_summary(all_results, seed) for seed in pr.seed_list(cfg)},
-               "patterns": patterns}
+    summary = {
+        "study": "slopes",
+        "settings": cfg,
+        "switching_seed": first,
+        "seeds": {seed: seed_summary(all_results, seed) for seed in pr.seed_list(cfg)},
+        "patterns": patterns,
+    }
     if (None, BOX) in all_results:
         box = all_results[None, BOX].records
         summary["box"] = {**pr.ratio_stats(box), "simulations": robustness.simulations(box)}
     checked = CHECKED
-    summary["robustness"] = robustness.check_run(make_trial(cfg, RUNS[checked][0]),
-                                                 results[checked], checked,
-                                                 say=lambda t: common.say(f"[slopes] {t}"))
-    summary["simulations"] = (sum(robustness.simulations(r.records)
-                                  for r in all_results.values())
-                              + summary["robustness"]["simulations"])
+    summary["robustness"] = robustness.check_run(
+        make_trial(cfg, RUNS[checked][0]),
+        results[checked],
+        checked,
+        say=lambda t: common.say(f"[slopes] {t}"),
+    )
+    summary["simulations"] = (
+        sum(robustness.simulations(r.records) for r in all_results.values())
+        + summary["robustness"]["simulations"]
+    )
     summary["switching_settings"] = sw
     summary["switching"], switch_figs = switching_study(sw, patterns, out, args)
     figures = draw(cfg, results, out) + switch_figs
@@ -634,17 +933,23 @@ def _main(argv=None) -> int:
 
 
 def seed_summary(all_results: dict, seed: int) -> dict:
-    return {"runs": {name: {**pr.ratio_stats(all_results[seed, name].records),
-                            "simulations": robustness.simulations(all_results[seed, name].records),
-                            "final_vigilance":
-                                all_results[seed, name].optimizer.status().get("vigilance"),
-                            **pr.saturation_causes(all_results[seed, name].records)}
-                     for name in RUNS},
-            "map_spread": {t: _spread(all_results[seed, f"{t}_adaptive"]) for t in SLOPES}}
+    return {
+        "runs": {
+            name: {
+                **pr.ratio_stats(all_results[seed, name].records),
+                "simulations": robustness.simulations(all_results[seed, name].records),
+                "final_vigilance": all_results[seed, name].optimizer.status().get("vigilance"),
+                **pr.saturation_causes(all_results[seed, name].records),
+            }
+            for name in RUNS
+        },
+        "map_spread": {t: _spread(all_results[seed, f"{t}_adaptive"]) for t in SLOPES},
+    }
 
 
 if __name__ == "__main__":
     # run the imported module, so classes stored in a run's identity are named studies.slopes.*
     # whether the study was started with python -m or from Python (a resume then matches)
     from studies import slopes as _study
+
     sys.exit(_study.main())

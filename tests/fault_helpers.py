@@ -1,6 +1,7 @@
 """Helpers of the fault-injection tests (shared by tests/hybrid and tests/studies; the fixtures
 built on them are in tests/conftest.py): child processes that import this checkout, waiting with
 a deadline, the processes left in a process group."""
+
 import os
 import subprocess
 import time

@@ -1,4 +1,5 @@
 """docs/ARCHITECTURE.md's recipes run as written: a new optimizer, a new robot, a new study."""
+
 import re
 import sys
 import types
@@ -17,7 +18,7 @@ DOC = Path(__file__).resolve().parents[1] / "docs" / "ARCHITECTURE.md"
 def recipe(heading: str) -> str:
     """The python block of the section ``## <heading>``."""
     section = DOC.read_text().split(f"## {heading}\n", 1)[1].split("\n## ", 1)[0]
-    block, = re.findall(r"```python\n(.*?)```", section, flags=re.S)
+    (block,) = re.findall(r"```python\n(.*?)```", section, flags=re.S)
     return block
 
 

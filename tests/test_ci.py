@@ -1,4 +1,5 @@
 """CI runs exactly the README's test command, and that command lints before it tests."""
+
 import re
 from pathlib import Path
 
@@ -16,6 +17,10 @@ def test_ci_runs_the_readme_test_command():
 
 def test_the_test_command_installs_lints_and_format_checks_before_the_tests():
     steps = [s.strip() for s in readme_test_command().split("&&")]
-    assert steps == ['python -m pip install -e ".[test]"', "ruff check .",
-                     "ruff format --check .", "python -m pytest"]
+    assert steps == [
+        'python -m pip install -e ".[test]"',
+        "ruff check .",
+        "ruff format --check .",
+        "python -m pytest",
+    ]
     assert '"ruff' in (ROOT / "pyproject.toml").read_text().split("test = [")[1].split("]")[0]

@@ -1,4 +1,5 @@
 """The layering, read from the source: pure layers stay pure, studies do not import each other."""
+
 import ast
 from pathlib import Path
 
@@ -22,16 +23,21 @@ def imported_modules(package: str) -> dict[str, set[str]]:
     return found
 
 
-@pytest.mark.parametrize("package, forbidden", [
-    ("checks", {"pybullet", "som", "cpg", "hybrid", "robots", "studies"}),
-    ("som", {"pybullet", "cpg", "hybrid", "robots", "studies"}),
-    ("cpg", {"pybullet", "hybrid", "robots", "studies"}),
-    ("hybrid", {"pybullet", "robots", "studies"}),
-    ("robots", {"hybrid.runner", "studies"}),
-])
+@pytest.mark.parametrize(
+    "package, forbidden",
+    [
+        ("checks", {"pybullet", "som", "cpg", "hybrid", "robots", "studies"}),
+        ("som", {"pybullet", "cpg", "hybrid", "robots", "studies"}),
+        ("cpg", {"pybullet", "hybrid", "robots", "studies"}),
+        ("hybrid", {"pybullet", "robots", "studies"}),
+        ("robots", {"hybrid.runner", "studies"}),
+    ],
+)
 def test_a_layer_never_imports_the_layers_above_it(package, forbidden):
-    bad = {f: sorted(n for n in names if n.split(".")[0] in forbidden or n in forbidden)
-           for f, names in imported_modules(package).items()}
+    bad = {
+        f: sorted(n for n in names if n.split(".")[0] in forbidden or n in forbidden)
+        for f, names in imported_modules(package).items()
+    }
     assert {f: n for f, n in bad.items() if n} == {}
 
 
@@ -39,9 +45,13 @@ def test_studies_never_import_a_runnable_study():
     bad = {}
     for f, names in imported_modules("studies").items():
         own = Path(f).stem if Path(f).stem != "__main__" else Path(f).parent.name
-        hits = sorted(n for n in names if n.startswith("studies.")
-                      and n.split(".")[1] in RUNNABLE_STUDIES - {own}
-                      and not f.startswith(f"studies/{n.split('.')[1]}"))
+        hits = sorted(
+            n
+            for n in names
+            if n.startswith("studies.")
+            and n.split(".")[1] in RUNNABLE_STUDIES - {own}
+            and not f.startswith(f"studies/{n.split('.')[1]}")
+        )
         if hits:
             bad[f] = hits
     assert bad == {}

@@ -29,6 +29,7 @@ ever seen; ``"omega"`` is the seeds' behaviour (maps initialised uniformly in Om
 few trained success neurons sit among many untrained ones scattered over Omega, and eq. (3)
 favours the untrained ones far from the CMA-ES failures.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
@@ -39,18 +40,24 @@ import numpy as np
 import checks
 
 from ..base import Optimizer, Outcome
-from .cmaes import CMAConfig, CMAEngine
 from ..declaration import option
-from .qarl import QARLConfig, SuccessFailureLearner, SuccessFailureMaps
 from ..registry import register
+from .cmaes import CMAConfig, CMAEngine
+from .qarl import QARLConfig, SuccessFailureLearner, SuccessFailureMaps
 from .screened_cma import ScreenConfig, ScreenedCMA
 
 PHASES = ("cmaes", "qarl", "region")
 REGION_SEARCHES = ("screened_cma", "qarl")
 # preset="paper": the report's hybrid (Sec. 3.5) -- CMA-ES hands off to pure QARL on the maps,
 # uniform QARL sampling, maps initialised in Omega, a stop of pycma hands off too.
-PAPER_PRESET = {"region_search": "qarl", "handoff_successes": 3, "restart_without_success": False,
-                "sampling": "uniform", "success_map_init": "omega", "target_success_ratio": 1.0}
+PAPER_PRESET = {
+    "region_search": "qarl",
+    "handoff_successes": 3,
+    "restart_without_success": False,
+    "sampling": "uniform",
+    "success_map_init": "omega",
+    "target_success_ratio": 1.0,
+}
 
 
 @dataclass(frozen=True)
@@ -58,30 +65,42 @@ class HybridConfig(QARLConfig, CMAConfig):
     """The options of ``hybrid``: those of ``cmaes`` and ``qarl`` (``target_success_ratio`` also
     steers the screened region phase) and the hybrid's own."""
 
-    region_search: str = option("screened_cma", 'after the handoff: "screened_cma" (CMA-ES '
-                                                'goes on, every sample screened by eq. (3)) or '
-                                                '"qarl" (the report\'s pure QARL phase)')
-    screen_vigilance_step: float = option(ScreenConfig.vigilance_step,
-                                          "the screened phase's vigilance step, in units of "
-                                          "the CMA-ES step")
-    screen_max_rejections: int = option(ScreenConfig.max_rejections,
-                                        "the screened phase's saturation rule, in consecutive "
-                                        "no-go samples")
-    screen_memory: str = option(ScreenConfig.memory, 'what the screened phase measures '
-                                                     'against: "trials" or "maps" (neurons)')
-    region_sigma_factor: float = option(ScreenConfig.region_sigma_factor,
-                                        "the screened phase starts CMA-ES at the best success "
-                                        "with sigma = this x its distance to the nearest "
-                                        "failure / sqrt(dim) (0: the search's CMA-ES goes on)")
-    restart_sigma: float = option(ScreenConfig.restart_sigma,
-                                  "unit-box step size of a region-phase restart at the best "
-                                  "success")
-    handoff_successes: int = option(1, "CMA-phase successes after which the region phase "
-                                       "starts")
+    region_search: str = option(
+        "screened_cma",
+        'after the handoff: "screened_cma" (CMA-ES '
+        "goes on, every sample screened by eq. (3)) or "
+        '"qarl" (the report\'s pure QARL phase)',
+    )
+    screen_vigilance_step: float = option(
+        ScreenConfig.vigilance_step,
+        "the screened phase's vigilance step, in units of the CMA-ES step",
+    )
+    screen_max_rejections: int = option(
+        ScreenConfig.max_rejections,
+        "the screened phase's saturation rule, in consecutive no-go samples",
+    )
+    screen_memory: str = option(
+        ScreenConfig.memory,
+        'what the screened phase measures against: "trials" or "maps" (neurons)',
+    )
+    region_sigma_factor: float = option(
+        ScreenConfig.region_sigma_factor,
+        "the screened phase starts CMA-ES at the best success "
+        "with sigma = this x its distance to the nearest "
+        "failure / sqrt(dim) (0: the search's CMA-ES goes on)",
+    )
+    restart_sigma: float = option(
+        ScreenConfig.restart_sigma,
+        "unit-box step size of a region-phase restart at the best success",
+    )
+    handoff_successes: int = option(1, "CMA-phase successes after which the region phase starts")
     handoff_on_stop: bool = option(True, "hand off when pycma's termination criteria hold")
-    restart_without_success: bool = option(True, "when pycma stops before any success, restart "
-                                                 "CMA-ES from a new random mean instead of "
-                                                 "handing off")
+    restart_without_success: bool = option(
+        True,
+        "when pycma stops before any success, restart "
+        "CMA-ES from a new random mean instead of "
+        "handing off",
+    )
 
     def __post_init__(self):
         CMAConfig.__post_init__(self)
@@ -93,9 +112,14 @@ class HybridConfig(QARLConfig, CMAConfig):
         checks.flag("restart_without_success", self.restart_without_success)
 
     def screen_config(self) -> ScreenConfig:
-        return ScreenConfig(self.target_success_ratio, self.screen_vigilance_step,
-                            self.screen_max_rejections, self.screen_memory, self.restart_sigma,
-                            self.region_sigma_factor)
+        return ScreenConfig(
+            self.target_success_ratio,
+            self.screen_vigilance_step,
+            self.screen_max_rejections,
+            self.screen_memory,
+            self.restart_sigma,
+            self.region_sigma_factor,
+        )
 
 
 @register("hybrid")
@@ -112,8 +136,14 @@ class HybridCMAQARL(SuccessFailureMaps, Optimizer):
     """
 
     Options = HybridConfig
-    defaults = replace(HybridConfig(), failure_reward="adaptive", explore="maps",
-                       target_success_ratio=9.0, x0="center", evaluate_x0=True)
+    defaults = replace(
+        HybridConfig(),
+        failure_reward="adaptive",
+        explore="maps",
+        target_success_ratio=9.0,
+        x0="center",
+        evaluate_x0=True,
+    )
     presets = {"paper": PAPER_PRESET}
 
     def __init__(self, bounds, seed: int = 0, **options):
@@ -129,23 +159,30 @@ class HybridCMAQARL(SuccessFailureMaps, Optimizer):
         # CMA-ES draws from the stream ``cmaes`` uses for the same seed: with the same x0 (e.g.
         # x0="random"), until the handoff the hybrid asks exactly the points plain ``cmaes`` would.
         _, qarl_seed = np.random.SeedSequence(self.seed).spawn(2)
-        self.cma: CMAEngine | None = CMAEngine(self.dim, np.random.default_rng(self.seed),
-                                               self.cma_config)
-        self.learner = SuccessFailureLearner(self.dim, np.random.default_rng(qarl_seed),
-                                             self.qarl_config)
+        self.cma: CMAEngine | None = CMAEngine(
+            self.dim, np.random.default_rng(self.seed), self.cma_config
+        )
+        self.learner = SuccessFailureLearner(
+            self.dim, np.random.default_rng(qarl_seed), self.qarl_config
+        )
         self.phase = "cmaes"
         self.region: ScreenedCMA | None = None
-        self.trial_points: list[np.ndarray] = []   # every told unit point (the trial memory)
+        self.trial_points: list[np.ndarray] = []  # every told unit point (the trial memory)
         self.trial_success: list[bool] = []
         self.handoff_trial: int | None = None
         self.cma_successes = 0
-        self.best_cma_reward: float | None = None   # best success quality of the CMA phase
+        self.best_cma_reward: float | None = None  # best success quality of the CMA phase
 
     def status(self) -> dict:
-        return {"phase": self.phase, "handoff_trial": self.handoff_trial,
-                "cma_successes": self.cma_successes, "best_cma_reward": self.best_cma_reward,
-                "cma_restarts": self.cma_restarts, **self.learner.status(),
-                **({} if self.region is None else self.region.status())}
+        return {
+            "phase": self.phase,
+            "handoff_trial": self.handoff_trial,
+            "cma_successes": self.cma_successes,
+            "best_cma_reward": self.best_cma_reward,
+            "cma_restarts": self.cma_restarts,
+            **self.learner.status(),
+            **({} if self.region is None else self.region.status()),
+        }
 
     def recommend(self):
         """Sec. II-F on the success map (which learnt the CMA-phase successes too)."""
@@ -177,14 +214,18 @@ class HybridCMAQARL(SuccessFailureMaps, Optimizer):
         self.learner.learn(U, outcomes, adapt_vigilance=adapt)
         if in_cma_phase and self._handoff_due():
             self._hand_off(self.n_told + len(outcomes))
-        elif in_cma_phase and self.cma.stopped and self.cma_successes == 0 \
-                and self.restart_without_success:
+        elif (
+            in_cma_phase
+            and self.cma.stopped
+            and self.cma_successes == 0
+            and self.restart_without_success
+        ):
             self.cma = CMAEngine(self.dim, self.cma.rng, self.cma_config)
             self.cma_restarts += 1
 
     def _handoff_due(self) -> bool:
         if self.region_search == "screened_cma" and self.cma.pending:
-            return False   # the region phase takes over a generation whose asks are all told
+            return False  # the region phase takes over a generation whose asks are all told
         if self.cma_successes >= self.handoff_successes:
             return True
         if self.cma_successes == 0 and self.restart_without_success:
@@ -219,7 +260,7 @@ class HybridCMAQARL(SuccessFailureMaps, Optimizer):
         s, f = self.learner.success_map.weights, self.learner.failure_map.weights
         flags = np.r_[np.ones(len(s), dtype=bool), np.zeros(len(f), dtype=bool)]
         if self.learner.n_success == 0:
-            flags[:len(s)] = False   # an untrained success map claims nothing
+            flags[: len(s)] = False  # an untrained success map claims nothing
         return np.vstack([s, f]), flags
 
     def _best_point(self) -> np.ndarray:
@@ -228,14 +269,18 @@ class HybridCMAQARL(SuccessFailureMaps, Optimizer):
 
     # ----- state --------------------------------------------------------------------------------
     def _state(self) -> dict:
-        return {"phase": self.phase, "handoff_trial": self.handoff_trial,
-                "cma_successes": self.cma_successes, "best_cma_reward": self.best_cma_reward,
-                "cma_restarts": self.cma_restarts,
-                "cma": None if self.cma is None or self.region is not None else self.cma.state_dict(),
-                "region": None if self.region is None else self.region.state_dict(),
-                "trial_points": [u.tolist() for u in self.trial_points],
-                "trial_success": list(self.trial_success),
-                "learner": self.learner.state_dict()}
+        return {
+            "phase": self.phase,
+            "handoff_trial": self.handoff_trial,
+            "cma_successes": self.cma_successes,
+            "best_cma_reward": self.best_cma_reward,
+            "cma_restarts": self.cma_restarts,
+            "cma": None if self.cma is None or self.region is not None else self.cma.state_dict(),
+            "region": None if self.region is None else self.region.state_dict(),
+            "trial_points": [u.tolist() for u in self.trial_points],
+            "trial_success": list(self.trial_success),
+            "learner": self.learner.state_dict(),
+        }
 
     def _load_state(self, state: Mapping) -> None:
         if state["phase"] not in PHASES:
@@ -253,10 +298,15 @@ class HybridCMAQARL(SuccessFailureMaps, Optimizer):
         else:
             self.cma.load_state_dict(state["cma"])
         points, flags = state.get("trial_points", []), state.get("trial_success", [])
-        if len(points) != len(flags) or any(len(u) != self.dim for u in points) \
-                or any(not isinstance(f, bool) for f in flags):
-            raise ValueError("state trial_points / trial_success: expected matching lists of "
-                             f"{self.dim}-number points and booleans")
+        if (
+            len(points) != len(flags)
+            or any(len(u) != self.dim for u in points)
+            or any(not isinstance(f, bool) for f in flags)
+        ):
+            raise ValueError(
+                "state trial_points / trial_success: expected matching lists of "
+                f"{self.dim}-number points and booleans"
+            )
         self.trial_points = [np.asarray(u, dtype=float) for u in points]
         self._trial_arrays = None
         self.trial_success = list(flags)

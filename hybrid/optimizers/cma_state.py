@@ -18,6 +18,7 @@ refused with ``ValueError`` naming the attribute path, and pycma's options (whos
 evaluates) are never written or loaded. So a tampered state can give pycma wrong numbers, never
 run code. Aliases (``es.C`` is ``es.sm.C``) are kept through ``{"ref": n}``.
 """
+
 from __future__ import annotations
 
 import math
@@ -27,7 +28,7 @@ import numpy as np
 
 FORMAT = "pycma-attributes-1"
 SKIPPED = frozenset({"logger", "opts", "inopts", "inputargs", "_es_opts"})
-_DTYPE_KINDS = "biuf"           # bool, int, unsigned, float: the only array dtypes stored
+_DTYPE_KINDS = "biuf"  # bool, int, unsigned, float: the only array dtypes stored
 _FLOAT_WORDS = {"nan": math.nan, "inf": math.inf, "-inf": -math.inf}
 
 
@@ -61,7 +62,7 @@ def _array_data(arr: np.ndarray) -> list:
 class _Encoder:
     def __init__(self):
         self.refs: dict[int, int] = {}
-        self.keep: list = []                 # keeps encoded objects alive: ids stay unique
+        self.keep: list = []  # keeps encoded objects alive: ids stay unique
 
     def _ref(self, value) -> dict | None:
         if id(value) in self.refs:
@@ -81,30 +82,39 @@ class _Encoder:
             if value.dtype.kind not in _DTYPE_KINDS:
                 raise _NotData(f"{path}: numpy scalar of dtype {value.dtype} is not data")
             item = value.item()
-            return {"numpy": value.dtype.str, "value": _float(item) if isinstance(item, float)
-                    else item}
+            return {
+                "numpy": value.dtype.str,
+                "value": _float(item) if isinstance(item, float) else item,
+            }
         if isinstance(value, np.ndarray):
             if value.dtype.kind not in _DTYPE_KINDS:
                 raise _NotData(f"{path}: array of dtype {value.dtype} is not data")
             # the memory order too: BLAS sums a Fortran-ordered matrix product in another
             # order, and the next asks would differ in the last bit
             fortran = value.ndim > 1 and value.flags.f_contiguous and not value.flags.c_contiguous
-            return self._ref(value) or {"ndarray": value.dtype.str, "shape": list(value.shape),
-                                        "order": "F" if fortran else "C",
-                                        "data": _array_data(value)}
+            return self._ref(value) or {
+                "ndarray": value.dtype.str,
+                "shape": list(value.shape),
+                "order": "F" if fortran else "C",
+                "data": _array_data(value),
+            }
         if _is_pycma_object(value):
-            if _is_options(value):        # configuration, and pycma evaluates its strings
+            if _is_options(value):  # configuration, and pycma evaluates its strings
                 raise _NotData(f"{path}: pycma options are not state")
             return self._ref(value) or self.object(value, path)
         if type(value) is tuple:
             return {"tuple": [self.value(v, f"{path}[{i}]") for i, v in enumerate(value)]}
         if type(value) is list:
-            return self._ref(value) or {"list": [self.value(v, f"{path}[{i}]")
-                                                 for i, v in enumerate(value)]}
+            return self._ref(value) or {
+                "list": [self.value(v, f"{path}[{i}]") for i, v in enumerate(value)]
+            }
         if type(value) is dict:
-            return self._ref(value) or {"dict": [[self.value(k, f"{path} key"),
-                                                  self.value(v, f"{path}[{k!r}]")]
-                                                 for k, v in value.items()]}
+            return self._ref(value) or {
+                "dict": [
+                    [self.value(k, f"{path} key"), self.value(v, f"{path}[{k!r}]")]
+                    for k, v in value.items()
+                ]
+            }
         raise _NotData(f"{path}: {type(value).__qualname__} is not plain data")
 
     def object(self, obj, path: str) -> dict:
@@ -115,7 +125,7 @@ class _Encoder:
             refs, kept = dict(self.refs), len(self.keep)
             try:
                 attrs[name] = self.value(v, f"{path}.{name}")
-            except _NotData:    # holds options or callables: configuration, as constructed
+            except _NotData:  # holds options or callables: configuration, as constructed
                 self.refs, self.keep[kept:] = refs, []
         out = {"object": _class_name(obj), "attrs": attrs}
         if isinstance(obj, dict):
@@ -128,16 +138,22 @@ class _Encoder:
 def es_state(es) -> dict:
     """The state of a ``cma.CMAEvolutionStrategy`` as JSON-able data (no pickle)."""
     import cma
+
     encoder = _Encoder()
-    encoder._ref(es)                          # reference 0 is the strategy itself
+    encoder._ref(es)  # reference 0 is the strategy itself
     return {"format": FORMAT, "pycma": cma.__version__, "es": encoder.object(es, "es")}
 
 
 def _kind(value) -> str:
     if isinstance(value, (bool, int, float, np.number, np.bool_)):
         return "a number"
-    for kind, types in (("a string", str), ("an array", np.ndarray), ("a list", list),
-                        ("a tuple", tuple), ("a dict", dict)):
+    for kind, types in (
+        ("a string", str),
+        ("an array", np.ndarray),
+        ("a list", list),
+        ("a tuple", tuple),
+        ("a dict", dict),
+    ):
         if isinstance(value, types):
             return kind
     return f"a {type(value).__qualname__}"
@@ -148,6 +164,7 @@ def _creatable() -> dict:
     state may hold them where a fresh strategy has none: made with ``__new__`` (no code of
     theirs runs) and given data attributes only."""
     from cma.utilities import utils
+
     return {_class_name(cls.__new__(cls)): cls for cls in (utils.ElapsedWCTime, utils.BlancClass)}
 
 
@@ -167,8 +184,9 @@ class _Decoder:
         if type(enc) is float:
             return enc
         if not isinstance(enc, dict) or len(enc) == 0:
-            raise ValueError(f"{path}: {type(enc).__name__} {str(enc)[:60]!r} is not a stored "
-                             "value")
+            raise ValueError(
+                f"{path}: {type(enc).__name__} {str(enc)[:60]!r} is not a stored value"
+            )
         tag = next(iter(enc))
         if tag == "float" and set(enc) == {"float"}:
             if enc["float"] not in _FLOAT_WORDS:
@@ -196,10 +214,14 @@ class _Decoder:
             arr = np.array(flat, dtype=dtype).reshape(shape)
             return self._register(np.asfortranarray(arr) if enc["order"] == "F" else arr)
         if tag == "tuple" and set(enc) == {"tuple"}:
-            return tuple(self.value(v, f"{path}[{i}]") for i, v in enumerate(self._list(enc, "tuple", path)))
+            return tuple(
+                self.value(v, f"{path}[{i}]") for i, v in enumerate(self._list(enc, "tuple", path))
+            )
         if tag == "list" and set(enc) == {"list"}:
             out = self._register([])
-            out.extend(self.value(v, f"{path}[{i}]") for i, v in enumerate(self._list(enc, "list", path)))
+            out.extend(
+                self.value(v, f"{path}[{i}]") for i, v in enumerate(self._list(enc, "list", path))
+            )
             return out
         if tag == "dict" and set(enc) == {"dict"}:
             out = self._register({})
@@ -215,8 +237,10 @@ class _Decoder:
             if fresh is None and enc["object"] in _creatable():
                 fresh = _creatable()[enc["object"]].__new__(_creatable()[enc["object"]])
             if fresh is None or not _is_pycma_object(fresh):
-                raise ValueError(f"{path}: a stored {enc['object']!r} where the new strategy "
-                                 "holds no pycma object; objects are never created from a state")
+                raise ValueError(
+                    f"{path}: a stored {enc['object']!r} where the new strategy "
+                    "holds no pycma object; objects are never created from a state"
+                )
             if _is_options(fresh):
                 raise ValueError(f"{path}: pycma options are never loaded from a state")
             self._register(fresh)
@@ -250,35 +274,50 @@ class _Decoder:
 
     def fill(self, obj, enc: Mapping, path: str) -> None:
         if enc["object"] != _class_name(obj):
-            raise ValueError(f"{path}: stored class {enc['object']!r}, the new strategy holds "
-                             f"{_class_name(obj)!r}")
+            raise ValueError(
+                f"{path}: stored class {enc['object']!r}, the new strategy holds "
+                f"{_class_name(obj)!r}"
+            )
         attrs = enc.get("attrs", {})
         if not isinstance(attrs, dict):
             raise ValueError(f"{path}: attrs must be a mapping of names")
         own = vars(obj)
         for name, stored in attrs.items():
             where = f"{path}.{name}"
-            if not isinstance(name, str) or not name.isidentifier() or name.startswith("__") \
-                    or name in SKIPPED:
+            if (
+                not isinstance(name, str)
+                or not name.isidentifier()
+                or name.startswith("__")
+                or name in SKIPPED
+            ):
                 raise ValueError(f"{where}: not an attribute a state may set")
             current = own.get(name)
             if name not in own and hasattr(type(obj), name):
-                raise ValueError(f"{where}: a method or property of {type(obj).__qualname__}; "
-                                 "a state holds data only")
+                raise ValueError(
+                    f"{where}: a method or property of {type(obj).__qualname__}; "
+                    "a state holds data only"
+                )
             if callable(current) and not _is_pycma_object(current):
-                raise ValueError(f"{where}: the new strategy holds a callable there; "
-                                 "a state holds data only")
+                raise ValueError(
+                    f"{where}: the new strategy holds a callable there; a state holds data only"
+                )
             is_object = isinstance(stored, dict) and "object" in stored
-            if _is_pycma_object(current) and not is_object and not (
-                    isinstance(stored, dict) and set(stored) == {"ref"}):
-                raise ValueError(f"{where}: stored data where the new strategy holds a "
-                                 f"{type(current).__qualname__}")
+            if (
+                _is_pycma_object(current)
+                and not is_object
+                and not (isinstance(stored, dict) and set(stored) == {"ref"})
+            ):
+                raise ValueError(
+                    f"{where}: stored data where the new strategy holds a "
+                    f"{type(current).__qualname__}"
+                )
             value = self.value(stored, where, fresh=current)
             if callable(value) and not _is_pycma_object(value):
                 raise ValueError(f"{where}: a state holds data only")
             if current is not None and value is not None and _kind(current) != _kind(value):
-                raise ValueError(f"{where}: stored {_kind(value)} where the new strategy holds "
-                                 f"{_kind(current)}")
+                raise ValueError(
+                    f"{where}: stored {_kind(value)} where the new strategy holds {_kind(current)}"
+                )
             setattr(obj, name, value)
         if "mapping" in enc:
             if not isinstance(obj, dict):
@@ -303,13 +342,15 @@ def load_es_state(fresh, state: Mapping) -> None:
         found = state.get("format") if isinstance(state, Mapping) else type(state).__name__
         raise ValueError(f"CMA-ES state: format {found!r}, expected {FORMAT!r}")
     if set(state) != {"format", "pycma", "es"}:
-        raise ValueError(f"CMA-ES state: keys {sorted(state)}, expected ['es', 'format', "
-                         "'pycma']")
+        raise ValueError(f"CMA-ES state: keys {sorted(state)}, expected ['es', 'format', 'pycma']")
     import cma
+
     if state["pycma"] != cma.__version__:
-        raise ValueError(f"CMA-ES state written by pycma {state['pycma']!r}, this is pycma "
-                         f"{cma.__version__}: its internals may differ; resume with "
-                         f"cma=={state['pycma']}")
+        raise ValueError(
+            f"CMA-ES state written by pycma {state['pycma']!r}, this is pycma "
+            f"{cma.__version__}: its internals may differ; resume with "
+            f"cma=={state['pycma']}"
+        )
     es = state["es"]
     if not isinstance(es, dict) or "object" not in es:
         raise ValueError("CMA-ES state: 'es' must be the stored strategy object")
@@ -336,10 +377,16 @@ def _check_core(es) -> None:
         arr = np.asarray(getattr(es, name))
         if arr.shape != (n,) or not np.all(np.isfinite(arr)):
             raise ValueError(f"CMA-ES state: es.{name} must be {n} finite numbers")
-    if type(es.countiter) is not int or es.countiter < 0 or type(es.countevals) is not int \
-            or es.countevals < 0:
-        raise ValueError(f"CMA-ES state: countiter/countevals must be ints >= 0, got "
-                         f"{es.countiter!r}/{es.countevals!r}")
+    if (
+        type(es.countiter) is not int
+        or es.countiter < 0
+        or type(es.countevals) is not int
+        or es.countevals < 0
+    ):
+        raise ValueError(
+            f"CMA-ES state: countiter/countevals must be ints >= 0, got "
+            f"{es.countiter!r}/{es.countevals!r}"
+        )
 
 
 ENGINE_KEYS = ("es", "rng", "generation", "handed", "told")
@@ -351,27 +398,41 @@ def check_engine_state(state, dim: int) -> Mapping:
     if not isinstance(state, Mapping):
         raise ValueError(f"CMA-ES state must be a mapping, got {type(state).__name__}")
     if "pickle" in state:
-        raise ValueError("CMA-ES state holds a 'pickle' field (an older format that could run "
-                         "code on load); it is refused: states are plain data")
+        raise ValueError(
+            "CMA-ES state holds a 'pickle' field (an older format that could run "
+            "code on load); it is refused: states are plain data"
+        )
     if set(state) != set(ENGINE_KEYS):
         raise ValueError(f"CMA-ES state: keys {sorted(state)}, expected {sorted(ENGINE_KEYS)}")
     generation = state["generation"]
-    arr = np.asarray(generation, dtype=float) if isinstance(generation, list) and all(
-        isinstance(x, list) and len(x) == dim and all(type(v) in (int, float) for v in x)
-        for x in generation) else None
+    arr = (
+        np.asarray(generation, dtype=float)
+        if isinstance(generation, list)
+        and all(
+            isinstance(x, list) and len(x) == dim and all(type(v) in (int, float) for v in x)
+            for x in generation
+        )
+        else None
+    )
     if arr is None or not np.all(np.isfinite(arr)):
-        raise ValueError(f"CMA-ES state: generation must be a list of {dim} finite numbers "
-                         "per point")
+        raise ValueError(
+            f"CMA-ES state: generation must be a list of {dim} finite numbers per point"
+        )
     handed, told = state["handed"], state["told"]
     if type(handed) is not int or not 0 <= handed <= len(generation):
-        raise ValueError(f"CMA-ES state: handed={handed!r}, expected an int in "
-                         f"[0, {len(generation)}]")
+        raise ValueError(
+            f"CMA-ES state: handed={handed!r}, expected an int in [0, {len(generation)}]"
+        )
     if not isinstance(told, list) or len(told) > handed:
-        raise ValueError(f"CMA-ES state: told must be a list of at most handed={handed} "
-                         "outcomes")
+        raise ValueError(f"CMA-ES state: told must be a list of at most handed={handed} outcomes")
     for i, o in enumerate(told):
-        if not isinstance(o, Mapping) or set(o) != {"success", "reward", "metrics"} \
-                or type(o["success"]) is not bool or not isinstance(o["metrics"], Mapping):
-            raise ValueError(f"CMA-ES state: told[{i}] is not an outcome "
-                             "{success: bool, reward, metrics}")
+        if (
+            not isinstance(o, Mapping)
+            or set(o) != {"success", "reward", "metrics"}
+            or type(o["success"]) is not bool
+            or not isinstance(o["metrics"], Mapping)
+        ):
+            raise ValueError(
+                f"CMA-ES state: told[{i}] is not an outcome {{success: bool, reward, metrics}}"
+            )
     return state

@@ -20,6 +20,7 @@ were asked). If one ``ask`` needs more points than the generation has left befor
 the generation is enlarged with ``es.ask(number=k)`` from the same distribution (pycma accepts a
 tell with more than ``popsize`` solutions).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -30,9 +31,9 @@ import numpy as np
 import checks
 
 from ..base import Optimizer, Outcome, rng_from_state, rng_state
-from .cma_state import check_engine_state, es_state, load_es_state
 from ..declaration import option
 from ..registry import register
+from .cma_state import check_engine_state, es_state, load_es_state
 
 DEFAULT_SIGMA0 = 0.25
 X0_CHOICES = ("random", "center")
@@ -66,10 +67,12 @@ class CMAConfig:
 
     sigma0: float = option(DEFAULT_SIGMA0, "initial step size, in unit-box units, in (0, 1]")
     popsize: int | None = option(None, "population size; None: pycma's 4 + 3 ln dim")
-    x0: str = option("random", 'the start: "random" (uniform, drawn from the seed) or '
-                               '"center"')
-    evaluate_x0: bool = option(False, "make the start itself the first sample (pycma's "
-                                      "inject), not only the mean of the first generation")
+    x0: str = option("random", 'the start: "random" (uniform, drawn from the seed) or "center"')
+    evaluate_x0: bool = option(
+        False,
+        "make the start itself the first sample (pycma's "
+        "inject), not only the mean of the first generation",
+    )
 
     def __post_init__(self):
         checks.positive("sigma0", self.sigma0, 1.0)
@@ -84,8 +87,15 @@ class CMAEngine:
     def __init__(self, dim: int, rng: np.random.Generator, config: CMAConfig):
         self.randn = GeneratorRandn(rng)
         mean = rng.random(dim) if config.x0 == "random" else np.full(dim, 0.5)
-        opts = {"bounds": [0.0, 1.0], "BoundaryHandler": "BoundTransform", "seed": np.nan,
-                "randn": self.randn, "verbose": -9, "verb_log": 0, "verb_disp": 0}
+        opts = {
+            "bounds": [0.0, 1.0],
+            "BoundaryHandler": "BoundTransform",
+            "seed": np.nan,
+            "randn": self.randn,
+            "verbose": -9,
+            "verb_log": 0,
+            "verb_disp": 0,
+        }
         if config.popsize is not None:
             opts["popsize"] = config.popsize
         import cma  # imported here: it pulls in scipy.stats (~2 s), which workers never need
@@ -93,9 +103,9 @@ class CMAEngine:
         self.es = cma.CMAEvolutionStrategy(mean, config.sigma0, opts)
         if config.evaluate_x0:
             self.es.inject([mean], force=True)
-        self.generation: list[np.ndarray] = []   # pycma's solutions of the current generation
-        self.handed = 0                           # how many of them were asked
-        self.told: list[Outcome] = []             # outcomes of generation[:len(told)]
+        self.generation: list[np.ndarray] = []  # pycma's solutions of the current generation
+        self.handed = 0  # how many of them were asked
+        self.told: list[Outcome] = []  # outcomes of generation[:len(told)]
 
     @property
     def rng(self) -> np.random.Generator:
@@ -117,22 +127,29 @@ class CMAEngine:
         shortfall = self.handed + n - len(self.generation)
         if shortfall > 0:
             self.generation += [np.asarray(x, dtype=float) for x in self.es.ask(shortfall)]
-        out = np.array(self.generation[self.handed:self.handed + n])
+        out = np.array(self.generation[self.handed : self.handed + n])
         self.handed += n
         return out
 
     def check_told(self, U: np.ndarray) -> None:
         """Refuse points that are not the next asked, untold ones (in order)."""
         if U.shape[0] > self.pending:
-            raise ValueError(f"tell: {U.shape[0]} points told but only {self.pending} asked "
-                             "and not yet told (CMA-ES learns only from its own samples)")
+            raise ValueError(
+                f"tell: {U.shape[0]} points told but only {self.pending} asked "
+                "and not yet told (CMA-ES learns only from its own samples)"
+            )
         start = len(self.told)
-        expected = np.array(self.generation[start:start + U.shape[0]])
+        expected = np.array(self.generation[start : start + U.shape[0]])
         if not np.allclose(U, expected, rtol=0.0, atol=MATCH_TOLERANCE):
-            i = int(np.flatnonzero(~np.all(np.isclose(U, expected, rtol=0.0,
-                                                      atol=MATCH_TOLERANCE), axis=1))[0])
-            raise ValueError(f"tell: point {i} does not match the asked point; tell the asked "
-                             "points in the order they were asked")
+            i = int(
+                np.flatnonzero(
+                    ~np.all(np.isclose(U, expected, rtol=0.0, atol=MATCH_TOLERANCE), axis=1)
+                )[0]
+            )
+            raise ValueError(
+                f"tell: point {i} does not match the asked point; tell the asked "
+                "points in the order they were asked"
+            )
 
     def tell(self, U: np.ndarray, outcomes: list[Outcome]) -> None:
         self.check_told(U)
@@ -144,9 +161,13 @@ class CMAEngine:
     def state_dict(self) -> dict:
         """Plain JSON data: pycma's strategy (``hybrid.optimizers.cma_state``), the Generator behind its
         ``randn`` and the population buffer. No pickle: loading it can only set numbers."""
-        return {"es": es_state(self.es), "rng": rng_state(self.rng),
-                "generation": [x.tolist() for x in self.generation],
-                "handed": self.handed, "told": [o.to_dict() for o in self.told]}
+        return {
+            "es": es_state(self.es),
+            "rng": rng_state(self.rng),
+            "generation": [x.tolist() for x in self.generation],
+            "handed": self.handed,
+            "told": [o.to_dict() for o in self.told],
+        }
 
     def load_state_dict(self, state: Mapping) -> None:
         """Inverse of ``state_dict``, validated: a fresh strategy built with this engine's options
@@ -157,15 +178,18 @@ class CMAEngine:
         rng = rng_from_state(state["rng"])
         fresh = cma.CMAEvolutionStrategy(self.es.x0, self.es.sigma0, dict(self.es.inopts))
         load_es_state(fresh, state["es"])
-        self.randn.rng = rng        # the fresh strategy draws through this engine's randn
+        self.randn.rng = rng  # the fresh strategy draws through this engine's randn
         self.es = fresh
         self.generation = [np.asarray(x, dtype=float) for x in state["generation"]]
         self.handed = state["handed"]
         self.told = [Outcome.from_dict(o) for o in state["told"]]
 
     def status(self) -> dict:
-        return {"sigma": float(self.es.sigma), "generation": int(self.es.countiter),
-                "cma_stop": ",".join(sorted(self.es.stop()))}
+        return {
+            "sigma": float(self.es.sigma),
+            "generation": int(self.es.countiter),
+            "cma_stop": ",".join(sorted(self.es.stop())),
+        }
 
 
 @register("cmaes")

@@ -36,6 +36,7 @@ Departures from the strictly sequential loop of the paper, all documented choice
   dimensions, not in the seeds) draws a share ``near_success_share`` of the candidates from a
   Gaussian of width ``near_success_sigma`` around success-map neurons once a success exists.
 """
+
 from __future__ import annotations
 
 import math
@@ -56,11 +57,11 @@ FAILURE_REWARDS = ("constant", "adaptive")
 SAMPLINGS = ("uniform", "near_success")
 SUCCESS_MAP_INITS = ("omega", "first_success")
 EXPLORES = ("maps", "best_failures")
-KEPT_FAILURES = 8   # the best failures kept for explore="best_failures"
+KEPT_FAILURES = 8  # the best failures kept for explore="best_failures"
 # preset="paper": the paper's QARL (Fig. 5) for the options whose defaults here depart from it.
 PAPER_PRESET = {"sampling": "uniform", "explore": "maps", "success_map_init": "omega"}
 RECOMMENDATIONS = ("best", "medoid", "deepest")
-PAIRWISE_ROWS = 256   # rows per block of the recommendations' pairwise distances (bounded memory)
+PAIRWISE_ROWS = 256  # rows per block of the recommendations' pairwise distances (bounded memory)
 DECAYS = ("inverse", "exponential", "linear")
 FIRST_BLOCK = 64  # candidates per asked point in an ask's first screening block; then doubling
 
@@ -78,52 +79,81 @@ class QARLConfig:
     (``PAPER_PRESET``) for the options left at them.
     """
 
-    preset: str = option("default", '"paper": the paper\'s choices for every option left at '
-                                    'its default (PAPER_PRESET); "default": none')
+    preset: str = option(
+        "default",
+        '"paper": the paper\'s choices for every option left at '
+        'its default (PAPER_PRESET); "default": none',
+    )
     map_shape: tuple[int, ...] | None = option(
-        None, "the neuron grid of both maps; None: 5 x 5 x 5 (5 x 5 in 2-D)")
+        None, "the neuron grid of both maps; None: 5 x 5 x 5 (5 x 5 in 2-D)"
+    )
     vigilance: float = option(0.0, "initial s_vig of eq. (3), in [-sqrt(dim), sqrt(dim)]")
     adaptive_vigilance: bool = option(True, "adapt s_vig after every told trial (Algorithm 1)")
     vigilance_step: float = option(0.01, "Algorithm 1's step of s_vig, in (0, 1]")
-    max_rejections: int = option(1000, "consecutive no-go decisions after which s_vig falls by "
-                                       "one step (the saturation rule, Sec. IV-C)")
-    adaptive_reward: bool = option(True, "the success map learns with the adaptive reward rho "
-                                         "of eq. (5) (QARL); False: rho = 1")
+    max_rejections: int = option(
+        1000,
+        "consecutive no-go decisions after which s_vig falls by "
+        "one step (the saturation rule, Sec. IV-C)",
+    )
+    adaptive_reward: bool = option(
+        True,
+        "the success map learns with the adaptive reward rho of eq. (5) (QARL); False: rho = 1",
+    )
     rho_min: float = option(0.1, "the adaptive reward's lower bound (Sec. IV-B)")
     rho_max: float = option(2.5, "the adaptive reward's upper bound (Sec. IV-B)")
-    failure_reward: str = option("constant", '"constant": the failure map learns every failure '
-                                             'alike (rho = 1); "adaptive": eq. (5) on its reward')
-    sampling: str = option("near_success", '"uniform" candidates (the paper) or '
-                                           '"near_success": a share around success neurons')
-    near_success_share: float = option(0.5, "share of candidates drawn near success neurons "
-                                            "(or near the best failures while exploring)")
+    failure_reward: str = option(
+        "constant",
+        '"constant": the failure map learns every failure '
+        'alike (rho = 1); "adaptive": eq. (5) on its reward',
+    )
+    sampling: str = option(
+        "near_success",
+        '"uniform" candidates (the paper) or "near_success": a share around success neurons',
+    )
+    near_success_share: float = option(
+        0.5,
+        "share of candidates drawn near success neurons "
+        "(or near the best failures while exploring)",
+    )
     near_success_sigma: float = option(0.05, "width of the near-success Gaussian, unit box")
-    explore: str = option("best_failures", 'before the first success: "maps" (eq. (3) on the '
-                                           'maps) or "best_failures" (around the best failures)')
+    explore: str = option(
+        "best_failures",
+        'before the first success: "maps" (eq. (3) on the '
+        'maps) or "best_failures" (around the best failures)',
+    )
     explore_sigma: float = option(0.1, "width of the Gaussian around the best failures")
     target_success_ratio: float = option(1.0, "Algorithm 1's N_s / N_f aimed at (the paper: 1)")
     candidate_block: int = option(4096, "the most candidates screened at once")
-    success_map_init: str = option("first_success", '"omega": both maps start uniform in Omega '
-                                                    '(the paper); "first_success": the success '
-                                                    'map moves to the first success')
-    first_success_spread: float = option(0.02, "spread of the success neurons around the first "
-                                               "success")
+    success_map_init: str = option(
+        "first_success",
+        '"omega": both maps start uniform in Omega '
+        '(the paper); "first_success": the success '
+        "map moves to the first success",
+    )
+    first_success_spread: float = option(
+        0.02, "spread of the success neurons around the first success"
+    )
     som_learning_rate: float = option(0.5, "gamma(0) of eq. (4), in (0, 1]")
     som_decay_steps: float = option(100.0, "the learning rate's decay time, in updates")
-    som_decay: str = option("inverse", 'the learning rate\'s decay: "inverse", "exponential" '
-                                       'or "linear"')
-    som_radius: float | None = option(None, "neighbourhood radius; None: half the largest grid "
-                                            "side")
-    recommendation: str = option("best", '"best" (Sec. II-F), "medoid" or "deepest" (a told '
-                                         'success inside the region)')
+    som_decay: str = option(
+        "inverse", 'the learning rate\'s decay: "inverse", "exponential" or "linear"'
+    )
+    som_radius: float | None = option(
+        None, "neighbourhood radius; None: half the largest grid side"
+    )
+    recommendation: str = option(
+        "best", '"best" (Sec. II-F), "medoid" or "deepest" (a told success inside the region)'
+    )
 
     def __post_init__(self):
         if self.map_shape is not None:
             shape = tuple(self.map_shape)
-            if not shape or any(not checks.is_number(s) or not isinstance(s, int) or s < 1
-                                for s in shape):
-                raise ValueError(f"map_shape={self.map_shape!r}: expected a non-empty tuple "
-                                 "of positive ints")
+            if not shape or any(
+                not checks.is_number(s) or not isinstance(s, int) or s < 1 for s in shape
+            ):
+                raise ValueError(
+                    f"map_shape={self.map_shape!r}: expected a non-empty tuple of positive ints"
+                )
             object.__setattr__(self, "map_shape", shape)
         check_preset(self.preset)
         checks.number("vigilance", self.vigilance)
@@ -154,9 +184,13 @@ class QARLConfig:
 
     def som_config(self) -> SOMConfig:
         radius_final = 0.5 if self.som_radius is None else min(0.5, self.som_radius)
-        return SOMConfig(learning_rate=self.som_learning_rate, decay=self.som_decay,
-                         decay_steps=self.som_decay_steps, radius=self.som_radius,
-                         radius_final=radius_final)
+        return SOMConfig(
+            learning_rate=self.som_learning_rate,
+            decay=self.som_decay,
+            decay_steps=self.som_decay_steps,
+            radius=self.som_radius,
+            radius_final=radius_final,
+        )
 
 
 class SuccessFailureLearner:
@@ -169,8 +203,10 @@ class SuccessFailureLearner:
         self.dim, self.rng, self.config = dim, rng, config
         self.diagonal = math.sqrt(dim)  # D of Algorithm 1
         if abs(config.vigilance) > self.diagonal:
-            raise ValueError(f"vigilance={config.vigilance!r}: expected s_vig in [-D, D] = "
-                             f"[{-self.diagonal:.4g}, {self.diagonal:.4g}] for dim={dim}")
+            raise ValueError(
+                f"vigilance={config.vigilance!r}: expected s_vig in [-D, D] = "
+                f"[{-self.diagonal:.4g}, {self.diagonal:.4g}] for dim={dim}"
+            )
         shape = config.map_shape or default_map_shape(dim)
         map_seeds = rng.integers(0, 2**31, size=2)
         self.success_map = SOM(shape, dim, seed=int(map_seeds[0]), config=config.som_config())
@@ -180,12 +216,12 @@ class SuccessFailureLearner:
         self.vigilance = float(config.vigilance)
         self.n_success = 0
         self.n_failure = 0
-        self.rejections = 0      # consecutive no-go decisions (saturation rule)
+        self.rejections = 0  # consecutive no-go decisions (saturation rule)
         self.saturations = 0
-        self.best_unit: np.ndarray | None = None   # the success with the maximal reward
+        self.best_unit: np.ndarray | None = None  # the success with the maximal reward
         self.best_reward = -math.inf
-        self.best_failures: list[tuple[float, np.ndarray]] = []   # (reward, unit), best first
-        self.told: list = []       # [unit point, success, reward] of every trial (not for "best")
+        self.best_failures: list[tuple[float, np.ndarray]] = []  # (reward, unit), best first
+        self.told: list = []  # [unit point, success, reward] of every trial (not for "best")
 
     # ----- evaluation and decision, eqs. (1)-(3) --------------------------------------------
     def margin(self, V: np.ndarray) -> np.ndarray:
@@ -256,8 +292,9 @@ class SuccessFailureLearner:
         if self.config.sampling == "uniform" or self.n_success == 0:
             return uniform
         n_near = int(round(self.config.near_success_share * block))
-        centres = self.success_map.weights[self.rng.integers(0, self.success_map.n_neurons,
-                                                             size=n_near)]
+        centres = self.success_map.weights[
+            self.rng.integers(0, self.success_map.n_neurons, size=n_near)
+        ]
         near = centres + self.config.near_success_sigma * self.rng.standard_normal(centres.shape)
         uniform[:n_near] = np.clip(near, 0.0, 1.0)
         return uniform[self.rng.permutation(block)]
@@ -266,8 +303,13 @@ class SuccessFailureLearner:
     def learn(self, U: np.ndarray, outcomes: list[Outcome], adapt_vigilance: bool) -> None:
         for u, outcome in zip(U, outcomes):
             if self.config.recommendation != "best":
-                self.told.append([np.asarray(u, dtype=float).tolist(), bool(outcome.success),
-                                  float(outcome.reward)])
+                self.told.append(
+                    [
+                        np.asarray(u, dtype=float).tolist(),
+                        bool(outcome.success),
+                        float(outcome.reward),
+                    ]
+                )
             if outcome.success:
                 self._learn_success(u, outcome.reward)
             else:
@@ -287,8 +329,9 @@ class SuccessFailureLearner:
     def _restart_success_map_at(self, u: np.ndarray) -> None:
         """Option "first_success": move every success neuron next to the first success."""
         state = self.success_map.state_dict()
-        jitter = self.config.first_success_spread * self.rng.standard_normal((
-            self.success_map.n_neurons, self.dim))
+        jitter = self.config.first_success_spread * self.rng.standard_normal(
+            (self.success_map.n_neurons, self.dim)
+        )
         state["weights"] = np.clip(u + jitter, 0.0, 1.0)
         self.success_map = SOM.from_state_dict(state)
 
@@ -348,7 +391,7 @@ class SuccessFailureLearner:
         supported = nearest < clearance
         if not supported.any():
             supported[:] = True
-        order = np.lexsort((reward, clearance))                      # clearance, then reward
+        order = np.lexsort((reward, clearance))  # clearance, then reward
         chosen = next(i for i in order[::-1] if supported[i])
         return S[chosen].copy()
 
@@ -365,9 +408,13 @@ class SuccessFailureLearner:
 
     # ----- status and state ----------------------------------------------------------------
     def status(self) -> dict:
-        return {"vigilance": self.vigilance, "n_success": self.n_success,
-                "n_failure": self.n_failure, "rejections": self.rejections,
-                "saturations": self.saturations}
+        return {
+            "vigilance": self.vigilance,
+            "n_success": self.n_success,
+            "n_failure": self.n_failure,
+            "rejections": self.rejections,
+            "saturations": self.saturations,
+        }
 
     def state_dict(self) -> dict:
         return {
@@ -396,8 +443,9 @@ class SuccessFailureLearner:
         self.vigilance = float(state["vigilance"])
         for key in ("n_success", "n_failure", "rejections", "saturations"):
             setattr(self, key, int(state[key]))
-        self.best_failures = [(float(r), np.asarray(u, dtype=float))
-                              for r, u in state.get("best_failures", [])]
+        self.best_failures = [
+            (float(r), np.asarray(u, dtype=float)) for r, u in state.get("best_failures", [])
+        ]
         if state["best_unit"] is None:
             self.best_unit, self.best_reward = None, -math.inf
         else:
@@ -409,8 +457,10 @@ class SuccessFailureLearner:
 def _pairwise(A: np.ndarray, B: np.ndarray, reduce) -> np.ndarray:
     """``reduce`` (row-wise) of the Euclidean distances from each row of A to all rows of B,
     a block of PAIRWISE_ROWS rows of A at a time."""
-    out = [reduce(np.sqrt(((A[i:i + PAIRWISE_ROWS, None, :] - B[None, :, :]) ** 2).sum(-1)))
-           for i in range(0, len(A), PAIRWISE_ROWS)]
+    out = [
+        reduce(np.sqrt(((A[i : i + PAIRWISE_ROWS, None, :] - B[None, :, :]) ** 2).sum(-1)))
+        for i in range(0, len(A), PAIRWISE_ROWS)
+    ]
     return np.concatenate(out)
 
 
@@ -447,8 +497,9 @@ class QARL(SuccessFailureMaps, Optimizer):
 
     def __init__(self, bounds, seed: int = 0, **options):
         super().__init__(bounds, seed, **options)
-        self.learner = SuccessFailureLearner(self.dim, np.random.default_rng(self.seed),
-                                             self.config)
+        self.learner = SuccessFailureLearner(
+            self.dim, np.random.default_rng(self.seed), self.config
+        )
 
     def status(self) -> dict:
         return {"phase": "qarl", **self.learner.status()}

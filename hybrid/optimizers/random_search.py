@@ -1,4 +1,5 @@
 """``random``: uniform sampling of the box, the floor every benchmark compares against."""
+
 from __future__ import annotations
 
 from typing import Mapping

@@ -35,6 +35,7 @@ out are dropped from the generation, so a generation is told as soon as its hand
 When pycma's termination criteria hold (or its covariance degenerates) CMA-ES is restarted at the
 best success with step size ``restart_sigma``.
 """
+
 from __future__ import annotations
 
 import math
@@ -56,12 +57,12 @@ REAL, VIRTUAL = "real", "virtual"
 class ScreenConfig:
     """Options of the screened region search (see the module docstring)."""
 
-    target_success_ratio: float = 9.0   # r of Algorithm 1: N_s / N_f aimed at (paper: 1)
-    vigilance_step: float = 0.02        # in units of the CMA-ES step (whitened distance)
-    max_rejections: int = 1000          # saturation rule, in consecutive no-go samples
+    target_success_ratio: float = 9.0  # r of Algorithm 1: N_s / N_f aimed at (paper: 1)
+    vigilance_step: float = 0.02  # in units of the CMA-ES step (whitened distance)
+    max_rejections: int = 1000  # saturation rule, in consecutive no-go samples
     memory: str = "trials"
-    restart_sigma: float = 0.05         # unit-box step size of a restart at the best success
-    region_sigma_factor: float = 0.5    # kappa of the region start (0: continue the search's CMA-ES)
+    restart_sigma: float = 0.05  # unit-box step size of a restart at the best success
+    region_sigma_factor: float = 0.5  # kappa of the region start (0: continue the search's CMA-ES)
 
     def __post_init__(self):
         checks.positive("target_success_ratio", self.target_success_ratio)
@@ -72,7 +73,7 @@ class ScreenConfig:
         checks.number("region_sigma_factor", self.region_sigma_factor, 0.0)
 
 
-Memory = Callable[[], tuple[np.ndarray, np.ndarray]]   # () -> (points (m, dim), success (m,))
+Memory = Callable[[], tuple[np.ndarray, np.ndarray]]  # () -> (points (m, dim), success (m,))
 
 
 class ScreenedCMA:
@@ -83,10 +84,15 @@ class ScreenedCMA:
     ``best_point()`` the best success's unit point (where a restart begins).
     """
 
-    def __init__(self, engine: CMAEngine, config: ScreenConfig, memory: Memory,
-                 best_point: Callable[[], np.ndarray]):
+    def __init__(
+        self,
+        engine: CMAEngine,
+        config: ScreenConfig,
+        memory: Memory,
+        best_point: Callable[[], np.ndarray],
+    ):
         self.engine, self.config, self.memory = engine, config, memory
-        self.best_point = best_point   # the best success's unit point: where a restart begins
+        self.best_point = best_point  # the best success's unit point: where a restart begins
         self.vigilance = 0.0
         self.n_success = self.n_failure = 0
         self.rejections = 0
@@ -94,7 +100,7 @@ class ScreenedCMA:
         self.virtual_told = 0
         # The generation: [unit point, kind, Outcome (real, once told) or margin (virtual)].
         self.generation: list[list] = []
-        self.handed: list[int] = []   # generation indices asked and not yet told, in ask order
+        self.handed: list[int] = []  # generation indices asked and not yet told, in ask order
         if not self._start_at_the_region():
             self._adopt(engine)
 
@@ -115,6 +121,7 @@ class ScreenedCMA:
         sigma = self.config.region_sigma_factor * d_f / math.sqrt(len(start))
         sigma = float(np.clip(sigma, 1e-6, 1.0))
         import cma
+
         inopts = dict(self.engine.es.inopts)
         self.engine.generation, self.engine.handed, self.engine.told = [], 0, []
         self.engine.es = cma.CMAEvolutionStrategy(start, sigma, inopts)
@@ -126,7 +133,7 @@ class ScreenedCMA:
         told = len(engine.told)
         for x, outcome in zip(engine.generation[:told], engine.told):
             self.generation.append([x, REAL, outcome])
-        rest = engine.generation[engine.handed:]
+        rest = engine.generation[engine.handed :]
         engine.generation, engine.handed, engine.told = [], 0, []
         if rest:
             self._screen_into_generation(np.array(rest), hand_out=False)
@@ -137,11 +144,10 @@ class ScreenedCMA:
         points, success = self.memory()
         if not success.any():
             return np.full(len(X), -math.inf)
-        transform = self.es.sm.B / (self.es.sm.D * self.es.sigma)   # columns: B D^-1 / sigma
+        transform = self.es.sm.B / (self.es.sm.D * self.es.sigma)  # columns: B D^-1 / sigma
         Z = X @ transform
         P = points @ transform
-        sq = (np.sum(Z * Z, axis=1)[:, None] + np.sum(P * P, axis=1)[None, :]
-              - 2.0 * Z @ P.T)
+        sq = np.sum(Z * Z, axis=1)[:, None] + np.sum(P * P, axis=1)[None, :] - 2.0 * Z @ P.T
         dist = np.sqrt(np.maximum(sq, 0.0))
         d_s = dist[:, success].min(axis=1)
         d_f = dist[:, ~success].min(axis=1) if (~success).any() else np.full(len(X), math.inf)
@@ -160,15 +166,19 @@ class ScreenedCMA:
             if self._complete():
                 self._tell_generation()
             count = None if not self.generation else max(2, n - len(out))
-            X = np.array([np.asarray(x, dtype=float) for x in
-                          (self.es.ask() if count is None else self.es.ask(count))])
+            X = np.array(
+                [
+                    np.asarray(x, dtype=float)
+                    for x in (self.es.ask() if count is None else self.es.ask(count))
+                ]
+            )
             queue = self._screen_into_generation(X, hand_out=True)
         self._drop(queue)
         return np.array(out)
 
     def _screen_into_generation(self, X: np.ndarray, hand_out: bool) -> list[int]:
         margins = self.margins(X)
-        go = margins > self.vigilance            # eq. (3): EWS = 0
+        go = margins > self.vigilance  # eq. (3): EWS = 0
         queue = []
         for x, g, m in zip(X, go, margins):
             if g and hand_out:
@@ -180,7 +190,7 @@ class ScreenedCMA:
             self.rejections = 0
         else:
             self.rejections += len(X)
-            if self.rejections >= self.config.max_rejections:   # Sec. IV-C saturation rule
+            if self.rejections >= self.config.max_rejections:  # Sec. IV-C saturation rule
                 self.vigilance -= self.config.vigilance_step
                 self.rejections = 0
         return queue
@@ -201,12 +211,15 @@ class ScreenedCMA:
     # ----- tell -----------------------------------------------------------------------------
     def check_told(self, U: np.ndarray) -> None:
         if U.shape[0] > len(self.handed):
-            raise ValueError(f"tell: {U.shape[0]} points told but only {len(self.handed)} "
-                             "asked and not yet told")
-        expected = np.array([self.generation[i][0] for i in self.handed[:U.shape[0]]])
+            raise ValueError(
+                f"tell: {U.shape[0]} points told but only {len(self.handed)} asked and not yet told"
+            )
+        expected = np.array([self.generation[i][0] for i in self.handed[: U.shape[0]]])
         if not np.allclose(U, expected, rtol=0.0, atol=MATCH_TOLERANCE):
-            raise ValueError("tell: the points do not match the asked points; tell the asked "
-                             "points in the order they were asked")
+            raise ValueError(
+                "tell: the points do not match the asked points; tell the asked "
+                "points in the order they were asked"
+            )
 
     def tell(self, U: np.ndarray, outcomes: list[Outcome]) -> None:
         self.check_told(U)
@@ -227,20 +240,23 @@ class ScreenedCMA:
             self.vigilance += self.config.vigilance_step
 
     def _complete(self) -> bool:
-        return len(self.generation) >= self.es.popsize and not self.handed \
+        return (
+            len(self.generation) >= self.es.popsize
+            and not self.handed
             and all(e[2] is not None for e in self.generation)
+        )
 
     def _tell_generation(self) -> None:
         real = [e[2] for e in self.generation if e[1] == REAL]
         real_costs = outcome_costs(real)
-        below = max(real_costs, default=0.0) + 1.0          # below every evaluated outcome
+        below = max(real_costs, default=0.0) + 1.0  # below every evaluated outcome
         virtual = [e[2] for e in self.generation if e[1] == VIRTUAL]
         best_margin = max((m for m in virtual if math.isfinite(m)), default=0.0)
         costs, next_real = [], iter(real_costs)
         for _, kind, value in self.generation:
             if kind == REAL:
                 costs.append(next(next_real))
-            else:   # virtual failures rank by their margin: nearer "go" is better
+            else:  # virtual failures rank by their margin: nearer "go" is better
                 gap = best_margin - value if math.isfinite(value) else 1e6
                 costs.append(below + gap)
         self.virtual_told += len(virtual)
@@ -252,26 +268,41 @@ class ScreenedCMA:
     def _restart(self) -> None:
         """CMA-ES again at the best success so far, with step size ``restart_sigma``."""
         import cma
-        self.engine.es = cma.CMAEvolutionStrategy(np.clip(self.best_point(), 0.0, 1.0),
-                                                  self.config.restart_sigma,
-                                                  dict(self.engine.es.inopts))
+
+        self.engine.es = cma.CMAEvolutionStrategy(
+            np.clip(self.best_point(), 0.0, 1.0),
+            self.config.restart_sigma,
+            dict(self.engine.es.inopts),
+        )
         self.restarts += 1
 
     # ----- state ----------------------------------------------------------------------------
     def status(self) -> dict:
-        return {"vigilance": self.vigilance, "region_successes": self.n_success,
-                "region_failures": self.n_failure, "virtual_told": self.virtual_told,
-                "region_restarts": self.restarts, "sigma": float(self.es.sigma)}
+        return {
+            "vigilance": self.vigilance,
+            "region_successes": self.n_success,
+            "region_failures": self.n_failure,
+            "virtual_told": self.virtual_told,
+            "region_restarts": self.restarts,
+            "sigma": float(self.es.sigma),
+        }
 
     def state_dict(self) -> dict:
         def entry(e):
             value = e[2].to_dict() if isinstance(e[2], Outcome) else e[2]
             return [e[0].tolist(), e[1], value]
-        return {"engine": self.engine.state_dict(), "vigilance": self.vigilance,
-                "n_success": self.n_success, "n_failure": self.n_failure,
-                "rejections": self.rejections, "restarts": self.restarts,
-                "virtual_told": self.virtual_told,
-                "generation": [entry(e) for e in self.generation], "handed": list(self.handed)}
+
+        return {
+            "engine": self.engine.state_dict(),
+            "vigilance": self.vigilance,
+            "n_success": self.n_success,
+            "n_failure": self.n_failure,
+            "rejections": self.rejections,
+            "restarts": self.restarts,
+            "virtual_told": self.virtual_told,
+            "generation": [entry(e) for e in self.generation],
+            "handed": list(self.handed),
+        }
 
     def load_state_dict(self, state: Mapping) -> None:
         self.engine.load_state_dict(state["engine"])
@@ -294,4 +325,3 @@ class ScreenedCMA:
         if any(not 0 <= i < len(generation) for i in handed):
             raise ValueError("state handed: an index outside the generation")
         self.generation, self.handed = generation, handed
-

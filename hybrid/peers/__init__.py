@@ -16,6 +16,7 @@ data restored by replay. The modules are imported on first use (``hybrid.make(na
 ``import hybrid`` stays fast; without the library, ``hybrid.available()`` does not list the name
 and ``hybrid.make`` says what to install. Optuna's GPSampler needs PyTorch and is not shipped.
 """
+
 from __future__ import annotations
 
 from ..registry import register_lazy
@@ -35,5 +36,6 @@ for _name, (_module, _requires) in PEERS.items():
 def installed() -> list[str]:
     """The peers whose libraries are installed, in the table's order."""
     from ..registry import installed_lazy
+
     ready = set(installed_lazy())
     return [name for name in PEERS if name in ready]

@@ -16,6 +16,7 @@ and 5, 5 seeds, budget 300) CMA failed least (share 0.39-0.46 against 0.90-0.99)
 its first success first (median 33-40 trials against 42-149). Sequential optimizers (``no_parallelization``, e.g. Cobyla, SQP: they run in a
 background thread and block when asked a second point before the first is told) are refused.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -34,15 +35,18 @@ DEFAULT_OPTIMIZER = "CMA"
 class NevergradConfig:
     """The options of ``nevergrad``."""
 
-    optimizer: str = option(DEFAULT_OPTIMIZER, "a parallel optimizer of "
-                                               "nevergrad.optimizers.registry, e.g. CMA, "
-                                               "TwoPointsDE, DE, PSO")
+    optimizer: str = option(
+        DEFAULT_OPTIMIZER,
+        "a parallel optimizer of nevergrad.optimizers.registry, e.g. CMA, TwoPointsDE, DE, PSO",
+    )
 
     def __post_init__(self):
         if not isinstance(self.optimizer, str) or self.optimizer not in ng.optimizers.registry:
-            raise ValueError(f"optimizer={self.optimizer!r} is not a Nevergrad optimizer; "
-                             "expected a name of nevergrad.optimizers.registry, e.g. CMA, "
-                             "TwoPointsDE, DE, PSO")
+            raise ValueError(
+                f"optimizer={self.optimizer!r} is not a Nevergrad optimizer; "
+                "expected a name of nevergrad.optimizers.registry, e.g. CMA, "
+                "TwoPointsDE, DE, PSO"
+            )
 
 
 def _sequential(opt) -> bool:
@@ -71,13 +75,15 @@ class Nevergrad(HandleOptimizer):
     def _new_library(self):
         param = ng.p.Array(shape=(self.dim,), lower=0.0, upper=1.0)
         param.random_state = np.random.RandomState(np.random.MT19937(self.library_seed))
-        refusal = (f"nevergrad optimizer {self.optimizer!r} runs sequentially (it blocks when "
-                   "asked for a point before the last one is told); choose a parallel one such "
-                   "as CMA, TwoPointsDE, DE or PSO")
+        refusal = (
+            f"nevergrad optimizer {self.optimizer!r} runs sequentially (it blocks when "
+            "asked for a point before the last one is told); choose a parallel one such "
+            "as CMA, TwoPointsDE, DE or PSO"
+        )
         try:
-            opt = ng.optimizers.registry[self.optimizer](parametrization=param,
-                                                         budget=self.planned_budget,
-                                                         num_workers=self.batch_size)
+            opt = ng.optimizers.registry[self.optimizer](
+                parametrization=param, budget=self.planned_budget, num_workers=self.batch_size
+            )
         except ValueError as exc:
             if "does not support parallelization" in str(exc):
                 raise ValueError(refusal) from None

@@ -6,6 +6,7 @@ sampler is seeded with ``library_seed(seed)``. Optuna's logger is set to WARNING
 would log every told trial). Asked-but-not-told trials are RUNNING trials of the study: the
 samplers treat them as Optuna does in parallel runs (TPE ignores them unless ``constant_liar``).
 """
+
 from __future__ import annotations
 
 import warnings
@@ -29,8 +30,9 @@ class OptunaOptimizer(HandleOptimizer):
         raise NotImplementedError
 
     def _new_library(self) -> optuna.Study:
-        self._distributions = {f"x{i}": optuna.distributions.FloatDistribution(0.0, 1.0)
-                               for i in range(self.dim)}
+        self._distributions = {
+            f"x{i}": optuna.distributions.FloatDistribution(0.0, 1.0) for i in range(self.dim)
+        }
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
             return optuna.create_study(direction="maximize", sampler=self._sampler())
@@ -67,18 +69,21 @@ class OptunaTPE(OptunaOptimizer):
 
     def _sampler(self):
         c = self.config
-        return optuna.samplers.TPESampler(seed=self.library_seed,
-                                          n_startup_trials=c.n_startup_trials,
-                                          multivariate=c.multivariate,
-                                          constant_liar=c.constant_liar)
+        return optuna.samplers.TPESampler(
+            seed=self.library_seed,
+            n_startup_trials=c.n_startup_trials,
+            multivariate=c.multivariate,
+            constant_liar=c.constant_liar,
+        )
 
 
 @dataclass(frozen=True)
 class OptunaCMAConfig:
     """The options of ``optuna_cmaes``. Optuna starts the mean at the box centre."""
 
-    sigma0: float | None = option(None, "initial step in unit-box units, in (0, 1]; None: "
-                                        "Optuna's 1/6 of the box")
+    sigma0: float | None = option(
+        None, "initial step in unit-box units, in (0, 1]; None: Optuna's 1/6 of the box"
+    )
     popsize: int | None = option(None, "population size; None: 4 + 3 ln dim")
     n_startup_trials: int = option(0, "random trials first")
 
@@ -96,7 +101,10 @@ class OptunaCMAES(OptunaOptimizer):
 
     def _sampler(self):
         c = self.config
-        return optuna.samplers.CmaEsSampler(seed=self.library_seed, sigma0=c.sigma0,
-                                            popsize=c.popsize,
-                                            n_startup_trials=c.n_startup_trials,
-                                            warn_independent_sampling=False)
+        return optuna.samplers.CmaEsSampler(
+            seed=self.library_seed,
+            sigma0=c.sigma0,
+            popsize=c.popsize,
+            n_startup_trials=c.n_startup_trials,
+            warn_independent_sampling=False,
+        )

@@ -69,6 +69,7 @@ trial rather than through joblib's dask backend, which never reports a task whos
 (see ``hybrid.runner.executors.DaskExecutor``). Ray: ``backend="ray"`` through ``ray.util.joblib``
 (``scheduler`` = the Ray address, e.g. ``"ray://head:10001"``; needs ``pip install ray``).
 """
+
 from __future__ import annotations
 
 import contextlib
@@ -91,13 +92,32 @@ import checks
 from ..base import Optimizer, Outcome
 from .executors import BACKENDS, TrialLimits, make_executor
 from .progress import Progress
-from .store import LOCK, FolderLock  # noqa: F401  (public: a study folder's lock)
-from .store import (CHECKPOINT_REMEDY, LOG_REMEDY, FolderLockedError, RunDirectoryError, RunStore,
-                           read_log, read_log_lines)
+from .store import (  # noqa: F401  (public: a study folder's lock)
+    CHECKPOINT_REMEDY,
+    LOCK,
+    LOG_REMEDY,
+    FolderLock,
+    FolderLockedError,
+    RunDirectoryError,
+    RunStore,
+    read_log,
+    read_log_lines,
+)
 from .worker import STATUSES, to_json_value
 
-__all__ = ["RunConfig", "RunResult", "RunDirectoryError", "FolderLockedError", "RunTerminated",
-           "run", "trial_seed", "read_log", "record_outcome", "BACKENDS", "STATUSES"]
+__all__ = [
+    "RunConfig",
+    "RunResult",
+    "RunDirectoryError",
+    "FolderLockedError",
+    "RunTerminated",
+    "run",
+    "trial_seed",
+    "read_log",
+    "record_outcome",
+    "BACKENDS",
+    "STATUSES",
+]
 
 
 class RunTerminated(BaseException):
@@ -176,12 +196,19 @@ class RunConfig:
     def __post_init__(self):
         _positive_int("budget", self.budget)
         _positive_int("batch_size", self.batch_size)
-        if (not isinstance(self.n_jobs, (int, np.integer)) or isinstance(self.n_jobs, bool)
-                or not (self.n_jobs == -1 or self.n_jobs >= 1)):
-            raise ValueError(f"RunConfig.n_jobs must be -1 (all cores) or a positive int, "
-                             f"got {self.n_jobs!r}")
-        if not isinstance(self.seed, (int, np.integer)) or isinstance(self.seed, bool) \
-                or self.seed < 0:
+        if (
+            not isinstance(self.n_jobs, (int, np.integer))
+            or isinstance(self.n_jobs, bool)
+            or not (self.n_jobs == -1 or self.n_jobs >= 1)
+        ):
+            raise ValueError(
+                f"RunConfig.n_jobs must be -1 (all cores) or a positive int, got {self.n_jobs!r}"
+            )
+        if (
+            not isinstance(self.seed, (int, np.integer))
+            or isinstance(self.seed, bool)
+            or self.seed < 0
+        ):
             raise ValueError(f"RunConfig.seed must be a non-negative int, got {self.seed!r}")
         if self.out_dir is not None:
             if not isinstance(self.out_dir, (str, Path)):
@@ -190,15 +217,20 @@ class RunConfig:
         self._check_seconds("timeout_s", self.timeout_s, allow_none=True)
         self._check_seconds("kill_grace_s", self.kill_grace_s, allow_none=False)
         if self.backend not in BACKENDS:
-            raise ValueError(f"RunConfig.backend: unknown backend {self.backend!r}; "
-                             f"valid: {', '.join(BACKENDS)}")
-        if self.scheduler is not None and (not isinstance(self.scheduler, str)
-                                           or not self.scheduler):
-            raise ValueError(f"RunConfig.scheduler must be an address string or None, "
-                             f"got {self.scheduler!r}")
+            raise ValueError(
+                f"RunConfig.backend: unknown backend {self.backend!r}; valid: {', '.join(BACKENDS)}"
+            )
+        if self.scheduler is not None and (
+            not isinstance(self.scheduler, str) or not self.scheduler
+        ):
+            raise ValueError(
+                f"RunConfig.scheduler must be an address string or None, got {self.scheduler!r}"
+            )
         if self.scheduler is not None and self.backend not in ("dask", "ray"):
-            raise ValueError(f"RunConfig.scheduler is only used by backend 'dask' or 'ray', "
-                             f"got backend {self.backend!r}")
+            raise ValueError(
+                f"RunConfig.scheduler is only used by backend 'dask' or 'ray', "
+                f"got backend {self.backend!r}"
+            )
         if self.progress_every is not None:
             _positive_int("progress_every", self.progress_every)
         object.__setattr__(self, "describe", MappingProxyType(self._json_describe()))
@@ -237,15 +269,18 @@ def trial_seed(run_seed: int, index: int) -> int:
 def record_outcome(record: Mapping) -> Outcome:
     """The Outcome told to the optimizer for a logged trial (the crash policy for non-ok ones)."""
     if record["status"] == "ok":
-        return Outcome(bool(record["success"]), float(record["reward"]),
-                       dict(record.get("metrics") or {}))
+        return Outcome(
+            bool(record["success"]), float(record["reward"]), dict(record.get("metrics") or {})
+        )
     return Outcome(False, 0.0, {"status": record["status"]})
 
 
 def count_records(records: list[dict]) -> dict:
-    counts = {"trials": len(records),
-              "successes": sum(1 for r in records if r["success"]),
-              "failures": sum(1 for r in records if not r["success"])}
+    counts = {
+        "trials": len(records),
+        "successes": sum(1 for r in records if r["success"]),
+        "failures": sum(1 for r in records if not r["success"]),
+    }
     counts.update({s: sum(1 for r in records if r["status"] == s) for s in STATUSES})
     return counts
 
@@ -263,9 +298,11 @@ def describe_callable(fn) -> Any:
     if fn is None:
         return None
     if isinstance(fn, functools.partial):
-        return {"function": describe_callable(fn.func),
-                "args": [_json_or_type(a) for a in fn.args],
-                "kwargs": {k: _json_or_type(v) for k, v in sorted(fn.keywords.items())}}
+        return {
+            "function": describe_callable(fn.func),
+            "args": [_json_or_type(a) for a in fn.args],
+            "kwargs": {k: _json_or_type(v) for k, v in sorted(fn.keywords.items())},
+        }
     if hasattr(fn, "__qualname__") and hasattr(fn, "__module__"):
         return f"{fn.__module__}.{fn.__qualname__}"
     kind = f"{type(fn).__module__}.{type(fn).__qualname__}"
@@ -276,15 +313,26 @@ def describe_callable(fn) -> Any:
 
 def optimizer_identity(opt: Optimizer) -> dict:
     state = opt.state_dict()
-    return {"class": f"{type(opt).__module__}.{type(opt).__qualname__}", "name": state["name"],
-            "bounds": state["bounds"], "seed": state["seed"], "options": state["options"]}
+    return {
+        "class": f"{type(opt).__module__}.{type(opt).__qualname__}",
+        "name": state["name"],
+        "bounds": state["bounds"],
+        "seed": state["seed"],
+        "options": state["options"],
+    }
 
 
 def run_identity(config: RunConfig, opt: Optimizer, trial, physical) -> dict:
-    identity = {"budget": config.budget, "batch_size": config.batch_size, "seed": config.seed,
-                "timeout_s": config.timeout_s, "describe": dict(config.describe),
-                "optimizer": optimizer_identity(opt), "trial": describe_callable(trial),
-                "physical": describe_callable(physical)}
+    identity = {
+        "budget": config.budget,
+        "batch_size": config.batch_size,
+        "seed": config.seed,
+        "timeout_s": config.timeout_s,
+        "describe": dict(config.describe),
+        "optimizer": optimizer_identity(opt),
+        "trial": describe_callable(trial),
+        "physical": describe_callable(physical),
+    }
     return json.loads(json.dumps(identity))
 
 
@@ -294,8 +342,10 @@ def _as_optimizer(optimizer_or_factory) -> Optimizer:
     if not isinstance(opt, Optimizer) and callable(opt):
         opt = opt()
     if not isinstance(opt, Optimizer):
-        raise TypeError(f"run: expected a hybrid.Optimizer or a callable returning one, "
-                        f"got {optimizer_or_factory!r}")
+        raise TypeError(
+            f"run: expected a hybrid.Optimizer or a callable returning one, "
+            f"got {optimizer_or_factory!r}"
+        )
     return opt
 
 
@@ -329,11 +379,20 @@ class _Run:
         status = {k: to_json_value(v, "status()") for k, v in self.opt.status().items()}
         U = self.opt.to_unit(X)
         first = len(self.records)
-        pending = [{"index": first + i, "batch": self.batches_done,
-                    "seed": trial_seed(self.config.seed, first + i), "x": X[i].tolist(),
-                    "unit": U[i].tolist(), "physical": _physical_of(self.physical, X[i]),
-                    "phase": status.get("phase"), "vigilance": status.get("vigilance"),
-                    "opt_status": status} for i in range(n)]
+        pending = [
+            {
+                "index": first + i,
+                "batch": self.batches_done,
+                "seed": trial_seed(self.config.seed, first + i),
+                "x": X[i].tolist(),
+                "unit": U[i].tolist(),
+                "physical": _physical_of(self.physical, X[i]),
+                "phase": status.get("phase"),
+                "vigilance": status.get("vigilance"),
+                "opt_status": status,
+            }
+            for i in range(n)
+        ]
         return X, pending
 
     def complete(self, X: np.ndarray, batch: list[dict]) -> None:
@@ -346,9 +405,13 @@ class _Run:
             self.checkpoint()
 
     def checkpoint(self) -> None:
-        self.store.write_checkpoint({"trials_done": len(self.records),
-                                     "batches_done": self.batches_done,
-                                     "optimizer": self.opt.state_dict()})
+        self.store.write_checkpoint(
+            {
+                "trials_done": len(self.records),
+                "batches_done": self.batches_done,
+                "optimizer": self.opt.state_dict(),
+            }
+        )
 
     def tasks(self, pending: list[dict]) -> list[tuple]:
         """The executor tasks of asked records: (trial, x, trial seed)."""
@@ -358,10 +421,16 @@ class _Run:
         """Merge the executor's results into the asked records, then ``complete`` the batch."""
         batch = []
         for record, result in zip(pending, results):
-            merged = {**record, "success": bool(result["success"]),
-                      "reward": float(result["reward"]), "metrics": result["metrics"],
-                      "status": result["status"], "error": result["error"],
-                      "worker": result["worker"], "wall_s": result["wall_s"]}
+            merged = {
+                **record,
+                "success": bool(result["success"]),
+                "reward": float(result["reward"]),
+                "metrics": result["metrics"],
+                "status": result["status"],
+                "error": result["error"],
+                "worker": result["worker"],
+                "wall_s": result["wall_s"],
+            }
             batch.append(_ordered(merged))
         self.complete(X, batch)
 
@@ -376,13 +445,34 @@ class _Run:
     def progress_fields(self) -> dict:
         crashes = sum(1 for r in self.records if r["status"] != "ok")
         phase = self.records[-1]["phase"] if self.records else self.opt.status().get("phase")
-        return {"done": len(self.records), "successes": sum(r["success"] for r in self.records),
-                "failures": sum(not r["success"] for r in self.records), "crashes": crashes,
-                "phase": str(phase), "best": self.best_reward()}
+        return {
+            "done": len(self.records),
+            "successes": sum(r["success"] for r in self.records),
+            "failures": sum(not r["success"] for r in self.records),
+            "crashes": crashes,
+            "phase": str(phase),
+            "best": self.best_reward(),
+        }
 
 
-_KEY_ORDER = ("index", "batch", "seed", "x", "unit", "physical", "success", "reward", "metrics",
-              "status", "error", "phase", "vigilance", "opt_status", "worker", "wall_s")
+_KEY_ORDER = (
+    "index",
+    "batch",
+    "seed",
+    "x",
+    "unit",
+    "physical",
+    "success",
+    "reward",
+    "metrics",
+    "status",
+    "error",
+    "phase",
+    "vigilance",
+    "opt_status",
+    "worker",
+    "wall_s",
+)
 
 
 def _ordered(record: dict) -> dict:
@@ -402,12 +492,14 @@ def _resume(state: _Run, identity: dict) -> None:
     for i, r in enumerate(records):
         _check_record(store, i, r)
     if len(records) < done:
-        raise RunDirectoryError(f"{store.log_path} holds {len(records)} trials but the checkpoint "
-                                f"says {done}; the run directory is inconsistent")
+        raise RunDirectoryError(
+            f"{store.log_path} holds {len(records)} trials but the checkpoint "
+            f"says {done}; the run directory is inconsistent"
+        )
     state.records = records[:done]
     while not state.finished():
         n = state.next_batch_size()
-        logged = records[len(state.records):len(state.records) + n]
+        logged = records[len(state.records) : len(state.records) + n]
         if len(logged) < n:
             break
         _replay(state, logged)
@@ -429,40 +521,55 @@ def _load_checkpoint(store: RunStore, opt: Optimizer, checkpoint: dict) -> tuple
     except (TypeError, ValueError) as exc:
         raise RunDirectoryError(f"{where}: {exc}; {CHECKPOINT_REMEDY}") from None
     if opt.n_told != done:
-        raise RunDirectoryError(f"{where}: the optimizer was told {opt.n_told} trials but "
-                                f"trials_done is {done}; {CHECKPOINT_REMEDY}")
+        raise RunDirectoryError(
+            f"{where}: the optimizer was told {opt.n_told} trials but "
+            f"trials_done is {done}; {CHECKPOINT_REMEDY}"
+        )
     return done, batches
 
 
-_RECORD_TYPES = {"index": int, "batch": int, "seed": int, "x": list, "success": bool,
-                 "reward": (int, float), "status": str}
+_RECORD_TYPES = {
+    "index": int,
+    "batch": int,
+    "seed": int,
+    "x": list,
+    "success": bool,
+    "reward": (int, float),
+    "status": str,
+}
 
 
 def _check_record(store: RunStore, i: int, record: dict) -> None:
     """A logged trial the resume can replay: consecutive index, the fields it reads."""
     fix = LOG_REMEDY
     if record.get("index") != i:
-        raise RunDirectoryError(f"{store.log_path}: record {i} has index {record.get('index')!r}; "
-                                f"the log is not consecutive: {fix}")
+        raise RunDirectoryError(
+            f"{store.log_path}: record {i} has index {record.get('index')!r}; "
+            f"the log is not consecutive: {fix}"
+        )
     for key, kind in _RECORD_TYPES.items():
         if not isinstance(record.get(key), kind) or (kind is int and isinstance(record[key], bool)):
-            raise RunDirectoryError(f"{store.log_path}: record {i} has {key}="
-                                    f"{record.get(key)!r:.60}; {fix}")
+            raise RunDirectoryError(
+                f"{store.log_path}: record {i} has {key}={record.get(key)!r:.60}; {fix}"
+            )
     if record["status"] not in STATUSES:
-        raise RunDirectoryError(f"{store.log_path}: record {i} has status "
-                                f"{record['status']!r:.60}; {fix}")
+        raise RunDirectoryError(
+            f"{store.log_path}: record {i} has status {record['status']!r:.60}; {fix}"
+        )
 
 
 def _replay(state: _Run, logged: list[dict]) -> None:
     """Tell a batch that was logged after the checkpoint, after checking it re-asks the same."""
     X, pending = state.ask(len(logged))
     same = np.array_equal(X, np.array([r["x"] for r in logged], dtype=float)) and all(
-        p["seed"] == r["seed"] and r["batch"] == state.batches_done
-        for p, r in zip(pending, logged))
+        p["seed"] == r["seed"] and r["batch"] == state.batches_done for p, r in zip(pending, logged)
+    )
     if not same:
-        raise RunDirectoryError(f"batch {state.batches_done}: the optimizer restored from the "
-                                "checkpoint asks other points than the log holds; it does not "
-                                "continue exactly from its state_dict")
+        raise RunDirectoryError(
+            f"batch {state.batches_done}: the optimizer restored from the "
+            "checkpoint asks other points than the log holds; it does not "
+            "continue exactly from its state_dict"
+        )
     state.opt.tell(X, [record_outcome(r) for r in logged])
     state.records.extend(logged)
     state.batches_done += 1
@@ -479,17 +586,27 @@ def _start(state: _Run, identity: dict, resume: bool) -> None:
     if resume and store.holds_a_run():
         _resume(state, identity)
         return
-    store.create({"identity": identity,
-                  "execution": {"n_jobs": config.n_jobs, "backend": config.backend,
-                                "scheduler": config.scheduler}})
+    store.create(
+        {
+            "identity": identity,
+            "execution": {
+                "n_jobs": config.n_jobs,
+                "backend": config.backend,
+                "scheduler": config.scheduler,
+            },
+        }
+    )
     state.checkpoint()
 
 
 def _run_batches(state: _Run, progress: bool) -> list[float]:
     config = state.config
     n_batches = math.ceil(config.budget / config.batch_size)
-    bar = Progress(config.budget, enabled=progress,
-                   every=config.progress_every or max(1, round(n_batches / 20)))
+    bar = Progress(
+        config.budget,
+        enabled=progress,
+        every=config.progress_every or max(1, round(n_batches / 20)),
+    )
     bar.begin(len(state.records))
     batch_wall_s: list[float] = []
     if state.finished():
@@ -510,22 +627,43 @@ def _run_batches(state: _Run, progress: bool) -> list[float]:
     return batch_wall_s
 
 
-def evaluate(tasks: Sequence[tuple[Callable, Any, int]], *, backend: str = "loky", n_jobs: int = 1,
-             scheduler: str | None = None, timeout_s: float | None = None,
-             kill_grace_s: float = 5.0) -> list[dict]:
+def evaluate(
+    tasks: Sequence[tuple[Callable, Any, int]],
+    *,
+    backend: str = "loky",
+    n_jobs: int = 1,
+    scheduler: str | None = None,
+    timeout_s: float | None = None,
+    kill_grace_s: float = 5.0,
+) -> list[dict]:
     """Run fixed ``(trial, x, seed)`` tasks under the runner's execution policy (the backend,
     crash isolation, timeouts, workers that end with the runner) without an optimizer: one
     result dict per task, in order (``status``, ``success``, ``reward``, ``metrics``, ``error``).
     A study evaluating chosen points (map neurons, switching walks) goes through here."""
-    config = RunConfig(budget=max(1, len(tasks)), backend=backend, n_jobs=n_jobs,
-                       scheduler=scheduler, timeout_s=timeout_s, kill_grace_s=kill_grace_s)
-    executor = make_executor(config.backend, config.n_jobs, config.scheduler,
-                             TrialLimits(config.timeout_s, config.kill_grace_s))
+    config = RunConfig(
+        budget=max(1, len(tasks)),
+        backend=backend,
+        n_jobs=n_jobs,
+        scheduler=scheduler,
+        timeout_s=timeout_s,
+        kill_grace_s=kill_grace_s,
+    )
+    executor = make_executor(
+        config.backend,
+        config.n_jobs,
+        config.scheduler,
+        TrialLimits(config.timeout_s, config.kill_grace_s),
+    )
     ended = False
     try:
         with terminate_on_sigterm():
-            results = executor.run_batch([(trial, np.asarray(x, dtype=float), int(seed))
-                                          for trial, x, seed in tasks]) if tasks else []
+            results = (
+                executor.run_batch(
+                    [(trial, np.asarray(x, dtype=float), int(seed)) for trial, x, seed in tasks]
+                )
+                if tasks
+                else []
+            )
         ended = True
     finally:
         executor.close(kill_workers=not ended)
@@ -537,8 +675,15 @@ def holds_a_run(out_dir) -> bool:
     return RunStore(out_dir).holds_a_run()
 
 
-def run(optimizer, trial: Callable, config: RunConfig, *, resume: bool = False,
-        progress: bool = True, physical: Callable | None = None) -> RunResult:
+def run(
+    optimizer,
+    trial: Callable,
+    config: RunConfig,
+    *,
+    resume: bool = False,
+    progress: bool = True,
+    physical: Callable | None = None,
+) -> RunResult:
     """Run trials proposed by ``optimizer`` until ``config.budget`` is spent or it stops.
 
     optimizer  a hybrid.Optimizer, or a zero-argument callable returning a fresh one. To resume,
@@ -560,6 +705,12 @@ def run(optimizer, trial: Callable, config: RunConfig, *, resume: bool = False,
         _start(state, run_identity(config, opt, trial, physical), resume)
         batch_wall_s = _run_batches(state, progress)
     ended_by = "budget" if len(state.records) >= config.budget else "optimizer-stopped"
-    return RunResult(optimizer=opt, records=state.records, out_dir=config.out_dir,
-                     wall_s=time.perf_counter() - started, counts=count_records(state.records),
-                     ended_by=ended_by, batch_wall_s=batch_wall_s)
+    return RunResult(
+        optimizer=opt,
+        records=state.records,
+        out_dir=config.out_dir,
+        wall_s=time.perf_counter() - started,
+        counts=count_records(state.records),
+        ended_by=ended_by,
+        batch_wall_s=batch_wall_s,
+    )

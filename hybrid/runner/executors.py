@@ -27,6 +27,7 @@ timeout. Then the results that did arrive are kept and the unfinished trials of 
 again one per call, so the crash is attributed to the trial that causes it (trials are
 deterministic: a rerun gives the result the first run would have given).
 """
+
 from __future__ import annotations
 
 import multiprocessing
@@ -57,6 +58,7 @@ def _crash_types() -> tuple[type[BaseException], ...]:
     types = [TerminatedWorkerError, BrokenProcessPool, TimeoutError, multiprocessing.TimeoutError]
     try:
         from distributed.scheduler import KilledWorker
+
         types.append(KilledWorker)
     except ImportError:
         pass
@@ -101,19 +103,36 @@ def crash_result(exc: BaseException, elapsed: float, limits: TrialLimits) -> dic
     """The record of a trial whose worker died or that outlived every timeout layer."""
     text = " ".join(str(exc).split())[:300] or type(exc).__name__
     if isinstance(exc, (TimeoutError, multiprocessing.TimeoutError)):
-        status, error = "timeout", (f"no result within the runner's backstop of "
-                                    f"{limits.backstop_s:.3g} s; the trial ignored the in-worker "
-                                    "timeout and was abandoned")
+        status, error = (
+            "timeout",
+            (
+                f"no result within the runner's backstop of "
+                f"{limits.backstop_s:.3g} s; the trial ignored the in-worker "
+                "timeout and was abandoned"
+            ),
+        )
     elif _ended_by_watchdog(exc, elapsed, limits):
-        status, error = "timeout", (f"the trial ignored the timeout of {limits.timeout_s} s "
-                                    "(signals blocked or stuck in C code); the watchdog ended its "
-                                    f"worker after {limits.kill_after_s:.3g} s")
+        status, error = (
+            "timeout",
+            (
+                f"the trial ignored the timeout of {limits.timeout_s} s "
+                "(signals blocked or stuck in C code); the watchdog ended its "
+                f"worker after {limits.kill_after_s:.3g} s"
+            ),
+        )
     else:
         codes = _exit_codes(exc)
         how = f"exit codes {', '.join(sorted(codes))}" if codes else f"{type(exc).__name__}: {text}"
         status, error = "worker-died", f"the worker process died ({how})"
-    return {"status": status, "success": False, "reward": 0.0, "metrics": {}, "error": error,
-            "worker": {"pid": None, "host": None}, "wall_s": elapsed}
+    return {
+        "status": status,
+        "success": False,
+        "reward": 0.0,
+        "metrics": {},
+        "error": error,
+        "worker": {"pid": None, "host": None},
+        "wall_s": elapsed,
+    }
 
 
 class BatchExecutor:
@@ -182,8 +201,13 @@ class JoblibExecutor(BatchExecutor):
 
     def _parallel(self) -> joblib.Parallel:
         kwargs = {"timeout": self.limits.backstop_s} if self.limits.backstop_s else {}
-        return joblib.Parallel(n_jobs=self.n_jobs, return_as="generator_unordered",
-                               batch_size=1, pre_dispatch="all", **kwargs)
+        return joblib.Parallel(
+            n_jobs=self.n_jobs,
+            return_as="generator_unordered",
+            batch_size=1,
+            pre_dispatch="all",
+            **kwargs,
+        )
 
     def _run(self, tasks: Sequence[Task], positions: Sequence[int], done: dict) -> None:
         jobs = (joblib.delayed(execute_indexed)(p, *self._args(tasks[p])) for p in positions)
@@ -197,8 +221,9 @@ class JoblibExecutor(BatchExecutor):
             self._run(tasks, range(len(tasks)), done)
         except self.crashes:
             unfinished = [p for p in range(len(tasks)) if p not in done]
-            for position, result in zip(unfinished,
-                                        self._run_isolated([tasks[p] for p in unfinished])):
+            for position, result in zip(
+                unfinished, self._run_isolated([tasks[p] for p in unfinished])
+            ):
                 done[position] = result
         return [done[p] for p in range(len(tasks))]
 
@@ -221,8 +246,12 @@ class LokyExecutor(JoblibExecutor):
     each further crash costs one worker restart, not a restart of the whole pool."""
 
     def __init__(self, limits: TrialLimits, n_jobs: int):
-        super().__init__(limits, "loky", n_jobs,
-                         {"max_nbytes": None, "idle_worker_timeout": WORKER_IDLE_TIMEOUT_S})
+        super().__init__(
+            limits,
+            "loky",
+            n_jobs,
+            {"max_nbytes": None, "idle_worker_timeout": WORKER_IDLE_TIMEOUT_S},
+        )
         self._single = SingleWorkerExecutor(limits)
 
     def _run_isolated(self, tasks):
@@ -237,6 +266,7 @@ class LokyExecutor(JoblibExecutor):
         self._single.close()
         if kill_workers:
             from joblib.externals.loky import reusable_executor
+
             pool = reusable_executor._executor
             # joblib already ended the pool if the interruption came while it waited for results
             if pool is not None and not getattr(getattr(pool, "_flags", None), "shutdown", False):
@@ -257,8 +287,9 @@ class DaskExecutor(BatchExecutor):
             import dask
             from distributed import Client, LocalCluster
         except ImportError:
-            raise ImportError("backend='dask' needs dask.distributed: "
-                              "pip install 'hybrid-qarl[dask]'") from None
+            raise ImportError(
+                "backend='dask' needs dask.distributed: pip install 'hybrid-qarl[dask]'"
+            ) from None
         super().__init__(limits)
         self.cluster = None
         if scheduler is None:
@@ -266,8 +297,11 @@ class DaskExecutor(BatchExecutor):
             with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
                 self.cluster = LocalCluster(
                     n_workers=joblib.cpu_count() if n_jobs == -1 else n_jobs,
-                    threads_per_worker=1, processes=True, host="127.0.0.1",
-                    dashboard_address=None)
+                    threads_per_worker=1,
+                    processes=True,
+                    host="127.0.0.1",
+                    dashboard_address=None,
+                )
             self.client = Client(self.cluster, set_as_default=False)
         else:
             self.client = Client(scheduler, set_as_default=False)
@@ -279,6 +313,7 @@ class DaskExecutor(BatchExecutor):
         """Results by position, and the error of each position whose worker died or that got
         no result within the backstop."""
         from distributed.scheduler import KilledWorker
+
         results, failures, pending = {}, {}, dict(enumerate(futures))
         last_progress = time.monotonic()
         while pending:
@@ -305,8 +340,11 @@ class DaskExecutor(BatchExecutor):
         for position in sorted(failures):  # again, alone, so the elapsed time is the trial's
             start = time.perf_counter()
             again, failed = self._collect(self._submit([tasks[position]]))
-            results[position] = again[0] if not failed else crash_result(
-                failed[0], time.perf_counter() - start, self.limits)
+            results[position] = (
+                again[0]
+                if not failed
+                else crash_result(failed[0], time.perf_counter() - start, self.limits)
+            )
         return [results[p] for p in range(len(tasks))]
 
     def close(self, kill_workers: bool = False):
@@ -327,12 +365,17 @@ def _ray_backend(scheduler: str | None) -> tuple[type[BaseException], ...]:
     if not ray.is_initialized():
         ray.init(address=scheduler)
     import ray.exceptions
-    return tuple(getattr(ray.exceptions, name) for name in ("WorkerCrashedError", "NodeDiedError")
-                 if hasattr(ray.exceptions, name))
+
+    return tuple(
+        getattr(ray.exceptions, name)
+        for name in ("WorkerCrashedError", "NodeDiedError")
+        if hasattr(ray.exceptions, name)
+    )
 
 
-def make_executor(backend: str, n_jobs: int, scheduler: str | None,
-                  limits: TrialLimits) -> BatchExecutor:
+def make_executor(
+    backend: str, n_jobs: int, scheduler: str | None, limits: TrialLimits
+) -> BatchExecutor:
     if backend == "sequential":
         return SequentialExecutor(limits)
     if backend == "threading":

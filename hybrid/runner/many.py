@@ -15,6 +15,7 @@ so a run started here can be resumed here or by ``run`` and gives the same recor
 process or many. The execution settings (``n_jobs``, ``backend``, ``scheduler``) and the trial
 limits (``timeout_s``, ``kill_grace_s``) are shared: they must be equal in every ``RunConfig``.
 """
+
 from __future__ import annotations
 
 import contextlib
@@ -44,7 +45,7 @@ SHARED = ("n_jobs", "backend", "scheduler", "timeout_s", "kill_grace_s")
 class RunJob:
     """One run of ``run_many``: ``run``'s arguments."""
 
-    optimizer: object                 # a hybrid.Optimizer or a zero-argument factory
+    optimizer: object  # a hybrid.Optimizer or a zero-argument factory
     trial: Callable
     config: RunConfig
     physical: Callable | None = None
@@ -65,9 +66,11 @@ def _check_jobs(jobs: Sequence[RunJob]) -> None:
     for i, job in enumerate(jobs[1:], start=1):
         for name in SHARED:
             if getattr(job.config, name) != getattr(first, name):
-                raise ValueError(f"run_many: job {i} has {name}={getattr(job.config, name)!r} "
-                                 f"but job 0 has {getattr(first, name)!r}; the runs share "
-                                 f"their execution settings ({', '.join(SHARED)})")
+                raise ValueError(
+                    f"run_many: job {i} has {name}={getattr(job.config, name)!r} "
+                    f"but job 0 has {getattr(first, name)!r}; the runs share "
+                    f"their execution settings ({', '.join(SHARED)})"
+                )
     dirs = [j.config.out_dir for j in jobs if j.config.out_dir is not None]
     if len(set(dirs)) != len(dirs):
         raise ValueError("run_many: two jobs write to the same out_dir; give each run its own")
@@ -77,11 +80,14 @@ def _progress_fields(states: Sequence[_Run]) -> dict:
     fields = [s.progress_fields() for s in states]
     bests = [f["best"] for f in fields if f["best"] is not None]
     running = sum(not s.finished() for s in states)
-    return {"done": sum(f["done"] for f in fields),
-            "successes": sum(f["successes"] for f in fields),
-            "failures": sum(f["failures"] for f in fields),
-            "crashes": sum(f["crashes"] for f in fields),
-            "phase": f"{running}/{len(states)} runs", "best": max(bests) if bests else None}
+    return {
+        "done": sum(f["done"] for f in fields),
+        "successes": sum(f["successes"] for f in fields),
+        "failures": sum(f["failures"] for f in fields),
+        "crashes": sum(f["crashes"] for f in fields),
+        "phase": f"{running}/{len(states)} runs",
+        "best": max(bests) if bests else None,
+    }
 
 
 def _round(states: Sequence[_Run], executor) -> None:
@@ -92,19 +98,25 @@ def _round(states: Sequence[_Run], executor) -> None:
     results = executor.run_batch(tasks)
     start = 0
     for s, X, pending in asked:
-        s.finish(X, pending, results[start:start + len(pending)])
+        s.finish(X, pending, results[start : start + len(pending)])
         start += len(pending)
 
 
 def _run_rounds(states: Sequence[_Run], config: RunConfig, progress: bool) -> None:
     total = sum(s.config.budget for s in states)
     rounds = max(math.ceil(s.config.budget / s.config.batch_size) for s in states)
-    bar = Progress(total, enabled=progress, every=config.progress_every or max(1, round(rounds / 20)))
+    bar = Progress(
+        total, enabled=progress, every=config.progress_every or max(1, round(rounds / 20))
+    )
     bar.begin(sum(len(s.records) for s in states))
     if all(s.finished() for s in states):
         return
-    executor = make_executor(config.backend, config.n_jobs, config.scheduler,
-                             TrialLimits(config.timeout_s, config.kill_grace_s))
+    executor = make_executor(
+        config.backend,
+        config.n_jobs,
+        config.scheduler,
+        TrialLimits(config.timeout_s, config.kill_grace_s),
+    )
     ended = False
     try:
         while not all(s.finished() for s in states):
@@ -134,8 +146,14 @@ def run_many(jobs: Sequence[RunJob], *, progress: bool = True) -> list[RunResult
             states.append(state)
         _run_rounds(states, jobs[0].config, progress)
     wall = time.perf_counter() - started
-    return [RunResult(optimizer=s.opt, records=s.records, out_dir=s.config.out_dir, wall_s=wall,
-                      counts=count_records(s.records),
-                      ended_by="budget" if len(s.records) >= s.config.budget
-                      else "optimizer-stopped")
-            for s in states]
+    return [
+        RunResult(
+            optimizer=s.opt,
+            records=s.records,
+            out_dir=s.config.out_dir,
+            wall_s=wall,
+            counts=count_records(s.records),
+            ended_by="budget" if len(s.records) >= s.config.budget else "optimizer-stopped",
+        )
+        for s in states
+    ]

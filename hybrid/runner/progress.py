@@ -3,6 +3,7 @@
 On a terminal one line is rewritten in place with ``\\r``; otherwise (CI logs, files) a plain line
 is printed every ``every`` batches and after the last one.
 """
+
 from __future__ import annotations
 
 import sys
@@ -24,8 +25,15 @@ def format_duration(seconds: float) -> str:
 class Progress:
     """Tracks the rate of this session's trials and prints the progress line."""
 
-    def __init__(self, budget: int, *, enabled: bool = True, every: int = 1,
-                 stream: TextIO | None = None, clock=time.monotonic):
+    def __init__(
+        self,
+        budget: int,
+        *,
+        enabled: bool = True,
+        every: int = 1,
+        stream: TextIO | None = None,
+        clock=time.monotonic,
+    ):
         self.budget = budget
         self.enabled = enabled
         self.every = max(1, int(every))
@@ -37,8 +45,9 @@ class Progress:
         self.batches = 0
         self.width = 0
 
-    def line(self, done: int, successes: int, failures: int, crashes: int, phase: str,
-             best: float | None) -> str:
+    def line(
+        self, done: int, successes: int, failures: int, crashes: int, phase: str, best: float | None
+    ) -> str:
         if self.start_trials is None:
             self.start_trials = done
         elapsed = self.clock() - self.start

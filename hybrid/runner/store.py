@@ -18,6 +18,7 @@ run (a study holds its folder's lock too); a second process on the same folder i
 so a SIGKILLed run never leaves a stale lock behind. Within one process the lock is re-entrant
 (a study and its run may share a folder).
 """
+
 from __future__ import annotations
 
 import fcntl
@@ -34,10 +35,14 @@ LOG = "trials.jsonl"
 CHECKPOINT = "checkpoint.json"
 LOCK = ".lock"
 FORMAT = 1
-LOG_REMEDY = ("cut the log back before that line to resume from the trials before it, or start "
-              "a new run elsewhere")
-CHECKPOINT_REMEDY = (f"delete it to resume from the log ({LOG}: every logged batch is re-asked "
-                     "and checked, none is run again)")
+LOG_REMEDY = (
+    "cut the log back before that line to resume from the trials before it, or start "
+    "a new run elsewhere"
+)
+CHECKPOINT_REMEDY = (
+    f"delete it to resume from the log ({LOG}: every logged batch is re-asked "
+    "and checked, none is run again)"
+)
 
 
 class RunDirectoryError(RuntimeError):
@@ -51,11 +56,11 @@ class FolderLockedError(RunDirectoryError):
 class FolderLock:
     """An exclusive, re-entrant (per process) ``flock`` on ``folder/.lock``.
 
-        with FolderLock(folder):      # FolderLockedError if another process holds it
-            ...
+    with FolderLock(folder):      # FolderLockedError if another process holds it
+        ...
     """
 
-    _held: dict[str, list] = {}       # real path -> [file object, depth]
+    _held: dict[str, list] = {}  # real path -> [file object, depth]
     _guard = threading.Lock()
 
     def __init__(self, folder):
@@ -78,7 +83,8 @@ class FolderLock:
                 f.close()
                 raise FolderLockedError(
                     f"{self.folder} is in use by process {holder} (it holds {self.path}); wait "
-                    "for it to end or choose another folder") from None
+                    "for it to end or choose another folder"
+                ) from None
             except BaseException:
                 f.close()
                 raise
@@ -98,7 +104,7 @@ class FolderLock:
             held[1] -= 1
             if held[1] == 0:
                 del self._held[key]
-                held[0].close()          # closing the file releases the flock
+                held[0].close()  # closing the file releases the flock
 
     def __enter__(self) -> "FolderLock":
         return self.acquire()
@@ -158,11 +164,13 @@ def read_log_lines(path: Path) -> tuple[list[dict], list[int]]:
             except (json.JSONDecodeError, UnicodeDecodeError) as exc:
                 raise RunDirectoryError(
                     f"{path}: line {len(records) + 1} is not valid JSON ({exc}); the log is "
-                    f"corrupt: {LOG_REMEDY}") from None
+                    f"corrupt: {LOG_REMEDY}"
+                ) from None
             if not isinstance(record, dict):
                 raise RunDirectoryError(
                     f"{path}: line {len(records) + 1} is not a trial record (a JSON object); "
-                    f"{LOG_REMEDY}")
+                    f"{LOG_REMEDY}"
+                )
             records.append(record)
             ends.append(nl + 1)
         pos = nl + 1
@@ -201,9 +209,11 @@ class RunStore:
     def create(self, manifest: dict) -> None:
         """Start a new run directory; refuse one that already holds a run."""
         if self.holds_a_run():
-            raise RunDirectoryError(f"{self.out_dir} already holds a run; pass resume=True to "
-                                    "continue it or choose another out_dir (it is never "
-                                    "overwritten)")
+            raise RunDirectoryError(
+                f"{self.out_dir} already holds a run; pass resume=True to "
+                "continue it or choose another out_dir (it is never "
+                "overwritten)"
+            )
         self.out_dir.mkdir(parents=True, exist_ok=True)
         write_json_atomic(self.manifest_path, {"format": FORMAT, **manifest})
         self.log_path.touch()
@@ -211,24 +221,34 @@ class RunStore:
     def check_identity(self, identity: dict) -> dict:
         """Compare the stored identity with this run's; refuse a mismatch, naming the fields."""
         if not self.manifest_path.exists():
-            raise RunDirectoryError(f"{self.out_dir} has trial files but no {MANIFEST}; "
-                                    "it is not a run directory of hybrid.runner")
-        stored = read_json(self.manifest_path, "the run's identity is lost: restore the file "
-                                                "or start a new run in another folder")
+            raise RunDirectoryError(
+                f"{self.out_dir} has trial files but no {MANIFEST}; "
+                "it is not a run directory of hybrid.runner"
+            )
+        stored = read_json(
+            self.manifest_path,
+            "the run's identity is lost: restore the file or start a new run in another folder",
+        )
         if not isinstance(stored, dict) or not isinstance(stored.get("identity", {}), dict):
-            raise RunDirectoryError(f"{self.manifest_path} is not a run manifest; restore it "
-                                    "or start a new run in another folder")
+            raise RunDirectoryError(
+                f"{self.manifest_path} is not a run manifest; restore it "
+                "or start a new run in another folder"
+            )
         if stored.get("format") != FORMAT:
-            raise RunDirectoryError(f"{self.manifest_path}: format {stored.get('format')!r}, "
-                                    f"expected {FORMAT}")
+            raise RunDirectoryError(
+                f"{self.manifest_path}: format {stored.get('format')!r}, expected {FORMAT}"
+            )
         theirs = stored.get("identity", {})
-        differing = sorted(k for k in set(theirs) | set(identity)
-                           if theirs.get(k) != identity.get(k))
+        differing = sorted(
+            k for k in set(theirs) | set(identity) if theirs.get(k) != identity.get(k)
+        )
         if differing:
-            details = "; ".join(f"{k}: stored {theirs.get(k)!r}, this run {identity.get(k)!r}"
-                                for k in differing)
-            raise RunDirectoryError(f"{self.out_dir} holds another configuration, refusing to "
-                                    f"resume it ({details})")
+            details = "; ".join(
+                f"{k}: stored {theirs.get(k)!r}, this run {identity.get(k)!r}" for k in differing
+            )
+            raise RunDirectoryError(
+                f"{self.out_dir} holds another configuration, refusing to resume it ({details})"
+            )
         return stored
 
     def append_batch(self, records: list[dict]) -> None:
@@ -254,8 +274,9 @@ class RunStore:
             return None
         checkpoint = read_json(self.checkpoint_path, CHECKPOINT_REMEDY)
         if not isinstance(checkpoint, dict):
-            raise RunDirectoryError(f"{self.checkpoint_path} is not a checkpoint (a JSON "
-                                    f"object); {CHECKPOINT_REMEDY}")
+            raise RunDirectoryError(
+                f"{self.checkpoint_path} is not a checkpoint (a JSON object); {CHECKPOINT_REMEDY}"
+            )
         return checkpoint
 
     def lock(self) -> FolderLock:

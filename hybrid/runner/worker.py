@@ -14,6 +14,7 @@ Two layers enforce the per-trial timeout here (the runner adds a third, see ``hy
    ends the process ``grace_s`` after the deadline. It works even when the trial blocks signals or
    holds the GIL in C code; it dumps the trial's traceback to the worker's stderr first.
 """
+
 from __future__ import annotations
 
 import contextlib
@@ -72,8 +73,11 @@ def _raise_timeout(signum, frame):
 @contextlib.contextmanager
 def _alarm(timeout_s: float | None):
     """Interrupt the block with TrialTimeout after timeout_s, where SIGALRM can be used."""
-    usable = (timeout_s is not None and hasattr(signal, "setitimer")
-              and threading.current_thread() is threading.main_thread())
+    usable = (
+        timeout_s is not None
+        and hasattr(signal, "setitimer")
+        and threading.current_thread() is threading.main_thread()
+    )
     if not usable:
         yield False
         return
@@ -113,7 +117,7 @@ _watched_runner: int | None = None
 
 
 def _runner_alive(pid: int, parent_at_start: int) -> bool:
-    if parent_at_start == pid:            # loky: the runner is this worker's parent
+    if parent_at_start == pid:  # loky: the runner is this worker's parent
         return os.getppid() == pid
     try:
         os.kill(pid, 0)
@@ -171,17 +175,29 @@ def _from_value(value) -> dict:
             metrics = to_json_value(dict(value.metrics))
         except TypeError as exc:
             return _failure("error", f"TypeError: {exc}")
-        return {"status": "ok", "success": value.success, "reward": value.reward,
-                "metrics": metrics, "error": None}
+        return {
+            "status": "ok",
+            "success": value.success,
+            "reward": value.reward,
+            "metrics": metrics,
+            "error": None,
+        }
     if isinstance(value, (int, float, np.number)) and not isinstance(value, bool):
         if not math.isfinite(float(value)):
             return _failure("nonfinite", f"trial returned {value!r}")
-    return _failure("error", f"trial returned {type(value).__name__} {value!r:.200}, "
-                             "expected a hybrid.Outcome")
+    return _failure(
+        "error", f"trial returned {type(value).__name__} {value!r:.200}, expected a hybrid.Outcome"
+    )
 
 
-def execute_trial(trial: Callable, x, seed: int, timeout_s: float | None = None,
-                  kill_after_s: float | None = None, runner: tuple | None = None) -> dict:
+def execute_trial(
+    trial: Callable,
+    x,
+    seed: int,
+    timeout_s: float | None = None,
+    kill_after_s: float | None = None,
+    runner: tuple | None = None,
+) -> dict:
     """Run ``trial(x, seed)`` and return a plain result dict (status, success, reward, metrics,
     error, worker, wall_s).
 
@@ -208,7 +224,8 @@ def execute_trial(trial: Callable, x, seed: int, timeout_s: float | None = None,
     return result
 
 
-def execute_indexed(position: int, trial: Callable, x, seed: int, timeout_s, kill_after_s,
-                    runner) -> tuple[int, dict]:
+def execute_indexed(
+    position: int, trial: Callable, x, seed: int, timeout_s, kill_after_s, runner
+) -> tuple[int, dict]:
     """``execute_trial`` tagged with the trial's position in its batch (for unordered results)."""
     return position, execute_trial(trial, x, seed, timeout_s, kill_after_s, runner)

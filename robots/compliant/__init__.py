@@ -23,6 +23,7 @@ effort limit needs ≈ 30 A of winding current (G = τ_max / (k_t · 30 A), roun
 scales as Σ R/(k_t·G)² · τ², i.e. it is a Joule-loss measure of the commanded torques; only ratios
 between gaits are meaningful, not the absolute joules of the hydraulic original.
 """
+
 from __future__ import annotations
 
 import math
@@ -31,16 +32,16 @@ from typing import Any
 
 import numpy as np
 
+import checks
+from robots.base import JOINT_ORDER, JointSpec, MotorSpec, RobotModel, TaskDefaults
 from robots.compliant import model as compliant_model
-from robots.urdf import link_indices, load_urdf
 from robots.compliant.gait import (
     BalanceReflexes,
     GaitConstants,
     ReflexConfig,
     base_cpg_config,
 )
-from robots.base import JOINT_ORDER, JointSpec, MotorSpec, RobotModel, TaskDefaults
-import checks
+from robots.urdf import link_indices, load_urdf
 
 # Actuator table: (lower, upper, effort N·m, velocity rad/s) per joint kind.  Ranges follow the
 # DRC-era Atlas leg (hip roll ±0.52, hip pitch −1.6..0.6, knee 0..2.4, ankle pitch −0.9..0.7,
@@ -60,7 +61,11 @@ MOTOR_CURRENT_AT_EFFORT_A = 30.0
 
 # The stance found by the feasibility study: it puts the CoM over the feet.
 STANCE_BY_KIND: dict[str, float] = {
-    "hip_roll": 0.0, "hip_pitch": -0.32, "knee": 0.70, "ankle_pitch": -0.38, "ankle_roll": 0.0,
+    "hip_roll": 0.0,
+    "hip_pitch": -0.32,
+    "knee": 0.70,
+    "ankle_pitch": -0.38,
+    "ankle_roll": 0.0,
     "shoulder_pitch": 0.0,
 }
 
@@ -74,8 +79,9 @@ def joint_kind(name: str) -> str:
 
 def _motor_for(effort: float) -> MotorSpec:
     gear = float(round(effort / (MOTOR_KT_NM_PER_A * MOTOR_CURRENT_AT_EFFORT_A)))
-    return MotorSpec(resistance_ohm=MOTOR_R_OHM, torque_constant_nm_per_a=MOTOR_KT_NM_PER_A,
-                     gear_ratio=gear)
+    return MotorSpec(
+        resistance_ohm=MOTOR_R_OHM, torque_constant_nm_per_a=MOTOR_KT_NM_PER_A, gear_ratio=gear
+    )
 
 
 def _joint_specs() -> tuple[JointSpec, ...]:
@@ -98,11 +104,11 @@ class ImpedanceConfig:
     the sole's half-length, the order of a flat patch's torsional lever arm.
     """
 
-    kp: float = 4_177.0             # N·m/rad
-    kd: float = 100.0               # N·m·s/rad
+    kp: float = 4_177.0  # N·m/rad
+    kd: float = 100.0  # N·m·s/rad
     arm_gain_scale: float = 0.1
-    dt: float = 1.0 / 500.0         # s, physics = control step
-    armature_kgm2: float = 0.3      # extra inertia on the hip, ankle and foot links
+    dt: float = 1.0 / 500.0  # s, physics = control step
+    armature_kgm2: float = 0.3  # extra inertia on the hip, ankle and foot links
     gravity_compensation: str = "none"
     foot_friction: float = 1.0
     foot_spinning_friction: float = 0.05
@@ -113,20 +119,24 @@ class ImpedanceConfig:
         checks.positive("ImpedanceConfig.arm_gain_scale", self.arm_gain_scale)
         checks.positive("ImpedanceConfig.dt", self.dt)
         if self.dt > 0.01:
-            raise ValueError(f"ImpedanceConfig.dt must be <= 0.01 s for a stable PD, got {self.dt!r}")
+            raise ValueError(
+                f"ImpedanceConfig.dt must be <= 0.01 s for a stable PD, got {self.dt!r}"
+            )
         checks.number("ImpedanceConfig.armature_kgm2", self.armature_kgm2, 0.0)
         checks.positive("ImpedanceConfig.foot_friction", self.foot_friction)
         checks.number("ImpedanceConfig.foot_spinning_friction", self.foot_spinning_friction, 0.0)
         if self.gravity_compensation not in GRAVITY_COMPENSATION:
-            raise ValueError(f"ImpedanceConfig.gravity_compensation must be one of "
-                             f"{GRAVITY_COMPENSATION}, got {self.gravity_compensation!r}")
+            raise ValueError(
+                f"ImpedanceConfig.gravity_compensation must be one of "
+                f"{GRAVITY_COMPENSATION}, got {self.gravity_compensation!r}"
+            )
 
 
 class CompliantHumanoid(RobotModel):
     """Atlas-proportioned (1.83 m, 150 kg) humanoid under torque-controlled joint impedance."""
 
     name = "compliant"
-    task = TaskDefaults(space="report", target_m=3.0, lane_m=1.0)   # the Atlas report's task
+    task = TaskDefaults(space="report", target_m=3.0, lane_m=1.0)  # the Atlas report's task
     foot_links = ("l_foot", "r_foot")
     # Two rates, as on a real torque-controlled humanoid: the joint impedance runs at every physics
     # step (a torque command lasts one step, and low-gain PD needs the fast loop), while sensing,
@@ -135,8 +145,12 @@ class CompliantHumanoid(RobotModel):
     control_period_s = 0.01
     command_every_step = True
 
-    def __init__(self, impedance: ImpedanceConfig | None = None,
-                 reflex: ReflexConfig | None = None, gait: GaitConstants | None = None) -> None:
+    def __init__(
+        self,
+        impedance: ImpedanceConfig | None = None,
+        reflex: ReflexConfig | None = None,
+        gait: GaitConstants | None = None,
+    ) -> None:
         self.impedance = impedance if impedance is not None else ImpedanceConfig()
         if not isinstance(self.impedance, ImpedanceConfig):
             raise ValueError(f"impedance must be an ImpedanceConfig, got {self.impedance!r}")
@@ -177,14 +191,24 @@ class CompliantHumanoid(RobotModel):
     def load(self, client: Any, position, orientation) -> int:
         import pybullet  # the trial owns the client; only constants are needed here
 
-        body = load_urdf(client, self.urdf(), "compliant_", position, orientation,
-                         pybullet.URDF_USE_INERTIA_FROM_FILE)
+        body = load_urdf(
+            client,
+            self.urdf(),
+            "compliant_",
+            position,
+            orientation,
+            pybullet.URDF_USE_INERTIA_FROM_FILE,
+        )
         for link in range(-1, client.getNumJoints(body)):
             client.changeDynamics(body, link, linearDamping=0.0, angularDamping=0.0)
         links = link_indices(client, body)
         for name in self.foot_links:
-            client.changeDynamics(body, links[name], lateralFriction=self.impedance.foot_friction,
-                                  spinningFriction=self.impedance.foot_spinning_friction)
+            client.changeDynamics(
+                body,
+                links[name],
+                lateralFriction=self.impedance.foot_friction,
+                spinningFriction=self.impedance.foot_spinning_friction,
+            )
         return body
 
     def prepare(self, client: Any, body: int, joint_ids: list[int]) -> None:
@@ -194,8 +218,9 @@ class CompliantHumanoid(RobotModel):
 
         self._reflexes.reset()
 
-        client.setJointMotorControlArray(body, joint_ids, pybullet.VELOCITY_CONTROL,
-                                         forces=[0.0] * len(joint_ids))
+        client.setJointMotorControlArray(
+            body, joint_ids, pybullet.VELOCITY_CONTROL, forces=[0.0] * len(joint_ids)
+        )
         if self.impedance.gravity_compensation == "stance":
             self._tau_ff = stance_gravity_torques(client, body, joint_ids, self)
         else:
@@ -205,11 +230,18 @@ class CompliantHumanoid(RobotModel):
     def impedance_torques(self, q_target: np.ndarray, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
         """The joint impedance law τ = clip(K_p (q* − q) − K_d q̇ + τ_g, ±τ_max)."""
         tau = self._kp * (q_target - q) - self._kd * qd + self._tau_ff
-        np.minimum(tau, self._high, out=tau)          # np.clip costs ~3x more per call
+        np.minimum(tau, self._high, out=tau)  # np.clip costs ~3x more per call
         return np.maximum(tau, self._low, out=tau)
 
-    def command(self, client: Any, body: int, joint_ids: list[int], q_target: np.ndarray,
-                q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+    def command(
+        self,
+        client: Any,
+        body: int,
+        joint_ids: list[int],
+        q_target: np.ndarray,
+        q: np.ndarray,
+        qd: np.ndarray,
+    ) -> np.ndarray:
         import pybullet
 
         tau = self.impedance_torques(np.asarray(q_target), np.asarray(q), np.asarray(qd))
@@ -224,8 +256,9 @@ class CompliantHumanoid(RobotModel):
         return self._reflexes(sensors, q_target)
 
 
-def stance_gravity_torques(client: Any, body: int, joint_ids: list[int],
-                           robot: CompliantHumanoid) -> np.ndarray:
+def stance_gravity_torques(
+    client: Any, body: int, joint_ids: list[int], robot: CompliantHumanoid
+) -> np.ndarray:
     """Static joint torques holding the current posture with each foot carrying half the weight.
 
     τ = Σ_links J_com,iᵀ m_i g − Σ_feet J_footᵀ F_foot (joint rows only), with F_foot = (0, 0, M g/2)

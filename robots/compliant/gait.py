@@ -12,10 +12,10 @@ changing a base amplitude by 0.02 rad, rounding a reflex gain or perturbing a le
 1e-3 changes individual trials from 20 s of stepping to a fall within seconds (measured); only
 statistics over many draws (median survival, success share) are stable.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
-
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -33,9 +33,18 @@ _IDX = {name: i for i, name in enumerate(JOINT_ORDER)}
 # (the left hip rolls the pelvis over the left leg with a negative angle, the right with a
 # positive one; the ankle roll is opposite to its hip roll so the sole stays parallel).
 FLEXION_SIGN = {
-    "l_hip_roll": -1, "l_hip_pitch": -1, "l_knee": 1, "l_ankle_pitch": -1, "l_ankle_roll": 1,
-    "r_hip_roll": 1, "r_hip_pitch": -1, "r_knee": 1, "r_ankle_pitch": -1, "r_ankle_roll": -1,
-    "l_shoulder_pitch": -1, "r_shoulder_pitch": -1,
+    "l_hip_roll": -1,
+    "l_hip_pitch": -1,
+    "l_knee": 1,
+    "l_ankle_pitch": -1,
+    "l_ankle_roll": 1,
+    "r_hip_roll": 1,
+    "r_hip_pitch": -1,
+    "r_knee": 1,
+    "r_ankle_pitch": -1,
+    "r_ankle_roll": -1,
+    "l_shoulder_pitch": -1,
+    "r_shoulder_pitch": -1,
 }
 
 
@@ -78,8 +87,14 @@ class ReflexConfig:
     sole_levelling: bool = True
 
     def __post_init__(self) -> None:
-        for name in ("torso_hip_gain", "torso_roll_gain", "placement_pos_gain", "placement_vel_gain",
-                     "lateral_pos_gain", "lateral_vel_gain"):
+        for name in (
+            "torso_hip_gain",
+            "torso_roll_gain",
+            "placement_pos_gain",
+            "placement_vel_gain",
+            "lateral_pos_gain",
+            "lateral_vel_gain",
+        ):
             checks.number(f"ReflexConfig.{name}", getattr(self, name), 0.0, 20.0)
         checks.number("ReflexConfig.target_torso_pitch", self.target_torso_pitch, -0.5, 0.5)
         checks.number("ReflexConfig.target_speed", self.target_speed, -2.0, 2.0)
@@ -88,7 +103,9 @@ class ReflexConfig:
         checks.number("ReflexConfig.knee_gate_share", self.knee_gate_share, 0.0, 1.0)
         checks.number("ReflexConfig.foot_half_spacing_m", self.foot_half_spacing_m, 0.01, 1.0)
         if not isinstance(self.sole_levelling, bool):
-            raise ValueError(f"ReflexConfig.sole_levelling must be a bool, got {self.sole_levelling!r}")
+            raise ValueError(
+                f"ReflexConfig.sole_levelling must be a bool, got {self.sole_levelling!r}"
+            )
 
 
 class BalanceReflexes:
@@ -98,7 +115,7 @@ class BalanceReflexes:
     from the support centre, skipping the jumps that happen when the support polygon changes.
     """
 
-    _JUMP_SPEED = 3.0        # m/s: a larger apparent CoM speed is a support change, not motion
+    _JUMP_SPEED = 3.0  # m/s: a larger apparent CoM speed is a support change, not motion
 
     def __init__(self, config: ReflexConfig, dt: float, stance: np.ndarray) -> None:
         self.config = config
@@ -177,8 +194,9 @@ class BalanceReflexes:
             q[_IDX["l_hip_roll"]] -= roll_correction
             q[_IDX["r_hip_roll"]] -= roll_correction
         # Sagittal foot placement (SIMBICON-style): CoM ahead or fast → swing foot further forward.
-        forward = (c.placement_pos_gain * com[0]
-                   + c.placement_vel_gain * (self._velocity[0] - c.target_speed))
+        forward = c.placement_pos_gain * com[0] + c.placement_vel_gain * (
+            self._velocity[0] - c.target_speed
+        )
         q[_IDX["l_hip_pitch"]] -= swing_l * forward
         q[_IDX["r_hip_pitch"]] -= swing_r * forward
         # Lateral foot placement: CoM drifting left → left swing foot further left (+ roll on the
@@ -243,10 +261,17 @@ class GaitConstants:
     ankle_pitch_kp: float = 0.75224
 
     def __post_init__(self) -> None:
-        ranges = {"sigma_s": (0.1, 50.0), "amp_hip_roll": (0.0, 2.0), "amp_hip_pitch": (0.0, 2.0),
-                  "amp_knee": (0.0, 2.0), "amp_ankle_pitch": (0.0, 2.0),
-                  "hip_flexion_bias": (-0.5, 0.5), "sway_entrainment_gain": (-500.0, 500.0),
-                  "fall_ankle_gain": (0.0, 10.0), "ankle_pitch_kp": (0.0, 10.0)}
+        ranges = {
+            "sigma_s": (0.1, 50.0),
+            "amp_hip_roll": (0.0, 2.0),
+            "amp_hip_pitch": (0.0, 2.0),
+            "amp_knee": (0.0, 2.0),
+            "amp_ankle_pitch": (0.0, 2.0),
+            "hip_flexion_bias": (-0.5, 0.5),
+            "sway_entrainment_gain": (-500.0, 500.0),
+            "fall_ankle_gain": (0.0, 10.0),
+            "ankle_pitch_kp": (0.0, 10.0),
+        }
         for name, (low, high) in ranges.items():
             checks.number(f"GaitConstants.{name}", getattr(self, name), low, high)
 
@@ -257,37 +282,39 @@ class GaitConstants:
         return getattr(self, f"amp_{kind}")
 
 
-FIXED_AMPLITUDE = {"ankle_roll": 0.06, "shoulder_pitch": 0.15}   # not part of the design
+FIXED_AMPLITUDE = {"ankle_roll": 0.06, "shoulder_pitch": 0.15}  # not part of the design
 
 
 # Which run produced or validated the design constants (GaitConstants, ReflexConfig and
 # ImpedanceConfig.kp defaults); written by the session that last changed or validated them.
 DESIGN_PROVENANCE = {
     "origin": "a feasibility CMA-ES search outside the repository (the comment above); it cannot "
-              "be re-run",
+    "be re-run",
     "validated_by": {
         "command": "python -m studies.design --budget 16 --n-jobs 2",
         "seed": 0,
         "result": "the current constants (the box centre) succeed: 9/9 of the perturbation set at "
-                  "the reference gait, the 60 s walk steady, 0.178 m/s, reward 1.678; 12 of 16 "
-                  "designs in the ±25 % box succeed; the best (trial 9, reward 1.721) also holds "
-                  "9/9 and walks steadily, and is faster (0.221 m/s)",
+        "the reference gait, the 60 s walk steady, 0.178 m/s, reward 1.678; 12 of 16 "
+        "designs in the ±25 % box succeed; the best (trial 9, reward 1.721) also holds "
+        "9/9 and walks steadily, and is faster (0.221 m/s)",
         "adopted": False,
         "why_not": "the objective at the reference gait is saturated (robustness 9/9 for most "
-                   "designs, the best wins on speed alone), while the flagship's fragility lies "
-                   "at its learned gaits; adopting it changes every flagship trial and was not "
-                   "measured over seeds",
+        "designs, the best wins on speed alone), while the flagship's fragility lies "
+        "at its learned gaits; adopting it changes every flagship trial and was not "
+        "measured over seeds",
     },
 }
 
 
 def base_cpg_config(robot) -> "CPGConfig":
     """The CPG configuration the compliant robot walks from (parameter spaces map into it)."""
-    from cpg.config import CPGConfig, JOINTS
+    from cpg.config import JOINTS, CPGConfig
 
     gait = robot.gait
-    stance = [v - gait.hip_flexion_bias if j.endswith("hip_pitch") else v  # flexion sign -1
-              for j, v in zip(JOINTS, robot.stance_vector())]
+    stance = [
+        v - gait.hip_flexion_bias if j.endswith("hip_pitch") else v  # flexion sign -1
+        for j, v in zip(JOINTS, robot.stance_vector())
+    ]
     return CPGConfig(
         sigma_s=gait.sigma_s,
         stance=tuple(stance),
@@ -299,6 +326,6 @@ def base_cpg_config(robot) -> "CPGConfig":
         ankle_pitch_kp=gait.ankle_pitch_kp,
         ankle_pitch_ki=0.5,
         target_torso_pitch=robot.reflex.target_torso_pitch,
-        sway_entrainment_gain=gait.sway_entrainment_gain,   # hip-roll rhythm locked to the sway
+        sway_entrainment_gain=gait.sway_entrainment_gain,  # hip-roll rhythm locked to the sway
         sway_half_spacing_m=robot.reflex.foot_half_spacing_m,
     )

@@ -15,6 +15,7 @@ Frames: x forward, y left, z up.  Every pitch axis is +y (a positive pitch swing
 backwards: knee flexion > 0, hip flexion < 0, toe-up ankle < 0), every roll axis is +x.
 The root link frame sits at the hip-joint height in the pelvis centre.
 """
+
 from __future__ import annotations
 
 from dataclasses import replace
@@ -25,15 +26,15 @@ THIGH_M = 0.42
 SHANK_M = 0.42
 ANKLE_HEIGHT_M = 0.08
 HIP_HALF_WIDTH_M = 0.089
-SHOULDER_XYZ = (0.0, 0.25, 0.60)       # left shoulder joint in the root frame
-FOOT_SIZE = (0.26, 0.13, 0.05)          # length, width, thickness (m)
+SHOULDER_XYZ = (0.0, 0.25, 0.60)  # left shoulder joint in the root frame
+FOOT_SIZE = (0.26, 0.13, 0.05)  # length, width, thickness (m)
 FOOT_CENTRE_FROM_ANKLE = (0.04, 0.0, -(ANKLE_HEIGHT_M - FOOT_SIZE[2] / 2))
 HEAD_RADIUS_M = 0.11
-HEAD_CENTRE_Z = 0.80                    # above the hip joints
-HEIGHT_M = THIGH_M + SHANK_M + ANKLE_HEIGHT_M + HEAD_CENTRE_Z + HEAD_RADIUS_M   # 1.83 m
+HEAD_CENTRE_Z = 0.80  # above the hip joints
+HEIGHT_M = THIGH_M + SHANK_M + ANKLE_HEIGHT_M + HEAD_CENTRE_Z + HEAD_RADIUS_M  # 1.83 m
 
 
-ARMATURE_LINKS = ("hip", "ankle", "foot")   # link kinds given the armature (rotor-like inertia)
+ARMATURE_LINKS = ("hip", "ankle", "foot")  # link kinds given the armature (rotor-like inertia)
 
 
 def _box(size, mass, xyz=(0.0, 0.0, 0.0)) -> Solid:
@@ -46,8 +47,17 @@ def _link(name: str, *solids: Solid) -> Link:
 
 def _joint(name: str, parent: str, child: str, xyz, axis) -> Joint:
     """A revolute joint; its limits are set from the actuator table (``urdf_text``)."""
-    return Joint(name, parent, child, tuple(float(v) for v in xyz), tuple(float(v) for v in axis),
-                 0.0, 0.0, 0.0, 0.0)
+    return Joint(
+        name,
+        parent,
+        child,
+        tuple(float(v) for v in xyz),
+        tuple(float(v) for v in axis),
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+    )
 
 
 # A small 'connector' solid for the links between coincident joints (hip roll→pitch, ankle
@@ -83,10 +93,12 @@ def _arm(side: str, y_sign: float) -> tuple[Link, Joint]:
 
 def body_table() -> tuple[tuple[Link, ...], tuple[Joint, ...]]:
     """All links (root first) and joints (in cpg.JOINTS order; limits unset)."""
-    torso = _link("torso",
-                  _box((0.20, 0.30, 0.14), 18.0, (0, 0, 0.05)),       # pelvis
-                  _box((0.30, 0.40, 0.54), 62.0, (0, 0, 0.39)),       # chest
-                  Solid("sphere", (HEAD_RADIUS_M,), (0, 0, HEAD_CENTRE_Z), mass=8.0))
+    torso = _link(
+        "torso",
+        _box((0.20, 0.30, 0.14), 18.0, (0, 0, 0.05)),  # pelvis
+        _box((0.30, 0.40, 0.54), 62.0, (0, 0, 0.39)),  # chest
+        Solid("sphere", (HEAD_RADIUS_M,), (0, 0, HEAD_CENTRE_Z), mass=8.0),
+    )
     links, joints = [torso], []
     for side, sign in (("l", 1.0), ("r", -1.0)):
         leg_links, leg_joints = _leg(side, sign)
@@ -108,8 +120,20 @@ def urdf_text(limits: dict[str, tuple[float, float, float, float]], armature_kgm
     """The URDF of the body table; ``limits[joint] = (lower, upper, effort, velocity)``; the
     connector and foot links carry ``armature_kgm2``."""
     links, joints = body_table()
-    links = tuple(replace(link, armature_kgm2=armature_kgm2)
-                  if link.name.split("_", 1)[-1] in ARMATURE_LINKS else link for link in links)
-    joints = tuple(replace(j, lower=limits[j.name][0], upper=limits[j.name][1],
-                           effort=limits[j.name][2], velocity=limits[j.name][3]) for j in joints)
+    links = tuple(
+        replace(link, armature_kgm2=armature_kgm2)
+        if link.name.split("_", 1)[-1] in ARMATURE_LINKS
+        else link
+        for link in links
+    )
+    joints = tuple(
+        replace(
+            j,
+            lower=limits[j.name][0],
+            upper=limits[j.name][1],
+            effort=limits[j.name][2],
+            velocity=limits[j.name][3],
+        )
+        for j in joints
+    )
     return Robot("compliant_humanoid", links, joints).to_urdf(inertia_floor=0.0)

@@ -20,6 +20,7 @@ parallel_efficiency (per robot), decision_candidates_per_s and learning ({optimi
 {first_success_median, failure_share, best_quality_median, recommendation_quality_median}}}).
 Timings depend on the machine's load: the load average before and after is recorded.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -32,12 +33,18 @@ from pathlib import Path
 
 from hybrid.errors import UsageError, add_debug_option, cli_main
 from studies.bench import tables as bench_tables
-from studies.lib import common
 from studies.bench.config import SUITES, LearningConfig, SpeedConfig
 from studies.bench.targets import all_verdicts
+from studies.lib import common
 
-PER_ROBOT_KEYS = ("physics_steps_per_s", "trial_steps_per_s", "trial_vs_physics",
-                  "cpg_us_per_step", "real_time_factor_per_core", "parallel_efficiency")
+PER_ROBOT_KEYS = (
+    "physics_steps_per_s",
+    "trial_steps_per_s",
+    "trial_vs_physics",
+    "cpg_us_per_step",
+    "real_time_factor_per_core",
+    "parallel_efficiency",
+)
 
 
 def _name_list(text: str) -> tuple[str, ...]:
@@ -55,47 +62,92 @@ def _instances(text: str) -> tuple[int, ...]:
             return tuple(range(low, high + 1))
         return tuple(int(v) for v in text.split(","))
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected instances like 2-6 or 2,3,4, got {text!r}") \
-            from None
+        raise argparse.ArgumentTypeError(
+            f"expected instances like 2-6 or 2,3,4, got {text!r}"
+        ) from None
 
 
 def _int_list(text: str) -> tuple[int, ...]:
     try:
         return tuple(int(v) for v in text.split(","))
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected comma-separated integers, got {text!r}") \
-            from None
+        raise argparse.ArgumentTypeError(
+            f"expected comma-separated integers, got {text!r}"
+        ) from None
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="python -m studies.bench",
-                                description=__doc__.split("\n\n")[0],
-                                formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    p = argparse.ArgumentParser(
+        prog="python -m studies.bench",
+        description=__doc__.split("\n\n")[0],
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
     p.add_argument("--suite", choices=SUITES, default="all", help="which benchmarks to run")
     p.add_argument("--quick", action="store_true", help="a smoke run for CI (under a minute)")
     p.add_argument("--json", type=Path, default=None, metavar="PATH", help="write the report here")
-    p.add_argument("--plot", type=Path, default=None, metavar="PNG",
-                   help="learning plot (default: beside --json, else runs/<time>-bench/)")
-    p.add_argument("--seeds", type=common.positive_int, default=None,
-                   help="learning: seeds per optimizer, landscape and dim (default 10; quick 2)")
-    p.add_argument("--budget", type=common.positive_int, default=None,
-                   help="learning: trials per run (default 300; quick 48)")
-    p.add_argument("--optimizers", type=_name_list, default=None,
-                   help="learning: comma-separated optimizers (default the built-ins hybrid, "
-                        "qarl, cmaes, random and the installed peers)")
-    p.add_argument("--robots", type=_name_list, default=None,
-                   help="speed: comma-separated robots (default nao,compliant)")
-    p.add_argument("--landscapes", type=_name_list, default=None,
-                   help="learning: comma-separated landscapes (default all four; quick ball)")
-    p.add_argument("--dims", type=_int_list, default=None,
-                   help="learning: comma-separated dimensions (default 2,3,5,10; quick 2,3)")
-    p.add_argument("--n-jobs", type=common.n_jobs_arg, default=-1,
-                   help="learning: processes sharing the runs (-1 = all cores; results do not "
-                        "depend on it). The speed suite always measures 1 and all cores")
-    p.add_argument("--instances", type=_instances, default=None,
-                   help="coco: COCO instance ids, e.g. 2-6 (default 2-6; quick 2)")
-    p.add_argument("--problems-per-dim", type=common.positive_int, default=None,
-                   help="coco: narrow problems per dimension (default 15; quick 2)")
+    p.add_argument(
+        "--plot",
+        type=Path,
+        default=None,
+        metavar="PNG",
+        help="learning plot (default: beside --json, else runs/<time>-bench/)",
+    )
+    p.add_argument(
+        "--seeds",
+        type=common.positive_int,
+        default=None,
+        help="learning: seeds per optimizer, landscape and dim (default 10; quick 2)",
+    )
+    p.add_argument(
+        "--budget",
+        type=common.positive_int,
+        default=None,
+        help="learning: trials per run (default 300; quick 48)",
+    )
+    p.add_argument(
+        "--optimizers",
+        type=_name_list,
+        default=None,
+        help="learning: comma-separated optimizers (default the built-ins hybrid, "
+        "qarl, cmaes, random and the installed peers)",
+    )
+    p.add_argument(
+        "--robots",
+        type=_name_list,
+        default=None,
+        help="speed: comma-separated robots (default nao,compliant)",
+    )
+    p.add_argument(
+        "--landscapes",
+        type=_name_list,
+        default=None,
+        help="learning: comma-separated landscapes (default all four; quick ball)",
+    )
+    p.add_argument(
+        "--dims",
+        type=_int_list,
+        default=None,
+        help="learning: comma-separated dimensions (default 2,3,5,10; quick 2,3)",
+    )
+    p.add_argument(
+        "--n-jobs",
+        type=common.n_jobs_arg,
+        default=-1,
+        help="learning: processes sharing the runs (-1 = all cores; results do not "
+        "depend on it). The speed suite always measures 1 and all cores",
+    )
+    p.add_argument(
+        "--instances",
+        type=_instances,
+        default=None,
+        help="coco: COCO instance ids, e.g. 2-6 (default 2-6; quick 2)",
+    )
+    p.add_argument(
+        "--problems-per-dim",
+        type=common.positive_int,
+        default=None,
+        help="coco: narrow problems per dimension (default 15; quick 2)",
+    )
     p.add_argument("--seed", type=common.non_negative_int, default=0, help="base seed")
     add_debug_option(p)
     return p
@@ -110,17 +162,29 @@ def coco_config(args):
     if args.suite != "coco":
         return None
     from studies.bench.coco import CocoConfig, default_coco_optimizers
+
     preset = CocoConfig.quick if args.quick else CocoConfig.full
-    return preset(**_changes(optimizers=args.optimizers or default_coco_optimizers(),
-                             seeds=args.seeds, budget=args.budget, dims=args.dims,
-                             instances=args.instances, problems_per_dim=args.problems_per_dim,
-                             seed=args.seed, n_jobs=args.n_jobs))
+    return preset(
+        **_changes(
+            optimizers=args.optimizers or default_coco_optimizers(),
+            seeds=args.seeds,
+            budget=args.budget,
+            dims=args.dims,
+            instances=args.instances,
+            problems_per_dim=args.problems_per_dim,
+            seed=args.seed,
+            n_jobs=args.n_jobs,
+        )
+    )
 
 
 def coco_report(config, plot_path: Path) -> dict:
     from studies.bench.coco import coco_benchmarks, plot_coco, render_coco
-    common.say(f"coco: {len(config.optimizers)} optimizers x dims {list(config.dims)} x "
-               f"{config.problems_per_dim} narrow problems x {config.seeds} seeds ...")
+
+    common.say(
+        f"coco: {len(config.optimizers)} optimizers x dims {list(config.dims)} x "
+        f"{config.problems_per_dim} narrow problems x {config.seeds} seeds ..."
+    )
     report = coco_benchmarks(config)
     report["coco_plot"] = str(plot_coco(report["coco"], plot_path))
     common.say(render_coco(report["coco"]))
@@ -135,31 +199,47 @@ def make_configs(args) -> tuple[SpeedConfig | None, LearningConfig | None]:
         speed = preset(**_changes(robots=args.robots, seed=args.seed))
     if args.suite in ("learning", "all"):
         preset = LearningConfig.quick if args.quick else LearningConfig.full
-        learning = preset(**_changes(optimizers=args.optimizers, seeds=args.seeds,
-                                     budget=args.budget, dims=args.dims,
-                                     landscapes=args.landscapes, seed=args.seed,
-                                     n_jobs=args.n_jobs))
+        learning = preset(
+            **_changes(
+                optimizers=args.optimizers,
+                seeds=args.seeds,
+                budget=args.budget,
+                dims=args.dims,
+                landscapes=args.landscapes,
+                seed=args.seed,
+                n_jobs=args.n_jobs,
+            )
+        )
     return speed, learning
 
 
 def speed_report(config: SpeedConfig) -> dict:
+    from robots.registry import make_robot
     from studies.bench.scaling import scaling_benchmarks
     from studies.bench.speed import robot_benchmarks
-    from robots.registry import make_robot
+
     details = {}
     for robot in config.robots:
         common.say(f"speed: {robot} ...")
         details[robot] = robot_benchmarks(robot, config)
     common.say("speed: decision throughput, SOM update, revolute chains ...")
     scaling = scaling_benchmarks(config, chain_dt=make_robot(config.robots[0]).dt)
-    scaling["robots"] = [{"robot": r, "joints": len(make_robot(r).joints), "dt": d["dt"],
-                          "steps_per_s": d["physics_steps_per_s"]} for r, d in details.items()]
+    scaling["robots"] = [
+        {
+            "robot": r,
+            "joints": len(make_robot(r).joints),
+            "dt": d["dt"],
+            "steps_per_s": d["physics_steps_per_s"],
+        }
+        for r, d in details.items()
+    ]
     report = {key: {r: d[key] for r, d in details.items()} for key in PER_ROBOT_KEYS}
     report["decision_candidates_per_s"] = scaling["decision_reference"]["candidates_per_s"]
     report["spread"] = {
         "trial_vs_physics": {r: d["trial_vs_physics_spread"] for r, d in details.items()},
         "parallel_efficiency": {r: d["parallel"]["efficiency_spread"] for r, d in details.items()},
-        "decision_candidates_per_s": scaling["decision_reference"]["candidates_per_s_spread"]}
+        "decision_candidates_per_s": scaling["decision_reference"]["candidates_per_s_spread"],
+    }
     report["som_update_us"] = scaling["som_update_us_125"]
     report["speed_details"] = details
     report["scaling"] = scaling
@@ -168,8 +248,11 @@ def speed_report(config: SpeedConfig) -> dict:
 
 def learning_report(config: LearningConfig, plot_path: Path) -> dict:
     from studies.bench.learning import learning_benchmarks, plot_learning
-    common.say(f"learning: {len(config.optimizers)} optimizers x {len(config.landscapes)} "
-               f"landscapes x {len(config.dims)} dims x {config.seeds} seeds ...")
+
+    common.say(
+        f"learning: {len(config.optimizers)} optimizers x {len(config.landscapes)} "
+        f"landscapes x {len(config.dims)} dims x {config.seeds} seeds ..."
+    )
     report = learning_benchmarks(config)
     report["learning_plot"] = str(plot_learning(report["learning"], config, plot_path))
     return report
@@ -185,11 +268,17 @@ def _plot_path(args) -> Path:
 
 def _meta(args, speed, learning) -> dict:
     import dataclasses
-    return {"started": datetime.now().isoformat(timespec="seconds"), "suite": args.suite,
-            "quick": bool(args.quick), "cores": os.cpu_count(), "python": platform.python_version(),
-            "loadavg_before": list(os.getloadavg()),
-            "speed_config": None if speed is None else dataclasses.asdict(speed),
-            "learning_config": None if learning is None else dataclasses.asdict(learning)}
+
+    return {
+        "started": datetime.now().isoformat(timespec="seconds"),
+        "suite": args.suite,
+        "quick": bool(args.quick),
+        "cores": os.cpu_count(),
+        "python": platform.python_version(),
+        "loadavg_before": list(os.getloadavg()),
+        "speed_config": None if speed is None else dataclasses.asdict(speed),
+        "learning_config": None if learning is None else dataclasses.asdict(learning),
+    }
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -242,21 +331,33 @@ def _main(argv: list[str] | None = None) -> int:
 
 def _coco_main(args, parser) -> int:
     from studies.bench.coco import coco_available
+
     if not coco_available():
-        common.say('coco: skipped -- COCO is not installed (pip install "hybrid-qarl[coco]", '
-                   "which brings the coco-experiment package, import name cocoex)")
+        common.say(
+            'coco: skipped -- COCO is not installed (pip install "hybrid-qarl[coco]", '
+            "which brings the coco-experiment package, import name cocoex)"
+        )
         return 0
     try:
         config = coco_config(args)
     except ValueError as exc:
         parser.error(str(exc))
     watch = common.Stopwatch()
-    report = {"meta": {"started": datetime.now().isoformat(timespec="seconds"), "suite": "coco",
-                       "quick": bool(args.quick), "cores": os.cpu_count(),
-                       "loadavg_before": list(os.getloadavg()),
-                       "coco_config": dataclasses.asdict(config)}}
-    plot = args.plot or (args.json.with_name(args.json.stem + "_coco.png") if args.json else
-                         Path("runs") / f"{datetime.now():%Y%m%d-%H%M%S}-bench" / "coco.png")
+    report = {
+        "meta": {
+            "started": datetime.now().isoformat(timespec="seconds"),
+            "suite": "coco",
+            "quick": bool(args.quick),
+            "cores": os.cpu_count(),
+            "loadavg_before": list(os.getloadavg()),
+            "coco_config": dataclasses.asdict(config),
+        }
+    }
+    plot = args.plot or (
+        args.json.with_name(args.json.stem + "_coco.png")
+        if args.json
+        else Path("runs") / f"{datetime.now():%Y%m%d-%H%M%S}-bench" / "coco.png"
+    )
     report.update(coco_report(config, plot))
     report["meta"].update(wall_s=watch.elapsed, loadavg_after=list(os.getloadavg()))
     common.say(f"coco: {watch.elapsed:.0f} s; plot {plot}")

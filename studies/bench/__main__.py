@@ -1,4 +1,5 @@
 """``python -m studies.bench``: the benchmark suites."""
+
 import sys
 
 from studies.bench import main

@@ -21,6 +21,7 @@ over the feasible evaluations (floored at -8, i.e. COCO's final target 1e-8; Non
 success). Summaries per (optimizer, dim): median first success, mean failure share, median best
 log10(f - f_opt) of the runs with a success, and the runs with no success.
 """
+
 from __future__ import annotations
 
 import math
@@ -33,14 +34,14 @@ from pathlib import Path
 
 import numpy as np
 
+import checks
 import hybrid
 from hybrid import Outcome
-import checks
 
 BASELINE = "pycma_penalty"
 SUITE_NAME = "bbob-constrained"
 PENALTY = 1e6
-LOG_FLOOR = -8.0   # COCO's final target f - f_opt = 1e-8
+LOG_FLOOR = -8.0  # COCO's final target f - f_opt = 1e-8
 DEFAULT_COCO_OPTIMIZERS = ("hybrid", "cmaes", "qarl", "random", BASELINE)
 
 
@@ -95,21 +96,25 @@ class CocoConfig:
             object.__setattr__(self, name, values)
         for d in self.dims:
             if d not in (2, 3, 5, 10, 20, 40):
-                raise ValueError(f"CocoConfig.dims: {d!r} is not a bbob-constrained dimension "
-                                 "(2, 3, 5, 10, 20, 40)")
+                raise ValueError(
+                    f"CocoConfig.dims: {d!r} is not a bbob-constrained dimension "
+                    "(2, 3, 5, 10, 20, 40)"
+                )
         for i in self.instances:
             if isinstance(i, bool) or not isinstance(i, int) or not 1 <= i <= 15:
                 raise ValueError(f"CocoConfig.instances: {i!r} is not a COCO instance (1-15)")
         valid = set(hybrid.available()) | {BASELINE}
         for o in self.optimizers:
             if o not in valid:
-                raise ValueError(f"CocoConfig.optimizers: unknown name {o!r}; valid: "
-                                 f"{', '.join(sorted(valid))}")
+                raise ValueError(
+                    f"CocoConfig.optimizers: unknown name {o!r}; valid: {', '.join(sorted(valid))}"
+                )
         for name in ("problems_per_dim", "narrow_samples", "seeds", "budget", "batch_size"):
             _positive_int(name, getattr(self, name))
         if not 0.0 < self.narrow_fraction <= 1.0:
-            raise ValueError(f"CocoConfig.narrow_fraction={self.narrow_fraction!r}: expected "
-                             "a number in (0, 1]")
+            raise ValueError(
+                f"CocoConfig.narrow_fraction={self.narrow_fraction!r}: expected a number in (0, 1]"
+            )
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ValueError(f"CocoConfig.seed={self.seed!r}: expected an int >= 0")
         if not (self.n_jobs == -1 or (isinstance(self.n_jobs, int) and self.n_jobs >= 1)):
@@ -121,24 +126,33 @@ class CocoConfig:
 
     @classmethod
     def quick(cls, **changes) -> "CocoConfig":
-        base = dict(dims=(2, 3), instances=(2,), problems_per_dim=2, seeds=1, budget=40,
-                    narrow_samples=2000)
+        base = dict(
+            dims=(2, 3), instances=(2,), problems_per_dim=2, seeds=1, budget=40, narrow_samples=2000
+        )
         return cls(**{**base, **changes})
 
 
 def _suite(dims, instances):
     import cocoex
-    return cocoex.Suite(SUITE_NAME, f"instances: {','.join(str(i) for i in instances)}",
-                        f"dimensions: {','.join(str(d) for d in dims)}")
+
+    return cocoex.Suite(
+        SUITE_NAME,
+        f"instances: {','.join(str(i) for i in instances)}",
+        f"dimensions: {','.join(str(d) for d in dims)}",
+    )
 
 
 @lru_cache(maxsize=None)
 def _problem(problem_id: str):
     """A COCO problem by its id (cached per process: cocoex problems cannot be pickled)."""
     import cocoex
+
     parts = {p[0]: int(p[1:]) for p in problem_id.split("_")[1:]}  # f001, i02, d03
-    suite = cocoex.Suite(SUITE_NAME, f"instances: {parts['i']}",
-                         f"dimensions: {parts['d']} function_indices: {parts['f']}")
+    suite = cocoex.Suite(
+        SUITE_NAME,
+        f"instances: {parts['i']}",
+        f"dimensions: {parts['d']} function_indices: {parts['f']}",
+    )
     return suite.get_problem(problem_id)
 
 
@@ -184,8 +198,11 @@ def narrow_problems(config: CocoConfig) -> list[CocoTrial]:
     chosen: list[CocoTrial] = []
     for dim in config.dims:
         suite = _suite((dim,), config.instances)
-        narrow = [p.id for p in suite
-                  if feasible_fraction(p, config.narrow_samples) < config.narrow_fraction]
+        narrow = [
+            p.id
+            for p in suite
+            if feasible_fraction(p, config.narrow_samples) < config.narrow_fraction
+        ]
         if not narrow:
             continue
         picks = np.unique(np.linspace(0, len(narrow) - 1, config.problems_per_dim).round())
@@ -217,22 +234,38 @@ def _summarise_outcomes(optimizer, trial, dim, seed, outcomes, start) -> CocoRun
     first = next((i + 1 for i, o in enumerate(outcomes) if o.success), None)
     rewards = [o.reward for o in outcomes if o.success]
     best = _log_gap(max(rewards)) if rewards else None
-    return CocoRun(optimizer, trial.problem_id, dim, seed, len(outcomes),
-                   sum(not o.success for o in outcomes), first, best,
-                   time.perf_counter() - start)
+    return CocoRun(
+        optimizer,
+        trial.problem_id,
+        dim,
+        seed,
+        len(outcomes),
+        sum(not o.success for o in outcomes),
+        first,
+        best,
+        time.perf_counter() - start,
+    )
 
 
 def pycma_penalty_outcomes(trial: CocoTrial, budget: int, seed: int) -> list[Outcome]:
     """pycma on f + 1e6 sum max(0, g), box bounds, uniform x0, sigma0 = 2, restarts."""
     import cma
+
     problem = _problem(trial.problem_id)
     lo, hi = problem.lower_bounds, problem.upper_bounds
     rng = np.random.default_rng([seed, 0xC0C0])
     outcomes: list[Outcome] = []
     while len(outcomes) < budget:
-        es = cma.CMAEvolutionStrategy(rng.uniform(lo, hi), 2.0,
-                                      {"bounds": [list(lo), list(hi)], "verbose": -9,
-                                       "seed": int(rng.integers(1, 2**31)), "verb_log": 0})
+        es = cma.CMAEvolutionStrategy(
+            rng.uniform(lo, hi),
+            2.0,
+            {
+                "bounds": [list(lo), list(hi)],
+                "verbose": -9,
+                "seed": int(rng.integers(1, 2**31)),
+                "verb_log": 0,
+            },
+        )
         while not es.stop() and len(outcomes) < budget:
             X = es.ask()[: budget - len(outcomes)]
             costs = []
@@ -247,14 +280,23 @@ def pycma_penalty_outcomes(trial: CocoTrial, budget: int, seed: int) -> list[Out
     return outcomes
 
 
-def registered_outcomes(name: str, trial: CocoTrial, budget: int, batch_size: int,
-                        seed: int) -> list[Outcome]:
+def registered_outcomes(
+    name: str, trial: CocoTrial, budget: int, batch_size: int, seed: int
+) -> list[Outcome]:
     from hybrid.runner import RunConfig, run
+
     problem = _problem(trial.problem_id)
     bounds = list(zip(problem.lower_bounds, problem.upper_bounds))
     optimizer = hybrid.make(name, bounds=bounds, seed=seed)
-    config = RunConfig(budget=budget, batch_size=batch_size, n_jobs=1, seed=seed, out_dir=None,
-                       timeout_s=None, backend="sequential")
+    config = RunConfig(
+        budget=budget,
+        batch_size=batch_size,
+        n_jobs=1,
+        seed=seed,
+        out_dir=None,
+        timeout_s=None,
+        backend="sequential",
+    )
     records = run(optimizer, trial, config, progress=False).records
     return [Outcome(r["success"], r["reward"]) for r in records]
 
@@ -270,14 +312,22 @@ def coco_run(name: str, trial: CocoTrial, dim: int, seed: int, config: CocoConfi
 
 def coco_benchmarks(config: CocoConfig) -> dict:
     import joblib
+
     problems = narrow_problems(config)
-    tasks = [(name, trial, _problem(trial.problem_id).dimension, config.seed + s)
-             for name in config.optimizers for trial in problems for s in range(config.seeds)]
+    tasks = [
+        (name, trial, _problem(trial.problem_id).dimension, config.seed + s)
+        for name in config.optimizers
+        for trial in problems
+        for s in range(config.seeds)
+    ]
     runs = joblib.Parallel(n_jobs=config.n_jobs)(
-        joblib.delayed(coco_run)(name, trial, dim, seed, config)
-        for name, trial, dim, seed in tasks)
-    return {"coco": summarise_coco(runs), "coco_problems": [t.problem_id for t in problems],
-            "coco_runs": [r.__dict__ for r in runs]}
+        joblib.delayed(coco_run)(name, trial, dim, seed, config) for name, trial, dim, seed in tasks
+    )
+    return {
+        "coco": summarise_coco(runs),
+        "coco_problems": [t.problem_id for t in problems],
+        "coco_runs": [r.__dict__ for r in runs],
+    }
 
 
 def summarise_coco(runs: list[CocoRun]) -> dict:
@@ -304,25 +354,37 @@ def summarise_coco(runs: list[CocoRun]) -> dict:
 
 
 def render_coco(table: dict) -> str:
-    lines = ["COCO bbob-constrained, narrow problems (feasible = success): median first success "
-             "| mean failure share | median best log10(f - f_opt) | runs without success",
-             f"{'optimizer':>16} {'dim':>4} {'first':>7} {'fail':>6} {'best':>7} {'none':>9}"]
+    lines = [
+        "COCO bbob-constrained, narrow problems (feasible = success): median first success "
+        "| mean failure share | median best log10(f - f_opt) | runs without success",
+        f"{'optimizer':>16} {'dim':>4} {'first':>7} {'fail':>6} {'best':>7} {'none':>9}",
+    ]
     for name, by_dim in table.items():
         for dim, s in by_dim.items():
-            first = "none" if s["first_success_median"] is None else f"{s['first_success_median']:g}"
-            best = "-" if s["best_log10_gap_median"] is None else f"{s['best_log10_gap_median']:.2f}"
-            lines.append(f"{name:>16} {dim:>4} {first:>7} {s['failure_share']:6.3f} {best:>7} "
-                         f"{s['no_success_runs']:>4}/{s['runs']}")
+            first = (
+                "none" if s["first_success_median"] is None else f"{s['first_success_median']:g}"
+            )
+            best = (
+                "-" if s["best_log10_gap_median"] is None else f"{s['best_log10_gap_median']:.2f}"
+            )
+            lines.append(
+                f"{name:>16} {dim:>4} {first:>7} {s['failure_share']:6.3f} {best:>7} "
+                f"{s['no_success_runs']:>4}/{s['runs']}"
+            )
     return "\n".join(lines)
 
 
 def plot_coco(table: dict, path: Path) -> Path:
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    panels = (("failure_share", "failure share"), ("first_success_median", "first success"),
-              ("best_log10_gap_median", "best log10(f - f_opt)"))
+    panels = (
+        ("failure_share", "failure share"),
+        ("first_success_median", "first success"),
+        ("best_log10_gap_median", "best log10(f - f_opt)"),
+    )
     fig, axes = plt.subplots(1, 3, figsize=(12.6, 3.6))
     for ax, (key, label) in zip(axes, panels):
         for name, by_dim in table.items():

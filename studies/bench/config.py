@@ -4,9 +4,11 @@
 presets of the command line: the full suites are sized to finish in under 10 minutes on 2 cores,
 the quick ones (for CI) in well under a minute.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+
 import checks
 
 SUITES = ("speed", "learning", "all", "coco")
@@ -19,7 +21,10 @@ def default_optimizers() -> tuple[str, ...]:
     """The built-ins above, then every installed peer (``hybrid.peers``: optuna_tpe,
     optuna_cmaes, nevergrad once ``pip install "hybrid-qarl[peers]"``)."""
     import hybrid
+
     return DEFAULT_OPTIMIZERS + tuple(hybrid.peers.installed())
+
+
 DEFAULT_LANDSCAPES = ("ball", "band", "ellipsoid", "islands")
 DEFAULT_DIMS = (2, 3, 5, 10)
 
@@ -59,6 +64,7 @@ def _names(owner: str, name: str, values, valid) -> tuple[str, ...]:
 
 def valid_robots() -> tuple[str, ...]:
     from robots.registry import ROBOTS
+
     return tuple(sorted(ROBOTS))
 
 
@@ -113,10 +119,19 @@ class SpeedConfig:
     def __post_init__(self):
         owner = "SpeedConfig"
         object.__setattr__(self, "robots", _names(owner, "robots", self.robots, valid_robots()))
-        for name in ("gait_draws", "repeats", "physics_steps", "trial_min_steps", "cpg_steps",
-                     "parallel_trials", "decision_candidates", "scaling_candidates",
-                     "decision_repeats",
-                     "som_updates", "chain_steps"):
+        for name in (
+            "gait_draws",
+            "repeats",
+            "physics_steps",
+            "trial_min_steps",
+            "cpg_steps",
+            "parallel_trials",
+            "decision_candidates",
+            "scaling_candidates",
+            "decision_repeats",
+            "som_updates",
+            "chain_steps",
+        ):
             _positive_int(owner, name, getattr(self, name))
         for name in ("probe_duration_s", "trial_duration_s", "parallel_trial_wall_s"):
             _positive_float(owner, name, getattr(self, name))
@@ -130,12 +145,25 @@ class SpeedConfig:
 
     @classmethod
     def quick(cls, **changes) -> "SpeedConfig":
-        quick = cls(gait_draws=2, probe_duration_s=1.0, repeats=2, physics_steps=300,
-                    trial_duration_s=1.0, trial_min_steps=200, cpg_steps=300, parallel_trials=2,
-                    parallel_trial_wall_s=0.1, decision_candidates=20_000, scaling_candidates=5_000,
-                    decision_repeats=2,
-                    map_sides=(3, 5), decision_dims=(2, 3), som_updates=200, chain_links=(4, 8),
-                    chain_steps=200)
+        quick = cls(
+            gait_draws=2,
+            probe_duration_s=1.0,
+            repeats=2,
+            physics_steps=300,
+            trial_duration_s=1.0,
+            trial_min_steps=200,
+            cpg_steps=300,
+            parallel_trials=2,
+            parallel_trial_wall_s=0.1,
+            decision_candidates=20_000,
+            scaling_candidates=5_000,
+            decision_repeats=2,
+            map_sides=(3, 5),
+            decision_dims=(2, 3),
+            som_updates=200,
+            chain_links=(4, 8),
+            chain_steps=200,
+        )
         return replace(quick, **changes)
 
 
@@ -162,11 +190,14 @@ class LearningConfig:
     def __post_init__(self):
         import hybrid
         from hybrid.landscapes import LANDSCAPES, MAX_DIM, MIN_DIM
+
         owner = "LearningConfig"
-        object.__setattr__(self, "optimizers", _names(owner, "optimizers", self.optimizers,
-                                                      hybrid.available()))
-        object.__setattr__(self, "landscapes", _names(owner, "landscapes", self.landscapes,
-                                                      sorted(LANDSCAPES)))
+        object.__setattr__(
+            self, "optimizers", _names(owner, "optimizers", self.optimizers, hybrid.available())
+        )
+        object.__setattr__(
+            self, "landscapes", _names(owner, "landscapes", self.landscapes, sorted(LANDSCAPES))
+        )
         dims = _positive_ints(owner, "dims", self.dims)
         for d in dims:
             if not MIN_DIM <= d <= MAX_DIM:
@@ -175,10 +206,14 @@ class LearningConfig:
         for name in ("seeds", "budget", "batch_size"):
             _positive_int(owner, name, getattr(self, name))
         _non_negative_int(owner, "seed", self.seed)
-        if isinstance(self.n_jobs, bool) or not isinstance(self.n_jobs, int) \
-                or not (self.n_jobs == -1 or self.n_jobs >= 1):
-            raise ValueError(f"{owner}.n_jobs={self.n_jobs!r}: expected -1 (all cores) or an "
-                             "int >= 1")
+        if (
+            isinstance(self.n_jobs, bool)
+            or not isinstance(self.n_jobs, int)
+            or not (self.n_jobs == -1 or self.n_jobs >= 1)
+        ):
+            raise ValueError(
+                f"{owner}.n_jobs={self.n_jobs!r}: expected -1 (all cores) or an int >= 1"
+            )
 
     @classmethod
     def full(cls, **changes) -> "LearningConfig":

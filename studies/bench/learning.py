@@ -14,6 +14,7 @@ processes would only add overhead), in batches of ``batch_size``. Per run:
 Summaries pool the landscapes and seeds of an (optimizer, dim): medians of first success, best
 and recommendation quality; failure share = all failures / all trials.
 """
+
 from __future__ import annotations
 
 import math
@@ -40,7 +41,7 @@ class RunSummary:
     first_success: int | None
     best_quality: float
     recommendation_quality: float
-    wall_s: float = field(default=0.0, compare=False)   # the run's wall time (not a result)
+    wall_s: float = field(default=0.0, compare=False)  # the run's wall time (not a result)
 
 
 def relative_quality(landscape, x) -> float:
@@ -50,32 +51,55 @@ def relative_quality(landscape, x) -> float:
     return outcome.reward / landscape.best_quality if outcome.success else 0.0
 
 
-def learning_run(optimizer: str, landscape_name: str, dim: int, seed: int,
-                 config: LearningConfig) -> RunSummary:
+def learning_run(
+    optimizer: str, landscape_name: str, dim: int, seed: int, config: LearningConfig
+) -> RunSummary:
     start = time.perf_counter()
     landscape = make_landscape(landscape_name, dim, seed=seed)
     opt = hybrid.make(optimizer, bounds=landscape.bounds, seed=seed)
-    run_config = RunConfig(budget=config.budget, batch_size=config.batch_size, n_jobs=1,
-                           seed=seed, out_dir=None, timeout_s=None, backend="sequential")
+    run_config = RunConfig(
+        budget=config.budget,
+        batch_size=config.batch_size,
+        n_jobs=1,
+        seed=seed,
+        out_dir=None,
+        timeout_s=None,
+        backend="sequential",
+    )
     result = run(opt, landscape, run_config, progress=False)
     records = result.records
     first = next((r["index"] + 1 for r in records if r["success"]), None)
     rewards = [r["reward"] for r in records if r["success"]]
     best = max(rewards) / landscape.best_quality if rewards else 0.0
-    return RunSummary(optimizer, landscape_name, dim, seed, len(records),
-                      sum(not r["success"] for r in records), first, best,
-                      relative_quality(landscape, result.optimizer.recommend()),
-                      time.perf_counter() - start)
+    return RunSummary(
+        optimizer,
+        landscape_name,
+        dim,
+        seed,
+        len(records),
+        sum(not r["success"] for r in records),
+        first,
+        best,
+        relative_quality(landscape, result.optimizer.recommend()),
+        time.perf_counter() - start,
+    )
 
 
 def all_runs(config: LearningConfig) -> list[RunSummary]:
     """Every run, in a fixed order; independent runs are spread over ``config.n_jobs`` processes
     (each run is seeded on its own, so the results do not depend on n_jobs)."""
     import joblib
-    tasks = [(opt, land, dim, config.seed + s) for opt in config.optimizers
-             for land in config.landscapes for dim in config.dims for s in range(config.seeds)]
+
+    tasks = [
+        (opt, land, dim, config.seed + s)
+        for opt in config.optimizers
+        for land in config.landscapes
+        for dim in config.dims
+        for s in range(config.seeds)
+    ]
     return joblib.Parallel(n_jobs=config.n_jobs)(
-        joblib.delayed(learning_run)(*task, config) for task in tasks)
+        joblib.delayed(learning_run)(*task, config) for task in tasks
+    )
 
 
 def censored_median(values: list[int | None]) -> float | None:
@@ -90,8 +114,7 @@ def summarise(runs: list[RunSummary]) -> dict:
         "first_success_median": censored_median([r.first_success for r in runs]),
         "failure_share": sum(r.failures for r in runs) / sum(r.trials for r in runs),
         "best_quality_median": float(np.median([r.best_quality for r in runs])),
-        "recommendation_quality_median": float(np.median([r.recommendation_quality
-                                                          for r in runs])),
+        "recommendation_quality_median": float(np.median([r.recommendation_quality for r in runs])),
         "success_rate": sum(r.first_success is not None for r in runs) / len(runs),
         "runs": len(runs),
         "wall_s_per_run_median": float(np.median([r.wall_s for r in runs])),
@@ -100,11 +123,13 @@ def summarise(runs: list[RunSummary]) -> dict:
 
 def group(runs: list[RunSummary], by_landscape: bool) -> dict:
     """{optimizer: {str(dim): summary}} or {landscape: {optimizer: {str(dim): summary}}}."""
+
     def table(subset):
         out: dict = {}
         for r in subset:
             out.setdefault(r.optimizer, {}).setdefault(str(r.dim), []).append(r)
         return {o: {d: summarise(rs) for d, rs in dims.items()} for o, dims in out.items()}
+
     if not by_landscape:
         return table(runs)
     names = dict.fromkeys(r.landscape for r in runs)
@@ -113,42 +138,60 @@ def group(runs: list[RunSummary], by_landscape: bool) -> dict:
 
 def learning_benchmarks(config: LearningConfig) -> dict:
     runs = all_runs(config)
-    return {"learning": group(runs, by_landscape=False),
-            "learning_by_landscape": group(runs, by_landscape=True),
-            "learning_runs": [r.__dict__ for r in runs]}
+    return {
+        "learning": group(runs, by_landscape=False),
+        "learning_by_landscape": group(runs, by_landscape=True),
+        "learning_runs": [r.__dict__ for r in runs],
+    }
 
 
 def plot_learning(learning: dict, config: LearningConfig, path: Path) -> Path:
     """Failure share, median trials to first success and median best quality against dim."""
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    panels = (("failure_share", "failure share (failures / trials)"),
-              ("first_success_median", "trials to first success (median)"),
-              ("best_quality_median", "best quality / optimum (median)"))
+    panels = (
+        ("failure_share", "failure share (failures / trials)"),
+        ("first_success_median", "trials to first success (median)"),
+        ("best_quality_median", "best quality / optimum (median)"),
+    )
     fig, axes = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), 3.6))
     for ax, (key, label) in zip(axes, panels):
         for opt, by_dim in learning.items():
             dims = [d for d in config.dims if str(d) in by_dim]
             values = [by_dim[str(d)][key] for d in dims]
-            line, = ax.plot(dims, [np.nan if v is None else v for v in values], marker="o",
-                            label=opt)
+            (line,) = ax.plot(
+                dims, [np.nan if v is None else v for v in values], marker="o", label=opt
+            )
             censored = [d for d, v in zip(dims, values) if v is None]
-            if censored:   # median first success not within the budget: open marker on the line
-                ax.plot(censored, [config.budget] * len(censored), ls="none", marker="o",
-                        mfc="none", color=line.get_color())
+            if censored:  # median first success not within the budget: open marker on the line
+                ax.plot(
+                    censored,
+                    [config.budget] * len(censored),
+                    ls="none",
+                    marker="o",
+                    mfc="none",
+                    color=line.get_color(),
+                )
         if key == "first_success_median":
             ax.axhline(config.budget, color="grey", lw=0.8, ls="--")
-            ax.text(config.dims[0], config.budget, " budget (open: none within it)",
-                    va="bottom", fontsize=7)
+            ax.text(
+                config.dims[0],
+                config.budget,
+                " budget (open: none within it)",
+                va="bottom",
+                fontsize=7,
+            )
         ax.set_xlabel("dimension")
         ax.set_ylabel(label)
         ax.set_xticks(config.dims)
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=8)
-    fig.suptitle(f"{', '.join(config.landscapes)}; {config.seeds} seeds, budget {config.budget}",
-                 fontsize=9)
+    fig.suptitle(
+        f"{', '.join(config.landscapes)}; {config.seeds} seeds, budget {config.budget}", fontsize=9
+    )
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)

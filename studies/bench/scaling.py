@@ -10,6 +10,7 @@ trial's solver settings (gravity, dt, PyBullet's defaults otherwise). It measure
 -body and motor-constraint cost per joint without contacts; the robots' own bare stepping rates
 (with their contacts) are listed beside it.
 """
+
 from __future__ import annotations
 
 import time
@@ -17,9 +18,9 @@ import time
 import numpy as np
 
 import hybrid
+from robots.world import bullet_client
 from som import SOM
 from studies.bench.config import SpeedConfig
-from robots.world import bullet_client
 from studies.bench.speed import WARMUP_STEPS
 
 CHAIN_LINK_LENGTH_M = 0.12
@@ -28,7 +29,7 @@ CHAIN_MOTOR_FORCE_NM = 50.0
 
 
 def _times(fn, repeats: int) -> list[float]:
-    fn()   # warm-up
+    fn()  # warm-up
     times = []
     for _ in range(repeats):
         start = time.perf_counter()
@@ -48,7 +49,7 @@ def decision_throughput(side: int, dim: int, candidates: int, repeats: int, seed
     block = rng.random((candidates, dim))
 
     def screen_only():
-        return opt.go(block)        # eqs. (1)-(3)
+        return opt.go(block)  # eqs. (1)-(3)
 
     def draw_and_screen():
         return opt.go(rng.random((candidates, dim)))
@@ -56,12 +57,15 @@ def decision_throughput(side: int, dim: int, candidates: int, repeats: int, seed
     screen_times = _times(screen_only, repeats)
     t_screen = float(np.median(screen_times))
     t_draw = _median_time(draw_and_screen, repeats)
-    return {"neurons": side**3, "dim": dim, "candidates": candidates,
-            "candidates_per_s": candidates / t_screen,
-            "candidates_per_s_spread": [candidates / max(screen_times),
-                                        candidates / min(screen_times)],
-            "candidates_per_s_with_sampling": candidates / t_draw,
-            "ns_per_candidate": 1e9 * t_screen / candidates}
+    return {
+        "neurons": side**3,
+        "dim": dim,
+        "candidates": candidates,
+        "candidates_per_s": candidates / t_screen,
+        "candidates_per_s_spread": [candidates / max(screen_times), candidates / min(screen_times)],
+        "candidates_per_s_with_sampling": candidates / t_draw,
+        "ns_per_candidate": 1e9 * t_screen / candidates,
+    }
 
 
 def som_update_us(side: int, dim: int, updates: int, seed: int) -> float:
@@ -80,23 +84,35 @@ def chain_steps_per_s(links: int, steps: int, dt: float) -> float:
     try:
         c.setGravity(0, 0, -9.81)
         c.setTimeStep(dt)
-        shape = c.createCollisionShape(c.GEOM_CAPSULE, radius=0.02,
-                                       height=CHAIN_LINK_LENGTH_M - 0.04)
+        shape = c.createCollisionShape(
+            c.GEOM_CAPSULE, radius=0.02, height=CHAIN_LINK_LENGTH_M - 0.04
+        )
         down = [0.0, 0.0, -CHAIN_LINK_LENGTH_M]
         body = c.createMultiBody(
-            baseMass=0.0, baseCollisionShapeIndex=shape,
+            baseMass=0.0,
+            baseCollisionShapeIndex=shape,
             basePosition=[0.0, 0.0, CHAIN_LINK_LENGTH_M * (links + 1)],
-            linkMasses=[CHAIN_LINK_MASS_KG] * links, linkCollisionShapeIndices=[shape] * links,
-            linkVisualShapeIndices=[-1] * links, linkPositions=[down] * links,
-            linkOrientations=[[0, 0, 0, 1]] * links, linkInertialFramePositions=[[0, 0, 0]] * links,
+            linkMasses=[CHAIN_LINK_MASS_KG] * links,
+            linkCollisionShapeIndices=[shape] * links,
+            linkVisualShapeIndices=[-1] * links,
+            linkPositions=[down] * links,
+            linkOrientations=[[0, 0, 0, 1]] * links,
+            linkInertialFramePositions=[[0, 0, 0]] * links,
             linkInertialFrameOrientations=[[0, 0, 0, 1]] * links,
-            linkParentIndices=list(range(links)), linkJointTypes=[c.JOINT_REVOLUTE] * links,
-            linkJointAxis=[[0, 1, 0] if i % 2 == 0 else [1, 0, 0] for i in range(links)])
+            linkParentIndices=list(range(links)),
+            linkJointTypes=[c.JOINT_REVOLUTE] * links,
+            linkJointAxis=[[0, 1, 0] if i % 2 == 0 else [1, 0, 0] for i in range(links)],
+        )
         ids = list(range(links))
         for i in ids:
             c.resetJointState(body, i, 0.1 * (-1) ** i)
-        c.setJointMotorControlArray(body, ids, c.VELOCITY_CONTROL, targetVelocities=[0.0] * links,
-                                    forces=[CHAIN_MOTOR_FORCE_NM] * links)
+        c.setJointMotorControlArray(
+            body,
+            ids,
+            c.VELOCITY_CONTROL,
+            targetVelocities=[0.0] * links,
+            forces=[CHAIN_MOTOR_FORCE_NM] * links,
+        )
         for _ in range(WARMUP_STEPS):
             c.stepSimulation()
         start = time.perf_counter()
@@ -114,13 +130,27 @@ def scaling_benchmarks(config: SpeedConfig, chain_dt: float) -> dict:
     reference = decision_throughput(5, 3, config.decision_candidates, r, seed)
     by_size = [decision_throughput(side, 3, m, r, seed) for side in config.map_sides]
     by_dim = [decision_throughput(5, dim, m, r, seed) for dim in config.decision_dims]
-    som_rows = [{"neurons": side**3, "dim": 3,
-                 "us_per_update": som_update_us(side, 3, config.som_updates, seed)}
-                for side in config.map_sides]
-    chains = [{"joints": n, "dt": chain_dt,
-               "steps_per_s": chain_steps_per_s(n, config.chain_steps, chain_dt)}
-              for n in config.chain_links]
-    return {"decision_reference": reference, "decision_by_map_size": by_size,
-            "decision_by_dim": by_dim, "som_update": som_rows,
-            "som_update_us_125": som_update_us(5, 3, config.som_updates, seed),
-            "chain_steps_per_s": chains}
+    som_rows = [
+        {
+            "neurons": side**3,
+            "dim": 3,
+            "us_per_update": som_update_us(side, 3, config.som_updates, seed),
+        }
+        for side in config.map_sides
+    ]
+    chains = [
+        {
+            "joints": n,
+            "dt": chain_dt,
+            "steps_per_s": chain_steps_per_s(n, config.chain_steps, chain_dt),
+        }
+        for n in config.chain_links
+    ]
+    return {
+        "decision_reference": reference,
+        "decision_by_map_size": by_size,
+        "decision_by_dim": by_dim,
+        "som_update": som_rows,
+        "som_update_us_125": som_update_us(5, 3, config.som_updates, seed),
+        "chain_steps_per_s": chains,
+    }

@@ -19,6 +19,7 @@ world building included) and the set-up time per trial are reported beside it. B
 the trial are measured in interleaved rounds in this process. Each judged figure is measured
 ``SpeedConfig.repeats`` times (default 3): its median is judged, its spread (min-max) printed.
 """
+
 from __future__ import annotations
 
 import os
@@ -29,20 +30,19 @@ import numpy as np
 
 import hybrid
 from hybrid.runner import RunConfig, run
-from robots.registry import make_robot
-from robots.registry import task_defaults
+from robots.registry import make_robot, task_defaults
+from robots.sensing import positions_velocities
 from robots.spec import SPACE_DIMS, TrialSpec
 from robots.terrain import make_terrain
-from robots.sensing import positions_velocities
 from robots.trial import cpg_for, run_trial
-from robots.world import bullet_client, build_world
+from robots.world import build_world, bullet_client
 from studies.bench.config import SpeedConfig
 from studies.lib.trials import RobotTrial
 
 HOLD_MODES = ("motors", "per_step")
 WARMUP_STEPS = 50
-UNBOUNDED_M = 1000.0          # target and lane (m) that no benchmark trial reaches
-PARALLEL_JITTER = 1e-4        # half-width of the box around the gait the parallel trials draw from
+UNBOUNDED_M = 1000.0  # target and lane (m) that no benchmark trial reaches
+PARALLEL_JITTER = 1e-4  # half-width of the box around the gait the parallel trials draw from
 
 
 def space_of(robot: str) -> str:
@@ -51,16 +51,24 @@ def space_of(robot: str) -> str:
 
 def long_spec(robot: str, params, duration_s: float, **changes) -> TrialSpec:
     """A trial that only a fall or the duration ends."""
-    return TrialSpec(robot=robot, space=space_of(robot), params=tuple(float(p) for p in params),
-                     duration_s=duration_s, target_m=UNBOUNDED_M, lane_m=UNBOUNDED_M,
-                     stop_at_target=False, startup_ramp_s=min(1.0, duration_s), **changes)
+    return TrialSpec(
+        robot=robot,
+        space=space_of(robot),
+        params=tuple(float(p) for p in params),
+        duration_s=duration_s,
+        target_m=UNBOUNDED_M,
+        lane_m=UNBOUNDED_M,
+        stop_at_target=False,
+        startup_ramp_s=min(1.0, duration_s),
+        **changes,
+    )
 
 
 # ----- the gait ------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class Gait:
     params: tuple[float, ...]
-    survival_s: float          # in the probe of probe_duration_s
+    survival_s: float  # in the probe of probe_duration_s
     draws: int
 
 
@@ -100,15 +108,20 @@ def bare_steps_per_s(robot_name: str, steps: int, hold: str) -> float:
 def _hold_step(world, stance: np.ndarray, hold: str):
     c, body, ids, robot = world.client, world.body, world.joint_ids, world.robot
     if hold == "motors":
-        c.setJointMotorControlArray(body, ids, c.VELOCITY_CONTROL,
-                                    targetVelocities=[0.0] * len(ids),
-                                    forces=[j.effort for j in robot.joints])
+        c.setJointMotorControlArray(
+            body,
+            ids,
+            c.VELOCITY_CONTROL,
+            targetVelocities=[0.0] * len(ids),
+            forces=[j.effort for j in robot.joints],
+        )
         return c.stepSimulation
 
     def step():
-        q, qd = positions_velocities(c.getJointStates(body, ids))   # as the trial reads them
+        q, qd = positions_velocities(c.getJointStates(body, ids))  # as the trial reads them
         robot.command(c, body, ids, stance, q, qd)
         c.stepSimulation()
+
     return step
 
 
@@ -122,15 +135,28 @@ def trial_rates(robot: str, gait: Gait, config: SpeedConfig) -> dict:
         res = run_trial(spec)
         wall += time.perf_counter() - start
         steps, loop_wall, trials = steps + res.steps, loop_wall + res.wall_s, trials + 1
-    return {"steps": steps, "trials": trials, "steps_per_trial": steps / trials,
-            "steps_per_s": steps / loop_wall, "end_to_end_steps_per_s": steps / wall,
-            "setup_s_per_trial": (wall - loop_wall) / trials}
+    return {
+        "steps": steps,
+        "trials": trials,
+        "steps_per_trial": steps / trials,
+        "steps_per_s": steps / loop_wall,
+        "end_to_end_steps_per_s": steps / wall,
+        "setup_s_per_trial": (wall - loop_wall) / trials,
+    }
 
 
 def _sensors(robot):
     from cpg.sensors import Sensors
-    return Sensors(joint_angles=robot.stance_vector(), com_x=0.01, com_y=-0.005,
-                   torso_pitch=0.03, torso_roll=0.01, left_contact=1.0, right_contact=0.0)
+
+    return Sensors(
+        joint_angles=robot.stance_vector(),
+        com_x=0.01,
+        com_y=-0.005,
+        torso_pitch=0.03,
+        torso_roll=0.01,
+        left_contact=1.0,
+        right_contact=0.0,
+    )
 
 
 def _us_per_call(fn, calls: int) -> float:
@@ -165,8 +191,14 @@ def simulation_rates(robot: str, config: SpeedConfig) -> dict:
         bare = {h: bare_steps_per_s(robot, config.physics_steps, h) for h in HOLD_MODES}
         trial = trial_rates(robot, gait, config)
         physics = max(bare.values())
-        rounds.append({"bare": bare, "physics": physics, "trial": trial,
-                       "ratio": trial["steps_per_s"] / physics})
+        rounds.append(
+            {
+                "bare": bare,
+                "physics": physics,
+                "trial": trial,
+                "ratio": trial["steps_per_s"] / physics,
+            }
+        )
     dt = make_robot(robot).dt
 
     def med(f):
@@ -174,8 +206,11 @@ def simulation_rates(robot: str, config: SpeedConfig) -> dict:
 
     physics, trial = med(lambda r: r["physics"]), med(lambda r: r["trial"]["steps_per_s"])
     return {
-        "dt": dt, "gait": list(gait.params), "gait_probe_survival_s": gait.survival_s,
-        "gait_draws": gait.draws, "repeats": config.repeats,
+        "dt": dt,
+        "gait": list(gait.params),
+        "gait_probe_survival_s": gait.survival_s,
+        "gait_draws": gait.draws,
+        "repeats": config.repeats,
         "physics_steps_per_s": physics,
         "physics_hold": {h: med(lambda r, h=h: r["bare"][h]) for h in HOLD_MODES},
         "trial_steps_per_s": trial,
@@ -194,8 +229,13 @@ def simulation_rates(robot: str, config: SpeedConfig) -> dict:
 
 
 # ----- parallel efficiency -------------------------------------------------------------------
-def parallel_efficiency(robot: str, gait: tuple[float, ...], loop_steps_per_s: float,
-                        survival_s: float, config: SpeedConfig) -> dict:
+def parallel_efficiency(
+    robot: str,
+    gait: tuple[float, ...],
+    loop_steps_per_s: float,
+    survival_s: float,
+    config: SpeedConfig,
+) -> dict:
     """The runner on the same real trials, one core against all cores.
 
     rate(1): ``hybrid.runner.run`` with n_jobs=1 on the "sequential" backend (in this process:
@@ -211,17 +251,24 @@ def parallel_efficiency(robot: str, gait: tuple[float, ...], loop_steps_per_s: f
     trial = RobotTrial(spec=long_spec(robot, gait, duration), quality="speed")
     bounds = [(max(0.0, p - PARALLEL_JITTER), min(1.0, p + PARALLEL_JITTER)) for p in gait]
     n, batch = config.parallel_trials, 2 * cores
-    _timed_run(trial, bounds, batch, cores, "loky", batch, config.seed)   # warm the pool
+    _timed_run(trial, bounds, batch, cores, "loky", batch, config.seed)  # warm the pool
     serial, parallel = [], []
     for _ in range(config.repeats):
         serial.append(n / _timed_run(trial, bounds, n, 1, "sequential", batch, config.seed))
         parallel.append(n / _timed_run(trial, bounds, n, cores, "loky", batch, config.seed))
     efficiency = [p / (cores * s) for s, p in zip(serial, parallel)]
-    return {"cores": cores, "trial_duration_s": duration, "trials": n, "batch_size": batch,
-            "repeats": config.repeats, "trials_per_s_1": float(np.median(serial)),
-            "trials_per_s_all": float(np.median(parallel)),
-            "speedup": float(np.median([p / s for s, p in zip(serial, parallel)])),
-            "efficiency": float(np.median(efficiency)), "efficiency_spread": spread(efficiency)}
+    return {
+        "cores": cores,
+        "trial_duration_s": duration,
+        "trials": n,
+        "batch_size": batch,
+        "repeats": config.repeats,
+        "trials_per_s_1": float(np.median(serial)),
+        "trials_per_s_all": float(np.median(parallel)),
+        "speedup": float(np.median([p / s for s, p in zip(serial, parallel)])),
+        "efficiency": float(np.median(efficiency)),
+        "efficiency_spread": spread(efficiency),
+    }
 
 
 def spread(values) -> list[float]:
@@ -230,8 +277,15 @@ def spread(values) -> list[float]:
 
 
 def _timed_run(trial, bounds, budget: int, jobs: int, backend: str, batch: int, seed: int) -> float:
-    config = RunConfig(budget=budget, batch_size=batch, n_jobs=jobs, seed=seed, out_dir=None,
-                       timeout_s=None, backend=backend)
+    config = RunConfig(
+        budget=budget,
+        batch_size=batch,
+        n_jobs=jobs,
+        seed=seed,
+        out_dir=None,
+        timeout_s=None,
+        backend=backend,
+    )
     start = time.perf_counter()
     run(hybrid.make("random", bounds=bounds, seed=seed), trial, config, progress=False)
     return time.perf_counter() - start
@@ -239,7 +293,8 @@ def _timed_run(trial, bounds, budget: int, jobs: int, backend: str, batch: int, 
 
 def robot_benchmarks(robot: str, config: SpeedConfig) -> dict:
     sim = simulation_rates(robot, config)
-    sim["parallel"] = parallel_efficiency(robot, tuple(sim["gait"]), sim["trial_steps_per_s"],
-                                          sim["gait_probe_survival_s"], config)
+    sim["parallel"] = parallel_efficiency(
+        robot, tuple(sim["gait"]), sim["trial_steps_per_s"], sim["gait_probe_survival_s"], config
+    )
     sim["parallel_efficiency"] = sim["parallel"]["efficiency"]
     return sim

@@ -1,4 +1,5 @@
 """The issue's targets, evaluated against a benchmark report (PASS / MISS, or n/a if unmeasured)."""
+
 from __future__ import annotations
 
 import math
@@ -7,7 +8,7 @@ from dataclasses import dataclass
 TRIAL_VS_PHYSICS_MIN = 0.85
 PARALLEL_EFFICIENCY_MIN = 0.90
 DECISION_CANDIDATES_PER_S_MIN = 1e6
-FAILURE_SHARE_RATIO_MAX = 0.5        # hybrid's failure share <= half of cmaes's
+FAILURE_SHARE_RATIO_MAX = 0.5  # hybrid's failure share <= half of cmaes's
 
 
 @dataclass(frozen=True)
@@ -16,15 +17,20 @@ class Verdict:
     scope: str
     value: float | None
     threshold: str
-    met: bool | None            # None: not measurable (e.g. a median first success is censored)
+    met: bool | None  # None: not measurable (e.g. a median first success is censored)
 
     @property
     def label(self) -> str:
         return "n/a" if self.met is None else ("PASS" if self.met else "MISS")
 
     def to_dict(self) -> dict:
-        return {"target": self.target, "scope": self.scope, "value": self.value,
-                "threshold": self.threshold, "met": self.met}
+        return {
+            "target": self.target,
+            "scope": self.scope,
+            "value": self.value,
+            "threshold": self.threshold,
+            "met": self.met,
+        }
 
 
 def _at_least(target, scope, value, minimum, text) -> Verdict:
@@ -35,15 +41,35 @@ def _at_least(target, scope, value, minimum, text) -> Verdict:
 def speed_verdicts(report: dict) -> list[Verdict]:
     out = []
     for robot, value in report.get("trial_vs_physics", {}).items():
-        out.append(_at_least("trial_vs_physics", robot, value, TRIAL_VS_PHYSICS_MIN,
-                             f">= {TRIAL_VS_PHYSICS_MIN:.0%}"))
+        out.append(
+            _at_least(
+                "trial_vs_physics",
+                robot,
+                value,
+                TRIAL_VS_PHYSICS_MIN,
+                f">= {TRIAL_VS_PHYSICS_MIN:.0%}",
+            )
+        )
     for robot, value in report.get("parallel_efficiency", {}).items():
-        out.append(_at_least("parallel_efficiency", robot, value, PARALLEL_EFFICIENCY_MIN,
-                             f">= {PARALLEL_EFFICIENCY_MIN:.0%}"))
+        out.append(
+            _at_least(
+                "parallel_efficiency",
+                robot,
+                value,
+                PARALLEL_EFFICIENCY_MIN,
+                f">= {PARALLEL_EFFICIENCY_MIN:.0%}",
+            )
+        )
     if "decision_candidates_per_s" in report:
-        out.append(_at_least("decision_candidates_per_s", "125 neurons, dim 3",
-                             report["decision_candidates_per_s"], DECISION_CANDIDATES_PER_S_MIN,
-                             ">= 1e6 /s"))
+        out.append(
+            _at_least(
+                "decision_candidates_per_s",
+                "125 neurons, dim 3",
+                report["decision_candidates_per_s"],
+                DECISION_CANDIDATES_PER_S_MIN,
+                ">= 1e6 /s",
+            )
+        )
     return out
 
 
@@ -58,11 +84,18 @@ def learning_verdicts(learning: dict) -> list[Verdict]:
             continue
         scope = f"dim {dim}"
         ratio = hyb["failure_share"] / cma["failure_share"] if cma["failure_share"] > 0 else None
-        out.append(Verdict("failure_share hybrid / cmaes", scope, ratio,
-                           f"<= {FAILURE_SHARE_RATIO_MAX}",
-                           None if ratio is None else ratio <= FAILURE_SHARE_RATIO_MAX))
-        out.append(_first_success_verdict(scope, hyb["first_success_median"],
-                                          cma["first_success_median"]))
+        out.append(
+            Verdict(
+                "failure_share hybrid / cmaes",
+                scope,
+                ratio,
+                f"<= {FAILURE_SHARE_RATIO_MAX}",
+                None if ratio is None else ratio <= FAILURE_SHARE_RATIO_MAX,
+            )
+        )
+        out.append(
+            _first_success_verdict(scope, hyb["first_success_median"], cma["first_success_median"])
+        )
     return out
 
 

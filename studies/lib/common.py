@@ -1,4 +1,5 @@
 """What every study shares: its command line, its output folder, its runner settings, its table."""
+
 from __future__ import annotations
 
 import argparse
@@ -25,6 +26,7 @@ _NOT_SETTINGS = EXECUTION_OPTIONS + ("resume", "out", "debug")
 
 def _int_argument(low: int, expected: str):
     """An argparse type: an int >= ``low``, else "expected <expected>, got '<text>'"."""
+
     def convert(text: str) -> int:
         try:
             value = int(text)
@@ -33,6 +35,7 @@ def _int_argument(low: int, expected: str):
         if value < low:
             raise argparse.ArgumentTypeError(f"expected {expected}, got {text!r}")
         return value
+
     return convert
 
 
@@ -51,8 +54,9 @@ def seed_list(text: str) -> list[int]:
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected seeds as A-B or A,B,C, got {text!r}") from None
     if not seeds or min(seeds) < 0 or len(set(seeds)) != len(seeds):
-        raise argparse.ArgumentTypeError(f"expected distinct seeds >= 0 as A-B or A,B,C, got "
-                                         f"{text!r}")
+        raise argparse.ArgumentTypeError(
+            f"expected distinct seeds >= 0 as A-B or A,B,C, got {text!r}"
+        )
     return seeds
 
 
@@ -71,37 +75,65 @@ def n_jobs_arg(text: str) -> int:
     try:
         value = int(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer (-1 = all cores), got {text!r}") from None
+        raise argparse.ArgumentTypeError(
+            f"expected an integer (-1 = all cores), got {text!r}"
+        ) from None
     if value == 0 or value < -1:
-        raise argparse.ArgumentTypeError(f"expected -1 (all cores) or a positive integer, got {text!r}")
+        raise argparse.ArgumentTypeError(
+            f"expected -1 (all cores) or a positive integer, got {text!r}"
+        )
     return value
 
 
 def study_parser(prog: str, description: str, budget: int) -> argparse.ArgumentParser:
     """The options every study takes (`--out`, `--seed`, `--n-jobs`, `--backend`, ...)."""
-    parser = argparse.ArgumentParser(prog=prog, description=description,
-                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    parser.add_argument("--budget", type=positive_int, default=budget,
-                        help="trials per learning run")
-    parser.add_argument("--seed", type=non_negative_int, default=0,
-                        help="seed of the run: the same seed gives the same trials for any --n-jobs")
-    parser.add_argument("--n-jobs", type=n_jobs_arg, default=-1,
-                        help="parallel trials (-1 = all cores)")
-    parser.add_argument("--backend", choices=BACKENDS, default="loky",
-                        help="where trials run: loky worker processes on this machine, or a Dask "
-                             "cluster (with --scheduler), or sequential in this process")
-    parser.add_argument("--scheduler", default=None,
-                        help="Dask scheduler address, e.g. tcp://host:8786 (with --backend dask; "
-                             "without it a local cluster is started)")
-    parser.add_argument("--out", type=Path, default=None,
-                        help="output folder (default: a new timestamped folder under runs/)")
-    parser.add_argument("--resume", type=Path, default=None, metavar="DIR",
-                        help="continue the study in folder DIR after its last complete batch, "
-                             "with the settings stored there (only --n-jobs, --backend, "
-                             "--scheduler and --no-progress may differ from the original run; "
-                             "other options are refused unless they equal the stored ones)")
-    parser.add_argument("--quick", action="store_true",
-                        help="a smoke run of a few short trials (for CI)")
+    parser = argparse.ArgumentParser(
+        prog=prog, description=description, formatter_class=argparse.ArgumentDefaultsHelpFormatter
+    )
+    parser.add_argument(
+        "--budget", type=positive_int, default=budget, help="trials per learning run"
+    )
+    parser.add_argument(
+        "--seed",
+        type=non_negative_int,
+        default=0,
+        help="seed of the run: the same seed gives the same trials for any --n-jobs",
+    )
+    parser.add_argument(
+        "--n-jobs", type=n_jobs_arg, default=-1, help="parallel trials (-1 = all cores)"
+    )
+    parser.add_argument(
+        "--backend",
+        choices=BACKENDS,
+        default="loky",
+        help="where trials run: loky worker processes on this machine, or a Dask "
+        "cluster (with --scheduler), or sequential in this process",
+    )
+    parser.add_argument(
+        "--scheduler",
+        default=None,
+        help="Dask scheduler address, e.g. tcp://host:8786 (with --backend dask; "
+        "without it a local cluster is started)",
+    )
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        help="output folder (default: a new timestamped folder under runs/)",
+    )
+    parser.add_argument(
+        "--resume",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="continue the study in folder DIR after its last complete batch, "
+        "with the settings stored there (only --n-jobs, --backend, "
+        "--scheduler and --no-progress may differ from the original run; "
+        "other options are refused unless they equal the stored ones)",
+    )
+    parser.add_argument(
+        "--quick", action="store_true", help="a smoke run of a few short trials (for CI)"
+    )
     parser.add_argument("--no-progress", action="store_true", help="no live progress line")
     add_debug_option(parser)
     return parser
@@ -109,11 +141,14 @@ def study_parser(prog: str, description: str, budget: int) -> argparse.ArgumentP
 
 def check_backend_args(parser: argparse.ArgumentParser, args) -> None:
     if args.scheduler is not None and args.backend != "dask":
-        parser.error(f"--scheduler {args.scheduler!r} needs --backend dask "
-                     f"(got --backend {args.backend})")
+        parser.error(
+            f"--scheduler {args.scheduler!r} needs --backend dask (got --backend {args.backend})"
+        )
     if args.resume is not None and args.out is not None:
-        parser.error(f"--out {args.out} with --resume {args.resume}: a resume writes to the "
-                     "folder it continues; drop --out")
+        parser.error(
+            f"--out {args.out} with --resume {args.resume}: a resume writes to the "
+            "folder it continues; drop --out"
+        )
 
 
 def output_dir(args, study: str) -> Path:
@@ -144,8 +179,11 @@ def given_options(parser: argparse.ArgumentParser, argv) -> dict[str, str]:
 
 def _arguments(args) -> dict:
     """The command line's settings options as JSON data (what a resume compares against)."""
-    return json.loads(json.dumps({k: v for k, v in vars(args).items() if k not in _NOT_SETTINGS},
-                                 default=_json_default))
+    return json.loads(
+        json.dumps(
+            {k: v for k, v in vars(args).items() if k not in _NOT_SETTINGS}, default=_json_default
+        )
+    )
 
 
 def _foreign_files(out: Path) -> list[str]:
@@ -156,13 +194,17 @@ def _check_new_folder(out: Path) -> None:
     if out.exists() and not out.is_dir():
         raise UsageError(f"--out {out} is a file, not a folder; choose another --out")
     if (out / STUDY_FILE).exists():
-        raise UsageError(f"{out} already holds a study; use --resume {out} to continue it or "
-                         "choose another --out (a study folder is never overwritten)")
+        raise UsageError(
+            f"{out} already holds a study; use --resume {out} to continue it or "
+            "choose another --out (a study folder is never overwritten)"
+        )
     foreign = _foreign_files(out)
     if foreign:
         shown = ", ".join(foreign[:3]) + (", ..." if len(foreign) > 3 else "")
-        raise UsageError(f"--out {out} is not empty ({shown}) and holds no study; a study "
-                         "writes only into a new or empty folder: choose another --out")
+        raise UsageError(
+            f"--out {out} is not empty ({shown}) and holds no study; a study "
+            "writes only into a new or empty folder: choose another --out"
+        )
 
 
 _study_locks: list[FolderLock] = []
@@ -184,18 +226,23 @@ def _read_study(out: Path, study: str) -> dict:
     try:
         stored = json.loads(path.read_text())
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise UsageError(f"{path} is not valid JSON ({exc}); the study's settings are lost: "
-                         "restore the file or start the study again in a new folder") from None
+        raise UsageError(
+            f"{path} is not valid JSON ({exc}); the study's settings are lost: "
+            "restore the file or start the study again in a new folder"
+        ) from None
     if not isinstance(stored, dict):
-        raise UsageError(f"{path} is not a study's settings (a JSON object); restore it or "
-                         "start the study again in a new folder")
+        raise UsageError(
+            f"{path} is not a study's settings (a JSON object); restore it or "
+            "start the study again in a new folder"
+        )
     if stored.get("study") != study:
         raise UsageError(f"--resume {out}: holds a {stored.get('study')!r} study, not {study}")
     return stored
 
 
-def _check_resume_options(out: Path, stored_args: dict | None, args, given: dict,
-                          may_change: Sequence[str]) -> None:
+def _check_resume_options(
+    out: Path, stored_args: dict | None, args, given: dict, may_change: Sequence[str]
+) -> None:
     conflicts = []
     current = _arguments(args)
     for dest, option in given.items():
@@ -204,17 +251,26 @@ def _check_resume_options(out: Path, stored_args: dict | None, args, given: dict
         if stored_args is None:
             conflicts.append(f"{option} (this folder does not store its options)")
         elif stored_args.get(dest) != current.get(dest):
-            conflicts.append(f"{option} {current.get(dest)} (the study has "
-                             f"{stored_args.get(dest)})")
+            conflicts.append(
+                f"{option} {current.get(dest)} (the study has {stored_args.get(dest)})"
+            )
     if conflicts:
         allowed = ", ".join("--" + d.replace("_", "-") for d in (*EXECUTION_OPTIONS, *may_change))
-        raise UsageError(f"--resume {out} continues with its stored settings; refusing "
-                         f"{'; '.join(conflicts)}. Only {allowed} may be given")
+        raise UsageError(
+            f"--resume {out} continues with its stored settings; refusing "
+            f"{'; '.join(conflicts)}. Only {allowed} may be given"
+        )
 
 
-def open_study(args, study: str, settings: Callable[[object], dict], *, given: dict,
-               check: Callable[[dict], None] | None = None,
-               resume_may_change: Sequence[str] = ()) -> tuple[Path, dict, bool]:
+def open_study(
+    args,
+    study: str,
+    settings: Callable[[object], dict],
+    *,
+    given: dict,
+    check: Callable[[dict], None] | None = None,
+    resume_may_change: Sequence[str] = (),
+) -> tuple[Path, dict, bool]:
     """(output folder, the study's settings, resuming?) for a study's ``main``.
 
     A resume takes the settings stored in the folder's ``study.json`` and refuses options that
@@ -237,7 +293,7 @@ def open_study(args, study: str, settings: Callable[[object], dict], *, given: d
     _check_new_folder(out)
     out.mkdir(parents=True, exist_ok=True)
     _lock(out)
-    _check_new_folder(out)       # again under the lock: another study may have started here
+    _check_new_folder(out)  # again under the lock: another study may have started here
     write_json(out / STUDY_FILE, {**cfg, "arguments": _arguments(args)})
     return out, cfg, False
 
@@ -253,9 +309,15 @@ def _validated(check, cfg: dict, path: Path | None) -> None:
         raise UsageError(f"{where}bad settings: {text}") from None
 
 
-def begin_study(parser: argparse.ArgumentParser, argv, study: str, settings, *,
-                check: Callable[[dict], None] | None = None,
-                resume_may_change: Sequence[str] = ()) -> tuple:
+def begin_study(
+    parser: argparse.ArgumentParser,
+    argv,
+    study: str,
+    settings,
+    *,
+    check: Callable[[dict], None] | None = None,
+    resume_may_change: Sequence[str] = (),
+) -> tuple:
     """The opening every study's ``main`` shares: parse ``argv``, check the backend options,
     open (or resume) the study folder with ``settings(args)``, start the clock.
 
@@ -264,8 +326,9 @@ def begin_study(parser: argparse.ArgumentParser, argv, study: str, settings, *,
     args = parser.parse_args(argv)
     check_backend_args(parser, args)
     given = given_options(parser, argv)
-    out, cfg, resume = open_study(args, study, settings, given=given, check=check,
-                                  resume_may_change=resume_may_change)
+    out, cfg, resume = open_study(
+        args, study, settings, given=given, check=check, resume_may_change=resume_may_change
+    )
     return args, out, cfg, resume, Stopwatch()
 
 
@@ -297,8 +360,9 @@ def _json_default(value):
 
 def format_table(headers: Sequence[str], rows: Iterable[Sequence]) -> str:
     cells = [[_cell(v) for v in row] for row in rows]
-    widths = [max(len(h), *(len(r[i]) for r in cells)) if cells else len(h)
-              for i, h in enumerate(headers)]
+    widths = [
+        max(len(h), *(len(r[i]) for r in cells)) if cells else len(h) for i, h in enumerate(headers)
+    ]
     line = "  ".join(h.ljust(w) for h, w in zip(headers, widths))
     sep = "  ".join("-" * w for w in widths)
     body = ["  ".join(c.ljust(w) for c, w in zip(r, widths)) for r in cells]

@@ -1,4 +1,5 @@
 """Figures of a learning run, drawn from the runner's trial records (matplotlib, Agg backend)."""
+
 from __future__ import annotations
 
 import itertools
@@ -30,15 +31,23 @@ def _save(fig, path: Path) -> Path:
     return path
 
 
-def reward_per_trial(records, path: Path, *, handoff_trial=None, title="",
-                     success_label="success reward", failure_label="survival (s)") -> Path:
+def reward_per_trial(
+    records,
+    path: Path,
+    *,
+    handoff_trial=None,
+    title="",
+    success_label="success reward",
+    failure_label="survival (s)",
+) -> Path:
     """The report's Fig. 12: reward of every trial, successes and failures apart, handoff marked."""
     index, success, reward = _series(records)
     fig, (top, bottom) = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
     top.scatter(index[success], reward[success], s=14, c=SUCCESS_COLOUR, label="success")
     if success.any():
-        top.plot(index[success], np.maximum.accumulate(reward[success]), c="k", lw=1,
-                 label="best so far")
+        top.plot(
+            index[success], np.maximum.accumulate(reward[success]), c="k", lw=1, label="best so far"
+        )
     top.set_ylabel(success_label)
     bottom.scatter(index[~success], reward[~success], s=10, c=FAILURE_COLOUR, label="failure")
     bottom.set_ylabel(failure_label)
@@ -73,8 +82,13 @@ def cumulative_counts(records, path: Path, *, handoff_trial=None, title="") -> P
     return _save(fig, path)
 
 
-def ratio_curves(curves: Mapping[str, Sequence[Mapping]], path: Path, *, title="",
-                 reference: Mapping[str, float] | None = None) -> Path:
+def ratio_curves(
+    curves: Mapping[str, Sequence[Mapping]],
+    path: Path,
+    *,
+    title="",
+    reference: Mapping[str, float] | None = None,
+) -> Path:
     """N_s/N_f over trials for several runs side by side (the paper's Figs. 10 and 12)."""
     fig, ax = plt.subplots(figsize=(8, 4))
     for label, records in curves.items():
@@ -93,8 +107,9 @@ def ratio_curves(curves: Mapping[str, Sequence[Mapping]], path: Path, *, title="
 
 def vigilance_trace(records, path: Path, *, handoff_trial=None, title="") -> Path:
     index = np.array([r["index"] for r in records])
-    vig = np.array([np.nan if r.get("vigilance") is None else float(r["vigilance"])
-                    for r in records])
+    vig = np.array(
+        [np.nan if r.get("vigilance") is None else float(r["vigilance"]) for r in records]
+    )
     fig, ax = plt.subplots(figsize=(8, 3))
     ax.plot(index, vig, c="tab:purple")
     if handoff_trial is not None:
@@ -106,8 +121,9 @@ def vigilance_trace(records, path: Path, *, handoff_trial=None, title="") -> Pat
     return _save(fig, path)
 
 
-def map_projections(records, success_weights, failure_weights, names: Sequence[str], path: Path,
-                    *, title="") -> Path:
+def map_projections(
+    records, success_weights, failure_weights, names: Sequence[str], path: Path, *, title=""
+) -> Path:
     """Success and failure maps projected on every pair of parameters, trials behind them."""
     units = np.array([r["unit"] for r in records], dtype=float)
     success = np.array([bool(r["success"]) for r in records])
@@ -116,12 +132,26 @@ def map_projections(records, success_weights, failure_weights, names: Sequence[s
     rows = int(np.ceil(len(pairs) / cols))
     fig, axes = plt.subplots(rows, cols, figsize=(4 * cols, 3.8 * rows), squeeze=False)
     for ax, (i, j) in zip(axes.flat, pairs):
-        ax.scatter(units[~success, i], units[~success, j], s=6, c=FAILURE_COLOUR, alpha=0.25,
-                   label="failed trial")
-        ax.scatter(units[success, i], units[success, j], s=10, c=SUCCESS_COLOUR, alpha=0.5,
-                   label="successful trial")
-        for weights, marker, colour, label in ((failure_weights, "x", "darkred", "failure map"),
-                                               (success_weights, "o", "darkgreen", "success map")):
+        ax.scatter(
+            units[~success, i],
+            units[~success, j],
+            s=6,
+            c=FAILURE_COLOUR,
+            alpha=0.25,
+            label="failed trial",
+        )
+        ax.scatter(
+            units[success, i],
+            units[success, j],
+            s=10,
+            c=SUCCESS_COLOUR,
+            alpha=0.5,
+            label="successful trial",
+        )
+        for weights, marker, colour, label in (
+            (failure_weights, "x", "darkred", "failure map"),
+            (success_weights, "o", "darkgreen", "success map"),
+        ):
             if weights is not None:
                 w = np.asarray(weights)
                 ax.scatter(w[:, i], w[:, j], marker=marker, s=18, c=colour, label=label)
@@ -129,7 +159,7 @@ def map_projections(records, success_weights, failure_weights, names: Sequence[s
         ax.set_ylim(0, 1)
         ax.set_xlabel(names[i])
         ax.set_ylabel(names[j])
-    for ax in list(axes.flat)[len(pairs):]:
+    for ax in list(axes.flat)[len(pairs) :]:
         ax.axis("off")
     axes.flat[0].legend(fontsize=7, loc="best")
     fig.suptitle(title or "success and failure maps (normalised parameters)")
@@ -191,8 +221,9 @@ def _axes_3d(fig, position, names: Sequence[str]):
     return ax
 
 
-def reward_spheres(panels: Mapping[str, tuple], names: Sequence[str], path: Path, *,
-                   title="") -> Path:
+def reward_spheres(
+    panels: Mapping[str, tuple], names: Sequence[str], path: Path, *, title=""
+) -> Path:
     """The paper's Fig. 8: successful trials as spheres sized by their reward, panel by panel.
 
     ``panels``: label -> (units (n, 3) of the successes so far, rewards rho (n,) as the success
@@ -203,18 +234,28 @@ def reward_spheres(panels: Mapping[str, tuple], names: Sequence[str], path: Path
         ax = _axes_3d(fig, (1, len(panels), k + 1), names)
         units, rewards = np.asarray(units, dtype=float).reshape(-1, 3), np.asarray(rewards, float)
         if len(units):
-            ax.scatter(units[:, 0], units[:, 1], units[:, 2], s=8 + 60 * rewards,
-                       c=SUCCESS_COLOUR, alpha=0.45, edgecolors="k", linewidths=0.3)
+            ax.scatter(
+                units[:, 0],
+                units[:, 1],
+                units[:, 2],
+                s=8 + 60 * rewards,
+                c=SUCCESS_COLOUR,
+                alpha=0.45,
+                edgecolors="k",
+                linewidths=0.3,
+            )
         if best is not None and len(units):
-            ax.scatter(*units[best], s=160, facecolors="none", edgecolors="tab:blue",
-                       linewidths=1.5)
+            ax.scatter(
+                *units[best], s=160, facecolors="none", edgecolors="tab:blue", linewidths=1.5
+            )
         ax.set_title(f"{label} ({len(units)} successes)", fontsize=9)
     fig.suptitle(title or "successful trials sized by their reward (paper Fig. 8)")
     return _save(fig, path)
 
 
-def success_maps_3d(maps: Mapping[str, tuple], names: Sequence[str], path: Path, *,
-                    title="") -> Path:
+def success_maps_3d(
+    maps: Mapping[str, tuple], names: Sequence[str], path: Path, *, title=""
+) -> Path:
     """The paper's Figs. 9 and 11: success-map neurons over the successful trials (grey).
 
     ``maps``: label -> (success map weights (n, 3) or None, units (m, 3) of the successes).
@@ -224,8 +265,15 @@ def success_maps_3d(maps: Mapping[str, tuple], names: Sequence[str], path: Path,
         ax = _axes_3d(fig, (1, len(maps), k + 1), names)
         successes = np.asarray(successes, dtype=float).reshape(-1, 3)
         if len(successes):
-            ax.scatter(successes[:, 0], successes[:, 1], successes[:, 2], s=6, c="grey",
-                       alpha=0.35, label="successful trials")
+            ax.scatter(
+                successes[:, 0],
+                successes[:, 1],
+                successes[:, 2],
+                s=6,
+                c="grey",
+                alpha=0.35,
+                label="successful trials",
+            )
         if weights is not None:
             w = np.asarray(weights, dtype=float)
             ax.scatter(w[:, 0], w[:, 1], w[:, 2], s=14, c="darkgreen", label="success map")
@@ -236,9 +284,14 @@ def success_maps_3d(maps: Mapping[str, tuple], names: Sequence[str], path: Path,
     return _save(fig, path)
 
 
-def switching_pitch(runs: Mapping[str, Mapping], path: Path, *, title="",
-                    threshold: float | None = None,
-                    ylabel: str = "torso pitch (deg, + forward)") -> Path:
+def switching_pitch(
+    runs: Mapping[str, Mapping],
+    path: Path,
+    *,
+    title="",
+    threshold: float | None = None,
+    ylabel: str = "torso pitch (deg, + forward)",
+) -> Path:
     """The paper's Fig. 13 (a, c): torso pitch over time with and without switching.
 
     ``runs``: label -> {"t": [...], "pitch": [...] (rad), "switch_t": float | None,
@@ -248,15 +301,27 @@ def switching_pitch(runs: Mapping[str, Mapping], path: Path, *, title="",
     for label, run in runs.items():
         t = np.asarray(run["t"], dtype=float)
         pitch = np.array([np.nan if p is None else p for p in run["pitch"]], dtype=float)
-        line, = ax.plot(t, np.degrees(pitch), label=label,
-                        ls="--" if run.get("fell_t") is not None else "-")
+        (line,) = ax.plot(
+            t, np.degrees(pitch), label=label, ls="--" if run.get("fell_t") is not None else "-"
+        )
         if run.get("switch_t") is not None:
             ax.axvline(run["switch_t"], c=line.get_color(), ls=":", lw=1)
-            ax.annotate("switch", (run["switch_t"], ax.get_ylim()[1]), fontsize=7,
-                        color=line.get_color(), va="top")
+            ax.annotate(
+                "switch",
+                (run["switch_t"], ax.get_ylim()[1]),
+                fontsize=7,
+                color=line.get_color(),
+                va="top",
+            )
         if run.get("fell_t") is not None and len(t):
-            ax.scatter([run["fell_t"]], [np.degrees(pitch[-1])], marker="x", s=50,
-                       color=line.get_color(), zorder=3)
+            ax.scatter(
+                [run["fell_t"]],
+                [np.degrees(pitch[-1])],
+                marker="x",
+                s=50,
+                color=line.get_color(),
+                zorder=3,
+            )
     if threshold is not None:
         ax.axhline(np.degrees(threshold), c="grey", lw=0.8, ls=":", label="detector threshold")
     ax.set_xlabel("time (s)")

@@ -1,4 +1,5 @@
 """One learning run of a study: an optimizer from the registry, a robot trial, the runner."""
+
 from __future__ import annotations
 
 import argparse
@@ -28,8 +29,9 @@ class LearningRun:
     timeout_s: float | None = 300.0
 
     def make_optimizer(self) -> hybrid.Optimizer:
-        return hybrid.make(self.optimizer, bounds=[(0.0, 1.0)] * self.dim, seed=self.seed,
-                           **dict(self.options))
+        return hybrid.make(
+            self.optimizer, bounds=[(0.0, 1.0)] * self.dim, seed=self.seed, **dict(self.options)
+        )
 
 
 def option_arg(text: str) -> tuple[str, object]:
@@ -54,12 +56,14 @@ def checked_options(name: str, pairs, dim: int) -> dict:
         if key in options:
             raise ValueError(f"--optimizer-option {key} given twice")
         options[key] = value
-    cls = hybrid.registry.get(name)   # ValueError naming the valid optimizers
+    cls = hybrid.registry.get(name)  # ValueError naming the valid optimizers
     valid = hybrid.registry.accepted_options(cls)
     unknown = sorted(set(options) - set(valid))
     if unknown:
-        raise ValueError(f"--optimizer-option {unknown[0]}: not an option of {name!r}; valid: "
-                         f"{', '.join(valid) or '(none)'}")
+        raise ValueError(
+            f"--optimizer-option {unknown[0]}: not an option of {name!r}; valid: "
+            f"{', '.join(valid) or '(none)'}"
+        )
     try:
         hybrid.make(name, bounds=[(0.0, 1.0)] * dim, seed=0, **options)
     except (TypeError, ValueError) as exc:
@@ -74,16 +78,38 @@ def compared_optimizers(chosen: str) -> list[str]:
     return list(dict.fromkeys(names))
 
 
-def execute(plan: LearningRun, trial, out_dir: Path | None, args, *, describe: Mapping,
-            resume: bool, physical=None) -> RunResult:
+def execute(
+    plan: LearningRun,
+    trial,
+    out_dir: Path | None,
+    args,
+    *,
+    describe: Mapping,
+    resume: bool,
+    physical=None,
+) -> RunResult:
     """Run ``plan`` with the study's command-line execution settings (jobs, backend, progress)."""
     # A study resumed before it reached this run starts the run afresh.
     resume = resume and out_dir is not None and holds_a_run(out_dir)
-    config = RunConfig(budget=plan.budget, batch_size=plan.batch_size, n_jobs=args.n_jobs,
-                       seed=plan.seed, out_dir=out_dir, timeout_s=plan.timeout_s,
-                       backend=args.backend, scheduler=args.scheduler, describe=dict(describe))
-    return run(plan.make_optimizer(), trial, config, resume=resume,
-               progress=not args.no_progress, physical=physical)
+    config = RunConfig(
+        budget=plan.budget,
+        batch_size=plan.batch_size,
+        n_jobs=args.n_jobs,
+        seed=plan.seed,
+        out_dir=out_dir,
+        timeout_s=plan.timeout_s,
+        backend=args.backend,
+        scheduler=args.scheduler,
+        describe=dict(describe),
+    )
+    return run(
+        plan.make_optimizer(),
+        trial,
+        config,
+        resume=resume,
+        progress=not args.no_progress,
+        physical=physical,
+    )
 
 
 @dataclass(frozen=True)
@@ -96,17 +122,25 @@ class PlannedRun:
     describe: Mapping
 
 
-def execute_many(runs: Sequence[PlannedRun], args, *, resume: bool,
-                 physical=None) -> list[RunResult]:
+def execute_many(
+    runs: Sequence[PlannedRun], args, *, resume: bool, physical=None
+) -> list[RunResult]:
     """Run several plans side by side (``hybrid.runner.many``): each learns after each of its
     own batches (batch 1: after every trial) while the cores run the trials of all of them."""
     jobs = []
     for r in runs:
         again = resume and r.out_dir is not None and holds_a_run(r.out_dir)
-        config = RunConfig(budget=r.plan.budget, batch_size=r.plan.batch_size,
-                           n_jobs=args.n_jobs, seed=r.plan.seed, out_dir=r.out_dir,
-                           timeout_s=r.plan.timeout_s, backend=args.backend,
-                           scheduler=args.scheduler, describe=dict(r.describe))
+        config = RunConfig(
+            budget=r.plan.budget,
+            batch_size=r.plan.batch_size,
+            n_jobs=args.n_jobs,
+            seed=r.plan.seed,
+            out_dir=r.out_dir,
+            timeout_s=r.plan.timeout_s,
+            backend=args.backend,
+            scheduler=args.scheduler,
+            describe=dict(r.describe),
+        )
         jobs.append(RunJob(r.plan.make_optimizer(), r.trial, config, physical, again))
     return run_many(jobs, progress=not args.no_progress)
 
@@ -127,8 +161,7 @@ def handoff_trial(records: Sequence[Mapping]) -> int | None:
     """Index of the first trial asked after the CMA-ES phase of a hybrid run (its QARL or
     screened region phase), or None."""
     for r in records:
-        if r.get("phase") in ("qarl", "region") \
-                and any(p.get("phase") == "cmaes" for p in records):
+        if r.get("phase") in ("qarl", "region") and any(p.get("phase") == "cmaes" for p in records):
             return int(r["index"])
     return None
 

@@ -1,6 +1,7 @@
 """What studies.nao and studies.slopes share: the paper's QARL variants, N_s/N_f statistics,
 evaluating fixed parameter vectors (success-map neurons) as trials, and the paper-beside-ours
 table."""
+
 from __future__ import annotations
 
 import functools
@@ -15,29 +16,42 @@ from hybrid.runner import evaluate
 from som import AdaptiveReward
 from studies.lib import common
 
-PAPER_MAP_SHAPE = (5, 5, 5)          # §IV-B
-PAPER_RHO = (0.1, 2.5)               # §IV-B
-PAPER_FIXED_VIGILANCE = -0.15        # §IV-C
-RATIO_AFTER = 100                    # "after 100 learning trials" (§IV-C)
+PAPER_MAP_SHAPE = (5, 5, 5)  # §IV-B
+PAPER_RHO = (0.1, 2.5)  # §IV-B
+PAPER_FIXED_VIGILANCE = -0.15  # §IV-C
+RATIO_AFTER = 100  # "after 100 learning trials" (§IV-C)
 PAPER_DIM = 3
-PAPER_NAMES = cpg.get_space("paper").names   # mn_gain_pitch, mn_gain_roll, sigma_s
+PAPER_NAMES = cpg.get_space("paper").names  # mn_gain_pitch, mn_gain_roll, sigma_s
 
 
 def add_paper_trial_options(parser) -> None:
     """The trial options the paper's NAO studies share: batch size, trial length, target."""
-    parser.add_argument("--seeds", type=common.positive_int, default=5,
-                        help="learning runs per variant, seeds --seed ... --seed + SEEDS - 1, "
-                             "run side by side on the cores (each table row: median and range "
-                             "over the seeds)")
-    parser.add_argument("--batch-size", type=common.positive_int, default=1,
-                        help="trials per batch; the maps learn after each batch (the paper: "
-                             "1, after every trial; the cores run the seeds' and variants' "
-                             "trials side by side)")
-    parser.add_argument("--duration", type=common.finite_float, default=20.0,
-                        help="trial length in s, in (0, 3600]")
-    parser.add_argument("--target", type=common.finite_float, default=1.5,
-                        help="success distance in m (the paper: 1.5; other values are not the "
-                             "paper's task and the table says so)")
+    parser.add_argument(
+        "--seeds",
+        type=common.positive_int,
+        default=5,
+        help="learning runs per variant, seeds --seed ... --seed + SEEDS - 1, "
+        "run side by side on the cores (each table row: median and range "
+        "over the seeds)",
+    )
+    parser.add_argument(
+        "--batch-size",
+        type=common.positive_int,
+        default=1,
+        help="trials per batch; the maps learn after each batch (the paper: "
+        "1, after every trial; the cores run the seeds' and variants' "
+        "trials side by side)",
+    )
+    parser.add_argument(
+        "--duration", type=common.finite_float, default=20.0, help="trial length in s, in (0, 3600]"
+    )
+    parser.add_argument(
+        "--target",
+        type=common.finite_float,
+        default=1.5,
+        help="success distance in m (the paper: 1.5; other values are not the "
+        "paper's task and the table says so)",
+    )
 
 
 def qarl_options(*, adaptive_reward: bool, adaptive_vigilance: bool) -> dict:
@@ -46,10 +60,14 @@ def qarl_options(*, adaptive_reward: bool, adaptive_vigilance: bool) -> dict:
     Adaptive vigilance (Algorithm 1) starts at s_vig = 0; the fixed variant holds s_vig = -0.15
     (§IV-C) -- the saturation rule of hybrid.optimizers.qarl still lowers it after 1000 rejections in a row.
     """
-    return {"map_shape": list(PAPER_MAP_SHAPE), "adaptive_reward": bool(adaptive_reward),
-            "adaptive_vigilance": bool(adaptive_vigilance),
-            "vigilance": 0.0 if adaptive_vigilance else PAPER_FIXED_VIGILANCE,
-            "rho_min": PAPER_RHO[0], "rho_max": PAPER_RHO[1]}
+    return {
+        "map_shape": list(PAPER_MAP_SHAPE),
+        "adaptive_reward": bool(adaptive_reward),
+        "adaptive_vigilance": bool(adaptive_vigilance),
+        "vigilance": 0.0 if adaptive_vigilance else PAPER_FIXED_VIGILANCE,
+        "rho_min": PAPER_RHO[0],
+        "rho_max": PAPER_RHO[1],
+    }
 
 
 def seed_list(cfg: Mapping) -> list[int]:
@@ -64,17 +82,29 @@ def seed_dir(out: Path, seed: int) -> Path:
 def paper_plan(cfg: Mapping, seed: int, *, qarl: bool, adaptive: bool):
     """The LearningRun of one of the paper's QARL variants for one seed."""
     from studies.lib.learning import LearningRun
-    return LearningRun(optimizer="qarl", dim=PAPER_DIM, budget=cfg["budget"], seed=seed,
-                       batch_size=cfg["batch_size"],
-                       options=qarl_options(adaptive_reward=qarl, adaptive_vigilance=adaptive))
+
+    return LearningRun(
+        optimizer="qarl",
+        dim=PAPER_DIM,
+        budget=cfg["budget"],
+        seed=seed,
+        batch_size=cfg["batch_size"],
+        options=qarl_options(adaptive_reward=qarl, adaptive_vigilance=adaptive),
+    )
 
 
 def box_plan(cfg: Mapping):
     """The LearningRun of --box-trials uniform draws of Omega (optimizer "random": no maps, no
     screening), seeded by --seed."""
     from studies.lib.learning import LearningRun
-    return LearningRun(optimizer="random", dim=PAPER_DIM, budget=cfg["box_trials"],
-                       seed=cfg["seed"], batch_size=cfg["batch_size"])
+
+    return LearningRun(
+        optimizer="random",
+        dim=PAPER_DIM,
+        budget=cfg["box_trials"],
+        seed=cfg["seed"],
+        batch_size=cfg["batch_size"],
+    )
 
 
 # ----------------------------------------------------------------------------- statistics
@@ -89,13 +119,17 @@ def ratio_series(records: Sequence[Mapping]) -> np.ndarray:
 def ratio_stats(records: Sequence[Mapping], after: int = RATIO_AFTER) -> dict:
     """N_s/N_f at the end and its mean over the trials from ``after`` on (None if too few)."""
     series = ratio_series(records)
-    tail = series[after:] if len(series) > after else series[len(series) // 2:]
+    tail = series[after:] if len(series) > after else series[len(series) // 2 :]
     tail = tail[np.isfinite(tail)]
     n_s = int(sum(bool(r["success"]) for r in records))
-    return {"trials": len(records), "successes": n_s, "failures": len(records) - n_s,
-            "final_ratio": _finite_or_none(series[-1]) if len(series) else None,
-            "mean_ratio_late": float(tail.mean()) if tail.size else None,
-            "late_from_trial": after if len(series) > after else len(series) // 2}
+    return {
+        "trials": len(records),
+        "successes": n_s,
+        "failures": len(records) - n_s,
+        "final_ratio": _finite_or_none(series[-1]) if len(series) else None,
+        "mean_ratio_late": float(tail.mean()) if tail.size else None,
+        "late_from_trial": after if len(series) > after else len(series) // 2,
+    }
 
 
 def saturation_causes(records: Sequence[Mapping]) -> dict:
@@ -108,8 +142,10 @@ def saturation_causes(records: Sequence[Mapping]) -> dict:
     sat = [int(st.get("saturations") or 0) for st in status]
     saturated = sum(b > a for a, b in zip([0] + sat[:-1], sat))
     behind = sum(int(st.get("n_success", 0)) < int(st.get("n_failure", 0)) for st in status)
-    return {"saturated_ask_share": saturated / len(records),
-            "asked_behind_share": behind / len(records)}
+    return {
+        "saturated_ask_share": saturated / len(records),
+        "asked_behind_share": behind / len(records),
+    }
 
 
 def _finite_or_none(value) -> float | None:
@@ -125,7 +161,9 @@ def relative_change(ours: float | None, reference: float | None) -> float | None
 
 
 def success_units(records: Sequence[Mapping]) -> np.ndarray:
-    return np.array([r["unit"] for r in records if r["success"]], dtype=float).reshape(-1, PAPER_DIM)
+    return np.array([r["unit"] for r in records if r["success"]], dtype=float).reshape(
+        -1, PAPER_DIM
+    )
 
 
 def map_spread(weights) -> float | None:
@@ -135,8 +173,11 @@ def map_spread(weights) -> float | None:
     return float(np.asarray(weights, dtype=float).std(axis=0).mean())
 
 
-def reward_panels(records: Sequence[Mapping], checkpoints: Sequence[tuple[str, int | None]],
-                  quality_key: str = "efficiency") -> dict:
+def reward_panels(
+    records: Sequence[Mapping],
+    checkpoints: Sequence[tuple[str, int | None]],
+    quality_key: str = "efficiency",
+) -> dict:
     """Fig. 8 panels: per checkpoint, the successes so far with rho of eq. (5) against the
     eta range known at that point (what the success map would give each of them then).
 
@@ -155,14 +196,18 @@ def reward_panels(records: Sequence[Mapping], checkpoints: Sequence[tuple[str, i
             reward(eta)
         rhos = np.asarray(reward.rho(np.asarray(etas))) if etas else np.zeros(0)
         best = int(np.argmax(etas)) if etas else None
-        panels[label] = (np.array([r["unit"] for r in chosen], dtype=float).reshape(-1, 3),
-                         np.atleast_1d(rhos), best)
+        panels[label] = (
+            np.array([r["unit"] for r in chosen], dtype=float).reshape(-1, 3),
+            np.atleast_1d(rhos),
+            best,
+        )
     return panels
 
 
 # ----------------------------------------------------------------- fixed points as trials
-def evaluate_points(trial_result: Callable, points, seed: int, n_jobs: int, backend: str,
-                    cache: Path | None = None) -> list[dict]:
+def evaluate_points(
+    trial_result: Callable, points, seed: int, n_jobs: int, backend: str, cache: Path | None = None
+) -> list[dict]:
     """Run ``trial_result(x, seed) -> robots.TrialResult`` for every point; a JSON cache in
     ``cache`` (same points) is reused on a resume.  ``evaluate_point_sets`` does it for several
     point sets in one go."""
@@ -202,8 +247,12 @@ def execute_tasks(tasks: Sequence[tuple], n_jobs: int, backend: str) -> list[dic
     """(trial, x, seed) tasks as one batch on the runner's executor (loky processes, or this
     process for "sequential"; a Dask backend runs these on local processes)."""
     jobs = 1 if backend == "sequential" else n_jobs
-    return evaluate(list(tasks), backend="sequential" if jobs == 1 else "loky", n_jobs=jobs,
-                    timeout_s=POINT_TIMEOUT_S)
+    return evaluate(
+        list(tasks),
+        backend="sequential" if jobs == 1 else "loky",
+        n_jobs=jobs,
+        timeout_s=POINT_TIMEOUT_S,
+    )
 
 
 def run_calls(calls: Sequence[Callable[[], dict]], n_jobs: int, backend: str) -> list[dict]:
@@ -220,6 +269,7 @@ def run_calls(calls: Sequence[Callable[[], dict]], n_jobs: int, backend: str) ->
 
 def _call_outcome(call, x, seed: int):
     from hybrid import Outcome
+
     return Outcome(True, 0.0, {"value": call()})
 
 
@@ -228,28 +278,42 @@ def _cached(cache: Path | None, points: np.ndarray) -> list[dict] | None:
         return None
     stored = json.loads(cache.read_text())
     same = np.shape(stored["points"]) == points.shape and np.allclose(
-        np.asarray(stored["points"], dtype=float), points)
+        np.asarray(stored["points"], dtype=float), points
+    )
     return stored["results"] if same else None
 
 
 def _point_outcome(trial_result, x, seed: int):
     """A fixed point's trial as a hybrid.Outcome (what the runner's executor runs)."""
     from hybrid import Outcome
+
     res = trial_result(x, seed)
-    return Outcome(bool(res.success), float(res.efficiency) if res.success else 0.0, {
-        "raw_efficiency": float(res.efficiency), "distance_m": float(res.distance_m),
-        "survival_s": float(res.survival_s), "speed_mps": float(res.speed_mps),
-        "failure_reason": res.failure_reason})
+    return Outcome(
+        bool(res.success),
+        float(res.efficiency) if res.success else 0.0,
+        {
+            "raw_efficiency": float(res.efficiency),
+            "distance_m": float(res.distance_m),
+            "survival_s": float(res.survival_s),
+            "speed_mps": float(res.speed_mps),
+            "failure_reason": res.failure_reason,
+        },
+    )
 
 
 def _point_record(x, result: dict) -> dict:
     """A point's result: a crashed or timed-out trial is a failure with efficiency 0."""
     m = result.get("metrics") or {}
-    return {"x": [float(v) for v in x], "success": bool(result["success"]),
-            "efficiency": float(result["reward"]) if result["success"] else 0.0,
-            "raw_efficiency": m.get("raw_efficiency"), "distance_m": m.get("distance_m"),
-            "survival_s": m.get("survival_s"), "speed_mps": m.get("speed_mps"),
-            "failure_reason": m.get("failure_reason") or result.get("error")}
+    return {
+        "x": [float(v) for v in x],
+        "success": bool(result["success"]),
+        "efficiency": float(result["reward"]) if result["success"] else 0.0,
+        "raw_efficiency": m.get("raw_efficiency"),
+        "distance_m": m.get("distance_m"),
+        "survival_s": m.get("survival_s"),
+        "speed_mps": m.get("speed_mps"),
+        "failure_reason": m.get("failure_reason") or result.get("error"),
+    }
 
 
 def neuron_efficiency(evals: Sequence[Mapping]) -> dict:
@@ -261,10 +325,14 @@ def neuron_efficiency(evals: Sequence[Mapping]) -> dict:
     """
     effs = np.array([e["efficiency"] for e in evals], dtype=float)
     ok = np.array([e["success"] for e in evals], dtype=bool)
-    return {"neurons": len(evals), "succeeding": int(ok.sum()), "failing": int((~ok).sum()),
-            "best": float(effs.max()) if len(effs) else None,
-            "worst_succeeding": float(effs[ok].min()) if ok.any() else None,
-            "mean": float(effs.mean()) if len(effs) else None}
+    return {
+        "neurons": len(evals),
+        "succeeding": int(ok.sum()),
+        "failing": int((~ok).sum()),
+        "best": float(effs.max()) if len(effs) else None,
+        "worst_succeeding": float(effs[ok].min()) if ok.any() else None,
+        "mean": float(effs.mean()) if len(effs) else None,
+    }
 
 
 def nearest_success_efficiency(weights, records: Sequence[Mapping]) -> list[dict]:
@@ -278,22 +346,30 @@ def nearest_success_efficiency(weights, records: Sequence[Mapping]) -> list[dict
         units = np.array([r["unit"] for r in successes], dtype=float)
         nearest = successes[int(np.argmin(np.linalg.norm(units - w, axis=1)))]
         eta = nearest["metrics"].get("efficiency")
-        out.append({"x": w.tolist(), "success": True,
-                    "efficiency": float(eta if eta is not None else nearest["reward"])})
+        out.append(
+            {
+                "x": w.tolist(),
+                "success": True,
+                "efficiency": float(eta if eta is not None else nearest["reward"]),
+            }
+        )
     return out
 
 
 # ---------------------------------------------------------------------------------- table
-AGREE_RULE = ("agree? = yes when the paper's value lies inside the seeds' range [min, max] "
-              "or within the row's stated tolerance of the seeds' median; NO otherwise")
+AGREE_RULE = (
+    "agree? = yes when the paper's value lies inside the seeds' range [min, max] "
+    "or within the row's stated tolerance of the seeds' median; NO otherwise"
+)
 
 
 def comparison_table(rows: Sequence[Mapping]) -> str:
     """rows: {"quantity", "values" (one per seed) or "ours", "paper", "note"}; "ours" shows
     median [min, max] over the seeds, the verdict column follows ``AGREE_RULE``."""
     body = [(r["quantity"], _show(r), r["paper"], verdict(r), r.get("note", "")) for r in rows]
-    return common.format_table(("quantity", "ours: median [min, max]", "paper", "agree?",
-                                "note"), body)
+    return common.format_table(
+        ("quantity", "ours: median [min, max]", "paper", "agree?", "note"), body
+    )
 
 
 def spread(values: Sequence) -> dict | None:
@@ -301,8 +377,13 @@ def spread(values: Sequence) -> dict | None:
     defined = [float(v) for v in values if v is not None and np.isfinite(float(v))]
     if not defined:
         return None
-    return {"median": float(np.median(defined)), "min": min(defined), "max": max(defined),
-            "n": len(defined), "of": len(values)}
+    return {
+        "median": float(np.median(defined)),
+        "min": min(defined),
+        "max": max(defined),
+        "n": len(defined),
+        "of": len(values),
+    }
 
 
 def verdict(row: Mapping) -> str:
@@ -353,11 +434,19 @@ def percent(value: float | None) -> float | None:
     return None if value is None else 100.0 * value
 
 
-def finish(summary: dict, cfg: Mapping, table: list, paper: Mapping, figures: Sequence[Path],
-           out: Path, watch: "common.Stopwatch") -> int:
+def finish(
+    summary: dict,
+    cfg: Mapping,
+    table: list,
+    paper: Mapping,
+    figures: Sequence[Path],
+    out: Path,
+    watch: "common.Stopwatch",
+) -> int:
     """Write a paper study's summary.json and print its table beside the paper's."""
-    summary["table"] = [{**row, "spread": spread(row["values"])} if "values" in row else row
-                        for row in table]
+    summary["table"] = [
+        {**row, "spread": spread(row["values"])} if "values" in row else row for row in table
+    ]
     summary["agree_rule"] = AGREE_RULE
     summary["departures"] = departures(cfg)
     summary["paper"] = paper
@@ -370,12 +459,15 @@ def finish(summary: dict, cfg: Mapping, table: list, paper: Mapping, figures: Se
     rob = summary.get("robustness")
     if rob and rob.get("runs"):
         from studies.lib import robustness
-        common.say(f"\nrobustness of {rob.get('run', 'the run')}: best {rob['best']}, "
-                   f"recommendation {rob['recommendation']}")
+
+        common.say(
+            f"\nrobustness of {rob.get('run', 'the run')}: best {rob['best']}, "
+            f"recommendation {rob['recommendation']}"
+        )
         common.say(common.format_table(robustness.headers(rob), robustness.table(rob)))
     for note in summary["departures"]:
         common.say(f"NOTE: {note}")
-    common.say(f"\nwall time {summary['wall_s']:.0f} s; figures, trial logs and summary.json "
-               f"are in {out}/")
+    common.say(
+        f"\nwall time {summary['wall_s']:.0f} s; figures, trial logs and summary.json are in {out}/"
+    )
     return 0
-

@@ -10,6 +10,7 @@ simulation is counted (``simulations``) and the study summary reports trials *an
 ``check``: the best trial and the recommendation re-run under the whole perturbation set (no
 early stop), as ``{"best": "k/n", "recommendation": "k/n", "variants": {...}}``.
 """
+
 from __future__ import annotations
 
 from typing import Mapping, Sequence
@@ -17,17 +18,20 @@ from typing import Mapping, Sequence
 from robots.spec import Perturbations
 from studies.lib.learning import best_success
 
-STUDY_SET = Perturbations(stop_at_failure=True)   # --robust: stop at the first failing run
-CHECK_SET = Perturbations()                       # the final check: every run, for the table
+STUDY_SET = Perturbations(stop_at_failure=True)  # --robust: stop at the first failing run
+CHECK_SET = Perturbations()  # the final check: every run, for the table
 
 
 def add_option(parser) -> None:
-    parser.add_argument("--robust", action="store_true",
-                        help="a trial succeeds only if its nominal run and the perturbation set "
-                             "succeed (friction x0.8 and x1.2, 2 parameter jitters of std 0.005, "
-                             "2 starts with 0.01 rad joint noise, a 0.1 m/s lateral push, dt "
-                             "1/1000 s, a walk of 3x the trial length), stopping at the first "
-                             "failing run; the summary counts every simulation")
+    parser.add_argument(
+        "--robust",
+        action="store_true",
+        help="a trial succeeds only if its nominal run and the perturbation set "
+        "succeed (friction x0.8 and x1.2, 2 parameter jitters of std 0.005, "
+        "2 starts with 0.01 rad joint noise, a 0.1 m/s lateral push, dt "
+        "1/1000 s, a walk of 3x the trial length), stopping at the first "
+        "failing run; the summary counts every simulation",
+    )
 
 
 def perturbations(robust: bool) -> Perturbations | None:
@@ -69,8 +73,9 @@ def table(robustness: Mapping) -> list[tuple]:
         cells = []
         for n in names:
             run = next(r for r in robustness["runs"][n] if r["variant"] == variant)
-            cells.append("ok" if run["success"] else
-                         f"{run['failure_reason']} at {run['survival_s']:.1f} s")
+            cells.append(
+                "ok" if run["success"] else f"{run['failure_reason']} at {run['survival_s']:.1f} s"
+            )
         rows.append((variant, *cells))
     rows.append(("held", *(robustness[n] for n in names)))
     return rows
@@ -86,6 +91,13 @@ def check_run(trial, result, name: str, say=print) -> dict:
     best = best_success(result.records)
     rec = result.optimizer.recommend()
     say(f"re-running the best trial and the recommendation of {name} under the perturbation set")
-    return {"run": name, **check(
-        trial, {"best": None if best is None else best["x"],
-                "recommendation": None if rec is None else [float(v) for v in rec]})}
+    return {
+        "run": name,
+        **check(
+            trial,
+            {
+                "best": None if best is None else best["x"],
+                "recommendation": None if rec is None else [float(v) for v in rec],
+            },
+        ),
+    }

@@ -19,6 +19,7 @@ This is the one place where the robot side (``robots.run_trial``) meets the lear
   and stepped 2 m (the survival-progress reward), and the learner walks away from the region.
   A documented departure (the seeds have no robust trials).
 """
+
 from __future__ import annotations
 
 import functools
@@ -29,9 +30,9 @@ from typing import Callable
 import numpy as np
 
 from hybrid import Outcome
+from robots.registry import make_robot
 from robots.spec import TrialResult, TrialSpec
 from robots.trial import run_trial
-from robots.registry import make_robot
 
 GRAVITY = 9.81
 
@@ -65,6 +66,7 @@ QUALITIES: dict[str, Callable[[TrialResult, float], float]] = {
     "speed_energy": quality_speed_energy,
 }
 
+
 def failure_survival(res: TrialResult, target_m: float) -> float:
     """The report's failure reward: seconds the robot stayed up."""
     return res.survival_s
@@ -85,10 +87,29 @@ FAILURE_REWARDS: dict[str, Callable[[TrialResult, float], float]] = {
 
 # Keys of TrialResult copied into the trial log as metrics.
 METRIC_KEYS = (
-    "success", "fell", "fall_reason", "failure_reason", "survival_s", "distance_m",
-    "time_to_target_s", "speed_mps", "lateral_m", "max_lateral_m", "heading_rad", "energy_J",
-    "kinetic_J", "efficiency", "steps", "wall_s", "cpu_s", "robust_success", "robust_passed",
-    "robust_total", "simulations", "n_strides", "steady",
+    "success",
+    "fell",
+    "fall_reason",
+    "failure_reason",
+    "survival_s",
+    "distance_m",
+    "time_to_target_s",
+    "speed_mps",
+    "lateral_m",
+    "max_lateral_m",
+    "heading_rad",
+    "energy_J",
+    "kinetic_J",
+    "efficiency",
+    "steps",
+    "wall_s",
+    "cpu_s",
+    "robust_success",
+    "robust_passed",
+    "robust_total",
+    "simulations",
+    "n_strides",
+    "steady",
 )
 
 
@@ -116,8 +137,10 @@ class RobotTrial:
         if self.quality not in QUALITIES:
             raise ValueError(f"unknown quality {self.quality!r}; valid: {', '.join(QUALITIES)}")
         if self.failure_reward not in FAILURE_REWARDS:
-            raise ValueError(f"unknown failure_reward {self.failure_reward!r}; valid: "
-                             f"{', '.join(FAILURE_REWARDS)}")
+            raise ValueError(
+                f"unknown failure_reward {self.failure_reward!r}; valid: "
+                f"{', '.join(FAILURE_REWARDS)}"
+            )
 
     @functools.cached_property
     def mass_kg(self) -> float:

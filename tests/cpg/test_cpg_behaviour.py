@@ -5,12 +5,15 @@ from cpg import BEHAVIOURS, classify_behaviour
 from cpg.behaviour import behaviour_map
 
 
-@pytest.mark.parametrize("sigma_s, sigma_f, expected", [
-    (4.0, 1.5, "oscillator"),
-    (0.5, 3.0, "plateau"),
-    (0.5, 0.5, "quiescence"),
-    (5.0, 0.5, "almost-oscillator"),
-])
+@pytest.mark.parametrize(
+    "sigma_s, sigma_f, expected",
+    [
+        (4.0, 1.5, "oscillator"),
+        (0.5, 3.0, "plateau"),
+        (0.5, 0.5, "quiescence"),
+        (5.0, 0.5, "almost-oscillator"),
+    ],
+)
 def test_each_behaviour_at_a_known_point(sigma_s, sigma_f, expected):
     label, freq = classify_behaviour(sigma_s, sigma_f)
     assert label == expected
@@ -21,8 +24,11 @@ def test_each_behaviour_at_a_known_point(sigma_s, sigma_f, expected):
 
 
 def test_all_four_behaviours_appear_in_the_sigma_plane():
-    labels = {classify_behaviour(s, f, duration=20.0)[0]
-              for s in (0.3, 1.0, 3.0, 6.0) for f in (0.5, 1.5, 3.0)}
+    labels = {
+        classify_behaviour(s, f, duration=20.0)[0]
+        for s in (0.3, 1.0, 3.0, 6.0)
+        for f in (0.5, 1.5, 3.0)
+    }
     assert labels == set(BEHAVIOURS)
 
 
@@ -48,8 +54,10 @@ def test_frequency_scales_with_tau_s():
     assert f2 == pytest.approx(f1 / 2.0, rel=0.05)  # time rescaling halves the frequency
 
 
-@pytest.mark.parametrize("bad", [{"sigma_s": float("nan")}, {"sigma_f": -1.0},
-                                 {"sigma_s": 1.0, "dt": 0.0}, {"sigma_s": "x"}])
+@pytest.mark.parametrize(
+    "bad",
+    [{"sigma_s": float("nan")}, {"sigma_f": -1.0}, {"sigma_s": 1.0, "dt": 0.0}, {"sigma_s": "x"}],
+)
 def test_bad_arguments_raise(bad):
     kwargs = {"sigma_s": 1.0, "sigma_f": 1.5, **bad}
     with pytest.raises(ValueError):

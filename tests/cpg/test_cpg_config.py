@@ -31,17 +31,20 @@ def test_with_joint_values_sets_named_joints_only():
         CPGConfig().with_joint_values("stance", l_elbow=0.1)
 
 
-@pytest.mark.parametrize("field, value, match", [
-    ("sigma_s", math.nan, "sigma_s"),
-    ("tau_m", 0.0, "tau_m"),
-    ("mn_gain_pitch", -0.1, "mn_gain_pitch"),
-    ("stance", (0.0,) * 11, "12 values"),
-    ("amplitude", (0.1,) * 11 + (math.inf,), "amplitude"),
-    ("flexion_sign", (1,) * 11 + (0,), "flexion_sign"),
-    ("pf_source", ("V",) * 11 + ("x",), "'V', 'q'"),
-    ("as_release", 0.5, "as_release"),
-    ("es_gain", True, "es_gain"),
-])
+@pytest.mark.parametrize(
+    "field, value, match",
+    [
+        ("sigma_s", math.nan, "sigma_s"),
+        ("tau_m", 0.0, "tau_m"),
+        ("mn_gain_pitch", -0.1, "mn_gain_pitch"),
+        ("stance", (0.0,) * 11, "12 values"),
+        ("amplitude", (0.1,) * 11 + (math.inf,), "amplitude"),
+        ("flexion_sign", (1,) * 11 + (0,), "flexion_sign"),
+        ("pf_source", ("V",) * 11 + ("x",), "'V', 'q'"),
+        ("as_release", 0.5, "as_release"),
+        ("es_gain", True, "es_gain"),
+    ],
+)
 def test_bad_values_raise_naming_the_field(field, value, match):
     with pytest.raises(ValueError, match=match):
         CPGConfig(**{field: value})

@@ -1,8 +1,9 @@
 """Phase entrainment of the hip-roll rhythm to the lateral CoM sway (CPGConfig.sway_entrainment_gain)."""
+
 import numpy as np
 import pytest
 
-from cpg import CPGConfig, CPGNetwork, JOINTS, Sensors
+from cpg import JOINTS, CPGConfig, CPGNetwork, Sensors
 
 DT = 0.01
 
@@ -15,7 +16,7 @@ def hip_roll_frequency(gain: float, f_in: float, seconds: float = 30.0) -> float
     for k in range(int(seconds / DT)):
         net.step(DT, Sensors(com_y=0.05 * np.sin(2 * np.pi * f_in * k * DT)))
         trace.append(net.activity[j])
-    a = np.array(trace[int(10.0 / DT):])
+    a = np.array(trace[int(10.0 / DT) :])
     a -= a.mean()
     ups = np.count_nonzero((a[:-1] < 0) & (a[1:] >= 0))
     return ups / (len(a) * DT)
@@ -34,8 +35,10 @@ def test_the_hip_roll_rhythm_locks_to_a_sinusoidal_sway(gain, f_in):
 
 
 def test_gain_zero_is_identical_to_the_default_network():
-    a, b = CPGNetwork(CPGConfig()), CPGNetwork(CPGConfig(sway_entrainment_gain=0.0,
-                                                         sway_half_spacing_m=0.1))
+    a, b = (
+        CPGNetwork(CPGConfig()),
+        CPGNetwork(CPGConfig(sway_entrainment_gain=0.0, sway_half_spacing_m=0.1)),
+    )
     s = Sensors(com_y=0.03, left_contact=1.0, right_contact=0.0)
     for _ in range(200):
         assert np.array_equal(a.step(DT, s), b.step(DT, s))
@@ -43,13 +46,17 @@ def test_gain_zero_is_identical_to_the_default_network():
 
 def test_single_support_offset_is_referred_to_the_feet_midpoint():
     from cpg.network import sway_offset
+
     cfg = CPGConfig(sway_entrainment_gain=10.0, sway_half_spacing_m=0.09)
-    assert sway_offset(cfg, Sensors(com_y=0.01, left_contact=1.0, right_contact=0.0)) == \
-        pytest.approx(0.10)
-    assert sway_offset(cfg, Sensors(com_y=0.01, left_contact=0.0, right_contact=1.0)) == \
-        pytest.approx(-0.08)
-    assert sway_offset(cfg, Sensors(com_y=0.01, left_contact=1.0, right_contact=1.0)) == \
-        pytest.approx(0.01)
+    assert sway_offset(
+        cfg, Sensors(com_y=0.01, left_contact=1.0, right_contact=0.0)
+    ) == pytest.approx(0.10)
+    assert sway_offset(
+        cfg, Sensors(com_y=0.01, left_contact=0.0, right_contact=1.0)
+    ) == pytest.approx(-0.08)
+    assert sway_offset(
+        cfg, Sensors(com_y=0.01, left_contact=1.0, right_contact=1.0)
+    ) == pytest.approx(0.01)
 
 
 def test_state_round_trip_keeps_the_sway_input():
@@ -62,9 +69,14 @@ def test_state_round_trip_keeps_the_sway_input():
     assert np.array_equal(a.step(DT), b.step(DT))
 
 
-@pytest.mark.parametrize("field, value", [("sway_entrainment_gain", float("nan")),
-                                          ("sway_entrainment_gain", 1e4),
-                                          ("sway_half_spacing_m", -0.1)])
+@pytest.mark.parametrize(
+    "field, value",
+    [
+        ("sway_entrainment_gain", float("nan")),
+        ("sway_entrainment_gain", 1e4),
+        ("sway_half_spacing_m", -0.1),
+    ],
+)
 def test_bad_entrainment_settings_raise(field, value):
     with pytest.raises(ValueError, match=field):
         CPGConfig(**{field: value})

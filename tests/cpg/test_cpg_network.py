@@ -14,7 +14,7 @@ J = JOINTS.index
 def run(config, sensors=Sensors(), seconds=5.0, dt=DT, settle=0.0):
     net = CPGNetwork(config)
     C = np.array([net.step(dt, sensors) for _ in range(int(round(seconds / dt)))])
-    return C[int(round(settle / dt)):]
+    return C[int(round(settle / dt)) :]
 
 
 def test_step_returns_a_fresh_array_of_twelve_targets():
@@ -101,8 +101,9 @@ def test_anterior_extreme_latches_knee_extension_until_the_hip_returns():
 
 
 def test_torso_pitch_moves_the_ankles_centre_of_oscillation():
-    config = CPGConfig(ankle_pitch_kp=0.5, ankle_pitch_ki=1.0, target_torso_pitch=0.17,
-                       ankle_offset_max=0.2)
+    config = CPGConfig(
+        ankle_pitch_kp=0.5, ankle_pitch_ki=1.0, target_torso_pitch=0.17, ankle_offset_max=0.2
+    )
     net = CPGNetwork(config)
     for _ in range(240):
         net.step(DT, Sensors(torso_pitch=0.17 + 0.1))  # leaning forward past the target
@@ -121,12 +122,15 @@ def test_bad_dt_raises(dt):
         CPGNetwork(CPGConfig()).step(dt)
 
 
-@pytest.mark.parametrize("kwargs, match", [
-    ({"joint_angles": np.zeros(11)}, "joint_angles"),
-    ({"joint_angles": [np.nan] * 12}, "joint_angles"),
-    ({"com_x": float("inf")}, "com_x"),
-    ({"torso_pitch": "up"}, "torso_pitch"),
-])
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"joint_angles": np.zeros(11)}, "joint_angles"),
+        ({"joint_angles": [np.nan] * 12}, "joint_angles"),
+        ({"com_x": float("inf")}, "com_x"),
+        ({"torso_pitch": "up"}, "torso_pitch"),
+    ],
+)
 def test_bad_sensor_values_raise(kwargs, match):
     with pytest.raises(ValueError, match=match):
         Sensors(**kwargs)
@@ -194,16 +198,23 @@ def test_state_round_trip_continues_exactly():
 
     config = CPGConfig(as_gain=1.0, ankle_pitch_kp=0.3, ankle_pitch_ki=1.0)
     rng = np.random.default_rng(3)
-    readings = [Sensors(joint_angles=rng.uniform(-0.5, 0.5, 12), com_x=rng.uniform(-0.1, 0.1),
-                        torso_pitch=rng.uniform(-0.3, 0.3)) for _ in range(400)]
+    readings = [
+        Sensors(
+            joint_angles=rng.uniform(-0.5, 0.5, 12),
+            com_x=rng.uniform(-0.1, 0.1),
+            torso_pitch=rng.uniform(-0.3, 0.3),
+        )
+        for _ in range(400)
+    ]
     a = CPGNetwork(config)
     for r in readings[:200]:
         a.step(DT, r)
     b = CPGNetwork(config)
     b.load_state_dict(json.loads(json.dumps(a.state_dict())))
     assert b.state_dict() == a.state_dict()
-    assert np.array_equal([a.step(DT, r) for r in readings[200:]],
-                          [b.step(DT, r) for r in readings[200:]])
+    assert np.array_equal(
+        [a.step(DT, r) for r in readings[200:]], [b.step(DT, r) for r in readings[200:]]
+    )
     with pytest.raises(ValueError, match="knee_latch"):
         b.load_state_dict({**a.state_dict(), "knee_latch": [True]})
     with pytest.raises(ValueError, match="lacks"):

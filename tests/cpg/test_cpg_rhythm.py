@@ -15,7 +15,7 @@ def settled(config=CPGConfig(), seed=None, dt=DT, duration=30.0, settle=20.0):
     if seed is not None:
         rng = np.random.default_rng(seed)
         V0, q0 = rng.uniform(-3, 3, 24), rng.uniform(-3, 3, 24)
-    return simulate(config, duration, dt, V0=V0, q0=q0)[int(settle / dt):]
+    return simulate(config, duration, dt, V0=V0, q0=q0)[int(settle / dt) :]
 
 
 def circular_distance(a, b):
@@ -38,8 +38,10 @@ def test_gait_phase_relations(seed):
     # Lateral sway over the stance leg: the left roll ("towards the left leg") is high while the
     # left hip extends (left stance), and the two hip rolls alternate.
     assert np.corrcoef(C[:, J("l_hip_roll")], -hip_velocity)[0, 1] > 0.5
-    assert circular_distance(phase_lag_deg(C[:, J("l_hip_roll")], C[:, J("r_hip_roll")]),
-                             180.0) <= 20.0
+    assert (
+        circular_distance(phase_lag_deg(C[:, J("l_hip_roll")], C[:, J("r_hip_roll")]), 180.0)
+        <= 20.0
+    )
     # Sway at the step (stride) frequency: one lateral cycle per hip-pitch cycle.
     f_hip = dominant_frequency(hip_l, DT)
     assert dominant_frequency(C[:, J("l_hip_roll")], DT) == pytest.approx(f_hip, rel=0.05)
@@ -63,8 +65,10 @@ def test_one_network_frequency_set_by_sigma_s():
 
 
 def test_rhythm_is_nearly_independent_of_the_control_rate():
-    f = [dominant_frequency(settled(dt=dt)[:, J("l_hip_pitch")], dt)
-         for dt in (1 / 240, 1 / 500, 1 / 1000)]
+    f = [
+        dominant_frequency(settled(dt=dt)[:, J("l_hip_pitch")], dt)
+        for dt in (1 / 240, 1 / 500, 1 / 1000)
+    ]
     assert max(f) - min(f) < 0.02 * np.mean(f)
 
 

@@ -33,12 +33,15 @@ def test_report_space_sets_both_legs():
     assert w["l_ankle_roll"] == CPGConfig().per_joint("rg_to_pf")["l_ankle_roll"]
 
 
-@pytest.mark.parametrize("u, match", [
-    ([0.5, 0.5], "shape"),
-    ([0.5, np.nan, 0.5], "mn_gain_roll"),
-    ([0.5, 0.5, 1.01], "sigma_s"),
-    ([-0.1, 0.5, 0.5], "mn_gain_pitch"),
-])
+@pytest.mark.parametrize(
+    "u, match",
+    [
+        ([0.5, 0.5], "shape"),
+        ([0.5, np.nan, 0.5], "mn_gain_roll"),
+        ([0.5, 0.5, 1.01], "sigma_s"),
+        ([-0.1, 0.5, 0.5], "mn_gain_pitch"),
+    ],
+)
 def test_bad_unit_vectors_raise_naming_the_value(u, match):
     with pytest.raises(ValueError, match=match):
         PAPER_SPACE.to_config(u, CPGConfig())

@@ -1,4 +1,5 @@
 """Seeded runs on the toy landscapes shared by the regression tests (dim 3, batch 1)."""
+
 import numpy as np
 
 import hybrid

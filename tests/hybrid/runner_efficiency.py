@@ -10,6 +10,7 @@ only meaningful on an otherwise idle machine; on a shared one, ``utilisation_ste
 workers spent inside trials / (n_jobs x batch wall time)) still isolates the runner's own
 overhead, since a trial slowed down by other processes counts as busy time.
 """
+
 import argparse
 import functools
 import json
@@ -17,10 +18,10 @@ import sys
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[2]))   # the checkout: tests.hybrid
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the checkout: tests.hybrid
 
-from tests.hybrid import runner_helpers as h  # noqa: E402
 from hybrid.runner import RunConfig, run  # noqa: E402
+from tests.hybrid import runner_helpers as h  # noqa: E402
 
 
 def calibrate(trial_s: float) -> int:
@@ -36,15 +37,18 @@ def calibrate(trial_s: float) -> int:
 
 def measure(n_jobs: int, n: int, budget: int, batch_size: int) -> dict:
     trial = functools.partial(h.cpu_trial, n=n)
-    config = RunConfig(budget=budget, batch_size=batch_size, n_jobs=n_jobs, seed=0,
-                       backend="loky")
+    config = RunConfig(budget=budget, batch_size=batch_size, n_jobs=n_jobs, seed=0, backend="loky")
     result = run(h.make_optimizer(0), trial, config, progress=False)
     steady = [r for r in result.records if r["batch"] > 0]
-    return {"n_jobs": n_jobs, "wall_s": result.wall_s, "rate": budget / result.wall_s,
-            "steady_rate": len(steady) / sum(result.batch_wall_s[1:]),
-            "mean_trial_s": sum(r["wall_s"] for r in result.records) / budget,
-            "utilisation_steady": sum(r["wall_s"] for r in steady)
-            / (n_jobs * sum(result.batch_wall_s[1:]))}
+    return {
+        "n_jobs": n_jobs,
+        "wall_s": result.wall_s,
+        "rate": budget / result.wall_s,
+        "steady_rate": len(steady) / sum(result.batch_wall_s[1:]),
+        "mean_trial_s": sum(r["wall_s"] for r in result.records) / budget,
+        "utilisation_steady": sum(r["wall_s"] for r in steady)
+        / (n_jobs * sum(result.batch_wall_s[1:])),
+    }
 
 
 def main(argv=None) -> dict:
@@ -60,10 +64,13 @@ def main(argv=None) -> dict:
         for n_jobs in (1, 2):
             runs.append(measure(n_jobs, n, args.budget, args.batch_size))
     best = {j: max((r for r in runs if r["n_jobs"] == j), key=lambda r: r["rate"]) for j in (1, 2)}
-    report = {"cpu_trial_n": n, "runs": runs,
-              "efficiency_whole_run": best[2]["rate"] / (2 * best[1]["rate"]),
-              "efficiency_steady": best[2]["steady_rate"] / (2 * best[1]["steady_rate"]),
-              "utilisation_steady_n_jobs_2": best[2]["utilisation_steady"]}
+    report = {
+        "cpu_trial_n": n,
+        "runs": runs,
+        "efficiency_whole_run": best[2]["rate"] / (2 * best[1]["rate"]),
+        "efficiency_steady": best[2]["steady_rate"] / (2 * best[1]["steady_rate"]),
+        "utilisation_steady_n_jobs_2": best[2]["utilisation_steady"],
+    }
     print(json.dumps(report, indent=1))
     return report
 

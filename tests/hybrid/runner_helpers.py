@@ -2,6 +2,7 @@
 
 The optimizer is registered under a test-only name so that ``hybrid.restore`` can rebuild it.
 """
+
 from __future__ import annotations
 
 import math
@@ -48,8 +49,11 @@ class UniformTestOptimizer(Optimizer):
             self._vigilance += 0.01 if not o.success else -0.01
 
     def _state(self) -> dict:
-        return {"rng": rng_state(self._rng), "vigilance": self._vigilance,
-                "n_success": self._n_success}
+        return {
+            "rng": rng_state(self._rng),
+            "vigilance": self._vigilance,
+            "n_success": self._n_success,
+        }
 
     def _load_state(self, state: Mapping) -> None:
         self._rng = rng_from_state(state["rng"])
@@ -82,14 +86,31 @@ def pendulum_trial(x, seed: int, steps: int = 400) -> hybrid.Outcome:
         theta += dt * omega
         max_angle = max(max_angle, abs(theta))
     success = max_angle < 0.4
-    return hybrid.Outcome(success, float(-max_angle if not success else 1.0 - max_angle),
-                          {"max_angle": np.float64(max_angle), "steps": np.int64(steps),
-                           "final": np.array([theta, omega]), "never": float("inf")})
+    return hybrid.Outcome(
+        success,
+        float(-max_angle if not success else 1.0 - max_angle),
+        {
+            "max_angle": np.float64(max_angle),
+            "steps": np.int64(steps),
+            "final": np.array([theta, omega]),
+            "never": float("inf"),
+        },
+    )
 
 
-def faulty_trial(x, seed: int, *, raise_seeds=(), nan_seeds=(), nan_outcome_seeds=(),
-                 hang_seeds=(), blocked_hang_seeds=(), segfault_seeds=(), exit_seeds=(),
-                 wrong_type_seeds=()) -> hybrid.Outcome:
+def faulty_trial(
+    x,
+    seed: int,
+    *,
+    raise_seeds=(),
+    nan_seeds=(),
+    nan_outcome_seeds=(),
+    hang_seeds=(),
+    blocked_hang_seeds=(),
+    segfault_seeds=(),
+    exit_seeds=(),
+    wrong_type_seeds=(),
+) -> hybrid.Outcome:
     """pendulum_trial, except on the chosen trial seeds, where it misbehaves as asked."""
     if seed in raise_seeds:
         raise RuntimeError(f"boom at seed {seed}")

@@ -1,4 +1,5 @@
 """The handle-based adapter base, exact tells, the rank score and the contract report."""
+
 import json
 import threading
 
@@ -23,8 +24,11 @@ class TicketLibrary:
 
     def ask(self):
         centre = None if self.best is None else self.best[1]
-        x = self.rng.random(self.dim) if centre is None else \
-            np.clip(centre + 0.1 * self.rng.standard_normal(self.dim), 0, 1)
+        x = (
+            self.rng.random(self.dim)
+            if centre is None
+            else np.clip(centre + 0.1 * self.rng.standard_normal(self.dim), 0, 1)
+        )
         ticket, self.next_ticket = self.next_ticket, self.next_ticket + 1
         self.open[ticket] = x
         return ticket, x
@@ -99,8 +103,9 @@ class PlannedTickets(Tickets):
     """A library sized by the plan, as Nevergrad's budget and num_workers size it."""
 
     def _new_library(self):
-        return TicketLibrary(self.dim, [self.library_seed, self.planned_budget or 0,
-                                        self.batch_size])
+        return TicketLibrary(
+            self.dim, [self.library_seed, self.planned_budget or 0, self.batch_size]
+        )
 
 
 def test_a_library_sized_by_the_plan_replays_from_the_state(monkeypatch):
@@ -115,9 +120,14 @@ def test_a_library_sized_by_the_plan_replays_from_the_state(monkeypatch):
     assert np.array_equal(twin.ask(6), opt.ask(6))
 
 
-@pytest.mark.parametrize("field,value,needle", [
-    ("plan", {"budget": 0}, "state plan="), ("asked", [[0.5, "x"]], "state asked"),
-    ("state", {"points": [], "events": [["dance"]], "batch_size": 1}, "unknown event")])
+@pytest.mark.parametrize(
+    "field,value,needle",
+    [
+        ("plan", {"budget": 0}, "state plan="),
+        ("asked", [[0.5, "x"]], "state asked"),
+        ("state", {"points": [], "events": [["dance"]], "batch_size": 1}, "unknown event"),
+    ],
+)
 def test_a_bad_state_leaves_the_plan_and_counts_as_they_were(field, value, needle):
     opt = (Tickets if field == "state" else RandomSearch)([(0.0, 1.0)] * 2, seed=0)
     X = opt.ask(2)
@@ -128,8 +138,12 @@ def test_a_bad_state_leaves_the_plan_and_counts_as_they_were(field, value, needl
     fresh.configure(budget=7, batch_size=2)
     with pytest.raises(ValueError, match=needle):
         fresh.load_state_dict(state)
-    assert (fresh.planned_budget, fresh.planned_batch_size, fresh.n_told, fresh.best) == \
-        (7, 2, 0, None)
+    assert (fresh.planned_budget, fresh.planned_batch_size, fresh.n_told, fresh.best) == (
+        7,
+        2,
+        0,
+        None,
+    )
 
 
 class Spy(RandomSearch):
@@ -182,6 +196,7 @@ def test_configure_refuses_a_bad_plan(bad):
 def test_the_runner_tells_the_plan(tickets):
     from hybrid.landscapes import make_landscape
     from hybrid.runner import RunConfig, run
+
     land = make_landscape("ball", 2, seed=0)
     opt = tickets(land.bounds, 0)
     run(opt, land, RunConfig(budget=20, batch_size=5, backend="sequential"), progress=False)
@@ -241,8 +256,7 @@ def test_report_names_every_failed_check_and_runs_them_all(monkeypatch):
 def test_a_hanging_check_times_out_and_the_others_still_run(monkeypatch):
     monkeypatch.setattr(registry, "_REGISTRY", dict(registry._REGISTRY))
     hybrid.register("hangs")(Hangs)
-    report = check_optimizer(lambda b, s: hybrid.make("hangs", bounds=b, seed=s),
-                             timeout_s=0.5)
+    report = check_optimizer(lambda b, s: hybrid.make("hangs", bounds=b, seed=s), timeout_s=0.5)
     by_name = {r.name: r for r in report}
     assert not by_name["check_tell_validation"].passed
     assert "timed out after 0.5 s" in by_name["check_tell_validation"].message

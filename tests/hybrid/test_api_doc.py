@@ -1,4 +1,5 @@
 """The README's optimizer API section runs as written: the example, and the plugin through a real entry point."""
+
 import re
 import sys
 from pathlib import Path
@@ -26,8 +27,9 @@ def install_plugin(tmp_path, monkeypatch, module_name, source, entry_points_txt)
     (tmp_path / f"{module_name}.py").write_text(source)
     dist_info = tmp_path / f"{module_name}-0.1.dist-info"
     dist_info.mkdir()
-    (dist_info / "METADATA").write_text(f"Metadata-Version: 2.1\nName: {module_name}\n"
-                                        "Version: 0.1\n")
+    (dist_info / "METADATA").write_text(
+        f"Metadata-Version: 2.1\nName: {module_name}\nVersion: 0.1\n"
+    )
     (dist_info / "entry_points.txt").write_text(entry_points_txt)
     monkeypatch.syspath_prepend(str(tmp_path))
     monkeypatch.delitem(sys.modules, module_name, raising=False)
@@ -40,15 +42,19 @@ def test_the_example_runs(capsys):
     assert "phase" in capsys.readouterr().out
 
 
-def test_the_plugin_example_works_through_its_entry_point(tmp_path, monkeypatch,
-                                                           clean_registry):
+def test_the_plugin_example_works_through_its_entry_point(tmp_path, monkeypatch, clean_registry):
     plugin_source, check_source = blocks("python")[1:3]
     toml = blocks("toml")[0]
-    group, = re.findall(r'entry-points\."([^"]+)"', toml)
+    (group,) = re.findall(r'entry-points\."([^"]+)"', toml)
     assert group == registry.ENTRY_POINT_GROUP
     name, target = re.findall(r'^(\w+) = "([^"]+)"', toml, flags=re.M)[0]
-    install_plugin(tmp_path, monkeypatch, target.split(":")[0], plugin_source,
-                   f"[{group}]\n{name} = {target}\n")
+    install_plugin(
+        tmp_path,
+        monkeypatch,
+        target.split(":")[0],
+        plugin_source,
+        f"[{group}]\n{name} = {target}\n",
+    )
     assert name in hybrid.available()
     exec(compile("import hybrid\n" + check_source, str(API_MD), "exec"), {})
     opt = hybrid.make(name, bounds=[(0, 1), (0, 2)], seed=0, step=0.1)

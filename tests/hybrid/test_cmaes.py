@@ -1,13 +1,15 @@
 """cmaes: pycma ask/tell with success-above-failure ranking, own RNG, buffered generations."""
+
 import json
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import hybrid
-from hybrid.optimizers.cmaes import CMAConfig, outcome_costs
 from hybrid.landscapes import make_landscape
+from hybrid.optimizers.cmaes import CMAConfig, outcome_costs
 
 rewards = st.floats(-1e12, 1e12, allow_nan=False)
 
@@ -75,9 +77,15 @@ def test_step_size_starts_at_sigma0_in_unit_units():
     assert np.allclose(opt._engine.es.mean, 0.5)
 
 
-@pytest.mark.parametrize("kwargs, message", [
-    ({"sigma0": 0.0}, "sigma0"), ({"sigma0": 2.0}, "sigma0"), ({"popsize": 1}, "popsize"),
-    ({"x0": "middle"}, r"expected one of \['random', 'center'\]")])
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"sigma0": 0.0}, "sigma0"),
+        ({"sigma0": 2.0}, "sigma0"),
+        ({"popsize": 1}, "popsize"),
+        ({"x0": "middle"}, r"expected one of \['random', 'center'\]"),
+    ],
+)
 def test_bad_settings_are_refused(kwargs, message):
     with pytest.raises(ValueError, match=message):
         CMAConfig(**kwargs)

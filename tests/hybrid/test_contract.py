@@ -1,4 +1,5 @@
 """The optimizer contract (hybrid.testing) over every registered optimizer, built-in or plugin."""
+
 import pytest
 
 import hybrid

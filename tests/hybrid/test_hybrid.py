@@ -1,4 +1,5 @@
 """hybrid: the CMA-ES phase trains the maps, the handoff, then QARL on them (report Sec. 3.5)."""
+
 import json
 
 import numpy as np
@@ -14,12 +15,14 @@ def run(opt, land, trials, batch=1):
         opt.tell(X, land.evaluate(X))
 
 
-@pytest.mark.parametrize("region_search, region_phase", [("qarl", "qarl"),
-                                                         ("screened_cma", "region")])
+@pytest.mark.parametrize(
+    "region_search, region_phase", [("qarl", "qarl"), ("screened_cma", "region")]
+)
 def test_phase_switches_after_handoff_successes_and_stays(region_search, region_phase):
     land = make_landscape("band", 3, seed=0, fraction=0.2)
-    opt = hybrid.make("hybrid", bounds=land.bounds, seed=0, handoff_successes=3,
-                      region_search=region_search)
+    opt = hybrid.make(
+        "hybrid", bounds=land.bounds, seed=0, handoff_successes=3, region_search=region_search
+    )
     assert opt.status()["phase"] == "cmaes" and opt.status()["handoff_trial"] is None
     successes = 0
     while opt.status()["phase"] == "cmaes":
@@ -37,8 +40,9 @@ def test_phase_switches_after_handoff_successes_and_stays(region_search, region_
 
 def test_handoff_when_cmaes_stops():
     land = make_landscape("ball", 2, seed=0, fraction=0.001)
-    opt = hybrid.make("hybrid", bounds=land.bounds, seed=0, handoff_successes=10**6,
-                      restart_without_success=False)
+    opt = hybrid.make(
+        "hybrid", bounds=land.bounds, seed=0, handoff_successes=10**6, restart_without_success=False
+    )
     opt.cma.es.opts["maxiter"] = 2  # make pycma's termination come quickly
     run(opt, land, 40, batch=2)
     assert opt.status()["phase"] == "qarl"
@@ -70,12 +74,14 @@ def test_cma_phase_refuses_points_it_did_not_ask():
         opt.tell(np.full((2, 2), 0.5), [hybrid.Outcome(False, 0.1)] * 2)
 
 
-@pytest.mark.parametrize("region_search, region_phase", [("qarl", "qarl"),
-                                                         ("screened_cma", "region")])
+@pytest.mark.parametrize(
+    "region_search, region_phase", [("qarl", "qarl"), ("screened_cma", "region")]
+)
 def test_restore_across_the_handoff_is_exact(region_search, region_phase):
     land = make_landscape("band", 3, seed=1, fraction=0.2)
-    opt = hybrid.make("hybrid", bounds=land.bounds, seed=1, handoff_successes=2,
-                      region_search=region_search)
+    opt = hybrid.make(
+        "hybrid", bounds=land.bounds, seed=1, handoff_successes=2, region_search=region_search
+    )
     states = []
     for _ in range(30):
         states.append(json.dumps(opt.state_dict()))
@@ -92,9 +98,15 @@ def test_restore_across_the_handoff_is_exact(region_search, region_phase):
             b.tell(B, land.evaluate(B))
 
 
-@pytest.mark.parametrize("options, message", [
-    ({"handoff_successes": 0}, "handoff_successes"), ({"handoff_on_stop": 1}, "handoff_on_stop"),
-    ({"sigma0": -1}, "sigma0"), ({"failure_reward": "x"}, "failure_reward")])
+@pytest.mark.parametrize(
+    "options, message",
+    [
+        ({"handoff_successes": 0}, "handoff_successes"),
+        ({"handoff_on_stop": 1}, "handoff_on_stop"),
+        ({"sigma0": -1}, "sigma0"),
+        ({"failure_reward": "x"}, "failure_reward"),
+    ],
+)
 def test_bad_options_are_refused(options, message):
     with pytest.raises(ValueError, match=message):
         hybrid.make("hybrid", bounds=[(0, 1)] * 2, **options)
@@ -103,7 +115,7 @@ def test_bad_options_are_refused(options, message):
 def _never_succeeds(opt, batches):
     for _ in range(batches):
         X = opt.ask(4)
-        opt.tell(X, [hybrid.Outcome(False, 1.0) for _ in X])   # flat: pycma stops soon
+        opt.tell(X, [hybrid.Outcome(False, 1.0) for _ in X])  # flat: pycma stops soon
 
 
 def test_cma_stop_without_any_success_restarts_cmaes_instead_of_handing_off():

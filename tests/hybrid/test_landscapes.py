@@ -1,4 +1,5 @@
 """Toy landscapes: known success fraction and best quality, survival rising towards the region."""
+
 import pickle
 
 import numpy as np
@@ -70,16 +71,20 @@ def test_landscape_is_a_picklable_trial():
     assert isinstance(land(x), hybrid.Outcome)
 
 
-@pytest.mark.parametrize("call, message", [
-    (lambda: make_landscape("cube", 3), r"unknown landscape 'cube'; valid: ball, band"),
-    (lambda: make_landscape("ball", 1), r"dim=1: expected an int in \[2, 10\]"),
-    (lambda: make_landscape("ball", 11), "dim=11"),
-    (lambda: make_landscape("ball", 3, fraction=0.0), "fraction"),
-    (lambda: make_landscape("ball", 10, fraction=0.2), "would not fit"),
-    (lambda: make_landscape("islands", 10, fraction=0.2), "too large"),
-    (lambda: make_landscape("band", 3, amplitude=0.6), "amplitude"),
-    (lambda: make_landscape("ellipsoid", 3, aspect=1000.0), "reaches"),
-    (lambda: make_landscape("ball", 3)(np.zeros(4)), r"shape \(3,\)")])
+@pytest.mark.parametrize(
+    "call, message",
+    [
+        (lambda: make_landscape("cube", 3), r"unknown landscape 'cube'; valid: ball, band"),
+        (lambda: make_landscape("ball", 1), r"dim=1: expected an int in \[2, 10\]"),
+        (lambda: make_landscape("ball", 11), "dim=11"),
+        (lambda: make_landscape("ball", 3, fraction=0.0), "fraction"),
+        (lambda: make_landscape("ball", 10, fraction=0.2), "would not fit"),
+        (lambda: make_landscape("islands", 10, fraction=0.2), "too large"),
+        (lambda: make_landscape("band", 3, amplitude=0.6), "amplitude"),
+        (lambda: make_landscape("ellipsoid", 3, aspect=1000.0), "reaches"),
+        (lambda: make_landscape("ball", 3)(np.zeros(4)), r"shape \(3,\)"),
+    ],
+)
 def test_bad_input_is_refused(call, message):
     with pytest.raises(ValueError, match=message):
         call()

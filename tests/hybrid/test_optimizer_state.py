@@ -1,5 +1,6 @@
 """Optimizer state is plain data: exact round trips (JSON, pickle, deepcopy), validated loads,
 tampered states refused without running anything, caps on ask and bounds."""
+
 import base64
 import copy
 import json
@@ -46,10 +47,9 @@ def test_json_state_mid_generation_gives_bit_identical_next_asks(name, dim, seed
     trial = make_landscape("ball", dim=dim, seed=seed)
     opt = hybrid.make(name, bounds=trial.bounds, seed=seed)
     drive(opt, trial, 6, batch)
-    drive(opt, trial, 1, 1)                       # mid-generation: one point asked and told
-    X = opt.ask(1)                                # and one asked, not yet told
-    twin, pickled, deep = json_round_trip(opt), pickle.loads(pickle.dumps(opt)), \
-        copy.deepcopy(opt)
+    drive(opt, trial, 1, 1)  # mid-generation: one point asked and told
+    X = opt.ask(1)  # and one asked, not yet told
+    twin, pickled, deep = json_round_trip(opt), pickle.loads(pickle.dumps(opt)), copy.deepcopy(opt)
     for o in (opt, twin, pickled, deep):
         o.tell(X, [trial(X[0])])
     reference = drive(opt, trial, 5, batch)
@@ -90,9 +90,9 @@ def test_state_is_strict_json_without_pickle(name):
     trial = make_landscape("band", dim=3, seed=0)
     opt = hybrid.make(name, bounds=trial.bounds, seed=0)
     drive(opt, trial, 3, 5)
-    text = json.dumps(opt.state_dict(), allow_nan=False)   # no NaN/inf literals either
+    text = json.dumps(opt.state_dict(), allow_nan=False)  # no NaN/inf literals either
     assert "pickle" not in set(walk_keys(json.loads(text)))
-    assert "gASV" not in text                               # base64 of a pickle protocol 4 header
+    assert "gASV" not in text  # base64 of a pickle protocol 4 header
 
 
 # ----- tampered states ---------------------------------------------------------------------
@@ -123,8 +123,13 @@ def test_a_pickle_payload_in_a_checkpoint_is_refused_and_never_runs(tmp_path):
     marker = tmp_path / "ran"
     blob = base64.b64encode(pickle.dumps(Payload(marker))).decode("ascii")
     _, state = cma_state()
-    old_format = tamper(state, lambda s: (s.clear(), s.update(
-        {"pickle": blob, "generation": [], "handed": 0, "told": []})))
+    old_format = tamper(
+        state,
+        lambda s: (
+            s.clear(),
+            s.update({"pickle": blob, "generation": [], "handed": 0, "told": []}),
+        ),
+    )
     with pytest.raises(ValueError, match="pickle"):
         hybrid.restore(old_format)
     extra = tamper(state, lambda s: s.update({"pickle": blob}))
@@ -132,33 +137,50 @@ def test_a_pickle_payload_in_a_checkpoint_is_refused_and_never_runs(tmp_path):
         hybrid.restore(extra)
     hidden = tamper(state, lambda s: s["es"]["es"]["attrs"].update({"sigma": blob}))
     with pytest.raises(ValueError, match="sigma"):
-        hybrid.restore(hidden)                       # a string where a number must be
+        hybrid.restore(hidden)  # a string where a number must be
     assert not marker.exists()
 
 
 BAD_EDITS = {
     "unknown engine key": (lambda s: s.update({"extra": 1}), "keys"),
-    "foreign class": (lambda s: s["es"]["es"]["attrs"]["sm"].update(
-        {"object": "os._wrap_close"}), "class"),
-    "object where data was": (lambda s: s["es"]["es"]["attrs"].update(
-        {"countiter": {"object": "cma.utilities.utils.BlancClass", "attrs": {}}}),
-        "countiter"),
+    "foreign class": (
+        lambda s: s["es"]["es"]["attrs"]["sm"].update({"object": "os._wrap_close"}),
+        "class",
+    ),
+    "object where data was": (
+        lambda s: s["es"]["es"]["attrs"].update(
+            {"countiter": {"object": "cma.utilities.utils.BlancClass", "attrs": {}}}
+        ),
+        "countiter",
+    ),
     "method name": (lambda s: s["es"]["es"]["attrs"].update({"ask": 3}), "method"),
     "dunder": (lambda s: s["es"]["es"]["attrs"].update({"__class__": 3}), "__class__"),
-    "pycma options (it evaluates their strings)": (lambda s: s["es"]["es"]["attrs"].update(
-        {"opts": {"dict": [["popsize", "__import__('os').system('true')"]]}}), "es.opts"),
+    "pycma options (it evaluates their strings)": (
+        lambda s: s["es"]["es"]["attrs"].update(
+            {"opts": {"dict": [["popsize", "__import__('os').system('true')"]]}}
+        ),
+        "es.opts",
+    ),
     "object dtype": (lambda s: s["es"]["es"]["attrs"]["mean"].update({"ndarray": "|O"}), "dtype"),
     "unknown tag": (lambda s: s["es"]["es"]["attrs"].update({"sigma": {"eval": "1"}}), "sigma"),
-    "bad bit generator": (lambda s: s["rng"].update({"bit_generator": "RandomState"}),
-                          "bit_generator"),
-    "NaN mean": (lambda s: s["es"]["es"]["attrs"]["mean"].update(
-        {"data": [{"float": "nan"}] * 3}), "mean"),
-    "wrong mean size": (lambda s: s["es"]["es"]["attrs"]["mean"].update(
-        {"shape": [2], "data": [0.5, 0.5]}), "mean"),
+    "bad bit generator": (
+        lambda s: s["rng"].update({"bit_generator": "RandomState"}),
+        "bit_generator",
+    ),
+    "NaN mean": (
+        lambda s: s["es"]["es"]["attrs"]["mean"].update({"data": [{"float": "nan"}] * 3}),
+        "mean",
+    ),
+    "wrong mean size": (
+        lambda s: s["es"]["es"]["attrs"]["mean"].update({"shape": [2], "data": [0.5, 0.5]}),
+        "mean",
+    ),
     "handed beyond generation": (lambda s: s.update({"handed": 99}), "handed"),
     "generation of the wrong dim": (lambda s: s.update({"generation": [[0.5]]}), "generation"),
-    "told not an outcome": (lambda s: s.update({"handed": 1, "told": [{"success": "yes"}],
-                                                "generation": [[0.5] * 3]}), "told"),
+    "told not an outcome": (
+        lambda s: s.update({"handed": 1, "told": [{"success": "yes"}], "generation": [[0.5] * 3]}),
+        "told",
+    ),
     "other format": (lambda s: s["es"].update({"format": "pycma-attributes-0"}), "format"),
     "other pycma": (lambda s: s["es"].update({"pycma": "3.0.0"}), "pycma '3.0.0'"),
 }
@@ -173,12 +195,20 @@ def test_a_tampered_cma_state_gives_a_clear_value_error(what):
 
 
 # ----- the base class's validation ---------------------------------------------------------
-@pytest.mark.parametrize("field,value,match", [
-    ("n_told", -5, "n_told"), ("n_told", 2.5, "n_told"), ("n_told", "7", "n_told"),
-    ("best", [[0.1, 0.2], 1.0], "best"), ("best", [[0.1, float("nan"), 0.2], 1.0], "best"),
-    ("best", [[0.1, 0.2, 0.3], float("inf")], "best"), ("best", [[5.0, 0.2, 0.3], 1.0], "bounds"),
-    ("best", "x", "best"), ("state", None, "state"),
-])
+@pytest.mark.parametrize(
+    "field,value,match",
+    [
+        ("n_told", -5, "n_told"),
+        ("n_told", 2.5, "n_told"),
+        ("n_told", "7", "n_told"),
+        ("best", [[0.1, 0.2], 1.0], "best"),
+        ("best", [[0.1, float("nan"), 0.2], 1.0], "best"),
+        ("best", [[0.1, 0.2, 0.3], float("inf")], "best"),
+        ("best", [[5.0, 0.2, 0.3], 1.0], "bounds"),
+        ("best", "x", "best"),
+        ("state", None, "state"),
+    ],
+)
 @pytest.mark.parametrize("name", ["random", "cmaes", "qarl", "hybrid"])
 def test_restore_validates_the_base_fields(name, field, value, match):
     opt = hybrid.make(name, bounds=[(0.0, 1.0)] * 3, seed=0)
@@ -193,8 +223,7 @@ def test_restore_validates_the_base_fields(name, field, value, match):
 @pytest.mark.parametrize("name", ["random", "cmaes", "qarl", "hybrid"])
 @pytest.mark.parametrize("inner", [{}, {"rng": 5}, [1, 2]])
 def test_a_malformed_inner_state_is_a_value_error(name, inner):
-    state = json.loads(json.dumps(hybrid.make(name, bounds=[(0.0, 1.0)] * 2, seed=0)
-                                  .state_dict()))
+    state = json.loads(json.dumps(hybrid.make(name, bounds=[(0.0, 1.0)] * 2, seed=0).state_dict()))
     state["state"] = inner
     with pytest.raises(ValueError, match="state"):
         hybrid.restore(state)
@@ -205,7 +234,7 @@ def test_outcome_pickles_and_deep_copies():
     for twin in (pickle.loads(pickle.dumps(o)), copy.deepcopy(o), copy.copy(o)):
         assert twin == o and dict(twin.metrics) == dict(o.metrics)
         with pytest.raises(TypeError):
-            twin.metrics["speed"] = 2.0          # still read-only
+            twin.metrics["speed"] = 2.0  # still read-only
 
 
 @pytest.mark.parametrize("name", sorted(n for n in hybrid.available() if not n.startswith("test")))
@@ -225,13 +254,20 @@ def test_ask_caps_n_with_a_message(name):
     opt = hybrid.make(name, bounds=[(0.0, 1.0)] * 2, seed=0)
     with pytest.raises(ValueError, match=f"{MAX_ASK + 1}.*at most"):
         opt.ask(MAX_ASK + 1)
-    assert opt.ask(3).shape == (3, 2)           # the refusal left it usable
+    assert opt.ask(3).shape == (3, 2)  # the refusal left it usable
 
 
-@pytest.mark.parametrize("bounds,match", [
-    ([(-1e308, 1e308)], "within"), ([(0.0, 1e13)], "within"), ([(0.0, float("inf"))], "finite"),
-    ([(1.0, 1.0 + 1e-12)], "span"), ([(1e6, 1e6 + 1e-5)], "span"), ([(1.0, 0.0)], "lo < hi"),
-])
+@pytest.mark.parametrize(
+    "bounds,match",
+    [
+        ([(-1e308, 1e308)], "within"),
+        ([(0.0, 1e13)], "within"),
+        ([(0.0, float("inf"))], "finite"),
+        ([(1.0, 1.0 + 1e-12)], "span"),
+        ([(1e6, 1e6 + 1e-5)], "span"),
+        ([(1.0, 0.0)], "lo < hi"),
+    ],
+)
 def test_bounds_must_be_finite_and_of_a_sane_span(bounds, match):
     with pytest.raises(ValueError, match=match):
         hybrid.make("cmaes", bounds=bounds, seed=0)

@@ -1,4 +1,5 @@
 """The shipped peers (hybrid.peers): Optuna and Nevergrad adapters, when their extra is installed."""
+
 import json
 import time
 
@@ -20,8 +21,11 @@ def needs(*modules):
         pytest.importorskip(m)
 
 
-PEER_MODULES = {"optuna_tpe": ("optuna",), "optuna_cmaes": ("optuna", "cmaes"),
-                "nevergrad": ("nevergrad",)}
+PEER_MODULES = {
+    "optuna_tpe": ("optuna",),
+    "optuna_cmaes": ("optuna", "cmaes"),
+    "nevergrad": ("nevergrad",),
+}
 
 
 @pytest.mark.parametrize("name", sorted(PEER_MODULES))
@@ -37,10 +41,15 @@ def test_peer_run_is_a_function_of_the_seed_and_resumes_exactly(name, tmp_path):
     land = make_landscape("ball", 3, seed=2)
 
     def go(seed, out=None, budget=40):
-        config = RunConfig(budget=budget, batch_size=8, seed=seed, backend="sequential",
-                           out_dir=out)
-        return [r["x"] for r in run(hybrid.make(name, bounds=land.bounds, seed=seed), land,
-                                    config, progress=False).records]
+        config = RunConfig(
+            budget=budget, batch_size=8, seed=seed, backend="sequential", out_dir=out
+        )
+        return [
+            r["x"]
+            for r in run(
+                hybrid.make(name, bounds=land.bounds, seed=seed), land, config, progress=False
+            ).records
+        ]
 
     assert go(3) == go(3) != go(4)
     full = go(3, tmp_path / "full")
@@ -48,10 +57,12 @@ def test_peer_run_is_a_function_of_the_seed_and_resumes_exactly(name, tmp_path):
     manifest = json.loads((tmp_path / "cut" / "manifest.json").read_text())
     manifest["identity"]["budget"] = 40
     (tmp_path / "cut" / "manifest.json").write_text(json.dumps(manifest))
-    config = RunConfig(budget=40, batch_size=8, seed=3, backend="sequential",
-                       out_dir=tmp_path / "cut")
-    resumed = run(hybrid.make(name, bounds=land.bounds, seed=3), land, config, resume=True,
-                  progress=False)
+    config = RunConfig(
+        budget=40, batch_size=8, seed=3, backend="sequential", out_dir=tmp_path / "cut"
+    )
+    resumed = run(
+        hybrid.make(name, bounds=land.bounds, seed=3), land, config, resume=True, progress=False
+    )
     assert [r["x"] for r in resumed.records] == full
 
 
@@ -76,7 +87,9 @@ def test_nevergrad_is_sized_by_the_plan():
     assert (unplanned.library.budget, unplanned.library.num_workers) == (None, 3)
 
 
-@pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")  # nevergrad's __del__
+@pytest.mark.filterwarnings(
+    "ignore::pytest.PytestUnraisableExceptionWarning"
+)  # nevergrad's __del__
 def test_a_sequential_nevergrad_optimizer_is_refused_not_hung():
     needs("nevergrad")
     opt = hybrid.make("nevergrad", bounds=[(0, 1)] * 3, seed=0, optimizer="Cobyla")
@@ -98,9 +111,13 @@ def test_optuna_is_told_the_rank_score():
 
 def test_a_missing_library_is_not_listed_and_make_says_what_to_install(monkeypatch):
     monkeypatch.setattr(registry, "_LAZY", dict(registry._LAZY))
-    registry.register_lazy("needs_nothing_here", "hybrid.no_such_module",
-                           ("no_such_library_xyz",), peers.INSTALL)
+    registry.register_lazy(
+        "needs_nothing_here", "hybrid.no_such_module", ("no_such_library_xyz",), peers.INSTALL
+    )
     assert "needs_nothing_here" not in hybrid.available()
-    with pytest.raises(ValueError, match=r"'needs_nothing_here' needs no_such_library_xyz, "
-                                         r"which is not installed: pip install "):
+    with pytest.raises(
+        ValueError,
+        match=r"'needs_nothing_here' needs no_such_library_xyz, "
+        r"which is not installed: pip install ",
+    ):
         hybrid.make("needs_nothing_here", bounds=[(0, 1)])

@@ -1,4 +1,5 @@
 """qarl: eqs. (1)-(3) screening, eqs. (4)-(6) learning, Algorithm 1 and the saturation rule."""
+
 import math
 
 import numpy as np
@@ -102,7 +103,7 @@ def test_recommend_is_the_success_neuron_closest_to_the_best_trial():
 
 
 def test_first_success_option_moves_the_success_map_next_to_it():
-    opt = make(preset="default", first_success_spread=0.01)   # first_success: the default
+    opt = make(preset="default", first_success_spread=0.01)  # first_success: the default
     X = opt.ask(1)
     opt.tell(X, [WIN])
     dist = np.linalg.norm(opt.learner.success_map.weights - X[0], axis=1)
@@ -117,13 +118,20 @@ def test_near_success_sampling_still_screens_by_eq3():
     assert np.all(opt.learner.margin(X) > opt.learner.vigilance)
 
 
-@pytest.mark.parametrize("options, message", [
-    ({"vigilance": 2.0}, r"s_vig in \[-D, D\]"),
-    ({"failure_reward": "survival"}, r"expected one of \['constant', 'adaptive'\]"),
-    ({"sampling": "sobol"}, "sampling"), ({"vigilance_step": 0}, "vigilance_step"),
-    ({"max_rejections": 0}, "max_rejections"), ({"rho_min": 3.0}, "rho_min"),
-    ({"map_shape": (5, 0)}, "map_shape"), ({"adaptive_reward": "yes"}, "adaptive_reward"),
-    ({"success_map_init": "centre"}, "success_map_init")])
+@pytest.mark.parametrize(
+    "options, message",
+    [
+        ({"vigilance": 2.0}, r"s_vig in \[-D, D\]"),
+        ({"failure_reward": "survival"}, r"expected one of \['constant', 'adaptive'\]"),
+        ({"sampling": "sobol"}, "sampling"),
+        ({"vigilance_step": 0}, "vigilance_step"),
+        ({"max_rejections": 0}, "max_rejections"),
+        ({"rho_min": 3.0}, "rho_min"),
+        ({"map_shape": (5, 0)}, "map_shape"),
+        ({"adaptive_reward": "yes"}, "adaptive_reward"),
+        ({"success_map_init": "centre"}, "success_map_init"),
+    ],
+)
 def test_bad_options_are_refused(options, message):
     with pytest.raises(ValueError, match=message):
         make(**options)
@@ -142,14 +150,17 @@ def test_before_the_first_success_qarl_explores_around_the_best_failures():
     best = max(opt.learner.best_failures, key=lambda item: item[0])[1]
     Y = opt.to_unit(opt.ask(200))
     near = np.linalg.norm(Y - best, axis=1) < 3 * opt.learner.config.explore_sigma * np.sqrt(3)
-    assert 0.2 < near.mean() < 0.9   # about half drawn around the best failures, the rest uniform
+    assert 0.2 < near.mean() < 0.9  # about half drawn around the best failures, the rest uniform
 
 
 def test_preset_paper_restores_the_papers_qarl():
     opt = make(preset="paper")
     config = opt.learner.config
-    assert (config.sampling, config.explore, config.success_map_init) == \
-        ("uniform", "maps", "omega")
+    assert (config.sampling, config.explore, config.success_map_init) == (
+        "uniform",
+        "maps",
+        "omega",
+    )
     assert config.target_success_ratio == 1.0
 
 

@@ -1,4 +1,5 @@
 """recommendation="medoid" / "deepest" of qarl and hybrid: a told success inside the region."""
+
 import numpy as np
 import pytest
 
@@ -30,11 +31,11 @@ def _tell_a_disc(opt, n=400):
 @pytest.mark.parametrize("kind", ["medoid", "deepest"])
 @pytest.mark.parametrize("name", ["qarl", "hybrid"])
 def test_inside_recommendations_are_near_the_centre_of_the_region_and_best_is_not(name, kind):
-    paper = {"preset": "paper"}   # the seeds' sampling spans the disc (ours follows the best)
+    paper = {"preset": "paper"}  # the seeds' sampling spans the disc (ours follows the best)
     deep = hybrid.make(name, bounds=BOUNDS, seed=0, recommendation=kind, **paper)
     best = hybrid.make(name, bounds=BOUNDS, seed=0, **paper)
     _tell_a_disc(deep), _tell_a_disc(best)
-    assert np.linalg.norm(deep.recommend() - CENTRE) < 0.1      # inside half the radius
+    assert np.linalg.norm(deep.recommend() - CENTRE) < 0.1  # inside half the radius
     assert deep.options()["recommendation"] == kind
     assert best.options()["recommendation"] == "best"
     # the paper's recommendation follows the highest reward, towards the rim at +x
@@ -63,8 +64,17 @@ def test_deepest_without_failures_or_successes_falls_back_to_the_paper():
 def test_an_isolated_success_is_not_the_deepest():
     opt = hybrid.make("qarl", bounds=BOUNDS, seed=0, recommendation="deepest")
     X = np.array([[0.9, 0.9], [0.3, 0.3], [0.31, 0.3], [0.35, 0.3], [0.2, 0.2], [0.5, 0.6]])
-    opt.tell(X, [Outcome(True, 1.0), Outcome(True, 1.0), Outcome(True, 1.0),
-                 Outcome(True, 1.0), Outcome(False, 0.5), Outcome(False, 0.5)])
+    opt.tell(
+        X,
+        [
+            Outcome(True, 1.0),
+            Outcome(True, 1.0),
+            Outcome(True, 1.0),
+            Outcome(True, 1.0),
+            Outcome(False, 0.5),
+            Outcome(False, 0.5),
+        ],
+    )
     # (0.9, 0.9) is 0.5 from a failure but 0.81 from any other success: not a region
     assert np.allclose(opt.recommend(), [0.35, 0.3])
 
@@ -77,13 +87,22 @@ def test_an_unknown_recommendation_is_refused():
 def test_the_medoid_is_the_most_central_success_and_ignores_failures():
     opt = hybrid.make("qarl", bounds=BOUNDS, seed=0, recommendation="medoid")
     X = np.array([[0.1, 0.1], [0.2, 0.1], [0.3, 0.1], [0.9, 0.9], [0.25, 0.12]])
-    opt.tell(X, [Outcome(True, 1.0), Outcome(True, 1.0), Outcome(True, 1.0), Outcome(True, 5.0),
-                 Outcome(False, 0.5)])
+    opt.tell(
+        X,
+        [
+            Outcome(True, 1.0),
+            Outcome(True, 1.0),
+            Outcome(True, 1.0),
+            Outcome(True, 5.0),
+            Outcome(False, 0.5),
+        ],
+    )
     assert np.allclose(opt.recommend(), [0.2, 0.1])
 
 
 def test_the_blockwise_distances_match_the_direct_ones(monkeypatch):
     import hybrid.optimizers.qarl as q
+
     A, B = np.random.default_rng(0).random((7, 3)), np.random.default_rng(1).random((5, 3))
     direct = np.sqrt(((A[:, None] - B[None]) ** 2).sum(-1)).min(axis=1)
     monkeypatch.setattr(q, "PAIRWISE_ROWS", 2)
@@ -93,5 +112,6 @@ def test_the_blockwise_distances_match_the_direct_ones(monkeypatch):
 @pytest.mark.parametrize("kind", ["medoid", "deepest"])
 @pytest.mark.parametrize("name", ["qarl", "hybrid"])
 def test_inside_recommendations_pass_the_optimizer_contract(name, kind):
-    check_optimizer(lambda bounds, seed: hybrid.make(name, bounds=bounds, seed=seed,
-                                                     recommendation=kind))
+    check_optimizer(
+        lambda bounds, seed: hybrid.make(name, bounds=bounds, seed=seed, recommendation=kind)
+    )

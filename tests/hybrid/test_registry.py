@@ -1,4 +1,5 @@
 """Registry and input validation of the plugin API."""
+
 import numpy as np
 import pytest
 
@@ -97,9 +98,10 @@ def test_the_hybrids_defaults_depart_from_qarls_only_where_declared():
 
 
 def test_a_preset_replaces_only_the_options_left_at_their_defaults():
-    opt = hybrid.make("qarl", bounds=[(0, 1)] * 2, preset="paper", explore="maps",
-                      sampling="near_success")
-    assert opt.config.sampling == "uniform"     # the default value counts as left alone
+    opt = hybrid.make(
+        "qarl", bounds=[(0, 1)] * 2, preset="paper", explore="maps", sampling="near_success"
+    )
+    assert opt.config.sampling == "uniform"  # the default value counts as left alone
     assert opt.config.success_map_init == "omega"
 
 

@@ -1,4 +1,5 @@
 """Regression: after the handoff (toy ball, dim 3, 200 trials, 6 seeds, hybrid defaults)."""
+
 import numpy as np
 import pytest
 
@@ -50,15 +51,21 @@ def test_qarl_phase_fails_less_than_cmaes_over_the_same_trials(runs):
     assert mine < cmaes, (mine, cmaes)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "the seeds' uniform QARL sampling: measured median failure share over the QARL-phase trials "
-    "0.38 for hybrid vs 0.10 for cmaes (ball, dim 3, 200 trials, 6 seeds). CMA-ES converged "
-    "inside the ball rarely fails; uniform QARL keeps exploring the whole box: Algorithm 1 raises "
-    "s_vig until the saturation rule lowers it, so it tries the best 1-in-1000 uniform candidates, "
-    "~40 % of which still fail"))
+@pytest.mark.xfail(
+    strict=True,
+    reason=(
+        "the seeds' uniform QARL sampling: measured median failure share over the QARL-phase trials "
+        "0.38 for hybrid vs 0.10 for cmaes (ball, dim 3, 200 trials, 6 seeds). CMA-ES converged "
+        "inside the ball rarely fails; uniform QARL keeps exploring the whole box: Algorithm 1 raises "
+        "s_vig until the saturation rule lowers it, so it tries the best 1-in-1000 uniform candidates, "
+        "~40 % of which still fail"
+    ),
+)
 def test_uniform_sampling_qarl_phase_fails_less_than_cmaes():
-    runs = [trace("hybrid", "ball", seed, BUDGET, sampling="uniform", region_search="qarl")
-            for seed in SEEDS]
+    runs = [
+        trace("hybrid", "ball", seed, BUDGET, sampling="uniform", region_search="qarl")
+        for seed in SEEDS
+    ]
     mine, cmaes = qarl_phase_failure_shares(runs, "cmaes")
     assert mine < cmaes, (mine, cmaes)
 
@@ -69,8 +76,9 @@ def test_near_success_sampling_keeps_the_qarl_phase_safe_in_dim_10():
     for sampling in ("near_success", "uniform"):
         shares[sampling] = []
         for seed in range(5):
-            opt, successes, _ = trace("hybrid", "ball", seed, 200, dim=10, sampling=sampling,
-                                      region_search="qarl")
+            opt, successes, _ = trace(
+                "hybrid", "ball", seed, 200, dim=10, sampling=sampling, region_search="qarl"
+            )
             start = opt.status()["handoff_trial"]
             assert start is not None
             shares[sampling].append(1.0 - successes[start:].mean())

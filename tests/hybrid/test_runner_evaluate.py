@@ -1,11 +1,12 @@
 """hybrid.runner.evaluate: fixed (trial, x, seed) tasks under the runner's execution policy."""
+
 import functools
 
 import numpy as np
 import pytest
 
+from hybrid.runner import RunConfig, evaluate, holds_a_run, run
 from tests.hybrid import runner_helpers as h
-from hybrid.runner import evaluate, holds_a_run, run, RunConfig
 
 
 @pytest.mark.parametrize("backend, n_jobs", [("sequential", 1), ("loky", 2)])
@@ -25,6 +26,10 @@ def test_no_tasks_give_no_results():
 
 def test_holds_a_run_sees_a_run_folder(tmp_path):
     assert not holds_a_run(tmp_path)
-    run(h.make_optimizer(), h.pendulum_trial,
-        RunConfig(budget=2, batch_size=2, backend="sequential", out_dir=tmp_path), progress=False)
+    run(
+        h.make_optimizer(),
+        h.pendulum_trial,
+        RunConfig(budget=2, batch_size=2, backend="sequential", out_dir=tmp_path),
+        progress=False,
+    )
     assert holds_a_run(tmp_path)

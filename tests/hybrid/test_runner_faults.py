@@ -1,5 +1,6 @@
 """Fault injection at the runner: concurrent runs on one folder, SIGTERM and SIGKILL of the runner
 (its workers must end with it), garbage and tampered checkpoints, logs and manifests."""
+
 import base64
 import functools
 import json
@@ -12,23 +13,28 @@ import time
 from pathlib import Path
 
 import pytest
-from tests.hybrid import runner_helpers as h
-from tests.fault_helpers import checkout_env, process_group, wait_for
-from tests.hybrid.test_runner import comparable
 
 import hybrid
 from hybrid.landscapes import make_landscape
 from hybrid.runner import RunConfig, RunDirectoryError, read_log, run
 from hybrid.runner.store import LOCK, FolderLock, FolderLockedError
+from tests.fault_helpers import checkout_env, process_group, wait_for
+from tests.hybrid import runner_helpers as h
+from tests.hybrid.test_runner import comparable
 
 SCRIPT = Path(__file__).with_name("runner_script.py")
 DELAY = 0.05
 
 
 def start_script(out, budget=40, n_jobs=2, delay=DELAY):
-    return subprocess.Popen([sys.executable, str(SCRIPT), str(out), str(budget), "4", str(n_jobs),
-                             str(delay)], start_new_session=True, env=checkout_env(),
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    return subprocess.Popen(
+        [sys.executable, str(SCRIPT), str(out), str(budget), "4", str(n_jobs), str(delay)],
+        start_new_session=True,
+        env=checkout_env(),
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
 
 
 def kill_group(proc):
@@ -40,8 +46,14 @@ def kill_group(proc):
 
 
 def config_for(out, **overrides):
-    values = dict(budget=40, batch_size=4, seed=7, backend="sequential", out_dir=out,
-                  describe={"script": "runner_script"})
+    values = dict(
+        budget=40,
+        batch_size=4,
+        seed=7,
+        backend="sequential",
+        out_dir=out,
+        describe={"script": "runner_script"},
+    )
     values.update(overrides)
     return RunConfig(**values)
 
@@ -54,8 +66,13 @@ def reference(tmp_path, budget=40, delay=DELAY, **overrides):
 
 def resume_here(out, budget=40, delay=DELAY, **overrides):
     trial = functools.partial(h.slow_trial, delay_s=delay)
-    return run(h.make_optimizer(3), trial, config_for(out, budget=budget, **overrides),
-               resume=True, progress=False)
+    return run(
+        h.make_optimizer(3),
+        trial,
+        config_for(out, budget=budget, **overrides),
+        resume=True,
+        progress=False,
+    )
 
 
 def holder_pid(out):
@@ -65,7 +82,7 @@ def holder_pid(out):
 
 # ----- the lock -----------------------------------------------------------------------------
 def test_a_second_run_on_a_folder_is_refused_naming_the_holder(tmp_path):
-    out, budget, delay = tmp_path / "run", 24, 0.25        # the first run lasts a few seconds
+    out, budget, delay = tmp_path / "run", 24, 0.25  # the first run lasts a few seconds
     first = start_script(out, budget=budget, delay=delay)
     try:
         wait_for(lambda: holder_pid(out) == first.pid, 30, "the first run to take the lock")
@@ -79,42 +96,52 @@ def test_a_second_run_on_a_folder_is_refused_naming_the_holder(tmp_path):
         kill_group(first)
     records = read_log(out)
     assert [r["index"] for r in records] == list(range(budget))
-    assert comparable(records) == comparable(reference(tmp_path, budget, delay, backend="loky",
-                                                       n_jobs=2))
+    assert comparable(records) == comparable(
+        reference(tmp_path, budget, delay, backend="loky", n_jobs=2)
+    )
 
 
 def test_the_lock_is_reentrant_in_a_process_and_exclusive_between_processes(tmp_path):
-    probe = ("import sys; from hybrid.runner.store import FolderLock\n"
-             "try:\n    FolderLock(sys.argv[1]).acquire()\nexcept Exception as e:\n"
-             "    print(e); sys.exit(3)\n")
+    probe = (
+        "import sys; from hybrid.runner.store import FolderLock\n"
+        "try:\n    FolderLock(sys.argv[1]).acquire()\nexcept Exception as e:\n"
+        "    print(e); sys.exit(3)\n"
+    )
 
     def other_process():
-        return subprocess.run([sys.executable, "-c", probe, str(tmp_path)], env=checkout_env(),
-                              capture_output=True, text=True, timeout=60)
+        return subprocess.run(
+            [sys.executable, "-c", probe, str(tmp_path)],
+            env=checkout_env(),
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
 
     with FolderLock(tmp_path):
-        with FolderLock(tmp_path):            # the same process: re-entrant
+        with FolderLock(tmp_path):  # the same process: re-entrant
             pass
-        refused = other_process()             # still held after the inner release
+        refused = other_process()  # still held after the inner release
         assert refused.returncode == 3 and f"process {os.getpid()} on" in refused.stdout
-    assert other_process().returncode == 0    # released
+    assert other_process().returncode == 0  # released
 
 
 def test_a_stale_lock_file_of_a_dead_process_does_not_block(tmp_path):
     out, budget, delay = tmp_path / "run", 24, 0.2
     proc = start_script(out, budget=budget, delay=delay)
     try:
-        wait_for(lambda: (out / "trials.jsonl").exists() and len(read_log(out)) >= 8, 60,
-                 "8 trials")
+        wait_for(
+            lambda: (out / "trials.jsonl").exists() and len(read_log(out)) >= 8, 60, "8 trials"
+        )
         os.kill(proc.pid, signal.SIGKILL)
         proc.wait(timeout=10)
     finally:
         kill_group(proc)
-    assert holder_pid(out) == proc.pid            # its PID stays in the file, the flock does not
+    assert holder_pid(out) == proc.pid  # its PID stays in the file, the flock does not
     assert len(read_log(out)) < budget
     resumed = resume_here(out, budget, delay, backend="loky", n_jobs=2)
-    assert comparable(resumed.records) == comparable(reference(tmp_path, budget, delay,
-                                                               backend="loky", n_jobs=2))
+    assert comparable(resumed.records) == comparable(
+        reference(tmp_path, budget, delay, backend="loky", n_jobs=2)
+    )
 
 
 # ----- signals: the workers end with the runner ---------------------------------------------
@@ -123,8 +150,9 @@ def test_workers_end_with_the_runner_and_the_run_resumes(tmp_path, sig):
     out, budget, delay = tmp_path / "run", 60, 0.2
     proc = start_script(out, budget=budget, delay=delay)
     try:
-        wait_for(lambda: (out / "trials.jsonl").exists() and len(read_log(out)) >= 12, 60,
-                 "12 trials")
+        wait_for(
+            lambda: (out / "trials.jsonl").exists() and len(read_log(out)) >= 12, 60, "12 trials"
+        )
         workers = [p for p in process_group(proc.pid) if p != proc.pid]
         assert workers, "the run should have started loky workers"
         os.kill(proc.pid, sig)
@@ -141,7 +169,7 @@ def test_workers_end_with_the_runner_and_the_run_resumes(tmp_path, sig):
     assert 12 <= len(logged) < budget
     resumed = resume_here(out, budget=budget, delay=delay, backend="loky", n_jobs=2)
     assert [r["index"] for r in resumed.records] == list(range(budget))
-    assert comparable(resumed.records[:len(logged)]) == comparable(logged)
+    assert comparable(resumed.records[: len(logged)]) == comparable(logged)
 
 
 # ----- torn and garbage files ---------------------------------------------------------------
@@ -159,22 +187,31 @@ def resume_finished(out):
 def test_a_garbage_checkpoint_names_the_file_and_deleting_it_recovers(finished, tmp_path):
     log = (finished / "trials.jsonl").read_text()
     (finished / "checkpoint.json").write_text('{"trials_done": 12, "batch')
-    with pytest.raises(RunDirectoryError, match=r"checkpoint.json is not valid JSON .*delete it "
-                                                r"to resume from the log"):
+    with pytest.raises(
+        RunDirectoryError,
+        match=r"checkpoint.json is not valid JSON .*delete it "
+        r"to resume from the log",
+    ):
         resume_finished(finished)
     (finished / "checkpoint.json").unlink()
     resumed = resume_finished(finished)
-    assert (finished / "trials.jsonl").read_text() == log      # replayed, nothing re-run
+    assert (finished / "trials.jsonl").read_text() == log  # replayed, nothing re-run
     assert comparable(resumed.records) == comparable(reference(tmp_path, budget=20))
 
 
-@pytest.mark.parametrize("content,match", [
-    ("[1, 2]", "is not a checkpoint"),
-    ('{"trials_done": 4, "batches_done": 1}', "field 'optimizer' is missing"),
-    ('{"trials_done": -4, "batches_done": 1, "optimizer": {}}', "trials_done=-4"),
-    ('{"trials_done": 4, "batches_done": 1, "optimizer": {"n_told": 4, "best": null, '
-     '"state": {}}}', "rng"),
-])
+@pytest.mark.parametrize(
+    "content,match",
+    [
+        ("[1, 2]", "is not a checkpoint"),
+        ('{"trials_done": 4, "batches_done": 1}', "field 'optimizer' is missing"),
+        ('{"trials_done": -4, "batches_done": 1, "optimizer": {}}', "trials_done=-4"),
+        (
+            '{"trials_done": 4, "batches_done": 1, "optimizer": {"n_told": 4, "best": null, '
+            '"state": {}}}',
+            "rng",
+        ),
+    ],
+)
 def test_a_malformed_checkpoint_is_refused_with_the_remedy(finished, content, match):
     (finished / "checkpoint.json").write_text(content)
     with pytest.raises(RunDirectoryError, match=match) as info:
@@ -184,15 +221,19 @@ def test_a_malformed_checkpoint_is_refused_with_the_remedy(finished, content, ma
 
 def test_a_leftover_temporary_checkpoint_is_ignored(finished, tmp_path):
     (finished / ".checkpoint.json.tmp").write_text("garbage from a kill mid-write")
-    assert comparable(resume_finished(finished).records) == \
-        comparable(reference(tmp_path, budget=20))
+    assert comparable(resume_finished(finished).records) == comparable(
+        reference(tmp_path, budget=20)
+    )
 
 
-@pytest.mark.parametrize("line,match", [
-    ("not json", "line 3 is not valid JSON"),
-    ("[1, 2, 3]", "line 3 is not a trial record"),
-    ('{"index": 2}', "record 2 has batch=None"),
-])
+@pytest.mark.parametrize(
+    "line,match",
+    [
+        ("not json", "line 3 is not valid JSON"),
+        ("[1, 2, 3]", "line 3 is not a trial record"),
+        ('{"index": 2}', "record 2 has batch=None"),
+    ],
+)
 def test_a_garbage_log_line_names_the_line_and_the_remedy(finished, line, match):
     log = finished / "trials.jsonl"
     lines = log.read_text().splitlines(keepends=True)
@@ -200,8 +241,9 @@ def test_a_garbage_log_line_names_the_line_and_the_remedy(finished, line, match)
     log.write_text("".join(lines))
     with pytest.raises(RunDirectoryError, match=match) as info:
         resume_finished(finished)
-    assert "trials.jsonl" in str(info.value) and "cut the log back before that line" in \
-        str(info.value)
+    assert "trials.jsonl" in str(info.value) and "cut the log back before that line" in str(
+        info.value
+    )
 
 
 def test_a_garbage_manifest_is_refused_naming_it(finished):
@@ -216,21 +258,36 @@ def test_a_checkpoint_with_a_pickle_payload_cannot_run_code(tmp_path):
             return (os.system, (f"touch {tmp_path / 'ran'}",))
 
     trial = make_landscape("ball", dim=3, seed=0)
-    config = RunConfig(budget=16, batch_size=4, seed=0, backend="sequential",
-                       out_dir=tmp_path / "run")
+    config = RunConfig(
+        budget=16, batch_size=4, seed=0, backend="sequential", out_dir=tmp_path / "run"
+    )
     run(hybrid.make("cmaes", bounds=trial.bounds, seed=0), trial, config, progress=False)
     path = tmp_path / "run" / "checkpoint.json"
     checkpoint = json.loads(path.read_text())
-    checkpoint["optimizer"]["state"] = {"pickle": base64.b64encode(pickle.dumps(Payload()))
-                                        .decode(), "generation": [], "handed": 0, "told": []}
+    checkpoint["optimizer"]["state"] = {
+        "pickle": base64.b64encode(pickle.dumps(Payload())).decode(),
+        "generation": [],
+        "handed": 0,
+        "told": [],
+    }
     path.write_text(json.dumps(checkpoint))
     with pytest.raises(RunDirectoryError, match="pickle.*refused.*delete it to resume"):
-        run(hybrid.make("cmaes", bounds=trial.bounds, seed=0), trial, config, resume=True,
-            progress=False)
+        run(
+            hybrid.make("cmaes", bounds=trial.bounds, seed=0),
+            trial,
+            config,
+            resume=True,
+            progress=False,
+        )
     assert not (tmp_path / "ran").exists()
-    path.unlink()                                  # the remedy: the log replays the run
-    resumed = run(hybrid.make("cmaes", bounds=trial.bounds, seed=0), trial, config, resume=True,
-                  progress=False)
+    path.unlink()  # the remedy: the log replays the run
+    resumed = run(
+        hybrid.make("cmaes", bounds=trial.bounds, seed=0),
+        trial,
+        config,
+        resume=True,
+        progress=False,
+    )
     assert [r["index"] for r in resumed.records] == list(range(16))
 
 

@@ -1,4 +1,5 @@
 """Resume: after a SIGKILL, a kill between log and checkpoint, a torn line; identity refusal."""
+
 import functools
 import json
 import os
@@ -12,9 +13,7 @@ import pytest
 
 from hybrid.runner import RunConfig, RunDirectoryError, read_log, run
 from hybrid.runner.store import RunStore
-
 from tests.hybrid import runner_helpers as h
-
 from tests.hybrid.test_runner import comparable
 
 SCRIPT = Path(__file__).with_name("runner_script.py")
@@ -25,15 +24,22 @@ class Interrupted(BaseException):
 
 
 def config_for(out_dir, **overrides):
-    values = dict(budget=20, batch_size=4, seed=7, backend="sequential", out_dir=out_dir,
-                  describe={"script": "runner_script"})
+    values = dict(
+        budget=20,
+        batch_size=4,
+        seed=7,
+        backend="sequential",
+        out_dir=out_dir,
+        describe={"script": "runner_script"},
+    )
     values.update(overrides)
     return RunConfig(**values)
 
 
 def uninterrupted(tmp_path, trial, **overrides):
-    return run(h.make_optimizer(3), trial, config_for(tmp_path / "reference", **overrides),
-               progress=False).records
+    return run(
+        h.make_optimizer(3), trial, config_for(tmp_path / "reference", **overrides), progress=False
+    ).records
 
 
 def assert_complete_and_identical(records, reference, budget):
@@ -43,9 +49,12 @@ def assert_complete_and_identical(records, reference, budget):
 
 def test_sigkill_mid_run_then_resume_gives_the_uninterrupted_run(tmp_path):
     out, budget, delay = tmp_path / "killed", 40, 0.05
-    proc = subprocess.Popen([sys.executable, str(SCRIPT), str(out), str(budget), "4", "2",
-                             str(delay)], start_new_session=True,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    proc = subprocess.Popen(
+        [sys.executable, str(SCRIPT), str(out), str(budget), "4", "2", str(delay)],
+        start_new_session=True,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     try:
         deadline = time.monotonic() + 60
         while time.monotonic() < deadline and proc.poll() is None:
@@ -64,9 +73,10 @@ def test_sigkill_mid_run_then_resume_gives_the_uninterrupted_run(tmp_path):
     assert 12 <= len(logged) < budget
     trial = functools.partial(h.slow_trial, delay_s=delay)
     # resume in this process, on another backend: the sequence must not depend on it
-    resumed = run(h.make_optimizer(3), trial, config_for(out, budget=budget), resume=True,
-                  progress=False)
-    assert comparable(resumed.records[:len(logged)]) == comparable(logged[:len(resumed.records)])
+    resumed = run(
+        h.make_optimizer(3), trial, config_for(out, budget=budget), resume=True, progress=False
+    )
+    assert comparable(resumed.records[: len(logged)]) == comparable(logged[: len(resumed.records)])
     reference = uninterrupted(tmp_path, trial, budget=budget)
     assert_complete_and_identical(resumed.records, reference, budget)
     assert_complete_and_identical(read_log(out), reference, budget)
@@ -106,12 +116,13 @@ def test_a_kill_between_log_and_checkpoint_replays_the_logged_batch(tmp_path, mo
     assert json.loads((out / "checkpoint.json").read_text())["trials_done"] == 4
     ran_before = calls_of(calls)
     resumed = run(h.make_optimizer(3), trial, config_for(out), resume=True, progress=False)
-    ran_after = calls_of(calls)[len(ran_before):]
+    ran_after = calls_of(calls)[len(ran_before) :]
     assert len(ran_before) == 8 and len(ran_after) == 12  # batch 1 was told, not run again
     logged_seeds = {str(r["seed"]) for r in resumed.records[4:8]}
     assert logged_seeds.isdisjoint(ran_after)
-    reference = uninterrupted(tmp_path, functools.partial(h.counting_trial,
-                                                          calls_file=str(tmp_path / "ref.txt")))
+    reference = uninterrupted(
+        tmp_path, functools.partial(h.counting_trial, calls_file=str(tmp_path / "ref.txt"))
+    )
     assert_complete_and_identical(resumed.records, reference, 20)
 
 
@@ -130,8 +141,9 @@ def test_a_torn_batch_is_cut_off_and_run_again(tmp_path, monkeypatch):
     monkeypatch.undo()
     assert not (out / "trials.jsonl").read_bytes().endswith(b"\n")
     assert len(read_log(out)) == 9  # two whole batches, one line of the third, one torn line
-    resumed = run(h.make_optimizer(3), h.pendulum_trial, config_for(out), resume=True,
-                  progress=False)
+    resumed = run(
+        h.make_optimizer(3), h.pendulum_trial, config_for(out), resume=True, progress=False
+    )
     reference = uninterrupted(tmp_path, h.pendulum_trial)
     assert_complete_and_identical(resumed.records, reference, 20)
     assert_complete_and_identical(read_log(out), reference, 20)
@@ -141,8 +153,9 @@ def test_resuming_a_finished_run_runs_nothing(tmp_path):
     calls = tmp_path / "calls.txt"
     trial = functools.partial(h.counting_trial, calls_file=str(calls))
     first = run(h.make_optimizer(3), trial, config_for(tmp_path / "run"), progress=False)
-    again = run(h.make_optimizer(3), trial, config_for(tmp_path / "run"), resume=True,
-                progress=False)
+    again = run(
+        h.make_optimizer(3), trial, config_for(tmp_path / "run"), resume=True, progress=False
+    )
     assert len(calls_of(calls)) == 20
     assert again.records == json.loads(json.dumps(first.records))
     assert again.optimizer.n_told == 20 and again.ended_by == "budget"
@@ -150,20 +163,28 @@ def test_resuming_a_finished_run_runs_nothing(tmp_path):
 
 
 def test_resume_into_an_empty_directory_starts_the_run(tmp_path):
-    result = run(h.make_optimizer(3), h.pendulum_trial, config_for(tmp_path / "new"),
-                 resume=True, progress=False)
+    result = run(
+        h.make_optimizer(3),
+        h.pendulum_trial,
+        config_for(tmp_path / "new"),
+        resume=True,
+        progress=False,
+    )
     assert len(read_log(tmp_path / "new")) == 20 == len(result.records)
 
 
-@pytest.mark.parametrize("change, field", [
-    ({"seed": 8}, "seed"),
-    ({"budget": 24}, "budget"),
-    ({"batch_size": 5}, "batch_size"),
-    ({"timeout_s": 3.0}, "timeout_s"),
-    ({"describe": {"script": "other"}}, "describe"),
-    ({"optimizer_seed": 4}, "optimizer"),
-    ({"trial": h.slow_trial}, "trial"),
-])
+@pytest.mark.parametrize(
+    "change, field",
+    [
+        ({"seed": 8}, "seed"),
+        ({"budget": 24}, "budget"),
+        ({"batch_size": 5}, "batch_size"),
+        ({"timeout_s": 3.0}, "timeout_s"),
+        ({"describe": {"script": "other"}}, "describe"),
+        ({"optimizer_seed": 4}, "optimizer"),
+        ({"trial": h.slow_trial}, "trial"),
+    ],
+)
 def test_a_directory_of_another_configuration_is_refused(tmp_path, change, field):
     out = tmp_path / "run"
     run(h.make_optimizer(3), h.pendulum_trial, config_for(out, budget=8), progress=False)
@@ -180,9 +201,13 @@ def test_a_directory_of_another_configuration_is_refused(tmp_path, change, field
 def test_n_jobs_and_backend_may_change_between_sessions(tmp_path):
     out = tmp_path / "run"
     run(h.make_optimizer(3), h.pendulum_trial, config_for(out, budget=8), progress=False)
-    resumed = run(h.make_optimizer(3), h.pendulum_trial,
-                  config_for(out, budget=8, backend="threading", n_jobs=2), resume=True,
-                  progress=False)
+    resumed = run(
+        h.make_optimizer(3),
+        h.pendulum_trial,
+        config_for(out, budget=8, backend="threading", n_jobs=2),
+        resume=True,
+        progress=False,
+    )
     assert len(resumed.records) == 8
 
 
@@ -198,8 +223,7 @@ def test_a_restored_optimizer_that_asks_other_points_is_refused(tmp_path, monkey
     lines[5] = json.dumps(tampered)
     (out / "trials.jsonl").write_text("\n".join(lines) + "\n")
     with pytest.raises(RunDirectoryError, match="asks other points than the log holds"):
-        run(h.make_optimizer(3), h.pendulum_trial, config_for(out), resume=True,
-            progress=False)
+        run(h.make_optimizer(3), h.pendulum_trial, config_for(out), resume=True, progress=False)
 
 
 def test_a_corrupt_log_line_is_refused_not_dropped(tmp_path):
@@ -209,13 +233,19 @@ def test_a_corrupt_log_line_is_refused_not_dropped(tmp_path):
     lines[2] = lines[2][:10]
     (out / "trials.jsonl").write_text("\n".join(lines) + "\n")
     with pytest.raises(RunDirectoryError, match="line 3 is not valid JSON"):
-        run(h.make_optimizer(3), h.pendulum_trial, config_for(out, budget=8), resume=True,
-            progress=False)
+        run(
+            h.make_optimizer(3),
+            h.pendulum_trial,
+            config_for(out, budget=8),
+            resume=True,
+            progress=False,
+        )
 
 
 @pytest.mark.parametrize("name", ["random", "cmaes", "qarl", "hybrid"])
 def test_resume_is_exact_with_the_built_in_optimizers(tmp_path, monkeypatch, name):
     import hybrid
+
     if name not in hybrid.available():
         pytest.skip(f"optimizer {name!r} is not registered yet")
 
@@ -227,7 +257,8 @@ def test_resume_is_exact_with_the_built_in_optimizers(tmp_path, monkeypatch, nam
     with pytest.raises(Interrupted):
         run(optimizer, h.pendulum_trial, config(tmp_path / "run"), progress=False)
     monkeypatch.undo()
-    resumed = run(optimizer, h.pendulum_trial, config(tmp_path / "run"), resume=True,
-                  progress=False)
+    resumed = run(
+        optimizer, h.pendulum_trial, config(tmp_path / "run"), resume=True, progress=False
+    )
     reference = run(optimizer, h.pendulum_trial, config(tmp_path / "ref"), progress=False)
     assert_complete_and_identical(resumed.records, reference.records, 16)

@@ -1,4 +1,5 @@
 """The hybrid's region phase: CMA-ES screened by eq. (3) on the trial memory."""
+
 import json
 
 import numpy as np
@@ -26,9 +27,9 @@ def test_every_region_trial_is_a_go_decision_of_eq3(memory):
         vigilance = region.vigilance
         X = opt.ask(4)
         margins = region.margins(opt.to_unit(X))
-        assert np.all(margins > vigilance - 1e-9), (margins, vigilance)   # eq. (3): go
+        assert np.all(margins > vigilance - 1e-9), (margins, vigilance)  # eq. (3): go
         opt.tell(X, land.evaluate(X))
-    assert opt.status()["virtual_told"] > 0   # no-go samples were told, not evaluated
+    assert opt.status()["virtual_told"] > 0  # no-go samples were told, not evaluated
 
 
 def test_region_phase_fails_rarely_and_keeps_improving():
@@ -65,20 +66,23 @@ def test_algorithm_1_with_a_target_ratio_moves_the_vigilance_both_ways():
     opt, _ = into_region(target_success_ratio=4.0)
     region = opt.region
     before = region.vigilance
-    region._adapt_vigilance(False)    # N_s < 4 N_f: avoid risks
+    region._adapt_vigilance(False)  # N_s < 4 N_f: avoid risks
     assert region.vigilance > before
     region.n_success += 100
     up = region.vigilance
-    region._adapt_vigilance(True)     # N_s > 4 N_f: take risks
+    region._adapt_vigilance(True)  # N_s > 4 N_f: take risks
     assert region.vigilance < up
 
 
-@pytest.mark.parametrize("field, value, message", [
-    ("target_success_ratio", 0.0, "target_success_ratio=0.0"),
-    ("memory", "both", "memory='both' is not valid"),
-    ("restart_sigma", 2.0, "restart_sigma=2.0"),
-    ("max_rejections", True, "max_rejections=True"),
-])
+@pytest.mark.parametrize(
+    "field, value, message",
+    [
+        ("target_success_ratio", 0.0, "target_success_ratio=0.0"),
+        ("memory", "both", "memory='both' is not valid"),
+        ("restart_sigma", 2.0, "restart_sigma=2.0"),
+        ("max_rejections", True, "max_rejections=True"),
+    ],
+)
 def test_bad_screen_options_are_refused_in_one_line(field, value, message):
     with pytest.raises(ValueError, match=message.replace("(", r"\(").replace(")", r"\)")):
         ScreenConfig(**{field: value})
@@ -90,12 +94,21 @@ def test_preset_paper_is_the_reports_hybrid():
     assert opt.region_search == "qarl" and opt.handoff_successes == 3
     assert opt.qarl_config.sampling == "uniform" and opt.qarl_config.success_map_init == "omega"
     assert opt.qarl_config.target_success_ratio == 1.0
-    explicit = hybrid.make("hybrid", bounds=land.bounds, seed=0, preset="paper",
-                           handoff_successes=7)
-    assert explicit.handoff_successes == 7          # an explicit value wins over the preset
-    paper = hybrid.make("hybrid", bounds=land.bounds, seed=0, region_search="qarl",
-                        handoff_successes=3, restart_without_success=False, sampling="uniform",
-                        success_map_init="omega", target_success_ratio=1.0)
+    explicit = hybrid.make(
+        "hybrid", bounds=land.bounds, seed=0, preset="paper", handoff_successes=7
+    )
+    assert explicit.handoff_successes == 7  # an explicit value wins over the preset
+    paper = hybrid.make(
+        "hybrid",
+        bounds=land.bounds,
+        seed=0,
+        region_search="qarl",
+        handoff_successes=3,
+        restart_without_success=False,
+        sampling="uniform",
+        success_map_init="omega",
+        target_success_ratio=1.0,
+    )
     for a, b in ((opt, paper),):
         for _ in range(30):
             X, Y = a.ask(4), b.ask(4)
@@ -120,7 +133,7 @@ def test_the_region_phase_starts_at_the_best_success_on_the_scale_of_its_clearan
 def test_region_sigma_factor_zero_continues_the_search_distribution():
     opt, _ = into_region(dim=3, seed=1, x0="random", region_sigma_factor=0)
     assert opt.region.es is opt.region.engine.es
-    assert opt.region.es.countiter > 0      # the search phase's generations go on
+    assert opt.region.es.countiter > 0  # the search phase's generations go on
 
 
 def test_evaluate_x0_makes_the_start_the_first_trial():

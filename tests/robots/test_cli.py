@@ -8,22 +8,36 @@ from robots.__main__ import main
 def test_cli_prints_one_json_object(capsys):
     assert main(["--robot", "nao", "--params", "0.5,0.3,0.8", "--duration", "0.3"]) == 0
     out = capsys.readouterr().out.strip()
-    result = json.loads(out)                         # stdout is exactly one JSON object
-    for key in ("success", "fell", "survival_s", "distance_m", "time_to_target_s", "speed_mps",
-                "energy_J", "efficiency"):
+    result = json.loads(out)  # stdout is exactly one JSON object
+    for key in (
+        "success",
+        "fell",
+        "survival_s",
+        "distance_m",
+        "time_to_target_s",
+        "speed_mps",
+        "energy_J",
+        "efficiency",
+    ):
         assert key in result
     assert result["time_to_target_s"] is None and "trace" not in result
 
 
-@pytest.mark.parametrize("argv,message", [
-    (["--params", "0.5,0.3"], "3 values"),
-    (["--params", "0.5,0.3,1.5"], "outside the normalised box"),
-    (["--params", "0.5,nan,0.5"], "nan"),
-    (["--params", "0.5,0.3,0.8", "--robot", "asimo"], "valid robots"),
-    (["--params", "0.5,0.3,0.8", "--terrain", "moon"], "valid"),
-    (["--params", "0.5,0.3,0.8", "--space", "bogus"], "valid spaces"),
-    (["--params", "0.5,0.3,0.8", "--settle", "-1"], "settle_s=-1.0: expected a finite number in [0, 3600]"),
-])
+@pytest.mark.parametrize(
+    "argv,message",
+    [
+        (["--params", "0.5,0.3"], "3 values"),
+        (["--params", "0.5,0.3,1.5"], "outside the normalised box"),
+        (["--params", "0.5,nan,0.5"], "nan"),
+        (["--params", "0.5,0.3,0.8", "--robot", "asimo"], "valid robots"),
+        (["--params", "0.5,0.3,0.8", "--terrain", "moon"], "valid"),
+        (["--params", "0.5,0.3,0.8", "--space", "bogus"], "valid spaces"),
+        (
+            ["--params", "0.5,0.3,0.8", "--settle", "-1"],
+            "settle_s=-1.0: expected a finite number in [0, 3600]",
+        ),
+    ],
+)
 def test_cli_bad_input_exits_2_with_a_clear_message(capsys, argv, message):
     assert main(argv) == 2
     err = capsys.readouterr().err
@@ -44,23 +58,46 @@ def test_cli_render_writes_the_filmstrip(tmp_path, capsys):
     assert path.exists() and path.stat().st_size > 1000
 
 
-@pytest.mark.parametrize("robot,params,target,lane", [
-    ("nao", "0.5,0.3,0.8", 1.5, 0.5), ("compliant", "0.5,0.5,0.5,0.5", 3.0, 1.0)])
+@pytest.mark.parametrize(
+    "robot,params,target,lane",
+    [("nao", "0.5,0.3,0.8", 1.5, 0.5), ("compliant", "0.5,0.5,0.5,0.5", 3.0, 1.0)],
+)
 def test_cli_target_and_lane_default_per_robot(monkeypatch, capsys, robot, params, target, lane):
     import robots.trial
+
     seen = []
 
     def fake_run_trial(spec):
         seen.append(spec)
         return robots.trial.TrialResult(**{**FAKE, "robot": spec.robot, "params": spec.params})
+
     monkeypatch.setattr(robots.trial, "run_trial", fake_run_trial)
     space = "report" if robot == "compliant" else "paper"
     assert main(["--robot", robot, "--space", space, "--params", params, "--settle", "2"]) == 0
     assert (seen[0].target_m, seen[0].lane_m, seen[0].settle_s) == (target, lane, 2.0)
 
 
-FAKE = dict(success=False, fell=False, fall_reason="", failure_reason="short", survival_s=1.0,
-            distance_m=0.0, time_to_target_s=None, speed_mps=0.0, lateral_m=0.0,
-            max_lateral_m=0.0, heading_rad=0.0, energy_J=0.0, kinetic_J=0.0, efficiency=0.0,
-            terrain="flat", space="paper", seed=0, dt=0.002, steps=1, wall_s=0.0, cpu_s=0.0,
-            steps_per_s=0.0)
+FAKE = dict(
+    success=False,
+    fell=False,
+    fall_reason="",
+    failure_reason="short",
+    survival_s=1.0,
+    distance_m=0.0,
+    time_to_target_s=None,
+    speed_mps=0.0,
+    lateral_m=0.0,
+    max_lateral_m=0.0,
+    heading_rad=0.0,
+    energy_J=0.0,
+    kinetic_J=0.0,
+    efficiency=0.0,
+    terrain="flat",
+    space="paper",
+    seed=0,
+    dt=0.002,
+    steps=1,
+    wall_s=0.0,
+    cpu_s=0.0,
+    steps_per_s=0.0,
+)

@@ -1,4 +1,5 @@
 """Tests of the compliant Atlas-sized humanoid (robots/compliant/__init__.py, robots/compliant/model.py)."""
+
 import math
 
 import numpy as np
@@ -48,7 +49,7 @@ def test_link_inertias_are_physical():
         eig = np.linalg.eigvalsh(link.inertial()[1])
         assert np.all(eig > 0), link.name
         a, b, c = sorted(eig)
-        assert a + b >= c * (1 - 1e-9), link.name      # triangle inequality of principal moments
+        assert a + b >= c * (1 - 1e-9), link.name  # triangle inequality of principal moments
 
 
 def test_impedance_law_is_a_saturated_pd(robot):
@@ -69,8 +70,9 @@ def test_energy_equivalent_motors_need_30_amps_at_the_effort_limit(robot):
         assert j.motor.current_a(j.effort) == pytest.approx(30.0, rel=0.05)
 
 
-@pytest.mark.parametrize("field,value", [("kp", 0.0), ("kd", -1.0), ("dt", 0.05),
-                                         ("armature_kgm2", float("nan"))])
+@pytest.mark.parametrize(
+    "field,value", [("kp", 0.0), ("kd", -1.0), ("dt", 0.05), ("armature_kgm2", float("nan"))]
+)
 def test_bad_impedance_settings_raise(field, value):
     with pytest.raises(ValueError, match=field):
         ImpedanceConfig(**{field: value})
@@ -82,15 +84,24 @@ def test_bad_gravity_compensation_lists_the_choices():
 
 
 # -- through the trial ---------------------------------------------------------------------------
-from robots import TrialSpec, run_trial                      # noqa: E402
-from robots import registry                                  # noqa: E402
-from robots.world import build_world                         # noqa: E402
-from robots.terrain import make_terrain                      # noqa: E402
+from robots import (  # noqa: E402
+    TrialSpec,
+    registry,  # noqa: E402
+    run_trial,
+)
+from robots.terrain import make_terrain  # noqa: E402
+from robots.world import build_world  # noqa: E402
 
 
 def _spec(**kw):
-    base = dict(robot="compliant", space="report", params=(0.0, 0.0, 0.0, 0.0), duration_s=5.0,
-                target_m=3.0, lane_m=1.0)
+    base = dict(
+        robot="compliant",
+        space="report",
+        params=(0.0, 0.0, 0.0, 0.0),
+        duration_s=5.0,
+        target_m=3.0,
+        lane_m=1.0,
+    )
     base.update(kw)
     return TrialSpec(**base)
 
@@ -124,7 +135,9 @@ def _stand_and_push(robot, force_n, seconds_before=1.5, push_s=0.5, seconds_afte
             q = np.array([s[0] for s in states])
             robot.command(c, body, ids, stance, q, np.array([s[1] for s in states]))
             if n_before <= k < n_before + n_push:
-                c.applyExternalForce(body, -1, (force_n, 0.0, 0.0), (0.0, 0.0, 0.4), pybullet.LINK_FRAME)
+                c.applyExternalForce(
+                    body, -1, (force_n, 0.0, 0.0), (0.0, 0.0, 0.4), pybullet.LINK_FRAME
+                )
             c.stepSimulation()
             deviation.append(q)
             heights.append(c.getBasePositionAndOrientation(body)[0][2])
@@ -136,17 +149,20 @@ def _stand_and_push(robot, force_n, seconds_before=1.5, push_s=0.5, seconds_afte
 def test_a_50_newton_push_deflects_the_joints_and_the_robot_recovers(robot):
     q, heights, n_before, n_push = _stand_and_push(robot, 50.0)
     before = q[n_before - 1]
-    deflection = np.abs(q[n_before:n_before + n_push + 250] - before).max()
-    assert deflection > math.radians(0.2)                    # compliant: it visibly gives
+    deflection = np.abs(q[n_before : n_before + n_push + 250] - before).max()
+    assert deflection > math.radians(0.2)  # compliant: it visibly gives
     assert np.abs(q[-1] - before).max() < math.radians(0.5)  # and returns to its posture
-    assert heights.min() > 0.9 * heights[0]                  # without falling
+    assert heights.min() > 0.9 * heights[0]  # without falling
 
 
 def test_stance_gravity_feed_forward_removes_the_static_sag():
     def sag(gravity):
         robot = CompliantHumanoid(ImpedanceConfig(gravity_compensation=gravity))
-        q, _, n_before, _ = _stand_and_push(robot, 0.0, seconds_before=1.0, push_s=0.0, seconds_after=0.0)
+        q, _, n_before, _ = _stand_and_push(
+            robot, 0.0, seconds_before=1.0, push_s=0.0, seconds_after=0.0
+        )
         return np.abs(q[n_before - 1] - robot.stance_vector()).max()
+
     plain, compensated = sag("none"), sag("stance")
     assert plain > math.radians(0.2)
     assert compensated < 0.2 * plain
@@ -166,7 +182,7 @@ def test_a_walking_trial_is_deterministic():
 
 
 # -- the robot-side reflexes (pure functions of cpg.Sensors) ------------------------------------
-from cpg.sensors import Sensors                                  # noqa: E402
+from cpg.sensors import Sensors  # noqa: E402
 from robots.compliant.gait import BalanceReflexes, ReflexConfig  # noqa: E402
 
 _I = {n: i for i, n in enumerate(JOINT_ORDER)}
@@ -174,7 +190,9 @@ _I = {n: i for i, n in enumerate(JOINT_ORDER)}
 
 def _reflexes(**kw):
     robot = CompliantHumanoid()
-    reflex = BalanceReflexes(ReflexConfig(modulation_ramp_s=0.0, **kw), robot.dt, robot.stance_vector())
+    reflex = BalanceReflexes(
+        ReflexConfig(modulation_ramp_s=0.0, **kw), robot.dt, robot.stance_vector()
+    )
     return reflex, robot.stance_vector()
 
 
@@ -183,8 +201,17 @@ def test_sole_levelling_keeps_the_feet_parallel_to_the_pelvis():
     target = stance.copy()
     target[_I["l_hip_roll"]] += 0.05
     target[_I["r_hip_roll"]] -= 0.03
-    out = reflex(Sensors(com_x=0.0, com_y=0.0, torso_pitch=0.025, torso_roll=0.0,
-                         left_contact=1.0, right_contact=1.0), target)
+    out = reflex(
+        Sensors(
+            com_x=0.0,
+            com_y=0.0,
+            torso_pitch=0.025,
+            torso_roll=0.0,
+            left_contact=1.0,
+            right_contact=1.0,
+        ),
+        target,
+    )
     for side in "lr":
         hip, ankle = _I[f"{side}_hip_roll"], _I[f"{side}_ankle_roll"]
         assert out[ankle] - stance[ankle] == pytest.approx(-(out[hip] - stance[hip]))
@@ -196,33 +223,56 @@ def test_a_loaded_knee_does_not_lift_and_an_unloaded_one_does():
     target[_I["l_knee"]] += 0.2
     target[_I["r_knee"]] += 0.2
     # single support on the right foot with the CoM right over it: the left leg is free
-    out = reflex(Sensors(com_x=0.0, com_y=0.0, torso_pitch=0.025, torso_roll=0.0,
-                         left_contact=0.0, right_contact=1.0), target)
+    out = reflex(
+        Sensors(
+            com_x=0.0,
+            com_y=0.0,
+            torso_pitch=0.025,
+            torso_roll=0.0,
+            left_contact=0.0,
+            right_contact=1.0,
+        ),
+        target,
+    )
     assert out[_I["l_knee"]] == pytest.approx(stance[_I["l_knee"]] + 0.2)
     assert out[_I["r_knee"]] == pytest.approx(stance[_I["r_knee"]])
 
 
 def test_torso_leaning_forward_extends_both_hips():
     reflex, stance = _reflexes()
-    out = reflex(Sensors(com_x=0.0, com_y=0.0, torso_pitch=0.125, torso_roll=0.0,
-                         left_contact=1.0, right_contact=1.0), stance.copy())
+    out = reflex(
+        Sensors(
+            com_x=0.0,
+            com_y=0.0,
+            torso_pitch=0.125,
+            torso_roll=0.0,
+            left_contact=1.0,
+            right_contact=1.0,
+        ),
+        stance.copy(),
+    )
     gain, target = ReflexConfig().torso_hip_gain, ReflexConfig().target_torso_pitch
     for side in "lr":
-        assert out[_I[f"{side}_hip_pitch"]] - stance[_I[f"{side}_hip_pitch"]] == \
-            pytest.approx(gain * (0.125 - target))
+        assert out[_I[f"{side}_hip_pitch"]] - stance[_I[f"{side}_hip_pitch"]] == pytest.approx(
+            gain * (0.125 - target)
+        )
 
 
-@pytest.mark.parametrize("field,value", [("torso_hip_gain", -1.0), ("knee_gate_share", 1.5),
-                                         ("modulation_ramp_s", float("inf"))])
+@pytest.mark.parametrize(
+    "field,value",
+    [("torso_hip_gain", -1.0), ("knee_gate_share", 1.5), ("modulation_ramp_s", float("inf"))],
+)
 def test_bad_reflex_settings_raise(field, value):
     with pytest.raises(ValueError, match=field):
         ReflexConfig(**{field: value})
 
 
-@pytest.mark.parametrize("field,value", [("sigma_s", 0.0), ("amp_knee", -0.1),
-                                         ("sway_entrainment_gain", float("nan"))])
+@pytest.mark.parametrize(
+    "field,value", [("sigma_s", 0.0), ("amp_knee", -0.1), ("sway_entrainment_gain", float("nan"))]
+)
 def test_bad_gait_constants_raise_naming_the_field(field, value):
     from robots.compliant.gait import GaitConstants
+
     with pytest.raises(ValueError, match=f"GaitConstants.{field}=.*: expected a finite number"):
         GaitConstants(**{field: value})
 
@@ -231,11 +281,13 @@ def test_the_gait_constants_reach_the_cpg_and_survive_a_new_dt():
     from dataclasses import replace
 
     from robots.compliant.gait import GaitConstants
+
     gait = replace(GaitConstants(), sigma_s=5.0, amp_knee=0.4)
     robot = CompliantHumanoid(gait=gait).with_dt(1.0 / 1000.0)
     config = robot.cpg_config()
     assert robot.gait == gait and config.sigma_s == 5.0
     from cpg.config import JOINTS
+
     assert config.amplitude[JOINTS.index("l_knee")] == 0.4
 
 

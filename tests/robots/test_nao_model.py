@@ -7,9 +7,9 @@ import pytest
 
 import cpg
 from robots.base import JOINT_ORDER, MotorSpec
-from robots.nao import NAO, NAO_TABLE, NAOSettings, nao_robot_description
-from robots.terrain import make_terrain
+from robots.nao import NAO, NAO_TABLE, NAOSettings
 from robots.sensing import centre_of_mass
+from robots.terrain import make_terrain
 from robots.world import build_world
 
 
@@ -22,11 +22,30 @@ def test_urdf_masses_sum_to_the_published_table():
     urdf = ET.fromstring(NAO().urdf())
     total = sum(float(m.get("value")) for m in urdf.iter("mass"))
     table = NAO_TABLE["mass_kg"]
-    expected = table["torso"] + table["neck"] + table["head"] + 2 * sum(
-        table[k] for k in ("pelvis", "shoulder", "biceps", "elbow", "forearm", "hand",
-                           "hip", "thigh", "tibia", "ankle", "foot"))
+    expected = (
+        table["torso"]
+        + table["neck"]
+        + table["head"]
+        + 2
+        * sum(
+            table[k]
+            for k in (
+                "pelvis",
+                "shoulder",
+                "biceps",
+                "elbow",
+                "forearm",
+                "hand",
+                "hip",
+                "thigh",
+                "tibia",
+                "ankle",
+                "foot",
+            )
+        )
+    )
     assert total == pytest.approx(expected, abs=1e-4)
-    assert total == pytest.approx(5.25, abs=0.06)       # NAO H25 ≈ 5.2-5.3 kg
+    assert total == pytest.approx(5.25, abs=0.06)  # NAO H25 ≈ 5.2-5.3 kg
     assert NAO().mass_kg == pytest.approx(total, abs=1e-4)
 
 
@@ -39,7 +58,9 @@ def test_loaded_model_has_the_documented_height_and_mass(client):
     bottom = min(client.getAABB(body, i)[0][2] for i in links)
     # straight legs, sole to head top; AABBs carry a ~1 mm margin
     assert top - bottom == pytest.approx(NAO_TABLE["height_m"], abs=0.004)
-    assert sum(client.getDynamicsInfo(body, i)[0] for i in links) == pytest.approx(robot.mass_kg, abs=1e-6)
+    assert sum(client.getDynamicsInfo(body, i)[0] for i in links) == pytest.approx(
+        robot.mass_kg, abs=1e-6
+    )
 
 
 def test_leg_geometry_follows_the_published_lengths(client):
@@ -61,14 +82,14 @@ def test_joint_limits_and_motor_constants_are_the_published_ones():
     j = {s.name: s for s in NAO().joints}
     assert math.degrees(j["l_knee"].upper) == pytest.approx(121.04)
     assert math.degrees(j["r_hip_roll"].lower) == pytest.approx(-45.29)
-    assert j["l_hip_pitch"].velocity == pytest.approx(math.radians(366.83), rel=1e-3)   # documented
+    assert j["l_hip_pitch"].velocity == pytest.approx(math.radians(366.83), rel=1e-3)  # documented
     assert j["l_hip_roll"].velocity == pytest.approx(math.radians(238.45), rel=1e-3)
     assert j["l_knee"].effort == pytest.approx(7.78, abs=0.01)
     assert j["l_ankle_roll"].effort == pytest.approx(11.97, abs=0.02)
     m = j["l_knee"].motor
     w0 = 8000 * 2 * math.pi / 60
     # copper loss per squared motor torque depends only on no-load speed / stall torque
-    assert m.resistance_ohm / m.torque_constant_nm_per_a ** 2 == pytest.approx(w0 / 0.0595)
+    assert m.resistance_ohm / m.torque_constant_nm_per_a**2 == pytest.approx(w0 / 0.0595)
 
 
 def test_motor_power_matches_a_hand_computed_case():
@@ -97,25 +118,30 @@ def _hold_stance(client, robot, seconds, push=None):
     return world, np.array(z)
 
 
-@pytest.mark.parametrize("settings", [NAOSettings(), NAOSettings(dt=1 / 500), NAOSettings(servo="pybullet")])
+@pytest.mark.parametrize(
+    "settings", [NAOSettings(), NAOSettings(dt=1 / 500), NAOSettings(servo="pybullet")]
+)
 def test_nao_stands_in_its_stance(client, settings):
     robot = NAO(settings)
     world, z = _hold_stance(client, robot, 2.0)
-    assert z.min() > z[0] - 0.02          # no collapse (the stance leans a little onto the toes)
-    assert z[-1] > z[-60] - 0.001         # and it has settled
-    rot = np.array(client.getMatrixFromQuaternion(client.getBasePositionAndOrientation(world.body)[1]))
+    assert z.min() > z[0] - 0.02  # no collapse (the stance leans a little onto the toes)
+    assert z[-1] > z[-60] - 0.001  # and it has settled
+    rot = np.array(
+        client.getMatrixFromQuaternion(client.getBasePositionAndOrientation(world.body)[1])
+    )
     from robots.nao import NAO_GAIT
-    assert rot[8] > math.cos(NAO_GAIT["stance_lean"] + 0.05)    # torso at its stance lean
+
+    assert rot[8] > math.cos(NAO_GAIT["stance_lean"] + 0.05)  # torso at its stance lean
     com = centre_of_mass(world)
     feet = [client.getLinkState(world.body, f)[0] for f in world.foot_ids]
-    assert abs(com[0] - np.mean([f[0] for f in feet])) < 0.04     # CoM over the feet
+    assert abs(com[0] - np.mean([f[0] for f in feet])) < 0.04  # CoM over the feet
 
 
 def test_joint_speed_never_exceeds_nao_no_load_speed(client):
     robot = NAO()
     world = build_world(client, robot, make_terrain("flat"), None, robot.stance_vector())
     target = robot.stance_vector().copy()
-    target[10] = target[11] = -1.5       # swing both arms up as fast as possible
+    target[10] = target[11] = -1.5  # swing both arms up as fast as possible
     peak = 0.0
     for _ in range(120):
         states = client.getJointStates(world.body, world.joint_ids)
@@ -149,17 +175,20 @@ def test_flat_foot_reflex_cancels_hip_and_knee_deviation_at_the_ankle():
     stance = robot.stance_vector()
     target = stance.copy()
     names = list(cpg.JOINTS)
-    target[names.index("l_hip_pitch")] += -0.10       # thigh forward
-    target[names.index("l_knee")] += 0.25             # knee bent
-    target[names.index("l_ankle_pitch")] += 0.02      # the CPG's own ankle term stays on top
+    target[names.index("l_hip_pitch")] += -0.10  # thigh forward
+    target[names.index("l_knee")] += 0.25  # knee bent
+    target[names.index("l_ankle_pitch")] += 0.02  # the CPG's own ankle term stays on top
     out = robot.reflexes(None, target)
-    assert out[names.index("l_ankle_pitch")] == pytest.approx(stance[names.index("l_ankle_pitch")] + 0.02 - 0.15)
+    assert out[names.index("l_ankle_pitch")] == pytest.approx(
+        stance[names.index("l_ankle_pitch")] + 0.02 - 0.15
+    )
     assert out[names.index("r_ankle_pitch")] == pytest.approx(stance[names.index("r_ankle_pitch")])
     np.testing.assert_array_equal(NAO(NAOSettings(foot_flat=False)).reflexes(None, target), target)
 
 
 def test_stance_keeps_the_soles_parallel_to_the_torso_up_to_the_lean():
     from robots.nao import NAO_GAIT
+
     s = NAO().stance
     for side in "lr":
         total = s[f"{side}_hip_pitch"] + s[f"{side}_knee"] + s[f"{side}_ankle_pitch"]

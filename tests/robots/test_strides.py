@@ -1,4 +1,5 @@
 """Strides from foot touch-downs and the steadiness rule (robots/strides.py)."""
+
 import pytest
 
 from robots import TrialSpec, run_trial
@@ -13,9 +14,9 @@ def _alternating_log(period=0.6, length=0.12, n=30, chatter=False):
     dt, t, k = 0.01, 0.0, 0
     while t < n * period / 2:
         phase = (t % period) / period
-        left, right = phase >= 0.3, not 0.5 <= phase < 0.8     # each foot off for 0.3 period
+        left, right = phase >= 0.3, not 0.5 <= phase < 0.8  # each foot off for 0.3 period
         if chatter and k % 60 == 6:
-            right = False                                       # a 10 ms contact loss: no step
+            right = False  # a 10 ms contact loss: no step
         log.update(t, (left, right), lambda i, t=t: t / period * length)
         t, k = t + dt, k + 1
     return log
@@ -28,7 +29,7 @@ def test_a_regular_walk_gives_regular_strides_and_is_steady():
     assert all(s[3] == pytest.approx(0.12, abs=0.003) for s in strides)
     report = judge(strides, walked_through=True)
     assert report["steady"] and report["stride_time_cv"] < 0.02
-    assert not judge(strides, walked_through=False)["steady"]      # a fall is never steady
+    assert not judge(strides, walked_through=False)["steady"]  # a fall is never steady
 
 
 def test_contact_chatter_shorter_than_a_swing_is_not_a_step():
@@ -51,8 +52,17 @@ def test_irregular_or_too_few_strides_are_not_steady():
 
 
 def test_the_compliant_walker_walks_with_a_steady_rhythm(tmp_path):
-    res = run_trial(TrialSpec(robot="compliant", space="report", params=WALKER, duration_s=8.0,
-                              target_m=3.0, lane_m=1.0, settle_s=8.0))
+    res = run_trial(
+        TrialSpec(
+            robot="compliant",
+            space="report",
+            params=WALKER,
+            duration_s=8.0,
+            target_m=3.0,
+            lane_m=1.0,
+            settle_s=8.0,
+        )
+    )
     assert not res.fell and res.n_strides >= STEADY_STRIDES and res.steady
     assert 0.4 < res.stride_time_mean_s < 0.8 and 0.05 < res.stride_length_mean_m < 0.2
     assert len(res.stride_times_s) == res.n_strides == len(res.stride_feet)
@@ -61,18 +71,43 @@ def test_the_compliant_walker_walks_with_a_steady_rhythm(tmp_path):
 
 
 def test_standing_still_takes_no_stride():
-    res = run_trial(TrialSpec(robot="compliant", space="report", params=(0.0,) * 4,
-                              duration_s=2.0, target_m=3.0, lane_m=1.0))
+    res = run_trial(
+        TrialSpec(
+            robot="compliant",
+            space="report",
+            params=(0.0,) * 4,
+            duration_s=2.0,
+            target_m=3.0,
+            lane_m=1.0,
+        )
+    )
     assert res.n_strides == 0 and not res.steady and res.stride_time_cv is None
 
 
 def test_cli_whole_walk_runs_past_the_target_and_plots_strides(tmp_path, capsys):
     import json
+
     path = tmp_path / "s.png"
-    assert main(["--robot", "nao", "--params", "0.0287,0.1479,0.9282", "--duration", "12",
-                 "--whole", "--stride-plot", str(path)]) == 0
+    assert (
+        main(
+            [
+                "--robot",
+                "nao",
+                "--params",
+                "0.0287,0.1479,0.9282",
+                "--duration",
+                "12",
+                "--whole",
+                "--stride-plot",
+                str(path),
+            ]
+        )
+        == 0
+    )
     out = json.loads(capsys.readouterr().out)
-    assert out["time_to_target_s"] is not None and out["survival_s"] == pytest.approx(12.0, abs=0.01)
+    assert out["time_to_target_s"] is not None and out["survival_s"] == pytest.approx(
+        12.0, abs=0.01
+    )
     assert out["n_strides"] > 10 and "steady" in out and path.stat().st_size > 1000
 
 
@@ -84,8 +119,15 @@ def test_bad_push_is_refused_naming_the_value():
 
 
 def test_a_lateral_push_moves_the_robot_sideways():
-    base = dict(robot="compliant", space="report", params=(0.0,) * 4, duration_s=2.0,
-                target_m=3.0, lane_m=1.0, push_at_s=1.0)
+    base = dict(
+        robot="compliant",
+        space="report",
+        params=(0.0,) * 4,
+        duration_s=2.0,
+        target_m=3.0,
+        lane_m=1.0,
+        push_at_s=1.0,
+    )
     still, pushed = run_trial(TrialSpec(**base)), run_trial(TrialSpec(**base, push_mps=0.1))
     assert not pushed.fell
     assert pushed.max_lateral_m > still.max_lateral_m + 0.01
@@ -98,6 +140,7 @@ RECOMMENDED = (0.10343090969376337, 0.12845319269687844, 0.10028198203494834, 0.
 @pytest.mark.slow
 def test_the_flagships_recommended_gait_walks_120_s_steadily_and_holds_the_whole_set():
     from robots import Perturbations
+
     base = dict(robot="compliant", space="report", params=RECOMMENDED, target_m=3.0, lane_m=1.0)
     long = run_trial(TrialSpec(**base, duration_s=120.0, settle_s=120.0, stop_at_target=False))
     assert long.success and not long.fell and long.steady, (long.failure_reason, long.survival_s)

@@ -6,9 +6,19 @@ import pytest
 from cpg.sensors import Sensors
 from robots import TrialSpec, run_trial
 from robots.nao import NAO
-from robots.switching import (DetectorConfig, Pattern, PitchDetector, SwitchingController,
-                              SwitchingSpec, blend, blend_weight, filtered_extreme,
-                              run_switching_trial, slope_ankle_offset, with_ankle_offset)
+from robots.switching import (
+    DetectorConfig,
+    Pattern,
+    PitchDetector,
+    SwitchingController,
+    SwitchingSpec,
+    blend,
+    blend_weight,
+    filtered_extreme,
+    run_switching_trial,
+    slope_ankle_offset,
+    with_ankle_offset,
+)
 
 A = (0.2, 0.3, 0.5)
 B = (0.6, 0.1, 0.9)
@@ -20,49 +30,58 @@ def feed(detector, t, pitch):
 
 # ------------------------------------------------------------------------------ detector
 def test_detector_fires_after_the_filter_lag_and_the_hold_time():
-    cfg = DetectorConfig(threshold_rad=-0.1, direction="below", filter_s=0.1, hold_s=0.2,
-                         arm_after_s=0.5)
+    cfg = DetectorConfig(
+        threshold_rad=-0.1, direction="below", filter_s=0.1, hold_s=0.2, arm_after_s=0.5
+    )
     t = np.arange(0.0, 4.0, 0.01)
     pitch = np.where(t < 2.0, 0.0, -0.3)
     fired = feed(PitchDetector(cfg), t, pitch)
     first = t[fired.index(True)]
     # the filtered step crosses -0.1 after tau ln(3/2) ~ 0.04 s, then the 0.2 s hold
     assert 2.2 < first < 2.35
-    assert all(fired[fired.index(True):])
+    assert all(fired[fired.index(True) :])
 
 
 def test_detector_keeps_filtering_after_it_fired():
-    cfg = DetectorConfig(threshold_rad=0.1, direction="above", filter_s=0.0, hold_s=0.0,
-                         arm_after_s=0.0)
+    cfg = DetectorConfig(
+        threshold_rad=0.1, direction="above", filter_s=0.0, hold_s=0.0, arm_after_s=0.0
+    )
     det = PitchDetector(cfg)
     feed(det, [0.0, 0.1, 0.2], [0.0, 0.3, -0.4])
     assert det.fired_at == pytest.approx(0.1)
-    assert det.filtered == pytest.approx(-0.4)           # not frozen at the firing sample
+    assert det.filtered == pytest.approx(-0.4)  # not frozen at the firing sample
 
 
 def test_detector_ignores_spikes_shorter_than_the_hold_and_samples_before_arming():
     cfg = DetectorConfig(threshold_rad=-0.1, filter_s=0.0, hold_s=0.3, arm_after_s=1.0)
     t = np.arange(0.0, 3.0, 0.01)
     pitch = np.zeros_like(t)
-    pitch[t < 0.9] = -0.5                        # start-up transient, not armed yet
-    pitch[(t > 1.5) & (t < 1.7)] = -0.5          # 0.2 s spike < 0.3 s hold
+    pitch[t < 0.9] = -0.5  # start-up transient, not armed yet
+    pitch[(t > 1.5) & (t < 1.7)] = -0.5  # 0.2 s spike < 0.3 s hold
     det = PitchDetector(cfg)
     assert not any(feed(det, t, pitch))
     assert det.fired_at is None
 
 
 def test_detector_direction_above():
-    cfg = DetectorConfig(threshold_rad=0.2, direction="above", filter_s=0.0, hold_s=0.0,
-                         arm_after_s=0.0)
+    cfg = DetectorConfig(
+        threshold_rad=0.2, direction="above", filter_s=0.0, hold_s=0.0, arm_after_s=0.0
+    )
     det = PitchDetector(cfg)
     assert feed(det, [0.0, 0.01, 0.02], [0.1, 0.19, 0.25]) == [False, False, True]
     assert det.fired_at == pytest.approx(0.02)
 
 
-@pytest.mark.parametrize("field, value, match", [
-    ("direction", "sideways", "below"), ("threshold_rad", math.nan, "threshold_rad"),
-    ("hold_s", -1.0, "hold_s"), ("filter_s", "0.1", "filter_s"),
-    ("signal", "foot_pitch", "ankle_correction")])
+@pytest.mark.parametrize(
+    "field, value, match",
+    [
+        ("direction", "sideways", "below"),
+        ("threshold_rad", math.nan, "threshold_rad"),
+        ("hold_s", -1.0, "hold_s"),
+        ("filter_s", "0.1", "filter_s"),
+        ("signal", "foot_pitch", "ankle_correction"),
+    ],
+)
 def test_detector_config_rejects_bad_values(field, value, match):
     with pytest.raises(ValueError, match=match):
         DetectorConfig(**{field: value})
@@ -109,7 +128,7 @@ def test_with_ankle_offset_changes_only_the_ankle_pitches():
     for name, value in robot.stance.items():
         expected = value - 0.1 if name.endswith("ankle_pitch") else value
         assert shifted.stance[name] == pytest.approx(expected)
-    assert robot.stance["l_ankle_pitch"] == NAO().stance["l_ankle_pitch"]   # original intact
+    assert robot.stance["l_ankle_pitch"] == NAO().stance["l_ankle_pitch"]  # original intact
 
 
 def test_pattern_and_spec_validation():
@@ -137,15 +156,16 @@ def test_controller_blends_the_cpg_parameters_and_keeps_the_rhythm():
         ctl.step(dt, Sensors(torso_pitch=0.0))
     assert ctl.switch_time_s is None and ctl.weight == 0.0
     V_before = ctl.network.V.copy()
-    ctl.step(dt, Sensors(torso_pitch=-0.2))      # fires now, weight still 0 at this sample
-    ctl.step(dt, Sensors(torso_pitch=-0.2))      # first blended step
+    ctl.step(dt, Sensors(torso_pitch=-0.2))  # fires now, weight still 0 at this sample
+    ctl.step(dt, Sensors(torso_pitch=-0.2))  # first blended step
     assert ctl.switch_time_s == pytest.approx(0.2)
     assert 0.0 < ctl.weight < 1.0
-    assert not np.allclose(ctl.network.V, V_before)            # the rhythm went on
+    assert not np.allclose(ctl.network.V, V_before)  # the rhythm went on
     for _ in range(20):
         ctl.step(dt, Sensors(torso_pitch=-0.2))
     assert ctl.weight == 1.0
     from cpg.spaces import PAPER_SPACE
+
     gain_b = PAPER_SPACE.to_physical(np.array(B))[0]
     assert ctl.network.config.mn_gain_pitch == pytest.approx(gain_b)
     assert gain_a != pytest.approx(gain_b)
@@ -157,16 +177,25 @@ def test_controller_blends_the_cpg_parameters_and_keeps_the_rhythm():
 
 def test_the_ankle_correction_detector_reads_the_controllers_output_not_the_pitch():
     robot = NAO()
-    detector = DetectorConfig(threshold_rad=0.05, direction="above", filter_s=0.0, hold_s=0.0,
-                              arm_after_s=0.0, signal="ankle_correction")
-    ctl = SwitchingController(robot, "paper", SwitchingSpec(TrialSpec(), Pattern(A), Pattern(B),
-                                                            detector, switch_ramp_s=0.1))
+    detector = DetectorConfig(
+        threshold_rad=0.05,
+        direction="above",
+        filter_s=0.0,
+        hold_s=0.0,
+        arm_after_s=0.0,
+        signal="ankle_correction",
+    )
+    ctl = SwitchingController(
+        robot,
+        "paper",
+        SwitchingSpec(TrialSpec(), Pattern(A), Pattern(B), detector, switch_ramp_s=0.1),
+    )
     target = ctl.network.config.target_torso_pitch
-    for _ in range(5):                      # the torso held at its target: no correction
+    for _ in range(5):  # the torso held at its target: no correction
         ctl.step(0.01, Sensors(torso_pitch=target))
     assert ctl.switch_time_s is None
     assert ctl.trace["correction"][-1] == pytest.approx(0.0)
-    for _ in range(100):                    # tipped back (onto an uphill): it dorsiflexes
+    for _ in range(100):  # tipped back (onto an uphill): it dorsiflexes
         ctl.step(0.01, Sensors(torso_pitch=target - 0.1))
         if ctl.switch_time_s is not None:
             break
@@ -174,10 +203,14 @@ def test_the_ankle_correction_detector_reads_the_controllers_output_not_the_pitc
     fired = ctl.trace["t"].index(ctl.switch_time_s)
     assert ctl.trace["correction"][fired] > 0.05 > ctl.trace["correction"][fired - 1]
     assert ctl.trace["filtered"][fired] == pytest.approx(ctl.trace["correction"][fired])
-    pitch_only = DetectorConfig(threshold_rad=0.05, direction="above", filter_s=0.0, hold_s=0.0,
-                                arm_after_s=0.0)            # the pitch never rises above 0.05
-    ctl2 = SwitchingController(robot, "paper", SwitchingSpec(TrialSpec(), Pattern(A), Pattern(B),
-                                                             pitch_only, switch_ramp_s=0.1))
+    pitch_only = DetectorConfig(
+        threshold_rad=0.05, direction="above", filter_s=0.0, hold_s=0.0, arm_after_s=0.0
+    )  # the pitch never rises above 0.05
+    ctl2 = SwitchingController(
+        robot,
+        "paper",
+        SwitchingSpec(TrialSpec(), Pattern(A), Pattern(B), pitch_only, switch_ramp_s=0.1),
+    )
     for _ in range(fired + 5):
         ctl2.step(0.01, Sensors(torso_pitch=target - 0.1))
     assert ctl2.switch_time_s is None
@@ -194,11 +227,24 @@ def test_without_switching_the_trial_is_robots_trial():
 
 
 def test_a_short_real_switching_trial_switches_and_is_deterministic():
-    detector = DetectorConfig(threshold_rad=-1.0, direction="above", filter_s=0.0, hold_s=0.0,
-                              arm_after_s=0.3)   # fires as soon as it is armed
-    spec = SwitchingSpec(TrialSpec(robot="nao", terrain="flat_to_up10", params=A,
-                                   duration_s=1.5, target_m=2.0, seed=0, record=True),
-                         Pattern(A), Pattern(B, slope_ankle_offset(10.0)), detector, switch_ramp_s=0.3)
+    detector = DetectorConfig(
+        threshold_rad=-1.0, direction="above", filter_s=0.0, hold_s=0.0, arm_after_s=0.3
+    )  # fires as soon as it is armed
+    spec = SwitchingSpec(
+        TrialSpec(
+            robot="nao",
+            terrain="flat_to_up10",
+            params=A,
+            duration_s=1.5,
+            target_m=2.0,
+            seed=0,
+            record=True,
+        ),
+        Pattern(A),
+        Pattern(B, slope_ankle_offset(10.0)),
+        detector,
+        switch_ramp_s=0.3,
+    )
     first, second = run_switching_trial(spec), run_switching_trial(spec)
     assert first.switch_time_s == pytest.approx(0.3, abs=0.011)
     trace = first.trace

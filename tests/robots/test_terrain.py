@@ -12,7 +12,9 @@ def _surface_z(client, x):
     return hit[3][2]
 
 
-@pytest.mark.parametrize("name,deg", [("up10", 10.0), ("down10", -10.0), ("flat", 0.0), ("up7.5", 7.5)])
+@pytest.mark.parametrize(
+    "name,deg", [("up10", 10.0), ("down10", -10.0), ("flat", 0.0), ("up7.5", 7.5)]
+)
 def test_built_slope_has_the_requested_angle(client, name, deg):
     terrain = make_terrain(name)
     terrain.build(client)
@@ -22,16 +24,20 @@ def test_built_slope_has_the_requested_angle(client, name, deg):
     assert math.degrees(terrain.slope_rad(1.0)) == pytest.approx(deg)
 
 
-@pytest.mark.parametrize("name", ["flat_to_up10", "down10_to_flat", "up10_to_flat", "flat_to_down10"])
+@pytest.mark.parametrize(
+    "name", ["flat_to_up10", "down10_to_flat", "up10_to_flat", "flat_to_down10"]
+)
 def test_transitions_have_no_step_and_start_level_with_the_robot(client, name):
     terrain = make_terrain(name)
     terrain.build(client)
     kink = terrain.vertices()[1, 0]
-    assert terrain.arc_length(0.0, kink) == pytest.approx(0.5)      # 0.5 m ahead along the surface
-    xs = np.linspace(kink - 0.0525, kink + 0.0475, 21)     # not exactly on the corner edge
+    assert terrain.arc_length(0.0, kink) == pytest.approx(0.5)  # 0.5 m ahead along the surface
+    xs = np.linspace(kink - 0.0525, kink + 0.0475, 21)  # not exactly on the corner edge
     zs = np.array([_surface_z(client, x) for x in xs])
     expected = np.array([terrain.height(x) for x in xs])
-    np.testing.assert_allclose(zs, expected, atol=5e-4)   # < 0.5 mm: ray-test precision at the corner
+    np.testing.assert_allclose(
+        zs, expected, atol=5e-4
+    )  # < 0.5 mm: ray-test precision at the corner
     assert _surface_z(client, 0.0) == pytest.approx(0.0, abs=1e-9)
 
 
@@ -73,5 +79,7 @@ def test_terrain_dataclass_validates_its_fields():
 def test_a_bool_is_not_a_number_in_robot_specs():
     from robots.base import MotorSpec
 
-    with pytest.raises(ValueError, match=r"MotorSpec.gear_ratio=True: expected a finite number > 0"):
+    with pytest.raises(
+        ValueError, match=r"MotorSpec.gear_ratio=True: expected a finite number > 0"
+    ):
         MotorSpec(1.0, 0.1, True)

@@ -9,8 +9,8 @@ import robots.registry as registry
 from robots import Perturbations, TrialResult, TrialSpec, run_trial
 from robots.nao import NAO
 from robots.sensing import ground_contacts, torso_fall
-from robots.world import build_world
 from robots.terrain import make_terrain
+from robots.world import build_world
 
 SHORT = dict(duration_s=0.6, startup_ramp_s=0.5)
 VOLATILE = ("wall_s", "steps_per_s", "cpu_s")
@@ -24,13 +24,16 @@ def _stable(result: TrialResult) -> dict:
 
 
 # ---------------------------------------------------------------------------------- the spec
-@pytest.mark.parametrize("params,match", [
-    ((0.5, 0.5), "3 values"),
-    ((0.5, 0.5, 1.2), r"params\[2\] = 1.2 is outside"),
-    ((0.5, -0.1, 0.5), r"params\[1\]"),
-    ((0.5, float("nan"), 0.5), "nan"),
-    ("abc", "sequence"),
-])
+@pytest.mark.parametrize(
+    "params,match",
+    [
+        ((0.5, 0.5), "3 values"),
+        ((0.5, 0.5, 1.2), r"params\[2\] = 1.2 is outside"),
+        ((0.5, -0.1, 0.5), r"params\[1\]"),
+        ((0.5, float("nan"), 0.5), "nan"),
+        ("abc", "sequence"),
+    ],
+)
 def test_bad_params_are_refused_with_the_value(params, match):
     with pytest.raises(ValueError, match=match):
         TrialSpec(params=params)
@@ -42,17 +45,20 @@ def test_report_space_takes_four_params():
         TrialSpec(space="report", params=(0.1, 0.2, 0.3))
 
 
-@pytest.mark.parametrize("field,value,match", [
-    ("robot", "asimo", r"valid robots: \['compliant', 'nao'\]"),
-    ("terrain", "moon", "valid"),
-    ("space", "bogus", r"valid spaces: \['paper', 'report'\]"),
-    ("duration_s", 0.0, "duration_s"),
-    ("lane_m", float("inf"), "lane_m"),
-    ("seed", -1, "seed"),
-    ("friction", -0.5, "friction"),
-    ("dt", 0.1, "dt"),
-    ("robust", "yes", "Perturbations"),
-])
+@pytest.mark.parametrize(
+    "field,value,match",
+    [
+        ("robot", "asimo", r"valid robots: \['compliant', 'nao'\]"),
+        ("terrain", "moon", "valid"),
+        ("space", "bogus", r"valid spaces: \['paper', 'report'\]"),
+        ("duration_s", 0.0, "duration_s"),
+        ("lane_m", float("inf"), "lane_m"),
+        ("seed", -1, "seed"),
+        ("friction", -0.5, "friction"),
+        ("dt", 0.1, "dt"),
+        ("robust", "yes", "Perturbations"),
+    ],
+)
 def test_bad_spec_fields_name_the_value_and_the_choices(field, value, match):
     with pytest.raises(ValueError, match=match):
         TrialSpec(**{field: value})
@@ -60,8 +66,17 @@ def test_bad_spec_fields_name_the_value_and_the_choices(field, value, match):
 
 def test_perturbations_are_validated_and_counted():
     assert Perturbations().count() == 2 + 2 + 2 + 1 + 1 + 1
-    assert Perturbations(n_jitter=0, dts=(), friction_scales=(), init_noise_rad=0.0, push_mps=0.0,
-                         walk_factor=None).count() == 0
+    assert (
+        Perturbations(
+            n_jitter=0,
+            dts=(),
+            friction_scales=(),
+            init_noise_rad=0.0,
+            push_mps=0.0,
+            walk_factor=None,
+        ).count()
+        == 0
+    )
     with pytest.raises(ValueError, match="n_jitter"):
         Perturbations(n_jitter=-1)
     with pytest.raises(ValueError, match="dts"):
@@ -80,8 +95,19 @@ def test_trial_result_is_json_able_and_deterministic():
     a, b = run_trial(spec), run_trial(spec)
     assert _stable(a) == _stable(b)
     d = json.loads(json.dumps(a.to_dict()))
-    for key in ("success", "fell", "survival_s", "distance_m", "time_to_target_s", "speed_mps",
-                "energy_J", "efficiency", "lateral_m", "heading_rad", "kinetic_J"):
+    for key in (
+        "success",
+        "fell",
+        "survival_s",
+        "distance_m",
+        "time_to_target_s",
+        "speed_mps",
+        "energy_J",
+        "efficiency",
+        "lateral_m",
+        "heading_rad",
+        "kinetic_J",
+    ):
         assert key in d
     assert a.energy_J > 0 and a.kinetic_J >= 0 and a.efficiency >= 0
     assert a.steps == round(0.6 / a.dt)
@@ -97,7 +123,9 @@ def test_spec_result_and_function_are_picklable():
 def test_a_trial_in_a_joblib_worker_matches_the_local_one():
     joblib = pytest.importorskip("joblib")
     spec = TrialSpec(params=(0.2, 0.7, 0.5), duration_s=0.3, startup_ramp_s=0.2)
-    remote = joblib.Parallel(n_jobs=2, backend="loky")(joblib.delayed(run_trial)(s) for s in [spec, spec])
+    remote = joblib.Parallel(n_jobs=2, backend="loky")(
+        joblib.delayed(run_trial)(s) for s in [spec, spec]
+    )
     assert _stable(remote[0]) == _stable(run_trial(spec)) == _stable(remote[1])
 
 
@@ -119,11 +147,16 @@ def test_tilt_and_height_checks(terrain):
     assert torso_fall(t, (1.0, 0.0, ground + 0.39), upright, *limit) == ""
     assert torso_fall(t, (1.0, 0.0, ground + 0.1), upright, *limit) == "torso_height"
     a = robot.max_tilt_rad + 0.05
-    for axis in ((0.0, 1.0, 0.0), (1.0, 0.0, 0.0)):            # pitched, rolled
+    for axis in ((0.0, 1.0, 0.0), (1.0, 0.0, 0.0)):  # pitched, rolled
         tilted = tuple(v * math.sin(a / 2) for v in axis) + (math.cos(a / 2),)
         assert torso_fall(t, (1.0, 0.0, ground + 0.39), tilted, *limit) == "tilt"
     a = robot.max_tilt_rad - 0.05
-    assert torso_fall(t, (1.0, 0.0, ground + 0.39), (0.0, math.sin(a / 2), 0.0, math.cos(a / 2)), *limit) == ""
+    assert (
+        torso_fall(
+            t, (1.0, 0.0, ground + 0.39), (0.0, math.sin(a / 2), 0.0, math.cos(a / 2)), *limit
+        )
+        == ""
+    )
 
 
 def test_a_torso_on_the_ground_is_a_non_foot_contact(client):
@@ -169,15 +202,19 @@ def test_numerical_instability_is_a_failure(extra_robots):
 
 
 def test_energy_matches_a_hand_computed_case(extra_robots):
-    res = run_trial(TrialSpec(robot="constant", params=(0.0, 0.0, 0.5), duration_s=0.5, startup_ramp_s=0.5))
+    res = run_trial(
+        TrialSpec(robot="constant", params=(0.0, 0.0, 0.5), duration_s=0.5, startup_ramp_s=0.5)
+    )
     assert not res.fell
     joints = NAO().joints
-    power = sum(j.motor.resistance_ohm / (j.motor.torque_constant_nm_per_a * j.motor.gear_ratio) ** 2
-                for j in joints)                                   # eq. (10) with I = 1 Nm / (k_t g)
-    assert res.energy_J == pytest.approx(power * res.survival_s, rel=1e-9)   # eq. (11)
+    power = sum(
+        j.motor.resistance_ohm / (j.motor.torque_constant_nm_per_a * j.motor.gear_ratio) ** 2
+        for j in joints
+    )  # eq. (10) with I = 1 Nm / (k_t g)
+    assert res.energy_J == pytest.approx(power * res.survival_s, rel=1e-9)  # eq. (11)
     v_a = res.distance_m / res.survival_s if res.distance_m > 0 else res.speed_mps
-    assert res.kinetic_J == pytest.approx(0.5 * NAO().mass_kg * res.speed_mps ** 2)   # eq. (12)
-    assert res.efficiency == pytest.approx(res.kinetic_J / res.energy_J)            # eq. (13)
+    assert res.kinetic_J == pytest.approx(0.5 * NAO().mass_kg * res.speed_mps**2)  # eq. (12)
+    assert res.efficiency == pytest.approx(res.kinetic_J / res.energy_J)  # eq. (13)
     assert v_a == pytest.approx(res.speed_mps)
 
 
@@ -189,29 +226,47 @@ def test_leaving_the_lane_ends_the_trial():
 
 
 def test_robust_trial_reports_every_variant():
-    spec = TrialSpec(params=(0.4, 0.3, 0.6), robust=Perturbations(n_jitter=1, n_init_noise=1,
-                                                                  dts=(1 / 500,),
-                                                                  friction_scales=(0.7,)), **SHORT)
+    spec = TrialSpec(
+        params=(0.4, 0.3, 0.6),
+        robust=Perturbations(n_jitter=1, n_init_noise=1, dts=(1 / 500,), friction_scales=(0.7,)),
+        **SHORT,
+    )
     res = run_trial(spec)
     assert res.robust_total == res.simulations == 7
     assert [r["variant"] for r in res.robust_runs] == [
-        "nominal", "friction x0.7", "jitter0", "noise0", "push 0.1 m/s", "dt=0.002", "walk x3"]
+        "nominal",
+        "friction x0.7",
+        "jitter0",
+        "noise0",
+        "push 0.1 m/s",
+        "dt=0.002",
+        "walk x3",
+    ]
     assert res.robust_passed == sum(r["success"] for r in res.robust_runs)
-    assert res.robust_success is False                 # none of these short runs reach 1.5 m
+    assert res.robust_success is False  # none of these short runs reach 1.5 m
     json.dumps(res.to_dict())
 
 
 def test_a_robust_trial_stops_at_the_first_failure_and_counts_its_simulations():
     spec = TrialSpec(params=(0.4, 0.3, 0.6), robust=Perturbations(stop_at_failure=True), **SHORT)
-    res = run_trial(spec)                               # the nominal run falls short of 1.5 m
+    res = run_trial(spec)  # the nominal run falls short of 1.5 m
     assert not res.success and res.robust_total == res.simulations == 1
     assert res.robust_success is False
 
 
 def test_the_perturbed_runs_are_the_documented_set():
     from robots.trial import perturbed_specs
-    spec = TrialSpec(robot="compliant", space="report", params=(0.5,) * 4, duration_s=20.0,
-                     target_m=3.0, lane_m=1.0, settle_s=20.0, seed=3)
+
+    spec = TrialSpec(
+        robot="compliant",
+        space="report",
+        params=(0.5,) * 4,
+        duration_s=20.0,
+        target_m=3.0,
+        lane_m=1.0,
+        settle_s=20.0,
+        seed=3,
+    )
     runs = dict(perturbed_specs(spec, Perturbations()))
     assert len(runs) == Perturbations().count()
     mu = spec.resolved_terrain().friction
@@ -224,7 +279,7 @@ def test_the_perturbed_runs_are_the_documented_set():
     walk = runs["walk x3"]
     assert walk.duration_s == walk.settle_s == 60.0 and not walk.stop_at_target
     again = dict(perturbed_specs(spec, Perturbations()))
-    assert again == runs                                # seeded by the trial seed
+    assert again == runs  # seeded by the trial seed
 
 
 def test_render_writes_a_filmstrip(tmp_path):
@@ -245,17 +300,26 @@ def test_record_keeps_a_torso_trace():
 def test_the_robot_spawns_on_its_soles_on_every_terrain(client, terrain):
     from robots.sensing import loaded_feet
     from robots.world import initial_posture
+
     robot, t = NAO(), make_terrain(terrain)
     world = build_world(client, robot, t, None, initial_posture(robot, t))
     z0 = client.getBasePositionAndOrientation(world.body)[0][2]
     target = initial_posture(robot, t)
     for _ in range(24):
         states = client.getJointStates(world.body, world.joint_ids)
-        robot.command(client, world.body, world.joint_ids, target,
-                      np.array([s[0] for s in states]), np.array([s[1] for s in states]))
+        robot.command(
+            client,
+            world.body,
+            world.joint_ids,
+            target,
+            np.array([s[0] for s in states]),
+            np.array([s[1] for s in states]),
+        )
         client.stepSimulation()
     assert loaded_feet(world, ground_contacts(world)) == (True, True)
-    assert abs(client.getBasePositionAndOrientation(world.body)[0][2] - z0) < 0.01   # no drop, no ejection
+    assert (
+        abs(client.getBasePositionAndOrientation(world.body)[0][2] - z0) < 0.01
+    )  # no drop, no ejection
 
 
 CALLS = {"command": 0, "reflexes": 0}
@@ -273,19 +337,29 @@ def _counting_compliant():
         def reflexes(self, *args):
             CALLS["reflexes"] += 1
             return super().reflexes(*args)
+
     return Counting()
 
 
 def test_a_joint_level_law_runs_every_physics_step_and_the_controller_every_10_ms(monkeypatch):
     monkeypatch.setitem(registry.ROBOTS, "counting", _counting_compliant)
     CALLS.update(command=0, reflexes=0)
-    res = run_trial(TrialSpec(robot="counting", space="report", params=(0.5,) * 4, duration_s=0.2,
-                              target_m=3.0, lane_m=1.0))
-    assert res.steps == 100 and res.dt == pytest.approx(0.002)      # 500 Hz physics
+    res = run_trial(
+        TrialSpec(
+            robot="counting",
+            space="report",
+            params=(0.5,) * 4,
+            duration_s=0.2,
+            target_m=3.0,
+            lane_m=1.0,
+        )
+    )
+    assert res.steps == 100 and res.dt == pytest.approx(0.002)  # 500 Hz physics
     assert CALLS == {"command": 100, "reflexes": 20}
 
 
 def test_a_robot_given_to_run_trial_must_be_the_specs_robot():
     from robots.compliant import CompliantHumanoid
+
     with pytest.raises(ValueError, match="robot 'compliant' does not match spec.robot 'nao'"):
         run_trial(TrialSpec(robot="nao"), CompliantHumanoid())

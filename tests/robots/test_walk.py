@@ -1,9 +1,10 @@
 """Regression: a NAO parameter vector found by random search that walks 1.5 m on flat ground."""
+
 import pytest
 
 from robots import Perturbations, TrialSpec, run_trial
 
-WALKER = (0.0287, 0.1479, 0.9282)     # PAPER_SPACE (MN gain pitch, MN gain roll, sigma_s), normalised
+WALKER = (0.0287, 0.1479, 0.9282)  # PAPER_SPACE (MN gain pitch, MN gain roll, sigma_s), normalised
 
 
 def test_nao_walks_the_papers_distance_on_flat_ground():

@@ -1,9 +1,8 @@
+import numpy as np
 import pytest
 
 from som import SOM, SOMConfig
 from som.schedules import decay_factor, decayed, neighbourhood
-
-import numpy as np
 
 
 def test_defaults_are_valid_and_initial_radius_is_half_the_largest_side():
@@ -92,5 +91,11 @@ def test_numeric_fields_are_stored_as_floats():
     config = SOMConfig(learning_rate=1, radius=3, radius_final=1, decay_steps=50)
     assert all(
         type(getattr(config, name)) is float
-        for name in ("learning_rate", "learning_rate_final", "radius", "radius_final", "decay_steps")
+        for name in (
+            "learning_rate",
+            "learning_rate_final",
+            "radius",
+            "radius_final",
+            "decay_steps",
+        )
     )

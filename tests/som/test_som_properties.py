@@ -4,7 +4,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from scipy.spatial.distance import cdist
 
-from som import DECAYS, NEIGHBOURHOODS, AdaptiveReward, SOM, SOMConfig
+from som import DECAYS, NEIGHBOURHOODS, SOM, AdaptiveReward, SOMConfig
 
 unit = st.floats(min_value=0.0, max_value=1.0, allow_nan=False)
 

@@ -17,7 +17,9 @@ def test_grid_coordinates_and_sizes():
     assert m.weights.shape == (24, 3)
     assert m.grid.shape == (24, 3)
     assert m.grid.dtype.kind == "i"
-    assert {tuple(g) for g in m.grid} == {(i, j, k) for i in range(2) for j in range(3) for k in range(4)}
+    assert {tuple(g) for g in m.grid} == {
+        (i, j, k) for i in range(2) for j in range(3) for k in range(4)
+    }
     assert m.steps == 0
 
 

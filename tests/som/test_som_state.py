@@ -19,7 +19,13 @@ def assert_same(a, b):
     np.testing.assert_array_equal(a.grid, b.grid)
     np.testing.assert_array_equal(a.displacements, b.displacements)
     assert (a.shape, a.dim, a.seed, a.init, a.steps, a.config) == (
-        b.shape, b.dim, b.seed, b.init, b.steps, b.config)
+        b.shape,
+        b.dim,
+        b.seed,
+        b.init,
+        b.steps,
+        b.config,
+    )
 
 
 def test_state_dict_is_json_and_round_trips_exactly(tmp_path):

@@ -1,4 +1,5 @@
 """Behaviour of trained maps: coverage, convergence, and the Fig. 9 effect of the adaptive reward."""
+
 import numpy as np
 import pytest
 
@@ -62,4 +63,6 @@ def test_adaptive_reward_pulls_the_map_toward_high_quality(seed):
         qarl.update(x, reward=reward(quality(x)))
     assert quality(qarl.weights).mean() > quality(plain.weights).mean() + 0.1
     best = np.array([0.8, 0.7, 0.6])
-    assert np.linalg.norm(qarl.weights.mean(0) - best) < np.linalg.norm(plain.weights.mean(0) - best)
+    assert np.linalg.norm(qarl.weights.mean(0) - best) < np.linalg.norm(
+        plain.weights.mean(0) - best
+    )

@@ -15,7 +15,9 @@ def tiny_map(config, weights):
     return SOM.from_state_dict(state)
 
 
-CONFIG = SOMConfig(learning_rate=0.4, radius=1.0, radius_final=0.5, decay="inverse", decay_steps=10.0)
+CONFIG = SOMConfig(
+    learning_rate=0.4, radius=1.0, radius_final=0.5, decay="inverse", decay_steps=10.0
+)
 WEIGHTS = [[0.1, 0.1], [0.5, 0.5], [0.9, 0.9]]
 
 
@@ -84,8 +86,12 @@ def test_higher_reward_moves_further():
 
 @pytest.mark.parametrize(
     "reward, fragment",
-    [(-0.1, "reward=-0.1: expected a finite number >= 0"), (float("nan"), "finite"), (float("inf"), "finite"),
-     (None, "expected a finite number")],
+    [
+        (-0.1, "reward=-0.1: expected a finite number >= 0"),
+        (float("nan"), "finite"),
+        (float("inf"), "finite"),
+        (None, "expected a finite number"),
+    ],
 )
 def test_bad_rewards(reward, fragment):
     m = SOM((2, 2), dim=2)
@@ -126,8 +132,17 @@ def test_displacement_history_is_bounded():
 
 
 def test_learning_rate_and_radius_schedules_follow_the_step():
-    m = SOM((6, 2), dim=2, config=SOMConfig(learning_rate=0.5, decay="linear", decay_steps=4,
-                                           learning_rate_final=0.1, radius_final=1.0))
+    m = SOM(
+        (6, 2),
+        dim=2,
+        config=SOMConfig(
+            learning_rate=0.5,
+            decay="linear",
+            decay_steps=4,
+            learning_rate_final=0.1,
+            radius_final=1.0,
+        ),
+    )
     assert m.radius() == 3.0  # half the largest side
     assert [m.learning_rate(k) for k in (0, 2, 4, 8)] == pytest.approx([0.5, 0.3, 0.1, 0.1])
     assert [m.radius(k) for k in (0, 2, 4)] == pytest.approx([3.0, 2.0, 1.0])

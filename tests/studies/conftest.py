@@ -1,4 +1,5 @@
 """The fixture the study tests share: one quick run of the module's study."""
+
 import pytest
 
 

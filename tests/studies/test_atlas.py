@@ -4,11 +4,20 @@ import pytest
 
 from studies import atlas
 
-SUMMARY_KEYS = {"robot", "optimizer", "trials", "successes", "failures", "first_success_trial",
-                "handoff_trial", "best", "wall_s"}
+SUMMARY_KEYS = {
+    "robot",
+    "optimizer",
+    "trials",
+    "successes",
+    "failures",
+    "first_success_trial",
+    "handoff_trial",
+    "best",
+    "wall_s",
+}
 
 
-STUDY, QUICK_ARGS = atlas, ("--n-jobs", "2")   # the quick_run fixture (conftest)
+STUDY, QUICK_ARGS = atlas, ("--n-jobs", "2")  # the quick_run fixture (conftest)
 
 
 def test_quick_run_writes_the_log_the_summary_and_the_figures(quick_run):
@@ -53,23 +62,33 @@ def test_resume_of_a_missing_folder_is_refused(tmp_path, capsys):
 
 def test_optimizer_option_values_are_json_literals_else_strings():
     from studies.lib.learning import option_arg
+
     assert option_arg("sigma0=0.3") == ("sigma0", 0.3)
     assert option_arg("multivariate=true") == ("multivariate", True)
     assert option_arg("popsize=null") == ("popsize", None)
     assert option_arg("optimizer=CMA") == ("optimizer", "CMA")
-    assert option_arg("x0=\"center\"") == ("x0", "center")
+    assert option_arg('x0="center"') == ("x0", "center")
 
 
-@pytest.mark.parametrize("argv, message", [
-    (["--optimizer-option", "sigma0"], "expected KEY=VALUE (e.g. sigma0=0.3), got 'sigma0'"),
-    (["--optimizer", "cmaes", "--optimizer-option", "sigma=0.3"],
-     "--optimizer-option sigma: not an option of 'cmaes'; valid: sigma0, popsize, x0"),
-    (["--optimizer", "cmaes", "--optimizer-option", "sigma0=2"],
-     "--optimizer-option for 'cmaes': sigma0=2: expected a finite number in (0, 1]"),
-    (["--optimizer", "cmaes", "--optimizer-option", "x0=left"],
-     "x0='left' is not valid; expected one of ['random', 'center']"),
-    (["--optimizer", "nope"], "unknown optimizer 'nope'; valid: "),
-])
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--optimizer-option", "sigma0"], "expected KEY=VALUE (e.g. sigma0=0.3), got 'sigma0'"),
+        (
+            ["--optimizer", "cmaes", "--optimizer-option", "sigma=0.3"],
+            "--optimizer-option sigma: not an option of 'cmaes'; valid: sigma0, popsize, x0",
+        ),
+        (
+            ["--optimizer", "cmaes", "--optimizer-option", "sigma0=2"],
+            "--optimizer-option for 'cmaes': sigma0=2: expected a finite number in (0, 1]",
+        ),
+        (
+            ["--optimizer", "cmaes", "--optimizer-option", "x0=left"],
+            "x0='left' is not valid; expected one of ['random', 'center']",
+        ),
+        (["--optimizer", "nope"], "unknown optimizer 'nope'; valid: "),
+    ],
+)
 def test_bad_optimizer_options_get_a_one_line_error(tmp_path, capsys, argv, message):
     try:
         code = atlas.main(["--quick", "--out", str(tmp_path / "run"), *argv])
@@ -84,6 +103,7 @@ def test_bad_optimizer_options_get_a_one_line_error(tmp_path, capsys, argv, mess
 def test_compare_runs_hybrid_the_chosen_optimizer_and_the_installed_peers():
     import hybrid
     from studies.lib.learning import compared_optimizers
+
     names = compared_optimizers("optuna_tpe" if "optuna_tpe" in hybrid.available() else "random")
     assert names[0] in ("optuna_tpe", "random") and "hybrid" in names
     assert set(hybrid.peers.installed()) <= set(names) and len(set(names)) == len(names)
@@ -92,23 +112,41 @@ def test_compare_runs_hybrid_the_chosen_optimizer_and_the_installed_peers():
 def test_options_reach_the_optimizer_and_the_plan_reaches_it_too(tmp_path):
     pytest.importorskip("nevergrad")
     out = tmp_path / "ng"
-    code = atlas.main(["--quick", "--out", str(out), "--n-jobs", "1", "--no-progress",
-                       "--probe", "0", "--optimizer", "nevergrad", "--batch-size", "4",
-                       "--optimizer-option", "optimizer=CMA"])
+    code = atlas.main(
+        [
+            "--quick",
+            "--out",
+            str(out),
+            "--n-jobs",
+            "1",
+            "--no-progress",
+            "--probe",
+            "0",
+            "--optimizer",
+            "nevergrad",
+            "--batch-size",
+            "4",
+            "--optimizer-option",
+            "optimizer=CMA",
+        ]
+    )
     assert code == 0
     study = json.loads((out / "study.json").read_text())
     assert study["optimizer_options"] == {"optimizer": "CMA"} and study["batch_size"] == 4
     checkpoint = json.loads((out / "checkpoint.json").read_text())["optimizer"]
     assert checkpoint["options"] == {"optimizer": "CMA"}
     assert checkpoint["plan"] == {"budget": 8, "batch_size": 4}
-    assert [json.loads(line)["batch"] for line in (out / "trials.jsonl").read_text()
-            .splitlines()] == [0] * 4 + [1] * 4
+    assert [
+        json.loads(line)["batch"] for line in (out / "trials.jsonl").read_text().splitlines()
+    ] == [0] * 4 + [1] * 4
 
 
-@pytest.mark.parametrize("text, seeds", [("0-4", [0, 1, 2, 3, 4]), ("3,1,7", [3, 1, 7]),
-                                         ("2", [2])])
+@pytest.mark.parametrize(
+    "text, seeds", [("0-4", [0, 1, 2, 3, 4]), ("3,1,7", [3, 1, 7]), ("2", [2])]
+)
 def test_seed_lists_are_ranges_or_lists(text, seeds):
     from studies.lib import common
+
     assert common.seed_list(text) == seeds
 
 
@@ -117,15 +155,18 @@ def test_bad_seed_lists_are_refused(text):
     import argparse
 
     from studies.lib import common
+
     with pytest.raises(argparse.ArgumentTypeError, match="expected"):
         common.seed_list(text)
 
 
 def test_seed_spread_counts_a_run_without_success_as_censored():
     row = {"successes": 0, "failures": 10, "best_speed_mps": None, "simulations": 10}
-    rows = {"0": {**row, "first_success_trial": 4, "successes": 6, "best_speed_mps": 0.3},
-            "1": {**row, "first_success_trial": None},
-            "2": {**row, "first_success_trial": 8, "successes": 2, "best_speed_mps": 0.1}}
+    rows = {
+        "0": {**row, "first_success_trial": 4, "successes": 6, "best_speed_mps": 0.3},
+        "1": {**row, "first_success_trial": None},
+        "2": {**row, "first_success_trial": 8, "successes": 2, "best_speed_mps": 0.1},
+    }
     spread = atlas.seed_spread(rows, budget=10)
     assert spread["first_success_trial"] == {"median": 8.0, "min": 4, "max": 11}
     assert spread["successes"]["median"] == 2.0

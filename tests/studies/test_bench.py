@@ -5,17 +5,25 @@ from dataclasses import replace
 import pytest
 
 from studies import bench
-from studies.bench.config import (DEFAULT_OPTIMIZERS, LearningConfig, SpeedConfig,
-                                  default_optimizers)
-from studies.bench.learning import (RunSummary, all_runs, censored_median, learning_run,
-                                    summarise)
+from studies.bench.config import DEFAULT_OPTIMIZERS, LearningConfig, SpeedConfig, default_optimizers
+from studies.bench.learning import RunSummary, all_runs, censored_median, learning_run, summarise
 from studies.bench.targets import learning_verdicts, speed_verdicts
 
-OPTIMIZERS = default_optimizers()   # the built-ins and the installed peers
-LEARNING_KEYS = {"first_success_median", "failure_share", "best_quality_median",
-                 "recommendation_quality_median"}
-POSITIVE_PER_ROBOT = ("physics_steps_per_s", "trial_steps_per_s", "trial_vs_physics",
-                      "cpg_us_per_step", "real_time_factor_per_core", "parallel_efficiency")
+OPTIMIZERS = default_optimizers()  # the built-ins and the installed peers
+LEARNING_KEYS = {
+    "first_success_median",
+    "failure_share",
+    "best_quality_median",
+    "recommendation_quality_median",
+}
+POSITIVE_PER_ROBOT = (
+    "physics_steps_per_s",
+    "trial_steps_per_s",
+    "trial_vs_physics",
+    "cpg_us_per_step",
+    "real_time_factor_per_core",
+    "parallel_efficiency",
+)
 
 
 @pytest.fixture(scope="module")
@@ -39,7 +47,7 @@ def test_quick_run_writes_every_per_robot_figure_finite_and_positive(quick_repor
     assert _positive(report["som_update_us"])
     details = report["speed_details"]["nao"]
     assert details["physics_steps_per_s"] == max(details["physics_hold"].values())
-    assert math.isfinite(details["trial_overhead_us_per_step"])   # may be < 0 on a noisy machine
+    assert math.isfinite(details["trial_overhead_us_per_step"])  # may be < 0 on a noisy machine
     assert _positive(details["reflexes_us_per_step"])
     assert details["parallel"]["cores"] >= 1
 
@@ -52,7 +60,7 @@ def test_quick_run_scaling_rows_cover_the_configured_sizes(quick_report):
     assert sizes == [side**3 for side in quick.map_sides]
     assert [r["dim"] for r in scaling["decision_by_dim"]] == list(quick.decision_dims)
     assert [r["joints"] for r in scaling["chain_steps_per_s"]] == list(quick.chain_links)
-    rows = (scaling["decision_by_map_size"] + scaling["decision_by_dim"])
+    rows = scaling["decision_by_map_size"] + scaling["decision_by_dim"]
     assert all(_positive(r["candidates_per_s"]) for r in rows)
     assert all(_positive(r["steps_per_s"]) for r in scaling["chain_steps_per_s"])
 
@@ -85,15 +93,18 @@ def test_quick_run_reports_a_verdict_per_target(quick_report):
 
 
 def test_learning_runs_are_deterministic():
-    config = LearningConfig(optimizers=("hybrid",), landscapes=("band",), dims=(3,), seeds=1,
-                            budget=24)
-    assert learning_run("hybrid", "band", 3, 5, config) == learning_run("hybrid", "band", 3, 5,
-                                                                          config)
+    config = LearningConfig(
+        optimizers=("hybrid",), landscapes=("band",), dims=(3,), seeds=1, budget=24
+    )
+    assert learning_run("hybrid", "band", 3, 5, config) == learning_run(
+        "hybrid", "band", 3, 5, config
+    )
 
 
 def test_learning_results_do_not_depend_on_n_jobs():
-    config = LearningConfig(optimizers=("qarl", "cmaes"), landscapes=("band",), dims=(2,),
-                            seeds=2, budget=16)
+    config = LearningConfig(
+        optimizers=("qarl", "cmaes"), landscapes=("band",), dims=(2,), seeds=2, budget=16
+    )
     assert all_runs(config) == all_runs(replace(config, n_jobs=2))
 
 
@@ -104,8 +115,10 @@ def test_censored_median_treats_no_success_as_later_than_the_budget():
 
 
 def test_summarise_pools_failures_over_trials():
-    runs = [RunSummary("x", "band", 2, 0, 10, 9, 4, 0.5, 0.4),
-            RunSummary("x", "band", 2, 1, 30, 30, None, 0.0, 0.0)]
+    runs = [
+        RunSummary("x", "band", 2, 0, 10, 9, 4, 0.5, 0.4),
+        RunSummary("x", "band", 2, 1, 30, 30, None, 0.0, 0.0),
+    ]
     s = summarise(runs)
     assert s["failure_share"] == pytest.approx(39 / 40)
     assert s["first_success_median"] is None
@@ -135,9 +148,13 @@ def test_learning_targets_compare_hybrid_with_cmaes():
 
 
 def test_speed_targets_use_the_issue_thresholds():
-    verdicts = speed_verdicts({"trial_vs_physics": {"nao": 0.9, "compliant": 0.8},
-                               "parallel_efficiency": {"nao": 0.95},
-                               "decision_candidates_per_s": 5e5})
+    verdicts = speed_verdicts(
+        {
+            "trial_vs_physics": {"nao": 0.9, "compliant": 0.8},
+            "parallel_efficiency": {"nao": 0.95},
+            "decision_candidates_per_s": 5e5,
+        }
+    )
     labels = {(v.target, v.scope): v.label for v in verdicts}
     assert labels[("trial_vs_physics", "nao")] == "PASS"
     assert labels[("trial_vs_physics", "compliant")] == "MISS"
@@ -145,24 +162,30 @@ def test_speed_targets_use_the_issue_thresholds():
     assert labels[("decision_candidates_per_s", "125 neurons, dim 3")] == "MISS"
 
 
-@pytest.mark.parametrize("changes, message", [
-    ({"robots": ("nao", "atlas")}, "unknown name 'atlas'; valid: compliant, nao"),
-    ({"repeats": 0}, "repeats=0"),
-    ({"probe_duration_s": float("nan")}, "probe_duration_s=nan"),
-    ({"chain_links": ()}, "chain_links"),
-])
+@pytest.mark.parametrize(
+    "changes, message",
+    [
+        ({"robots": ("nao", "atlas")}, "unknown name 'atlas'; valid: compliant, nao"),
+        ({"repeats": 0}, "repeats=0"),
+        ({"probe_duration_s": float("nan")}, "probe_duration_s=nan"),
+        ({"chain_links": ()}, "chain_links"),
+    ],
+)
 def test_speed_config_names_the_bad_value(changes, message):
     with pytest.raises(ValueError, match=message.replace("(", r"\(")):
         SpeedConfig(**changes)
 
 
-@pytest.mark.parametrize("changes, message", [
-    ({"optimizers": ("hybrid", "sgd")}, "unknown name 'sgd'"),
-    ({"landscapes": ("moon",)}, "valid: ball, band, ellipsoid, islands"),
-    ({"dims": (1, 3)}, r"dim 1 outside \[2, 10\]"),
-    ({"budget": 0}, "budget=0"),
-    ({"n_jobs": 0}, r"n_jobs=0: expected -1 \(all cores\)"),
-])
+@pytest.mark.parametrize(
+    "changes, message",
+    [
+        ({"optimizers": ("hybrid", "sgd")}, "unknown name 'sgd'"),
+        ({"landscapes": ("moon",)}, "valid: ball, band, ellipsoid, islands"),
+        ({"dims": (1, 3)}, r"dim 1 outside \[2, 10\]"),
+        ({"budget": 0}, "budget=0"),
+        ({"n_jobs": 0}, r"n_jobs=0: expected -1 \(all cores\)"),
+    ],
+)
 def test_learning_config_names_the_bad_value(changes, message):
     with pytest.raises(ValueError, match=message):
         LearningConfig(**changes)
@@ -176,8 +199,9 @@ def test_cli_refuses_an_unknown_robot(capsys):
 
 
 def test_cli_applies_seeds_and_budget_to_the_learning_suite():
-    args = bench.build_parser().parse_args(["--suite", "learning", "--seeds", "12",
-                                            "--budget", "100", "--dims", "2,10"])
+    args = bench.build_parser().parse_args(
+        ["--suite", "learning", "--seeds", "12", "--budget", "100", "--dims", "2,10"]
+    )
     speed, learning = bench.make_configs(args)
     assert speed is None
     assert (learning.seeds, learning.budget, learning.dims) == (12, 100, (2, 10))
@@ -185,6 +209,7 @@ def test_cli_applies_seeds_and_budget_to_the_learning_suite():
 
 def test_the_learning_suite_includes_the_installed_peers():
     import hybrid
+
     assert LearningConfig().optimizers == DEFAULT_OPTIMIZERS + tuple(hybrid.peers.installed())
     for module, name in (("optuna", "optuna_tpe"), ("nevergrad", "nevergrad")):
         try:
@@ -195,8 +220,7 @@ def test_the_learning_suite_includes_the_installed_peers():
 
 
 def test_cli_picks_the_learning_optimizers():
-    args = bench.build_parser().parse_args(["--suite", "learning", "--optimizers",
-                                            "hybrid,random"])
+    args = bench.build_parser().parse_args(["--suite", "learning", "--optimizers", "hybrid,random"])
     assert bench.make_configs(args)[1].optimizers == ("hybrid", "random")
     args = bench.build_parser().parse_args(["--suite", "learning", "--optimizers", "sgd"])
     with pytest.raises(ValueError, match="unknown name 'sgd'"):

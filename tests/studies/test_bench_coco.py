@@ -1,4 +1,5 @@
 """python -m studies.bench --suite coco: COCO bbob-constrained problems as success/failure trials."""
+
 import json
 import math
 
@@ -8,7 +9,6 @@ import pytest
 cocoex = pytest.importorskip("cocoex")
 
 from studies import bench  # noqa: E402
-
 from studies.bench import coco as bench_coco  # noqa: E402
 
 
@@ -28,14 +28,24 @@ def test_narrow_problems_are_narrow():
     config = bench_coco.CocoConfig.quick(dims=(3,))
     for trial in bench_coco.narrow_problems(config):
         problem = bench_coco._problem(trial.problem_id)
-        assert bench_coco.feasible_fraction(problem, config.narrow_samples) \
-            < config.narrow_fraction
+        assert bench_coco.feasible_fraction(problem, config.narrow_samples) < config.narrow_fraction
 
 
 def test_the_quick_suite_reports_every_optimizer_per_dim(tmp_path):
     out = tmp_path / "coco.json"
-    code = bench.main(["--suite", "coco", "--quick", "--n-jobs", "1", "--json", str(out),
-                       "--optimizers", "hybrid,cmaes,pycma_penalty"])
+    code = bench.main(
+        [
+            "--suite",
+            "coco",
+            "--quick",
+            "--n-jobs",
+            "1",
+            "--json",
+            str(out),
+            "--optimizers",
+            "hybrid,cmaes,pycma_penalty",
+        ]
+    )
     assert code == 0
     report = json.loads(out.read_text())
     assert set(report["coco"]) == {"hybrid", "cmaes", "pycma_penalty"}

@@ -21,8 +21,11 @@ def test_the_box_centre_is_the_robots_current_design():
     robot = design.robot_of(centre)
     default = CompliantHumanoid()
     assert robot.cpg_config() == default.cpg_config()
-    assert (robot.reflex, robot.impedance, robot.gait) == (default.reflex, default.impedance,
-                                                           default.gait)
+    assert (robot.reflex, robot.impedance, robot.gait) == (
+        default.reflex,
+        default.impedance,
+        default.gait,
+    )
 
 
 def test_the_box_edges_move_each_constant_by_the_span():
@@ -65,6 +68,7 @@ def test_quick_run_writes_the_constants_it_found_and_how(quick_run):
 
 def test_the_robots_constants_name_the_design_run_that_validated_them():
     from robots.compliant.gait import DESIGN_PROVENANCE
+
     run = DESIGN_PROVENANCE["validated_by"]
     assert run["command"].startswith("python -m studies.design")
     assert isinstance(run["seed"], int) and isinstance(run["adopted"], bool)

@@ -3,20 +3,37 @@ import json
 import numpy as np
 import pytest
 
-from studies.lib import figures
-
 from studies import nao
+from studies.lib import figures
 from studies.lib import paper_runs as pr
 
-SUMMARY_KEYS = {"study", "settings", "seeds", "box", "table", "paper", "figures", "wall_s",
-                "departures", "agree_rule"}
-SEEDS = (0, 1)                       # --quick runs two seeds
-VARIANT_KEYS = {"trials", "successes", "failures", "final_ratio", "mean_ratio_late",
-                "final_vigilance", "best_efficiency", "recommendation"}
+SUMMARY_KEYS = {
+    "study",
+    "settings",
+    "seeds",
+    "box",
+    "table",
+    "paper",
+    "figures",
+    "wall_s",
+    "departures",
+    "agree_rule",
+}
+SEEDS = (0, 1)  # --quick runs two seeds
+VARIANT_KEYS = {
+    "trials",
+    "successes",
+    "failures",
+    "final_ratio",
+    "mean_ratio_late",
+    "final_vigilance",
+    "best_efficiency",
+    "recommendation",
+}
 FIGURES = ("fig8_rewards.png", "fig9_success_maps.png", "fig10_ratio.png")
 
 
-STUDY, QUICK_ARGS = nao, ("--backend", "sequential")   # the quick_run fixture (conftest)
+STUDY, QUICK_ARGS = nao, ("--backend", "sequential")  # the quick_run fixture (conftest)
 
 
 def test_quick_run_writes_the_summary_the_table_and_the_figures(quick_run):
@@ -47,16 +64,24 @@ def test_quick_run_writes_the_summary_the_table_and_the_figures(quick_run):
 
 def test_the_seeds_are_different_runs(quick_run):
     _, out = quick_run
-    xs = [[json.loads(line)["x"] for line in
-           (out / f"seed{seed}" / "qarl_fixed" / "trials.jsonl").read_text().splitlines()]
-          for seed in SEEDS]
+    xs = [
+        [
+            json.loads(line)["x"]
+            for line in (out / f"seed{seed}" / "qarl_fixed" / "trials.jsonl")
+            .read_text()
+            .splitlines()
+        ]
+        for seed in SEEDS
+    ]
     assert xs[0] != xs[1]
 
 
 def test_the_variants_are_the_papers_options(quick_run):
     _, out = quick_run
     for name, (qarl, adaptive) in nao.VARIANTS.items():
-        options = json.loads((out / "seed1" / name / "manifest.json").read_text())["identity"]["optimizer"]["options"]
+        options = json.loads((out / "seed1" / name / "manifest.json").read_text())["identity"][
+            "optimizer"
+        ]["options"]
         assert options["adaptive_reward"] is qarl and options["adaptive_vigilance"] is adaptive
         assert options["vigilance"] == (0.0 if adaptive else -0.15)
         assert options["map_shape"] == [5, 5, 5]
@@ -66,8 +91,9 @@ def test_the_variants_are_the_papers_options(quick_run):
 def test_same_seed_same_trials(quick_run, tmp_path):
     _, out = quick_run
     again = tmp_path / "again"
-    assert nao.main(["--quick", "--out", str(again), "--backend", "sequential",
-                     "--no-progress"]) == 0
+    assert (
+        nao.main(["--quick", "--out", str(again), "--backend", "sequential", "--no-progress"]) == 0
+    )
     for name in nao.VARIANTS:
         for seed in SEEDS:
             log = f"seed{seed}/{name}/trials.jsonl"
@@ -103,9 +129,16 @@ def test_bad_options_are_refused(capsys):
 def _records(successes, etas=None):
     etas = etas or [0.0] * len(successes)
     rng = np.random.default_rng(0)
-    return [{"index": i, "success": s, "reward": e if s else 1.0, "unit": rng.random(3).tolist(),
-             "metrics": {"efficiency": e if s else None}}
-            for i, (s, e) in enumerate(zip(successes, etas))]
+    return [
+        {
+            "index": i,
+            "success": s,
+            "reward": e if s else 1.0,
+            "unit": rng.random(3).tolist(),
+            "metrics": {"efficiency": e if s else None},
+        }
+        for i, (s, e) in enumerate(zip(successes, etas))
+    ]
 
 
 def test_ratio_stats_counts_and_late_mean():
@@ -119,22 +152,42 @@ def test_ratio_stats_counts_and_late_mean():
 
 
 def test_neuron_efficiency_failing_neurons_count_zero_for_best_and_apart_for_worst():
-    evals = [{"success": True, "efficiency": 0.02}, {"success": True, "efficiency": 0.05},
-             {"success": False, "efficiency": 0.0}]
+    evals = [
+        {"success": True, "efficiency": 0.02},
+        {"success": True, "efficiency": 0.05},
+        {"success": False, "efficiency": 0.0},
+    ]
     stats = pr.neuron_efficiency(evals)
-    assert stats == {"neurons": 3, "succeeding": 2, "failing": 1, "best": 0.05,
-                     "worst_succeeding": 0.02, "mean": pytest.approx(0.07 / 3)}
+    assert stats == {
+        "neurons": 3,
+        "succeeding": 2,
+        "failing": 1,
+        "best": 0.05,
+        "worst_succeeding": 0.02,
+        "mean": pytest.approx(0.07 / 3),
+    }
     assert pr.relative_change(0.08, 0.05) == pytest.approx(0.6)
     assert pr.relative_change(None, 0.05) is None
 
 
 def test_nearest_success_proxy_takes_the_closest_successful_trial():
-    recs = [{"index": 0, "success": True, "unit": [0.1, 0.1, 0.1], "reward": 0.3,
-             "metrics": {"efficiency": 0.3}},
-            {"index": 1, "success": True, "unit": [0.9, 0.9, 0.9], "reward": 0.7,
-             "metrics": {"efficiency": 0.7}},
-            {"index": 2, "success": False, "unit": [0.5, 0.5, 0.5], "reward": 2.0,
-             "metrics": {}}]
+    recs = [
+        {
+            "index": 0,
+            "success": True,
+            "unit": [0.1, 0.1, 0.1],
+            "reward": 0.3,
+            "metrics": {"efficiency": 0.3},
+        },
+        {
+            "index": 1,
+            "success": True,
+            "unit": [0.9, 0.9, 0.9],
+            "reward": 0.7,
+            "metrics": {"efficiency": 0.7},
+        },
+        {"index": 2, "success": False, "unit": [0.5, 0.5, 0.5], "reward": 2.0, "metrics": {}},
+    ]
     evals = pr.nearest_success_efficiency([[0.0, 0.2, 0.1], [0.8, 0.8, 1.0]], recs)
     assert [e["efficiency"] for e in evals] == [0.3, 0.7]
 
@@ -144,9 +197,9 @@ def test_reward_panels_rescale_rho_with_the_range_known_then():
     panels = pr.reward_panels(recs, [("4th", None), ("all", 6)])
     units, rhos, best = panels["4th"]
     assert len(units) == 4 and best == 3
-    assert rhos[3] == pytest.approx(2.5) and rhos[0] == pytest.approx(0.1)   # eq. (5)
+    assert rhos[3] == pytest.approx(2.5) and rhos[0] == pytest.approx(0.1)  # eq. (5)
     _, rhos_all, best_all = panels["all"]
-    assert best_all == 5 and rhos_all[3] < 2.5          # the early best is no longer the best
+    assert best_all == 5 and rhos_all[3] < 2.5  # the early best is no longer the best
 
 
 def test_verdict_says_no_plainly():
@@ -157,20 +210,27 @@ def test_verdict_says_no_plainly():
 
 def test_verdict_over_seeds_is_the_stated_rule_not_the_sign():
     row = {"paper_value": 16.0, "tolerance": 5.0}
-    assert pr.verdict({**row, "values": [8.7, 9.0, 7.5]}) == "NO"       # same sign, too small
-    assert pr.verdict({**row, "values": [2.0, 9.0, 30.0]}) == "yes"     # inside the range
-    assert pr.verdict({**row, "values": [12.0, 12.5, 11.5]}) == "yes"   # median within 5
+    assert pr.verdict({**row, "values": [8.7, 9.0, 7.5]}) == "NO"  # same sign, too small
+    assert pr.verdict({**row, "values": [2.0, 9.0, 30.0]}) == "yes"  # inside the range
+    assert pr.verdict({**row, "values": [12.0, 12.5, 11.5]}) == "yes"  # median within 5
     assert pr.verdict({**row, "values": [None, None]}).startswith("n/a")
-    assert pr.spread([3.0, None, 1.0, 2.0]) == {"median": 2.0, "min": 1.0, "max": 3.0, "n": 3,
-                                                "of": 4}
+    assert pr.spread([3.0, None, 1.0, 2.0]) == {
+        "median": 2.0,
+        "min": 1.0,
+        "max": 3.0,
+        "n": 3,
+        "of": 4,
+    }
     assert pr._show({"values": [3.0, 1.0, 2.0]}) == "2 [1, 3]"
 
 
 def test_saturation_causes_count_saturating_asks_and_asks_behind():
-    status = [{"saturations": 0, "n_success": 0, "n_failure": 0},
-              {"saturations": 1, "n_success": 0, "n_failure": 1},
-              {"saturations": 3, "n_success": 1, "n_failure": 1},
-              {"saturations": 3, "n_success": 1, "n_failure": 2}]
+    status = [
+        {"saturations": 0, "n_success": 0, "n_failure": 0},
+        {"saturations": 1, "n_success": 0, "n_failure": 1},
+        {"saturations": 3, "n_success": 1, "n_failure": 1},
+        {"saturations": 3, "n_success": 1, "n_failure": 2},
+    ]
     causes = pr.saturation_causes([{"opt_status": st} for st in status])
     assert causes == {"saturated_ask_share": 0.5, "asked_behind_share": 0.5}
 
@@ -180,8 +240,9 @@ def test_paper_figures_draw_synthetic_data(tmp_path):
     units = rng.random((12, 3))
     panels = {"early": (units[:4], rng.random(4) * 2.5, 1), "late": (units, rng.random(12), 0)}
     p8 = figures.reward_spheres(panels, nao.NAMES, tmp_path / "f8.png")
-    p9 = figures.success_maps_3d({"a": (rng.random((125, 3)), units), "b": (None, units[:0])},
-                                 nao.NAMES, tmp_path / "f9.png")
+    p9 = figures.success_maps_3d(
+        {"a": (rng.random((125, 3)), units), "b": (None, units[:0])}, nao.NAMES, tmp_path / "f9.png"
+    )
     assert p8.stat().st_size > 1000 and p9.stat().st_size > 1000
 
 
@@ -202,7 +263,7 @@ def test_evaluate_points_runs_every_point_and_reuses_its_cache(tmp_path):
     cache = tmp_path / "neurons.json"
     evals = pr.evaluate_points(_fake_trial_result, points, 0, 1, "sequential", cache=cache)
     assert [e["success"] for e in evals] == [True, False, True]
-    assert [e["efficiency"] for e in evals] == [0.2, 0.0, 0.4]       # a failure counts 0
+    assert [e["efficiency"] for e in evals] == [0.2, 0.0, 0.4]  # a failure counts 0
     stats = pr.neuron_efficiency(evals)
     assert (stats["best"], stats["worst_succeeding"], stats["failing"]) == (0.4, 0.2, 1)
     assert pr.evaluate_points(None, points, 0, 1, "sequential", cache=cache) == evals

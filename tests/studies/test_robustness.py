@@ -1,4 +1,5 @@
 """Robust successes in the studies and the final robustness check (studies/lib/robustness.py)."""
+
 import json
 from dataclasses import replace
 
@@ -7,7 +8,7 @@ from studies import atlas
 from studies.lib import robustness
 from studies.lib.trials import RobotTrial
 
-WALKER = (0.0287, 0.1479, 0.9282)          # the NAO walker of tests/robots/test_walk.py
+WALKER = (0.0287, 0.1479, 0.9282)  # the NAO walker of tests/robots/test_walk.py
 
 
 def _easy_trial(**kw):
@@ -33,7 +34,7 @@ def test_a_robust_trial_counts_its_simulations_and_stops_at_the_first_failure():
     assert ok.metrics["simulations"] == ok.metrics["robust_total"]
     assert ok.success == (ok.metrics["robust_passed"] == 1 + Perturbations().count())
     far = RobotTrial(spec=replace(trial.spec, target_m=5.0), quality="speed")
-    standing = far(WALKER, seed=0)                  # 5 m in 1.5 s: the nominal run fails
+    standing = far(WALKER, seed=0)  # 5 m in 1.5 s: the nominal run fails
     assert not standing.success and standing.metrics["simulations"] == 1
     records = [{"metrics": ok.metrics}, {"metrics": standing.metrics}, {"metrics": {}}]
     assert robustness.simulations(records) == ok.metrics["simulations"] + 2
@@ -41,8 +42,10 @@ def test_a_robust_trial_counts_its_simulations_and_stops_at_the_first_failure():
 
 def test_atlas_quick_robust_reports_trials_and_simulations(tmp_path):
     out = tmp_path / "run"
-    assert atlas.main(["--quick", "--robust", "--out", str(out), "--n-jobs", "1",
-                       "--no-progress"]) == 0
+    assert (
+        atlas.main(["--quick", "--robust", "--out", str(out), "--n-jobs", "1", "--no-progress"])
+        == 0
+    )
     summary = json.loads((out / "summary.json").read_text())
     assert json.loads((out / "study.json").read_text())["robust"] is True
     lines = [json.loads(line) for line in (out / "trials.jsonl").read_text().splitlines()]
@@ -64,17 +67,53 @@ def test_the_best_gait_rerun_writes_filmstrip_animation_and_stride_plot(tmp_path
 def test_a_robust_failure_whose_nominal_run_succeeded_ranks_above_every_nominal_failure():
     from robots.spec import TrialResult
     from studies.lib.trials import FAILURE_REWARDS, robust_failure_bonus
+
     spec = replace(_easy_trial().spec, robust=robustness.perturbations(True))
     base = {f: None for f in TrialResult.__dataclass_fields__}
-    base.update(fell=False, fall_reason="", survival_s=1.5, distance_m=0.5, speed_mps=0.3,
-                energy_J=1.0, kinetic_J=0.1, efficiency=0.1, robot="nao", terrain="flat",
-                params=WALKER, space="paper", seed=0, dt=0.004, steps=1, wall_s=1.0,
-                steps_per_s=1.0, cpu_s=1.0, lateral_m=0.0, max_lateral_m=0.0, heading_rad=0.0,
-                time_to_target_s=0.1)
-    fragile = TrialResult(**{**base, "success": True, "failure_reason": "",
-                             "robust_success": False, "robust_passed": 4, "robust_total": 5})
-    standing = TrialResult(**{**base, "success": False, "failure_reason": "short",
-                              "robust_success": False, "robust_passed": 0, "robust_total": 1})
+    base.update(
+        fell=False,
+        fall_reason="",
+        survival_s=1.5,
+        distance_m=0.5,
+        speed_mps=0.3,
+        energy_J=1.0,
+        kinetic_J=0.1,
+        efficiency=0.1,
+        robot="nao",
+        terrain="flat",
+        params=WALKER,
+        space="paper",
+        seed=0,
+        dt=0.004,
+        steps=1,
+        wall_s=1.0,
+        steps_per_s=1.0,
+        cpu_s=1.0,
+        lateral_m=0.0,
+        max_lateral_m=0.0,
+        heading_rad=0.0,
+        time_to_target_s=0.1,
+    )
+    fragile = TrialResult(
+        **{
+            **base,
+            "success": True,
+            "failure_reason": "",
+            "robust_success": False,
+            "robust_passed": 4,
+            "robust_total": 5,
+        }
+    )
+    standing = TrialResult(
+        **{
+            **base,
+            "success": False,
+            "failure_reason": "short",
+            "robust_success": False,
+            "robust_passed": 0,
+            "robust_total": 1,
+        }
+    )
     n = Perturbations().count()
     assert robust_failure_bonus(fragile, spec) == 1.0 + 3 / n
     assert robust_failure_bonus(standing, spec) == 0.0

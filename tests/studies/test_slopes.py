@@ -7,17 +7,35 @@ import pytest
 from hybrid.errors import UsageError
 from robots.spec import Perturbations
 from robots.switching import slope_ankle_offset
-from studies.lib import figures
 from studies import slopes
+from studies.lib import figures
 
-SUMMARY_KEYS = {"study", "settings", "seeds", "switching_seed", "box", "patterns", "switching",
-                "table", "paper", "figures", "wall_s", "departures", "agree_rule"}
-SEEDS = (0, 1)                       # --quick runs two seeds
-FIGURES = ("fig11_success_maps.png", "fig12_ratio_up10.png", "fig12_ratio_down10.png",
-           "fig13_flat_to_up10.png", "fig13_down10_to_flat.png")
+SUMMARY_KEYS = {
+    "study",
+    "settings",
+    "seeds",
+    "switching_seed",
+    "box",
+    "patterns",
+    "switching",
+    "table",
+    "paper",
+    "figures",
+    "wall_s",
+    "departures",
+    "agree_rule",
+}
+SEEDS = (0, 1)  # --quick runs two seeds
+FIGURES = (
+    "fig11_success_maps.png",
+    "fig12_ratio_up10.png",
+    "fig12_ratio_down10.png",
+    "fig13_flat_to_up10.png",
+    "fig13_down10_to_flat.png",
+)
 
 
-STUDY, QUICK_ARGS = slopes, ("--backend", "sequential")   # the quick_run fixture (conftest)
+STUDY, QUICK_ARGS = slopes, ("--backend", "sequential")  # the quick_run fixture (conftest)
 
 
 def test_quick_run_writes_the_summary_the_table_and_the_figures(quick_run):
@@ -32,7 +50,11 @@ def test_quick_run_writes_the_summary_the_table_and_the_figures(quick_run):
             assert run["trials"] == 4 == run["successes"] + run["failures"]
             log = out / f"seed{seed}" / name / "trials.jsonl"
             assert [json.loads(line)["batch"] for line in log.read_text().splitlines()] == [
-                0, 1, 2, 3]                                       # batch 1: the paper's loop
+                0,
+                1,
+                2,
+                3,
+            ]  # batch 1: the paper's loop
     assert summary["box"]["trials"] == 2
     box = json.loads((out / "box_uniform" / "manifest.json").read_text())
     assert box["identity"]["describe"]["run"] == "box_uniform"
@@ -42,7 +64,7 @@ def test_quick_run_writes_the_summary_the_table_and_the_figures(quick_run):
         assert 0 <= sw["with"]["falls"] <= 2
         stored = json.loads((out / f"switching_{transition}.json").read_text())
         shown = sw["figure_seed"]
-        assert stored["without"][shown]["trace"]["filtered"]           # the drawn pair
+        assert stored["without"][shown]["trace"]["filtered"]  # the drawn pair
         assert stored["with"][shown]["trace"]["pitch"]
         assert stored["with"][shown]["trace"]["correction"]
         assert all(r["trace"] is None for i, r in enumerate(stored["with"]) if i != shown)
@@ -72,7 +94,8 @@ def test_slope_runs_learn_on_their_terrain_with_its_posture(quick_run):
 def test_resume_does_not_repeat_trials_or_switching_runs(quick_run):
     _, out = quick_run
     names = [f"seed{s}/{n}/trials.jsonl" for s in SEEDS for n in slopes.RUNS] + [
-        f"switching_{t}.json" for t in slopes.TRANSITIONS]
+        f"switching_{t}.json" for t in slopes.TRANSITIONS
+    ]
     before = {n: (out / n).read_text() for n in names}
     assert slopes.main(["--resume", str(out), "--backend", "sequential", "--no-progress"]) == 0
     assert before == {n: (out / n).read_text() for n in names}
@@ -96,15 +119,22 @@ def test_bad_detector_options_are_refused(capsys):
 
 
 def test_detector_directions_are_the_measured_ones_whatever_the_threshold_sign():
-    args = slopes.build_parser().parse_args(["--threshold-flat-to-up10", "7",
-                                             "--threshold-down10-to-flat", "-4",
-                                             "--detector-signal", "torso_pitch"])
+    args = slopes.build_parser().parse_args(
+        [
+            "--threshold-flat-to-up10",
+            "7",
+            "--threshold-down10-to-flat",
+            "-4",
+            "--detector-signal",
+            "torso_pitch",
+        ]
+    )
     detectors = slopes.switching_settings(args, quick=False)["detectors"]
-    assert detectors["flat_to_up10"]["direction"] == "below"       # onto the uphill: back
-    assert detectors["down10_to_flat"]["direction"] == "above"     # off the downhill: forward
+    assert detectors["flat_to_up10"]["direction"] == "below"  # onto the uphill: back
+    assert detectors["down10_to_flat"]["direction"] == "above"  # off the downhill: forward
     assert detectors["flat_to_up10"]["signal"] == "torso_pitch"
     correction = slopes.switching_settings(slopes.build_parser().parse_args([]), False)
-    assert correction["detectors"]["flat_to_up10"]["direction"] == "above"   # dorsiflexes
+    assert correction["detectors"]["flat_to_up10"]["direction"] == "above"  # dorsiflexes
     assert correction["detectors"]["down10_to_flat"]["direction"] == "below"
     assert correction["detectors"]["flat_to_up10"]["signal"] == "ankle_correction"
     assert detectors["flat_to_up10"]["threshold_deg"] == 7
@@ -114,33 +144,54 @@ def test_detector_directions_are_the_measured_ones_whatever_the_threshold_sign()
 
 
 def _walks(lows, highs):
-    return {"check": {"walks": [{"pitch_min_rad": lo, "pitch_max_rad": hi}
-                                for lo, hi in zip(lows, highs)]}}
+    return {
+        "check": {
+            "walks": [{"pitch_min_rad": lo, "pitch_max_rad": hi} for lo, hi in zip(lows, highs)]
+        }
+    }
 
 
 def test_measured_thresholds_lie_beyond_the_own_terrain_extreme_by_the_margin():
-    sw = slopes.switching_settings(slopes.build_parser().parse_args(
-        ["--threshold-margin", "1", "--detector-signal", "torso_pitch"]), quick=False)
-    patterns = {"flat": _walks([0.02, -0.01, None], [0.09, 0.12, None]),
-                "down10": _walks([0.0, 0.01], [0.08, 0.11])}
+    sw = slopes.switching_settings(
+        slopes.build_parser().parse_args(
+            ["--threshold-margin", "1", "--detector-signal", "torso_pitch"]
+        ),
+        quick=False,
+    )
+    patterns = {
+        "flat": _walks([0.02, -0.01, None], [0.09, 0.12, None]),
+        "down10": _walks([0.0, 0.01], [0.08, 0.11]),
+    }
     cal = slopes.calibrate_detectors(sw, patterns)
     margin = np.radians(1.0)
     assert cal["flat_to_up10"]["threshold_rad"] == pytest.approx(-0.01 - margin)
     assert cal["down10_to_flat"]["threshold_rad"] == pytest.approx(0.11 + margin)
     assert cal["flat_to_up10"]["threshold_source"] == "measured"
     # a command-line threshold wins; nothing measured falls back to upright +- margin
-    sw2 = slopes.switching_settings(slopes.build_parser().parse_args(
-        ["--threshold-flat-to-up10", "-3", "--threshold-margin", "1",
-         "--detector-signal", "torso_pitch"]), quick=False)
-    cal2 = slopes.calibrate_detectors(sw2, {"flat": _walks([None], [None]),
-                                            "down10": _walks([None], [None])})
+    sw2 = slopes.switching_settings(
+        slopes.build_parser().parse_args(
+            [
+                "--threshold-flat-to-up10",
+                "-3",
+                "--threshold-margin",
+                "1",
+                "--detector-signal",
+                "torso_pitch",
+            ]
+        ),
+        quick=False,
+    )
+    cal2 = slopes.calibrate_detectors(
+        sw2, {"flat": _walks([None], [None]), "down10": _walks([None], [None])}
+    )
     assert cal2["flat_to_up10"]["threshold_rad"] == pytest.approx(np.radians(-3))
     assert cal2["flat_to_up10"]["threshold_source"] == "command line"
     assert cal2["down10_to_flat"]["threshold_rad"] == pytest.approx(margin)
     assert cal2["down10_to_flat"]["threshold_source"].startswith("unmeasured")
     # on the ankle correction, onto the uphill fires above the flat walks' highest correction
-    sw3 = slopes.switching_settings(slopes.build_parser().parse_args(
-        ["--threshold-margin", "1"]), quick=False)
+    sw3 = slopes.switching_settings(
+        slopes.build_parser().parse_args(["--threshold-margin", "1"]), quick=False
+    )
     cal3 = slopes.calibrate_detectors(sw3, patterns)
     assert cal3["flat_to_up10"]["threshold_rad"] == pytest.approx(0.12 + margin)
     assert cal3["down10_to_flat"]["threshold_rad"] == pytest.approx(0.0 - margin)
@@ -156,28 +207,49 @@ def test_bad_switching_options_are_refused():
 
 def test_resume_with_other_switching_settings_reruns_only_the_switching(quick_run, tmp_path):
     import shutil
+
     _, out = quick_run
     copy = tmp_path / "copy"
     shutil.copytree(out, copy)
     logs = {n: (copy / "seed0" / n / "trials.jsonl").read_text() for n in slopes.RUNS}
-    assert slopes.main(["--resume", str(copy), "--backend", "sequential", "--no-progress",
-                        "--repeats", "1", "--threshold-flat-to-up10", "3"]) == 0
+    assert (
+        slopes.main(
+            [
+                "--resume",
+                str(copy),
+                "--backend",
+                "sequential",
+                "--no-progress",
+                "--repeats",
+                "1",
+                "--threshold-flat-to-up10",
+                "3",
+            ]
+        )
+        == 0
+    )
     assert logs == {n: (copy / "seed0" / n / "trials.jsonl").read_text() for n in slopes.RUNS}
     stored = json.loads((copy / "switching_flat_to_up10.json").read_text())
     assert stored["settings"]["repeats"] == 1 and len(stored["with"]) == 1
 
 
 def test_the_figure_draws_the_first_run_that_switched():
-    runs = [{"switch_time_s": None}, {"switch_time_s": None}, {"switch_time_s": 4.2},
-            {"switch_time_s": 3.0}]
+    runs = [
+        {"switch_time_s": None},
+        {"switch_time_s": None},
+        {"switch_time_s": 4.2},
+        {"switch_time_s": 3.0},
+    ]
     assert slopes.figure_seed(runs) == 2
     assert slopes.figure_seed(runs[:2]) == 0
 
 
 def test_switching_figure_draws_synthetic_traces(tmp_path):
     t = np.linspace(0, 3, 300)
-    runs = {"without": {"t": t, "pitch": -0.1 * t, "switch_t": None, "fell_t": 3.0},
-            "with": {"t": t, "pitch": list(-0.02 * t), "switch_t": 1.2, "fell_t": None}}
+    runs = {
+        "without": {"t": t, "pitch": -0.1 * t, "switch_t": None, "fell_t": 3.0},
+        "with": {"t": t, "pitch": list(-0.02 * t), "switch_t": 1.2, "fell_t": None},
+    }
     path = figures.switching_pitch(runs, tmp_path / "f13.png", threshold=-0.09)
     assert path.stat().st_size > 1000
 
@@ -186,8 +258,9 @@ def test_robust_pattern_trials_run_the_perturbation_set_on_their_terrain():
     cfg = {"duration_s": 1.0, "target_m": 0.01, "lane_m": 0.5, "robust": True}
     trial = slopes.make_trial(cfg, "down10")
     assert trial.spec.robust is not None and trial.spec.robust.stop_at_failure
-    small = Perturbations(n_jitter=1, n_init_noise=1, dts=(), friction_scales=(0.8,),
-                          push_mps=0.0, walk_factor=None)
+    small = Perturbations(
+        n_jitter=1, n_init_noise=1, dts=(), friction_scales=(0.8,), push_mps=0.0, walk_factor=None
+    )
     res = trial.result((0.5, 0.5, 0.5), seed=3, robust=small)
     assert res.simulations == res.robust_total == 1 + small.count()
     assert [r["variant"] for r in res.robust_runs][:2] == ["nominal", "friction x0.8"]
@@ -210,7 +283,8 @@ def test_quick_run_counts_simulations_and_checks_the_downhill_run(quick_run):
     runs = [run for seed in summary["seeds"].values() for run in seed["runs"].values()]
     runs += [summary["box"]] if "box" in summary else []
     trials = sum(run["trials"] for run in runs)
-    assert summary["simulations"] == (sum(run["simulations"] for run in runs)
-                                      + summary["robustness"]["simulations"])
+    assert summary["simulations"] == (
+        sum(run["simulations"] for run in runs) + summary["robustness"]["simulations"]
+    )
     assert all(run["simulations"] == run["trials"] for run in runs)
     assert summary["simulations"] >= trials

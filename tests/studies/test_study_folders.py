@@ -1,6 +1,7 @@
 """Fault injection at the study command lines: a SIGKILLed study resumed twice at once, foreign
 folders, changed settings on --resume, bad settings, garbage files, --debug, and one-line errors
 (exit code 2) from every CLI."""
+
 import json
 import os
 import shutil
@@ -11,13 +12,13 @@ from pathlib import Path
 from subprocess import PIPE, Popen
 
 import pytest
-from tests.fault_helpers import checkout_env, process_group, wait_for
 
 from hybrid.errors import UsageError, one_line
 from hybrid.runner import RunDirectoryError
 from hybrid.runner.store import LOCK
 from robots import __main__ as robots_cli
 from studies import atlas, bench, nao, slopes
+from tests.fault_helpers import checkout_env, process_group, wait_for
 
 # a NAO study of short trials: 24 trials in 3 batches, no probe
 STUDY = ("--robot", "nao", "--budget", "24", "--duration", "2", "--probe", "0", "--no-progress")
@@ -44,16 +45,28 @@ def killed_then_resumed_twice(tmp_path_factory):
     out, whole = base / "study", base / "whole"
 
     def start(*args):
-        return Popen([sys.executable, "-m", "studies.atlas", *map(str, args)], cwd=base,
-                     env=checkout_env(), start_new_session=True, stdout=PIPE, stderr=PIPE,
-                     text=True)
+        return Popen(
+            [sys.executable, "-m", "studies.atlas", *map(str, args)],
+            cwd=base,
+            env=checkout_env(),
+            start_new_session=True,
+            stdout=PIPE,
+            stderr=PIPE,
+            text=True,
+        )
 
     procs = []
     try:
         first = start(*STUDY, "--n-jobs", "2", "--out", out)
         procs.append(first)
-        wait_for(lambda: (out / "trials.jsonl").exists()
-                 and len((out / "trials.jsonl").read_text().splitlines()) >= 8, 120, "8 trials")
+        wait_for(
+            lambda: (
+                (out / "trials.jsonl").exists()
+                and len((out / "trials.jsonl").read_text().splitlines()) >= 8
+            ),
+            120,
+            "8 trials",
+        )
         os.kill(first.pid, signal.SIGKILL)
         first.communicate(timeout=30)
         wait_for(lambda: not process_group(first.pid), 15, "the killed study's workers to end")
@@ -74,8 +87,13 @@ def killed_then_resumed_twice(tmp_path_factory):
                     os.kill(pid, signal.SIGKILL)
                 except ProcessLookupError:
                     pass
-    return {"out": out, "whole": whole, "a": (a.returncode, a_err, a.pid),
-            "b": (b.returncode, b_err), "whole_rc": w.returncode}
+    return {
+        "out": out,
+        "whole": whole,
+        "a": (a.returncode, a_err, a.pid),
+        "b": (b.returncode, b_err),
+        "whole_rc": w.returncode,
+    }
 
 
 def _log(folder):
@@ -83,31 +101,47 @@ def _log(folder):
 
 
 def test_two_concurrent_resumes_one_runs_the_other_exits_2_naming_its_pid(
-        killed_then_resumed_twice):
+    killed_then_resumed_twice,
+):
     r = killed_then_resumed_twice
     a_rc, a_err, a_pid = r["a"]
     b_rc, b_err = r["b"]
     assert a_rc == 0, a_err
     assert b_rc == 2
-    one_error_line(b_err, "python -m studies.atlas: error:", f"in use by process {a_pid}",
-                   str(r["out"]))
+    one_error_line(
+        b_err, "python -m studies.atlas: error:", f"in use by process {a_pid}", str(r["out"])
+    )
     log = _log(r["out"])
-    assert [rec["index"] for rec in log] == list(range(24))       # no trial twice, none lost
+    assert [rec["index"] for rec in log] == list(range(24))  # no trial twice, none lost
     whole = _log(r["whole"])
     keys = ("index", "seed", "x", "success", "reward", "status")
-    assert [{k: rec[k] for k in keys} for rec in log] == [{k: rec[k] for k in keys}
-                                                         for rec in whole]
+    assert [{k: rec[k] for k in keys} for rec in log] == [
+        {k: rec[k] for k in keys} for rec in whole
+    ]
 
 
-def test_sigterm_ends_the_study_with_its_workers_and_it_resumes(killed_then_resumed_twice,
-                                                                 tmp_path):
+def test_sigterm_ends_the_study_with_its_workers_and_it_resumes(
+    killed_then_resumed_twice, tmp_path
+):
     out = tmp_path / "study"
-    proc = Popen([sys.executable, "-m", "studies.atlas", *STUDY, "--n-jobs", "2", "--out",
-                  str(out)], cwd=tmp_path, env=checkout_env(), start_new_session=True,
-                 stdout=PIPE, stderr=PIPE, text=True)
+    proc = Popen(
+        [sys.executable, "-m", "studies.atlas", *STUDY, "--n-jobs", "2", "--out", str(out)],
+        cwd=tmp_path,
+        env=checkout_env(),
+        start_new_session=True,
+        stdout=PIPE,
+        stderr=PIPE,
+        text=True,
+    )
     try:
-        wait_for(lambda: (out / "trials.jsonl").exists()
-                 and len((out / "trials.jsonl").read_text().splitlines()) >= 8, 120, "8 trials")
+        wait_for(
+            lambda: (
+                (out / "trials.jsonl").exists()
+                and len((out / "trials.jsonl").read_text().splitlines()) >= 8
+            ),
+            120,
+            "8 trials",
+        )
         os.kill(proc.pid, signal.SIGTERM)
         _, err = proc.communicate(timeout=60)
         wait_for(lambda: not process_group(proc.pid), 15, "the workers to end with the study")
@@ -120,8 +154,9 @@ def test_sigterm_ends_the_study_with_its_workers_and_it_resumes(killed_then_resu
     assert len(_log(out)) < 24
     assert atlas.main(["--resume", str(out), "--no-progress", "--n-jobs", "2"]) == 0
     keys = ("index", "seed", "x", "success", "reward", "status")
-    assert [{k: r[k] for k in keys} for r in _log(out)] == \
-        [{k: r[k] for k in keys} for r in _log(killed_then_resumed_twice["whole"])]
+    assert [{k: r[k] for k in keys} for r in _log(out)] == [
+        {k: r[k] for k in keys} for r in _log(killed_then_resumed_twice["whole"])
+    ]
 
 
 @pytest.fixture
@@ -134,18 +169,48 @@ def study(killed_then_resumed_twice, tmp_path):
 
 
 def test_resume_refuses_changed_settings_in_one_line(study, capsys):
-    code = atlas.main(["--resume", str(study), "--budget", "48", "--seed", "5",
-                       "--optimizer", "cmaes", "--n-jobs", "1"])
+    code = atlas.main(
+        [
+            "--resume",
+            str(study),
+            "--budget",
+            "48",
+            "--seed",
+            "5",
+            "--optimizer",
+            "cmaes",
+            "--n-jobs",
+            "1",
+        ]
+    )
     assert code == 2
-    one_error_line(capsys.readouterr().err, "--budget 48 (the study has 24)",
-                   "--seed 5 (the study has 0)", "--optimizer cmaes (the study has hybrid)",
-                   "Only --n-jobs, --backend, --scheduler, --no-progress may be given")
+    one_error_line(
+        capsys.readouterr().err,
+        "--budget 48 (the study has 24)",
+        "--seed 5 (the study has 0)",
+        "--optimizer cmaes (the study has hybrid)",
+        "Only --n-jobs, --backend, --scheduler, --no-progress may be given",
+    )
 
 
 def test_resume_accepts_execution_options_and_unchanged_settings(study, capsys):
     log = (study / "trials.jsonl").read_text()
-    assert atlas.main(["--resume", str(study), "--n-jobs", "1", "--no-progress", "--robot",
-                       "nao", "--budget", "24"]) == 0
+    assert (
+        atlas.main(
+            [
+                "--resume",
+                str(study),
+                "--n-jobs",
+                "1",
+                "--no-progress",
+                "--robot",
+                "nao",
+                "--budget",
+                "24",
+            ]
+        )
+        == 0
+    )
     assert (study / "trials.jsonl").read_text() == log
 
 
@@ -153,19 +218,23 @@ def test_a_garbage_checkpoint_gives_one_line_and_deleting_it_recovers(study, cap
     log = (study / "trials.jsonl").read_text()
     (study / "checkpoint.json").write_text('{"trials_done": 8, "optim')
     assert atlas.main(["--resume", str(study), "--no-progress"]) == 2
-    one_error_line(capsys.readouterr().err, str(study / "checkpoint.json"),
-                   "delete it to resume from the log")
+    one_error_line(
+        capsys.readouterr().err, str(study / "checkpoint.json"), "delete it to resume from the log"
+    )
     (study / "checkpoint.json").unlink()
     assert atlas.main(["--resume", str(study), "--no-progress", "--n-jobs", "1"]) == 0
-    assert (study / "trials.jsonl").read_text() == log            # replayed, none run again
+    assert (study / "trials.jsonl").read_text() == log  # replayed, none run again
 
 
-@pytest.mark.parametrize("name,content,needle", [
-    ("trials.jsonl", "garbage\n", "line 1 is not valid JSON"),
-    ("study.json", "{not json", "study.json is not valid JSON"),
-    ("study.json", "[]", "is not a study's settings"),
-    ("manifest.json", "", "manifest.json is not valid JSON"),
-])
+@pytest.mark.parametrize(
+    "name,content,needle",
+    [
+        ("trials.jsonl", "garbage\n", "line 1 is not valid JSON"),
+        ("study.json", "{not json", "study.json is not valid JSON"),
+        ("study.json", "[]", "is not a study's settings"),
+        ("manifest.json", "", "manifest.json is not valid JSON"),
+    ],
+)
 def test_a_garbage_file_gives_one_line_naming_it(study, capsys, name, content, needle):
     (study / name).write_text(content)
     assert atlas.main(["--resume", str(study), "--no-progress"]) == 2
@@ -195,8 +264,9 @@ def test_debug_in_a_child_process_prints_the_traceback(study, cli):
     assert quiet.returncode == 2 and "Traceback" not in quiet.stderr
     one_error_line(quiet.stderr, "(--debug shows the traceback)")
     loud = cli("studies.atlas", "--resume", study, "--no-progress", "--debug")
-    assert loud.returncode != 0 and "Traceback" in loud.stderr and "RunDirectoryError" in \
-        loud.stderr
+    assert (
+        loud.returncode != 0 and "Traceback" in loud.stderr and "RunDirectoryError" in loud.stderr
+    )
 
 
 # ----- new folders ---------------------------------------------------------------------------
@@ -216,13 +286,16 @@ def test_out_under_a_file_is_one_line(tmp_path, capsys):
     one_error_line(capsys.readouterr().err, str(tmp_path / "file"))
 
 
-@pytest.mark.parametrize("argv,needle", [
-    (["--optimizer", "nope"], "unknown optimizer 'nope'"),
-    (["--duration", "-1"], "duration_s=-1.0: expected a finite number in (0, 3600]"),
-    (["--duration", "1e9"], "duration_s=1000000000.0: expected a finite number in (0, 3600]"),
-    (["--target", "-2"], "target_m=-2.0: expected a finite number in (0, 1000]"),
-    (["--settle", "-1"], "settle_s=-1.0: expected a finite number in [0, 3600]"),
-])
+@pytest.mark.parametrize(
+    "argv,needle",
+    [
+        (["--optimizer", "nope"], "unknown optimizer 'nope'"),
+        (["--duration", "-1"], "duration_s=-1.0: expected a finite number in (0, 3600]"),
+        (["--duration", "1e9"], "duration_s=1000000000.0: expected a finite number in (0, 3600]"),
+        (["--target", "-2"], "target_m=-2.0: expected a finite number in (0, 1000]"),
+        (["--settle", "-1"], "settle_s=-1.0: expected a finite number in [0, 3600]"),
+    ],
+)
 def test_bad_settings_fail_before_anything_is_written(tmp_path, capsys, argv, needle):
     out = tmp_path / "study"
     assert atlas.main([*STUDY, *argv, "--out", str(out)]) == 2
@@ -230,8 +303,9 @@ def test_bad_settings_fail_before_anything_is_written(tmp_path, capsys, argv, ne
     assert not out.exists()
 
 
-@pytest.mark.parametrize("argv", [["--duration", "nan"], ["--target", "nan"],
-                                  ["--settle", "inf"], ["--duration", "abc"]])
+@pytest.mark.parametrize(
+    "argv", [["--duration", "nan"], ["--target", "nan"], ["--settle", "inf"], ["--duration", "abc"]]
+)
 def test_non_finite_numbers_are_refused_by_the_parser(tmp_path, capsys, argv):
     out = tmp_path / "study"
     with pytest.raises(SystemExit) as info:
@@ -240,13 +314,16 @@ def test_non_finite_numbers_are_refused_by_the_parser(tmp_path, capsys, argv):
     assert "expected a" in capsys.readouterr().err and not out.exists()
 
 
-@pytest.mark.parametrize("module,argv,needle", [
-    (nao, ["--duration", "1e9"], "duration_s"),
-    (nao, ["--target", "-1"], "target_m"),
-    (slopes, ["--duration", "-1"], "duration_s"),
-    (slopes, ["--init-noise", "5"], "--init-noise 5.0"),
-    (slopes, ["--arm-after", "-2"], "arm_after_s"),
-])
+@pytest.mark.parametrize(
+    "module,argv,needle",
+    [
+        (nao, ["--duration", "1e9"], "duration_s"),
+        (nao, ["--target", "-1"], "target_m"),
+        (slopes, ["--duration", "-1"], "duration_s"),
+        (slopes, ["--init-noise", "5"], "--init-noise 5.0"),
+        (slopes, ["--arm-after", "-2"], "arm_after_s"),
+    ],
+)
 def test_the_paper_studies_validate_before_writing(tmp_path, capsys, module, argv, needle):
     out = tmp_path / "study"
     assert module.main([*argv, "--out", str(out), "--no-progress"]) == 2
@@ -256,22 +333,38 @@ def test_the_paper_studies_validate_before_writing(tmp_path, capsys, module, arg
 
 def test_the_robots_cli_checks_the_render_folder_before_the_trial(tmp_path, capsys):
     start = time.perf_counter()
-    code = robots_cli.main(["--robot", "nao", "--params", "0.5,0.3,0.8", "--duration", "20",
-                            "--render", str(tmp_path / "missing" / "film.png")])
-    assert code == 2 and time.perf_counter() - start < 5       # a 20 s trial never ran
-    one_error_line(capsys.readouterr().err, "python -m robots: error:", "no folder",
-                   str(tmp_path / "missing"))
+    code = robots_cli.main(
+        [
+            "--robot",
+            "nao",
+            "--params",
+            "0.5,0.3,0.8",
+            "--duration",
+            "20",
+            "--render",
+            str(tmp_path / "missing" / "film.png"),
+        ]
+    )
+    assert code == 2 and time.perf_counter() - start < 5  # a 20 s trial never ran
+    one_error_line(
+        capsys.readouterr().err, "python -m robots: error:", "no folder", str(tmp_path / "missing")
+    )
 
 
 def test_the_bench_cli_checks_its_output_path_first(tmp_path, capsys):
     (tmp_path / "file").write_text("x")
-    assert bench.main(["--suite", "learning", "--quick", "--json",
-                       str(tmp_path / "file" / "report.json")]) == 2
+    assert (
+        bench.main(
+            ["--suite", "learning", "--quick", "--json", str(tmp_path / "file" / "report.json")]
+        )
+        == 2
+    )
     one_error_line(capsys.readouterr().err, "python -m studies.bench: error:", "--json")
 
 
 def test_os_errors_become_one_line_with_the_file_and_a_remedy():
     text = one_line(PermissionError(13, "Permission denied", "/x/study.json"))
-    assert text == "/x/study.json: Permission denied; check the permissions or choose another " \
-                   "folder"
+    assert (
+        text == "/x/study.json: Permission denied; check the permissions or choose another folder"
+    )
     assert one_line(UsageError("a\nb")) == "a b"

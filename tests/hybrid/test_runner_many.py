@@ -6,10 +6,10 @@ import functools
 
 import numpy as np
 import pytest
-import runner_helpers as h
 
 from hybrid.runner import RunConfig, read_log, run
 from hybrid.runner.many import RunJob, run_many
+from tests.hybrid import runner_helpers as h
 
 TRIAL = functools.partial(h.pendulum_trial, steps=50)
 

@@ -1,10 +1,11 @@
 """The hybrid's reason to exist, on a fixed seed set: fewer failures than plain CMA-ES, a first
 success no later, and a best success as good (the benchmark, ``python -m studies.bench --suite
 learning``, measures it at full size)."""
+
 import numpy as np
 import pytest
 
-from regression_helpers import trace
+from tests.hybrid.regression_helpers import trace
 
 SEEDS = range(4)
 LANDSCAPES = ("ball", "ellipsoid")
@@ -13,8 +14,10 @@ BUDGET = 160
 
 @pytest.fixture(scope="module")
 def runs():
-    return {name: [trace(name, land, seed, BUDGET) for land in LANDSCAPES for seed in SEEDS]
-            for name in ("hybrid", "cmaes")}
+    return {
+        name: [trace(name, land, seed, BUDGET) for land in LANDSCAPES for seed in SEEDS]
+        for name in ("hybrid", "cmaes")
+    }
 
 
 def _failure_share(runs):
@@ -26,8 +29,9 @@ def _first_success(runs):
 
 
 def _best_quality(runs):
-    return np.median([opt.best[1] / land.best_quality if opt.best else 0.0
-                      for opt, _, land in runs])
+    return np.median(
+        [opt.best[1] / land.best_quality if opt.best else 0.0 for opt, _, land in runs]
+    )
 
 
 def test_the_hybrid_fails_at_most_two_thirds_as_often_as_cmaes(runs):

@@ -27,26 +27,13 @@ from typing import TYPE_CHECKING, Any, ClassVar
 import numpy as np
 
 import checks
+from cpg.config import JOINTS
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
     import cpg
 
-# The 12 actuated joints in cpg.JOINTS order.  Duplicated here (and checked against cpg.JOINTS in
-# tests) so that importing robots.base never depends on cpg being importable.
-JOINT_ORDER: tuple[str, ...] = (
-    "l_hip_roll",
-    "l_hip_pitch",
-    "l_knee",
-    "l_ankle_pitch",
-    "l_ankle_roll",
-    "r_hip_roll",
-    "r_hip_pitch",
-    "r_knee",
-    "r_ankle_pitch",
-    "r_ankle_roll",
-    "l_shoulder_pitch",
-    "r_shoulder_pitch",
-)
+# The 12 actuated joints, in the CPG's order (one list: cpg.config.JOINTS).
+JOINT_ORDER: tuple[str, ...] = JOINTS
 
 
 def _require_positive(owner: str, field: str, value: float) -> None:

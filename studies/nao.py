@@ -93,22 +93,9 @@ def settings(args) -> dict:
         budget, duration, neuron_eval = min(budget, 6), min(duration, 3.0), "nearest"
         seeds, box = min(seeds, 2), min(box, 3)
     return {
-        "study": "nao",
-        "robot": "nao",
-        "space": "paper",
+        **pr.paper_settings("nao", args, budget=budget, duration=duration, seeds=seeds, box=box),
         "terrain": "flat",
-        "target_m": args.target,
-        "lane_m": 0.5,
-        "duration_s": duration,
-        "budget": budget,
-        "batch_size": args.batch_size,
-        "seed": args.seed,
-        "seeds": seeds,
-        "box_trials": box,
-        "quality": "efficiency",
         "neuron_eval": neuron_eval,
-        "quick": bool(args.quick),
-        "robust": bool(args.robust),
     }
 
 

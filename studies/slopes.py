@@ -244,22 +244,7 @@ def settings(args) -> dict:
         budget, duration = min(budget, 4), min(duration, 3.0)
         seeds, box = min(seeds, 2), min(box, 2)
     switching_settings(args, bool(args.quick))  # validates the switching options too
-    return {
-        "study": "slopes",
-        "robot": "nao",
-        "space": "paper",
-        "target_m": args.target,
-        "lane_m": 0.5,
-        "duration_s": duration,
-        "budget": budget,
-        "batch_size": args.batch_size,
-        "seed": args.seed,
-        "seeds": seeds,
-        "box_trials": box,
-        "quality": "efficiency",
-        "quick": bool(args.quick),
-        "robust": bool(args.robust),
-    }
+    return pr.paper_settings("slopes", args, budget=budget, duration=duration, seeds=seeds, box=box)
 
 
 def switching_settings(args, quick: bool) -> dict:

@@ -471,3 +471,24 @@ def finish(
         f"\nwall time {summary['wall_s']:.0f} s; figures, trial logs and summary.json are in {out}/"
     )
     return 0
+
+
+def paper_settings(study: str, args, *, budget: int, duration: float, seeds: int, box: int) -> dict:
+    """The identity a paper study's resume must match: the NAO in the paper's space, the
+    efficiency quality, and the learning settings both paper studies share."""
+    return {
+        "study": study,
+        "robot": "nao",
+        "space": "paper",
+        "target_m": args.target,
+        "lane_m": 0.5,
+        "duration_s": duration,
+        "budget": budget,
+        "batch_size": args.batch_size,
+        "seed": args.seed,
+        "seeds": seeds,
+        "box_trials": box,
+        "quality": "efficiency",
+        "quick": bool(args.quick),
+        "robust": bool(args.robust),
+    }

@@ -204,7 +204,8 @@ def simulation_rates(robot: str, config: SpeedConfig) -> dict:
     def med(f):
         return float(np.median([f(r) for r in rounds]))
 
-    physics, trial = med(lambda r: r["physics"]), med(lambda r: r["trial"]["steps_per_s"])
+    hold = {h: med(lambda r, h=h: r["bare"][h]) for h in HOLD_MODES}
+    physics, trial = max(hold.values()), med(lambda r: r["trial"]["steps_per_s"])
     return {
         "dt": dt,
         "gait": list(gait.params),
@@ -212,7 +213,7 @@ def simulation_rates(robot: str, config: SpeedConfig) -> dict:
         "gait_draws": gait.draws,
         "repeats": config.repeats,
         "physics_steps_per_s": physics,
-        "physics_hold": {h: med(lambda r, h=h: r["bare"][h]) for h in HOLD_MODES},
+        "physics_hold": hold,
         "trial_steps_per_s": trial,
         "trial_end_to_end_steps_per_s": med(lambda r: r["trial"]["end_to_end_steps_per_s"]),
         "trial_setup_s": med(lambda r: r["trial"]["setup_s_per_trial"]),

@@ -93,6 +93,15 @@ class Landscape:
         """The success quality (meaningful inside the region)."""
         return self._quality(self._points(X))
 
+    def region_index(self, X) -> np.ndarray:
+        """Which success region each point is nearest to (a one-region landscape: 0)."""
+        return np.zeros(len(self._points(X)), dtype=int)
+
+    @property
+    def best_region(self) -> int:
+        """The index of the region holding ``best_x``."""
+        return 0
+
     def survival(self, X) -> np.ndarray:
         return 1.0 / (1.0 + self.distance(X) / self.survival_scale)
 
@@ -264,6 +273,13 @@ class Islands(Landscape):
 
     def _distance(self, X):
         return self.island_distances(X).min(axis=1)
+
+    def region_index(self, X) -> np.ndarray:
+        return np.argmin(self.island_distances(X), axis=1)
+
+    @property
+    def best_region(self) -> int:
+        return int(np.argmax(self.peaks))
 
     def _quality(self, X):
         nearest = np.argmin(self.island_distances(X), axis=1)

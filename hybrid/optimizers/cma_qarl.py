@@ -28,6 +28,19 @@ first success found (spread ``first_success_spread``), so no neuron claims succe
 ever seen; ``"omega"`` is the seeds' behaviour (maps initialised uniformly in Omega): there the
 few trained success neurons sit among many untrained ones scattered over Omega, and eq. (3)
 favours the untrained ones far from the CMA-ES failures.
+
+Several regions (``explore_regions`` > 0; ``hybrid_regions`` is ``hybrid`` with 3): by default
+the hybrid keeps to the first region it finds. With explorations it leaves a region once its
+CMA-ES step has fallen below ``converged_step_ratio`` x its start step and starts CMA-ES (step
+``restart_sigma``) at the failure with the highest reward among those farther from every success
+than the median failure: a failure that nearly succeeded far from the known regions is the
+trace of another one. The first success of that search opens a new region if it is not connected
+to a known one (``hybrid.regions``: successes whose failure-free balls overlap are one region);
+a success in a known region, a pycma stop or ``explore_trials`` trials send it back to the best
+region found. Each region keeps its own success map (the map learnt so far is frozen when a
+region is left, a fresh one starts in the next), so no region's neurons are pulled into
+another; ``success_regions()`` lists the regions and the neurons in each. When no exploration
+is left and a region left earlier was better, the search returns there once.
 """
 
 from __future__ import annotations
@@ -38,15 +51,17 @@ from typing import Mapping
 import numpy as np
 
 import checks
+from som import SOM
 
 from ..base import Optimizer, Outcome
 from ..declaration import option
+from ..regions import region_labels, summarize_regions
 from ..registry import register
 from .cmaes import CMAConfig, CMAEngine
 from .qarl import QARLConfig, SuccessFailureLearner, SuccessFailureMaps
 from .screened_cma import ScreenConfig, ScreenedCMA
 
-PHASES = ("cmaes", "qarl", "region")
+PHASES = ("cmaes", "qarl", "region", "explore")
 REGION_SEARCHES = ("screened_cma", "qarl")
 # preset="paper": the report's hybrid (Sec. 3.5) -- CMA-ES hands off to pure QARL on the maps,
 # uniform QARL sampling, maps initialised in Omega, a stop of pycma hands off too.
@@ -93,6 +108,20 @@ class HybridConfig(QARLConfig, CMAConfig):
         ScreenConfig.restart_sigma,
         "unit-box step size of a region-phase restart at the best success",
     )
+    explore_regions: int = option(
+        0,
+        "times the hybrid leaves a converged region to search for another one "
+        "(0: it stays in the first region it finds; see success_regions())",
+    )
+    converged_step_ratio: float = option(
+        0.3,
+        "a region has converged when its CMA-ES step is below this x its start step",
+    )
+    explore_trials: int | None = option(
+        None,
+        "trials one search for another region may take (None: twice the trials "
+        "the first search took, at least 10 x dim)",
+    )
     handoff_successes: int = option(1, "CMA-phase successes after which the region phase starts")
     handoff_on_stop: bool = option(True, "hand off when pycma's termination criteria hold")
     restart_without_success: bool = option(
@@ -108,6 +137,9 @@ class HybridConfig(QARLConfig, CMAConfig):
         checks.choice("region_search", self.region_search, REGION_SEARCHES)
         self.screen_config()
         checks.integer("handoff_successes", self.handoff_successes, 1)
+        checks.integer("explore_regions", self.explore_regions, 0)
+        checks.positive("converged_step_ratio", self.converged_step_ratio, 1.0)
+        checks.integer("explore_trials", self.explore_trials, 1, none=True)
         checks.flag("handoff_on_stop", self.handoff_on_stop)
         checks.flag("restart_without_success", self.restart_without_success)
 
@@ -169,6 +201,17 @@ class HybridCMAQARL(SuccessFailureMaps, Optimizer):
         self.region: ScreenedCMA | None = None
         self.trial_points: list[np.ndarray] = []  # every told unit point (the trial memory)
         self.trial_success: list[bool] = []
+        self.trial_rewards: list[float] = []
+        # Several regions (explore_regions > 0): the region being searched starts at
+        # region_start ([unit point, reward]; None: the first region, whose best is the best
+        # success) and holds the trials from region_first_trial on; region_records keeps the
+        # best [unit point, reward] of every region left for an exploration.
+        self.explorations = 0
+        self.explore_start: int | None = None
+        self.region_start: list | None = None
+        self.region_first_trial = 0
+        self.region_records: list[list] = []
+        self.region_maps: list[SOM] = []  # the success maps of the regions left, kept frozen
         self.handoff_trial: int | None = None
         self.cma_successes = 0
         self.best_cma_reward: float | None = None  # best success quality of the CMA phase
@@ -180,18 +223,45 @@ class HybridCMAQARL(SuccessFailureMaps, Optimizer):
             "cma_successes": self.cma_successes,
             "best_cma_reward": self.best_cma_reward,
             "cma_restarts": self.cma_restarts,
+            "explorations": self.explorations,
             **self.learner.status(),
             **({} if self.region is None else self.region.status()),
         }
 
     def recommend(self):
-        """Sec. II-F on the success map (which learnt the CMA-phase successes too)."""
+        """Sec. II-F on the success map (which learnt the CMA-phase successes too); after
+        explorations, on every region's map: the neuron nearest the best success."""
         unit = self.learner.recommend_unit()
+        best = self.learner.best_unit
+        if self.region_maps and self.learner.config.recommendation == "best" and best is not None:
+            neurons = self._success_neurons()
+            unit = neurons[np.argmin(np.sum((neurons - best) ** 2, axis=1))].copy()
         return None if unit is None else self.to_physical(unit)
+
+    def _success_neurons(self) -> np.ndarray:
+        """The live success map's neurons and those of the regions left."""
+        maps = [self.learner.success_map, *self.region_maps]
+        return np.vstack([m.weights for m in maps])
+
+    def success_regions(self) -> list[dict]:
+        """The distinct success regions among the told trials (``hybrid.regions``), best
+        first: successes, best reward, best point (physical), first trial, and how many
+        success-map neurons lie in the region."""
+        if not self.trial_points:
+            return []
+        regions = summarize_regions(
+            np.array(self.trial_points),
+            np.array(self.trial_success, dtype=bool),
+            np.array(self.trial_rewards),
+            neurons=self._success_neurons(),
+        )
+        for region in regions:
+            region["best_point"] = self.to_physical(np.array(region["best_point"])).tolist()
+        return regions
 
     # ----- ask / tell --------------------------------------------------------------------------
     def _ask_unit(self, n: int) -> np.ndarray:
-        if self.phase == "cmaes":
+        if self.phase in ("cmaes", "explore"):
             return self.cma.ask(n)
         if self.phase == "region":
             return self.region.ask(n)
@@ -208,8 +278,11 @@ class HybridCMAQARL(SuccessFailureMaps, Optimizer):
                         self.best_cma_reward = o.reward
         elif self.phase == "region":
             self.region.tell(U, outcomes)
+        elif self.phase == "explore":
+            self.cma.tell(U, outcomes)
         self.trial_points.extend(np.array(u) for u in U)
         self.trial_success.extend(o.success for o in outcomes)
+        self.trial_rewards.extend(float(o.reward) for o in outcomes)
         adapt = self.phase == "qarl" and self.qarl_config.adaptive_vigilance
         self.learner.learn(U, outcomes, adapt_vigilance=adapt)
         if in_cma_phase and self._handoff_due():
@@ -222,6 +295,13 @@ class HybridCMAQARL(SuccessFailureMaps, Optimizer):
         ):
             self.cma = CMAEngine(self.dim, self.cma.rng, self.cma_config)
             self.cma_restarts += 1
+        if self.phase == "region" and self._exploration_due():
+            self._explore()
+        elif self.phase == "region" and self._return_due():
+            self._open_region(max(self.region_records, key=lambda r: r[1]), len(self.trial_points))
+            self.region_records = []  # once: the last region searched is the best one
+        elif self.phase == "explore" and not self.cma.pending:
+            self._judge_exploration()
 
     def _handoff_due(self) -> bool:
         if self.region_search == "screened_cma" and self.cma.pending:
@@ -245,6 +325,89 @@ class HybridCMAQARL(SuccessFailureMaps, Optimizer):
         self.phase = "region"
         self.region = self._new_region(self.cma)
 
+    # ----- several regions (explore_regions) ----------------------------------------------------
+    def _exploration_due(self) -> bool:
+        if self.explorations >= self.config.explore_regions:
+            return False
+        if self.planned_budget is not None:
+            left = self.planned_budget - len(self.trial_points)
+            if left <= self._explore_cap() // 2:
+                return False  # too few trials left to find a region and search it
+        return self.region.converged(self.config.converged_step_ratio)
+
+    def _return_due(self) -> bool:
+        """No exploration left, this region converged, and a region left earlier was better."""
+        if not self.region_records or self._exploration_due():
+            return False
+        better = max(r[1] for r in self.region_records) > self._region_best()[1]
+        return better and self.region.converged(self.config.converged_step_ratio)
+
+    def _explore(self) -> None:
+        """Leave the converged region for the failure that came nearest to succeeding (the
+        highest reward) among the failures farther from every success than the median failure
+        is: a high survival far from the known regions is the trace of another region. CMA-ES
+        (as in the search phase, step ``restart_sigma``) starts there."""
+        points = np.array(self.trial_points)
+        success = np.array(self.trial_success, dtype=bool)
+        rewards = np.array(self.trial_rewards)
+        failures, failure_rewards = points[~success], rewards[~success]
+        gaps = np.sqrt(((failures[:, None] - points[success][None]) ** 2).sum(axis=2)).min(axis=1)
+        far = np.flatnonzero(gaps > np.median(gaps))
+        if len(far) == 0:  # every failure as near the successes: nothing points elsewhere
+            self.explorations = self.config.explore_regions
+            return
+        self.region_records.append(self._region_best())
+        start = failures[far[np.argmax(failure_rewards[far])]]
+        config = replace(self.cma_config, sigma0=self.screen_config.restart_sigma)
+        self.cma = CMAEngine(self.dim, self.cma.rng, config, mean=start)
+        self.region, self.phase = None, "explore"
+        self.explore_start = len(self.trial_points)
+        self.explorations += 1
+
+    def _judge_exploration(self) -> None:
+        """A success not connected to a known region opens a new region there; a success in
+        a known region, a pycma stop or the trial cap sends the search back to the best region."""
+        success = np.array(self.trial_success, dtype=bool)
+        found = np.flatnonzero(success[self.explore_start :]) + self.explore_start
+        if len(found):
+            labels = region_labels(np.array(self.trial_points), success)
+            first = int(found[0])
+            if labels[first] not in set(labels[: self.explore_start]):
+                point = [self.trial_points[first].tolist(), self.trial_rewards[first]]
+                self._open_region(point, first)
+                return
+        elif not self.cma.stopped and len(self.trial_points) - self.explore_start < (
+            self._explore_cap()
+        ):
+            return
+        best = max(self.region_records, key=lambda record: record[1])
+        self._open_region(best, len(self.trial_points))
+
+    def _explore_cap(self) -> int:
+        if self.config.explore_trials is not None:
+            return self.config.explore_trials
+        return max(2 * (self.handoff_trial or 0), 10 * self.dim)
+
+    def _open_region(self, start: list, first_trial: int) -> None:
+        """Search the region at ``start``; the success map learnt so far is kept, frozen, and
+        a fresh one starts there, so no region's map is pulled into another region."""
+        self.region_maps.append(SOM.from_state_dict(self.learner.success_map.state_dict()))
+        self.learner.restart_success_map_at(np.array(start[0]))
+        self.region_start, self.region_first_trial = start, first_trial
+        self.explore_start, self.phase = None, "region"
+        self.region = self._new_region(self.cma)
+
+    def _region_best(self) -> list:
+        """[unit point, reward] of the best success of the region being searched."""
+        best = self.region_start
+        first = 0 if best is None else self.region_first_trial
+        for u, ok, reward in zip(
+            self.trial_points[first:], self.trial_success[first:], self.trial_rewards[first:]
+        ):
+            if ok and (best is None or reward > best[1]):
+                best = [u.tolist(), reward]
+        return best
+
     def _new_region(self, engine: CMAEngine) -> ScreenedCMA:
         return ScreenedCMA(engine, self.screen_config, self._memory, self._best_point)
 
@@ -257,13 +420,15 @@ class HybridCMAQARL(SuccessFailureMaps, Optimizer):
                 cached = (np.array(self.trial_points), np.array(self.trial_success, dtype=bool))
                 self._trial_arrays = cached
             return cached
-        s, f = self.learner.success_map.weights, self.learner.failure_map.weights
+        s, f = self._success_neurons(), self.learner.failure_map.weights
         flags = np.r_[np.ones(len(s), dtype=bool), np.zeros(len(f), dtype=bool)]
         if self.learner.n_success == 0:
             flags[: len(s)] = False  # an untrained success map claims nothing
         return np.vstack([s, f]), flags
 
     def _best_point(self) -> np.ndarray:
+        if self.region_start is not None:  # a later region: its own best success
+            return np.array(self._region_best()[0])
         best = self.best
         return self.to_unit(best[0]) if best is not None else self.trial_points[-1]
 
@@ -279,6 +444,13 @@ class HybridCMAQARL(SuccessFailureMaps, Optimizer):
             "region": None if self.region is None else self.region.state_dict(),
             "trial_points": [u.tolist() for u in self.trial_points],
             "trial_success": list(self.trial_success),
+            "trial_rewards": list(self.trial_rewards),
+            "explorations": self.explorations,
+            "explore_start": self.explore_start,
+            "region_start": self.region_start,
+            "region_first_trial": self.region_first_trial,
+            "region_records": self.region_records,
+            "region_maps": [m.state_dict() for m in self.region_maps],
             "learner": self.learner.state_dict(),
         }
 
@@ -290,6 +462,7 @@ class HybridCMAQARL(SuccessFailureMaps, Optimizer):
         self.cma_successes = int(state["cma_successes"])
         self.best_cma_reward = state["best_cma_reward"]
         self.cma_restarts = int(state["cma_restarts"])
+        self._load_regions_state(state)
         if state.get("region") is not None:
             self.region = self._new_region(self.cma)
             self.region.load_state_dict(state["region"])
@@ -298,16 +471,61 @@ class HybridCMAQARL(SuccessFailureMaps, Optimizer):
         else:
             self.cma.load_state_dict(state["cma"])
         points, flags = state.get("trial_points", []), state.get("trial_success", [])
+        rewards = state.get("trial_rewards", [])
         if (
             len(points) != len(flags)
+            or len(rewards) != len(flags)
             or any(len(u) != self.dim for u in points)
             or any(not isinstance(f, bool) for f in flags)
+            or any(isinstance(r, bool) or not isinstance(r, (int, float)) for r in rewards)
         ):
             raise ValueError(
-                "state trial_points / trial_success: expected matching lists of "
-                f"{self.dim}-number points and booleans"
+                "state trial_points / trial_success / trial_rewards: expected matching lists "
+                f"of {self.dim}-number points, booleans and numbers"
             )
         self.trial_points = [np.asarray(u, dtype=float) for u in points]
         self._trial_arrays = None
         self.trial_success = list(flags)
+        self.trial_rewards = [float(r) for r in rewards]
         self.learner.load_state_dict(state["learner"])
+
+    def _load_regions_state(self, state: Mapping) -> None:
+        explorations, start = state["explorations"], state["explore_start"]
+        first = state["region_first_trial"]
+        for key, value, low in (
+            ("explorations", explorations, 0),
+            ("region_first_trial", first, 0),
+        ):
+            checks.integer(f"state {key}", value, low)
+        checks.integer("state explore_start", start, 0, none=True)
+
+        def record(value, key):
+            if (
+                not isinstance(value, list)
+                or len(value) != 2
+                or len(value[0]) != self.dim
+                or isinstance(value[1], bool)
+                or not isinstance(value[1], (int, float))
+            ):
+                raise ValueError(
+                    f"state {key}={value!r}: expected [a {self.dim}-number point, a reward]"
+                )
+            return [[float(v) for v in value[0]], float(value[1])]
+
+        region_start = state["region_start"]
+        self.region_start = None if region_start is None else record(region_start, "region_start")
+        self.region_records = [record(r, "region_records") for r in state["region_records"]]
+        self.region_maps = [SOM.from_state_dict(m) for m in state["region_maps"]]
+        self.explorations, self.explore_start, self.region_first_trial = explorations, start, first
+
+
+@register("hybrid_regions")
+class HybridRegions(HybridCMAQARL):
+    """``hybrid`` configured to look for further success regions: ``explore_regions=3``.
+
+    It finds the best of several separated regions far more often than ``hybrid`` (which keeps
+    to the first region it finds) and fails more often for it, also where there is only one
+    region: a search for a region costs trials that mostly fail (README, "Several regions").
+    """
+
+    defaults = replace(HybridCMAQARL.defaults, explore_regions=3)

@@ -84,9 +84,15 @@ class CMAConfig:
 class CMAEngine:
     """pycma in [0, 1]^dim with a population buffer; shared by ``cmaes`` and ``hybrid``."""
 
-    def __init__(self, dim: int, rng: np.random.Generator, config: CMAConfig):
+    def __init__(self, dim: int, rng: np.random.Generator, config: CMAConfig, mean=None):
+        """``mean``: the start in the unit box (None: ``config.x0``, drawn from ``rng``)."""
         self.randn = GeneratorRandn(rng)
-        mean = rng.random(dim) if config.x0 == "random" else np.full(dim, 0.5)
+        if mean is not None:
+            mean = np.asarray(mean, dtype=float)
+        elif config.x0 == "random":
+            mean = rng.random(dim)
+        else:
+            mean = np.full(dim, 0.5)
         opts = {
             "bounds": [0.0, 1.0],
             "BoundaryHandler": "BoundTransform",

@@ -319,15 +319,16 @@ class SuccessFailureLearner:
 
     def _learn_success(self, u: np.ndarray, reward: float) -> None:
         if self.n_success == 0 and self.config.success_map_init == "first_success":
-            self._restart_success_map_at(u)
+            self.restart_success_map_at(u)
         rho = self.success_reward(reward) if self.config.adaptive_reward else 1.0  # eqs. (5)-(6)
         self.success_map.update(u, rho)  # eq. (4)
         self.n_success += 1
         if reward > self.best_reward:
             self.best_unit, self.best_reward = u.copy(), reward
 
-    def _restart_success_map_at(self, u: np.ndarray) -> None:
-        """Option "first_success": move every success neuron next to the first success."""
+    def restart_success_map_at(self, u: np.ndarray) -> None:
+        """Move every success neuron next to u (option "first_success": the first success;
+        the hybrid: a newly opened success region)."""
         state = self.success_map.state_dict()
         jitter = self.config.first_success_spread * self.rng.standard_normal(
             (self.success_map.n_neurons, self.dim)

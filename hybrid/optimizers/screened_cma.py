@@ -276,6 +276,11 @@ class ScreenedCMA:
         )
         self.restarts += 1
 
+    def converged(self, step_ratio: float) -> bool:
+        """The CMA-ES step is below ``step_ratio`` x the step it (re)started with, and nothing
+        asked is waiting to be told."""
+        return not self.handed and self.es.sigma < step_ratio * self.es.sigma0
+
     # ----- state ----------------------------------------------------------------------------
     def status(self) -> dict:
         return {

@@ -9,7 +9,9 @@ processes would only add overhead), in batches of ``batch_size``. Per run:
 * failure share: failures / trials;
 * best quality: the best success reward over the landscape's best quality, 0 without a success;
 * recommendation quality: ``optimizer.recommend()`` evaluated on the landscape, over the best
-  quality (0 if it fails or there is no recommendation).
+  quality (0 if it fails or there is no recommendation);
+* best region: whether the best success lies in the region holding the landscape's optimum
+  (on "islands": the best of its islands; on one-region landscapes: whether there is a success).
 
 Summaries pool the landscapes and seeds of an (optimizer, dim): medians of first success, best
 and recommendation quality; failure share = all failures / all trials.
@@ -41,6 +43,7 @@ class RunSummary:
     first_success: int | None
     best_quality: float
     recommendation_quality: float
+    best_region: bool = False
     wall_s: float = field(default=0.0, compare=False)  # the run's wall time (not a result)
 
 
@@ -69,8 +72,14 @@ def learning_run(
     result = run(opt, landscape, run_config, progress=False)
     records = result.records
     first = next((r["index"] + 1 for r in records if r["success"]), None)
-    rewards = [r["reward"] for r in records if r["success"]]
-    best = max(rewards) / landscape.best_quality if rewards else 0.0
+    successes = [r for r in records if r["success"]]
+    best_record = max(successes, key=lambda r: r["reward"], default=None)
+    best = best_record["reward"] / landscape.best_quality if best_record else 0.0
+    in_best_region = (
+        best_record is not None
+        and int(landscape.region_index(np.asarray(best_record["x"], dtype=float))[0])
+        == landscape.best_region
+    )
     return RunSummary(
         optimizer,
         landscape_name,
@@ -81,6 +90,7 @@ def learning_run(
         first,
         best,
         relative_quality(landscape, result.optimizer.recommend()),
+        in_best_region,
         time.perf_counter() - start,
     )
 
@@ -116,6 +126,7 @@ def summarise(runs: list[RunSummary]) -> dict:
         "best_quality_median": float(np.median([r.best_quality for r in runs])),
         "recommendation_quality_median": float(np.median([r.recommendation_quality for r in runs])),
         "success_rate": sum(r.first_success is not None for r in runs) / len(runs),
+        "best_region_runs": sum(r.best_region for r in runs),
         "runs": len(runs),
         "wall_s_per_run_median": float(np.median([r.wall_s for r in runs])),
     }

@@ -177,6 +177,16 @@ def learning_table(learning: dict, budget: int | None) -> str:
     )
 
 
+def regions_table(by_landscape: dict) -> str:
+    """Runs whose best success is on the best island, per optimizer and dim ("islands")."""
+    rows = [
+        (opt, dim, f"{s['best_region_runs']} / {s['runs']}", f"{s['failure_share']:.3f}")
+        for opt, by_dim in by_landscape.get("islands", {}).items()
+        for dim, s in by_dim.items()
+    ]
+    return format_table(("optimizer", "dim", "best on the best island", "failure share"), rows)
+
+
 def learning_targets_table(verdicts: list[Verdict]) -> str:
     rows = [
         (v.target, v.scope, _fmt(v.value, ".3g"), v.threshold, v.label)
@@ -209,6 +219,10 @@ def render(report: dict, verdicts: list[Verdict]) -> str:
             f"Learning efficiency (landscapes {landscapes}; budget {budget}; "
             f"plot {report['learning_plot']})",
             learning_table(report["learning"], budget),
+        ]
+        if "islands" in report.get("learning_by_landscape", {}):
+            parts += ["Several regions (islands)", regions_table(report["learning_by_landscape"])]
+        parts += [
             "Learning targets",
             learning_targets_table(verdicts),
         ]

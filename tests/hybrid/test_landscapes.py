@@ -88,3 +88,12 @@ def test_landscape_is_a_picklable_trial():
 def test_bad_input_is_refused(call, message):
     with pytest.raises(ValueError, match=message):
         call()
+
+
+def test_islands_name_the_region_of_a_point_and_the_best_one():
+    land = make_landscape("islands", 3, seed=2, peaks=(0.4, 1.0, 0.7))
+    assert land.region_index(land.centres).tolist() == [0, 1, 2]
+    assert land.best_region == 1
+    ball = make_landscape("ball", 3, seed=2)
+    assert ball.region_index(np.random.default_rng(0).random((4, 3))).tolist() == [0] * 4
+    assert ball.best_region == 0

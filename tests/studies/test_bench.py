@@ -236,3 +236,15 @@ def test_quick_run_judges_the_median_of_repeats_and_reports_the_spread(quick_rep
     low, high = spread["decision_candidates_per_s"]
     assert low <= report["decision_candidates_per_s"] <= high
     assert report["speed_details"]["nao"]["parallel"]["repeats"] == SpeedConfig.quick().repeats
+
+
+def test_an_islands_run_says_whether_its_best_success_is_on_the_best_island():
+    from studies.bench.learning import group
+    from studies.bench.tables import regions_table
+
+    config = replace(LearningConfig.quick(), budget=120)
+    runs = [learning_run("hybrid", "islands", 2, seed, config) for seed in (0, 1)]
+    # measured: seed 0's best is on the best island (0.996), seed 1's on the 0.7 one (0.697)
+    assert [r.best_region for r in runs] == [True, False]
+    table = regions_table(group(runs, by_landscape=True))
+    assert "best on the best island" in table and "1 / 2" in table

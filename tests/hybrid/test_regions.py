@@ -1,0 +1,108 @@
+"""Distinct success regions (hybrid.regions) and the hybrid's search for several of them."""
+
+import json
+
+import numpy as np
+import pytest
+
+import hybrid
+from hybrid.landscapes import make_landscape
+from hybrid.regions import region_labels, summarize_regions
+
+
+def two_clusters():
+    points = np.array([[0.1, 0.1], [0.12, 0.1], [0.5, 0.5], [0.9, 0.9], [0.88, 0.9], [0.3, 0.3]])
+    success = np.array([True, True, False, True, True, False])
+    rewards = np.array([0.2, 0.3, 0.1, 0.9, 0.8, 0.05])
+    return points, success, rewards
+
+
+def test_successes_separated_by_failures_are_two_regions():
+    points, success, _ = two_clusters()
+    labels = region_labels(points, success)
+    assert labels.tolist() == [0, 0, -1, 1, 1, -1]
+
+
+def test_without_failures_every_success_is_one_region():
+    points = np.array([[0.1, 0.1], [0.9, 0.9]])
+    assert region_labels(points, np.array([True, True])).tolist() == [0, 0]
+
+
+def test_no_success_no_region():
+    points = np.array([[0.1, 0.1], [0.9, 0.9]])
+    assert region_labels(points, np.array([False, False])).tolist() == [-1, -1]
+    assert summarize_regions(points, np.array([False, False]), np.zeros(2)) == []
+
+
+def test_summary_is_best_first_and_counts_the_neurons_inside():
+    points, success, rewards = two_clusters()
+    neurons = np.array([[0.11, 0.1], [0.89, 0.9], [0.895, 0.9], [0.5, 0.1]])
+    regions = summarize_regions(points, success, rewards, neurons=neurons)
+    assert [r["best_reward"] for r in regions] == [0.9, 0.3]
+    assert [r["successes"] for r in regions] == [2, 2]
+    assert [r["map_neurons"] for r in regions] == [2, 1]
+    assert regions[0]["best_point"] == [0.9, 0.9] and regions[0]["first_trial"] == 3
+
+
+def islands_run(seed, dim=2, budget=300, **options):
+    land = make_landscape("islands", dim, seed=seed)
+    opt = hybrid.make("hybrid", bounds=land.bounds, seed=seed, **options)
+    opt.configure(budget=budget, batch_size=8)
+    phases = set()
+    while opt.n_told < budget:
+        X = opt.ask(8)
+        opt.tell(X, land.evaluate(X))
+        phases.add(opt.status()["phase"])
+    return opt, land, phases
+
+
+def on_best_island(opt, land):
+    best_point = opt.best[0]
+    return int(np.argmin(land.island_distances(best_point)[0])) == int(np.argmax(land.peaks))
+
+
+def test_exploring_finds_the_best_island_in_more_runs_and_the_maps_keep_each_region():
+    seeds = range(10)
+    stay = [on_best_island(*islands_run(s)[:2]) for s in seeds]
+    runs = [islands_run(s, explore_regions=3) for s in seeds]
+    explore = [on_best_island(opt, land) for opt, land, _ in runs]
+    assert sum(explore) >= sum(stay) + 2, (sum(explore), sum(stay))  # measured 7 vs 4
+    assert sum("explore" in phases for _, _, phases in runs) >= 8  # a late first region: none
+    several = [opt.success_regions() for opt, _, _ in runs if len(opt.success_regions()) > 1]
+    assert len(several) >= 5
+    assert all(r["map_neurons"] >= 1 for regions in several for r in regions)
+
+
+def test_without_exploration_the_hybrid_never_leaves_its_region():
+    opt, _, phases = islands_run(0, budget=160)
+    assert "explore" not in phases and opt.status()["explorations"] == 0
+
+
+def test_the_state_round_trips_during_an_exploration():
+    land = make_landscape("islands", 2, seed=1)
+    opt = hybrid.make("hybrid", bounds=land.bounds, seed=1, explore_regions=2)
+    opt.configure(budget=300, batch_size=8)
+    while opt.status()["phase"] != "explore":
+        X = opt.ask(8)
+        opt.tell(X, land.evaluate(X))
+    twin = hybrid.restore(json.loads(json.dumps(opt.state_dict())))
+    for _ in range(20):
+        X, Y = opt.ask(8), twin.ask(8)
+        assert np.array_equal(X, Y)
+        opt.tell(X, land.evaluate(X))
+        twin.tell(Y, land.evaluate(Y))
+    assert twin.success_regions() == opt.success_regions()
+    assert np.array_equal(twin.recommend(), opt.recommend())
+
+
+@pytest.mark.parametrize(
+    "options, message",
+    [
+        ({"explore_regions": -1}, "explore_regions"),
+        ({"converged_step_ratio": 0.0}, "converged_step_ratio"),
+        ({"explore_trials": 0}, "explore_trials"),
+    ],
+)
+def test_bad_exploration_options_are_refused(options, message):
+    with pytest.raises(ValueError, match=message):
+        hybrid.make("hybrid", bounds=[(0, 1)] * 2, **options)

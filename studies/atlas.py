@@ -4,6 +4,10 @@ CMA-ES searches the compliant humanoid's narrow success region while the failure
 survival time; once successes are found CMA-ES is switched off for good and pure QARL optimises
 speed and energy inside the region (report §3.5). The report's 4 parameters: the RG->PF weights of
 hip roll, hip pitch, knee and ankle pitch (report §3.5.1.3).
+
+Seeds: --seed alone, or --seeds A-B|A,B,C; the first seed is the main run, with the figures and
+the checks, and the optimizer, and with --compare every compared one, runs at each further seed
+(summary.json 'seeds' and the printed table: each one's median and range over the seeds).
 """
 
 from __future__ import annotations
@@ -76,16 +80,7 @@ def build_parser():
         '"hybrid-qarl[peers]") with the same budget and seed, with their '
         "default options; curves side by side and a comparison table",
     )
-    parser.add_argument(
-        "--seeds",
-        type=common.seed_list,
-        default=None,
-        metavar="A-B|A,B,C",
-        help="run at these seeds (the first is the main run, with the figures "
-        "and the checks); the optimizer, and with --compare every compared "
-        "one, runs at each; summary.json 'seeds' and the printed table give "
-        "each one's median and range over the seeds",
-    )
+    common.add_seeds_option(parser, None)
     parser.add_argument(
         "--compare-with",
         default=None,

@@ -6,9 +6,9 @@ MN gain in roll, sigma_s), 5x5x5 maps, success = 1.5 m, quality = efficiency eta
 rho in [0.1, 2.5]. Then the success-map neurons of the fixed-vigilance runs are evaluated as
 trials (the paper's +60 % / +40 %). Figures 8-10 and a table of our numbers beside the paper's.
 
-Seeds: every variant runs --seeds times (seeds --seed, --seed + 1, ...), all runs side by side
-on the cores (``hybrid.runner.many``) while each learns after every trial (--batch-size 1, the
-paper's loop); each table row is the median and the range over the seeds and ``agree?`` follows
+Seeds: every variant runs at each of --seeds (default 0-4), all runs side by side on the cores
+(``hybrid.runner.many``) while each learns after every trial (--batch-size 1, the paper's loop);
+each table row is the median and the range over the seeds and ``agree?`` follows
 ``studies.lib.paper_runs.AGREE_RULE``. The rows below the paper's are measured causes of its gaps:
 the efficiency headroom of the walks our NAO model finds (the largest gain a success-map neuron
 could show), the success share of --box-trials uniform draws of Omega (what a risky fixed
@@ -32,7 +32,6 @@ from robots.spec import TrialSpec
 from studies.lib import common, figures, robustness
 from studies.lib import paper_runs as pr
 from studies.lib.learning import (
-    LearningRun,
     PlannedRun,
     best_success,
     execute_many,
@@ -91,7 +90,7 @@ def settings(args) -> dict:
     seeds, box = args.seeds, args.box_trials
     if args.quick:
         budget, duration, neuron_eval = min(budget, 6), min(duration, 3.0), "nearest"
-        seeds, box = min(seeds, 2), min(box, 3)
+        seeds, box = seeds[:2], min(box, 3)
     return {
         **pr.paper_settings("nao", args, budget=budget, duration=duration, seeds=seeds, box=box),
         "terrain": "flat",
@@ -104,15 +103,7 @@ def check_settings(cfg: dict) -> None:
     make_trial(cfg)
     if cfg["neuron_eval"] not in NEURON_EVALS:
         raise ValueError(f"neuron_eval={cfg['neuron_eval']!r}; expected one of {NEURON_EVALS}")
-    for qarl, adaptive in VARIANTS.values():
-        LearningRun(
-            optimizer="qarl",
-            dim=pr.PAPER_DIM,
-            budget=cfg["budget"],
-            seed=cfg["seed"],
-            batch_size=cfg["batch_size"],
-            options=pr.qarl_options(adaptive_reward=qarl, adaptive_vigilance=adaptive),
-        ).make_optimizer()
+    pr.check_paper_runs(cfg, VARIANTS.values())
 
 
 def make_trial(cfg: dict) -> RobotTrial:
@@ -136,7 +127,7 @@ BOX = "box_uniform"  # the run of --box-trials uniform draws (optimizer "random"
 def planned_runs(cfg: dict, trial, out: Path) -> dict:
     """{(seed, variant): PlannedRun} of every learning run, and (None, BOX) for the box draws."""
     runs = {}
-    for seed in pr.seed_list(cfg):
+    for seed in cfg["seeds"]:
         for name, (qarl, adaptive) in VARIANTS.items():
             runs[seed, name] = PlannedRun(
                 pr.paper_plan(cfg, seed, qarl=qarl, adaptive=adaptive),
@@ -154,7 +145,7 @@ def run_all(cfg: dict, trial, out: Path, args, resume: bool) -> dict:
     runs = planned_runs(cfg, trial, out)
     common.say(
         f"[nao] {len(runs)} runs side by side: {len(VARIANTS)} variants x seeds "
-        f"{pr.seed_list(cfg)} x {cfg['budget']} trials, batches of {cfg['batch_size']}"
+        f"{cfg['seeds']} x {cfg['budget']} trials, batches of {cfg['batch_size']}"
         + (f", and {cfg['box_trials']} uniform box trials" if cfg["box_trials"] else "")
     )
     results = execute_many(list(runs.values()), args, resume=resume, physical=physical_of(cfg))
@@ -199,7 +190,7 @@ def neuron_study(cfg: dict, trial, results: dict, out: Path, args) -> dict:
     """Per seed: best and worst success-map neuron efficiency of the QARL / no-QARL
     fixed-vigilance maps (eq. (13) of each neuron's own trial; all seeds' neurons side by side)."""
     evals, pending = {}, []
-    for seed in pr.seed_list(cfg):
+    for seed in cfg["seeds"]:
         for name in NEURON_PAIR:
             result = results[seed, name]
             weights, _ = success_maps(result.optimizer)
@@ -223,8 +214,7 @@ def neuron_study(cfg: dict, trial, results: dict, out: Path, args) -> dict:
         ):
             evals[seed, name] = e
     return {
-        seed: _neuron_gains(cfg, {n: evals[seed, n] for n in NEURON_PAIR})
-        for seed in pr.seed_list(cfg)
+        seed: _neuron_gains(cfg, {n: evals[seed, n] for n in NEURON_PAIR}) for seed in cfg["seeds"]
     }
 
 
@@ -408,7 +398,7 @@ def _median_text(values) -> str:
 
 def draw(cfg: dict, all_results: dict, out: Path) -> list[Path]:
     """Figs. 8-10 from the first seed's runs; counts per run."""
-    seed = pr.seed_list(cfg)[0]
+    seed = cfg["seeds"][0]
     results = {name: all_results[seed, name] for name in VARIANTS}
     budget = cfg["budget"]
     qarl = results["qarl_fixed"].records
@@ -472,13 +462,13 @@ def _main(argv=None) -> int:
     trial = make_trial(cfg)
     common.say(
         f"nao study (QARL paper §IV): 4 variants x {cfg['budget']} trials x "
-        f"{cfg['seeds']} seeds on flat ground, target {cfg['target_m']} m in "
+        f"{len(cfg['seeds'])} seeds on flat ground, target {cfg['target_m']} m in "
         f"{cfg['duration_s']} s -> {out}"
     )
     results = run_all(cfg, trial, out, args, resume)
     neurons = neuron_study(cfg, trial, results, out, args)
     summary = {"study": "nao", "settings": cfg, "seeds": {}}
-    for seed in pr.seed_list(cfg):
+    for seed in cfg["seeds"]:
         summary["seeds"][seed] = {
             "variants": {name: variant_summary(results[seed, name]) for name in VARIANTS},
             "neurons": neurons[seed],
@@ -486,7 +476,7 @@ def _main(argv=None) -> int:
         }
     if (None, BOX) in results:
         summary["box"] = box_summary(results[None, BOX])
-    first = pr.seed_list(cfg)[0]
+    first = cfg["seeds"][0]
     summary["robustness"] = check_robustness(trial, results[first, CHECKED])
     summary["simulations"] = (
         sum(robustness.simulations(r.records) for r in results.values())

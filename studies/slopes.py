@@ -31,10 +31,10 @@ re-running the downhill run's (``CHECKED``) best trial and recommendation under 
 (``robustness`` in summary.json); ``simulations`` counts the learning runs' simulations and
 those of that check (the pattern checks and switching walks are counted in their sections).
 
-Seeds and the detector's signal (issue #17): every learning run runs --seeds times (seeds
---seed, --seed + 1, ...), all side by side on the cores (``hybrid.runner.many``) while each
-learns after every trial (--batch-size 1, the paper's loop); each table row is the median and
-the range over the seeds (``studies.lib.paper_runs.AGREE_RULE``). --box-trials uniform draws of Omega
+Seeds and the detector's signal (issue #17): every learning run runs at each of --seeds (default
+0-4), all side by side on the cores (``hybrid.runner.many``) while each learns after every trial
+(--batch-size 1, the paper's loop); each table row is the median and the range over the seeds
+(``studies.lib.paper_runs.AGREE_RULE``). --box-trials uniform draws of Omega
 on the uphill, without screening, measure the uphill's success share (the cause of its N_s/N_f
 row). The switching walks use the first seed's maps. --detector-signal ankle_correction (the
 default, a departure) detects the terrain change on the inertial ankle controller's correction
@@ -67,7 +67,7 @@ from robots.switching import (
 from robots.trial import run_robust
 from studies.lib import common, figures, robustness
 from studies.lib import paper_runs as pr
-from studies.lib.learning import LearningRun, PlannedRun, execute_many, physical_of, success_maps
+from studies.lib.learning import PlannedRun, execute_many, physical_of, success_maps
 from studies.lib.trials import RobotTrial
 
 DESCRIPTION = __doc__.split("\n\n")[0] + (
@@ -242,7 +242,7 @@ def settings(args) -> dict:
     budget, duration, seeds, box = args.budget, args.duration, args.seeds, args.box_trials
     if args.quick:
         budget, duration = min(budget, 4), min(duration, 3.0)
-        seeds, box = min(seeds, 2), min(box, 2)
+        seeds, box = seeds[:2], min(box, 2)
     switching_settings(args, bool(args.quick))  # validates the switching options too
     return pr.paper_settings("slopes", args, budget=budget, duration=duration, seeds=seeds, box=box)
 
@@ -297,16 +297,9 @@ def switching_settings(args, quick: bool) -> dict:
 
 def check_settings(cfg: dict) -> None:
     """A dry build of every learning run's trial and optimizer (ValueError names a bad value)."""
-    for name, (terrain, adaptive) in RUNS.items():
+    for terrain, _ in RUNS.values():
         make_trial(cfg, terrain)
-        LearningRun(
-            optimizer="qarl",
-            dim=pr.PAPER_DIM,
-            budget=cfg["budget"],
-            seed=cfg["seed"],
-            batch_size=cfg["batch_size"],
-            options=pr.qarl_options(adaptive_reward=True, adaptive_vigilance=adaptive),
-        ).make_optimizer()
+    pr.check_paper_runs(cfg, [(True, adaptive) for _, adaptive in RUNS.values()])
 
 
 def make_trial(cfg: dict, terrain: str) -> PatternTrial:
@@ -332,7 +325,7 @@ BOX = "box_uniform"  # the run of --box-trials uniform draws on BOX_TERRAIN
 def planned_runs(cfg: dict, out: Path) -> dict:
     """{(seed, run name): PlannedRun} of every learning run, and (None, BOX) for the box."""
     runs = {}
-    for seed in pr.seed_list(cfg):
+    for seed in cfg["seeds"]:
         for name, (terrain, adaptive) in RUNS.items():
             runs[seed, name] = PlannedRun(
                 pr.paper_plan(cfg, seed, qarl=True, adaptive=adaptive),
@@ -352,7 +345,7 @@ def run_all(cfg: dict, out: Path, args, resume: bool) -> dict:
     runs = planned_runs(cfg, out)
     common.say(
         f"[slopes] {len(runs)} runs side by side: {len(RUNS)} runs x seeds "
-        f"{pr.seed_list(cfg)} x {cfg['budget']} trials, batches of {cfg['batch_size']}"
+        f"{cfg['seeds']} x {cfg['budget']} trials, batches of {cfg['batch_size']}"
         + (
             f", and {cfg['box_trials']} uniform trials on {BOX_TERRAIN}"
             if cfg.get("box_trials")
@@ -882,10 +875,10 @@ def _main(argv=None) -> int:
     switching_settings(args, cfg["quick"])  # a resume's switching options, checked first
     common.say(
         f"slopes study (QARL paper §V-VI): {len(RUNS)} learning runs x {cfg['budget']} "
-        f"trials x {cfg['seeds']} seeds, then switching walks -> {out}"
+        f"trials x {len(cfg['seeds'])} seeds, then switching walks -> {out}"
     )
     all_results = run_all(cfg, out, args, resume)
-    first = pr.seed_list(cfg)[0]
+    first = cfg["seeds"][0]
     results = {name: all_results[first, name] for name in RUNS}  # the switching maps
     sw = switching_settings(args, cfg["quick"])
     patterns = choose_patterns(sw, results, out, args)
@@ -894,7 +887,7 @@ def _main(argv=None) -> int:
         "study": "slopes",
         "settings": cfg,
         "switching_seed": first,
-        "seeds": {seed: seed_summary(all_results, seed) for seed in pr.seed_list(cfg)},
+        "seeds": {seed: seed_summary(all_results, seed) for seed in cfg["seeds"]},
         "patterns": patterns,
     }
     if (None, BOX) in all_results:

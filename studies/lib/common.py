@@ -43,8 +43,22 @@ positive_int = _int_argument(1, "a positive integer")
 non_negative_int = _int_argument(0, "an integer >= 0")
 
 
+SEEDS_HELP = (
+    "the seeds to run at, a range A-B or a list A,B,C (one seed: --seed N); every learning run "
+    "runs at each, the first seed's runs draw the figures, and summary.json and the table give "
+    "the median and the range over the seeds"
+)
+
+
 def seed_list(text: str) -> list[int]:
-    """Seeds as ``A-B`` (inclusive range) or ``A,B,C``: distinct integers >= 0, in order."""
+    """Seeds as ``A-B`` (inclusive range) or ``A,B,C``: distinct integers >= 0, in order.
+
+    A bare integer is refused: it reads as a count of seeds as well as a seed (one seed is
+    ``--seed N``)."""
+    if text.strip().isdigit():
+        raise argparse.ArgumentTypeError(
+            f"expected a range A-B or a list A,B,C, got {text!r} (one seed: --seed {text.strip()})"
+        )
     try:
         if "-" in text:
             low, high = (int(part) for part in text.split("-"))
@@ -58,6 +72,30 @@ def seed_list(text: str) -> list[int]:
             f"expected distinct seeds >= 0 as A-B or A,B,C, got {text!r}"
         )
     return seeds
+
+
+def add_seeds_option(parser: argparse.ArgumentParser, default: str | None) -> None:
+    """``--seeds A-B|A,B,C``, the one spelling of a study's seed list (``seed_list``).
+
+    ``default`` is the study's seeds without the option (None: ``--seed`` alone); ``--seed S``
+    given without ``--seeds`` is the one seed S (``parse_study_args``)."""
+    parser.add_argument(
+        "--seeds", type=seed_list, default=default, metavar="A-B|A,B,C", help=SEEDS_HELP
+    )
+
+
+def _one_seed(parser: argparse.ArgumentParser, args, given: dict) -> None:
+    """``--seed S`` without ``--seeds`` runs the one seed S; with ``--seeds`` it must be their
+    first (the study's main seed)."""
+    if "seeds" not in vars(args) or "seed" not in given:
+        return
+    if "seeds" not in given:
+        args.seeds = [args.seed]
+    elif args.seeds[0] != args.seed:
+        parser.error(
+            f"--seed {args.seed} with --seeds {','.join(map(str, args.seeds))}: the first of "
+            "--seeds is the study's seed; give --seeds alone"
+        )
 
 
 def finite_float(text: str) -> float:
@@ -309,6 +347,16 @@ def _validated(check, cfg: dict, path: Path | None) -> None:
         raise UsageError(f"{where}bad settings: {text}") from None
 
 
+def parse_study_args(parser: argparse.ArgumentParser, argv) -> tuple:
+    """(args, the options ``argv`` gives) of a study's command line, its backend and seed
+    options checked (``--seed S`` alone is the one seed S of a study that takes ``--seeds``)."""
+    args = parser.parse_args(argv)
+    check_backend_args(parser, args)
+    given = given_options(parser, argv)
+    _one_seed(parser, args, given)
+    return args, given
+
+
 def begin_study(
     parser: argparse.ArgumentParser,
     argv,
@@ -318,14 +366,12 @@ def begin_study(
     check: Callable[[dict], None] | None = None,
     resume_may_change: Sequence[str] = (),
 ) -> tuple:
-    """The opening every study's ``main`` shares: parse ``argv``, check the backend options,
-    open (or resume) the study folder with ``settings(args)``, start the clock.
+    """The opening every study's ``main`` shares: parse ``argv`` (``parse_study_args``), open
+    (or resume) the study folder with ``settings(args)``, start the clock.
 
     Returns (args, output folder, settings, resuming?, Stopwatch).
     """
-    args = parser.parse_args(argv)
-    check_backend_args(parser, args)
-    given = given_options(parser, argv)
+    args, given = parse_study_args(parser, argv)
     out, cfg, resume = open_study(
         args, study, settings, given=given, check=check, resume_may_change=resume_may_change
     )

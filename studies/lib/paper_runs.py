@@ -7,7 +7,7 @@ from __future__ import annotations
 import functools
 import json
 from pathlib import Path
-from typing import Callable, Mapping, Sequence
+from typing import Callable, Iterable, Mapping, Sequence
 
 import numpy as np
 
@@ -25,15 +25,9 @@ PAPER_NAMES = cpg.get_space("paper").names  # mn_gain_pitch, mn_gain_roll, sigma
 
 
 def add_paper_trial_options(parser) -> None:
-    """The trial options the paper's NAO studies share: batch size, trial length, target."""
-    parser.add_argument(
-        "--seeds",
-        type=common.positive_int,
-        default=5,
-        help="learning runs per variant, seeds --seed ... --seed + SEEDS - 1, "
-        "run side by side on the cores (each table row: median and range "
-        "over the seeds)",
-    )
+    """The trial options the paper's NAO studies share: seeds (default 0-4, five learning runs
+    per variant side by side on the cores), batch size, trial length, target."""
+    common.add_seeds_option(parser, "0-4")
     parser.add_argument(
         "--batch-size",
         type=common.positive_int,
@@ -70,9 +64,18 @@ def qarl_options(*, adaptive_reward: bool, adaptive_vigilance: bool) -> dict:
     }
 
 
-def seed_list(cfg: Mapping) -> list[int]:
-    """The study's learning seeds: --seed, --seed + 1, ... (``seeds`` of them)."""
-    return [int(cfg["seed"]) + i for i in range(int(cfg.get("seeds", 1)))]
+def check_paper_runs(cfg: Mapping, variants: Iterable[tuple[bool, bool]]) -> None:
+    """A dry build of the optimizer of every (QARL?, adaptive vigilance?) variant, and the stored
+    seeds are a list (ValueError names a bad value)."""
+    seeds = cfg["seeds"]
+    if not isinstance(seeds, list):
+        raise ValueError(
+            f"seeds={seeds!r} is a count of seeds (stored by an older version); this version "
+            "stores the seed list (--seeds A-B|A,B,C) and cannot continue the study: start it "
+            "again in a new folder"
+        )
+    for qarl, adaptive in variants:
+        paper_plan(cfg, cfg["seed"], qarl=qarl, adaptive=adaptive).make_optimizer()
 
 
 def seed_dir(out: Path, seed: int) -> Path:
@@ -95,7 +98,7 @@ def paper_plan(cfg: Mapping, seed: int, *, qarl: bool, adaptive: bool):
 
 def box_plan(cfg: Mapping):
     """The LearningRun of --box-trials uniform draws of Omega (optimizer "random": no maps, no
-    screening), seeded by --seed."""
+    screening), seeded by the first seed."""
     from studies.lib.learning import LearningRun
 
     return LearningRun(
@@ -455,7 +458,7 @@ def finish(
     common.write_json(out / "summary.json", summary)
     common.say()
     common.say(comparison_table(summary["table"]))
-    common.say(f"{AGREE_RULE}; {len(seed_list(cfg))} seed(s) {seed_list(cfg)}")
+    common.say(f"{AGREE_RULE}; {len(cfg['seeds'])} seed(s) {cfg['seeds']}")
     rob = summary.get("robustness")
     if rob and rob.get("runs"):
         from studies.lib import robustness
@@ -473,7 +476,9 @@ def finish(
     return 0
 
 
-def paper_settings(study: str, args, *, budget: int, duration: float, seeds: int, box: int) -> dict:
+def paper_settings(
+    study: str, args, *, budget: int, duration: float, seeds: Sequence[int], box: int
+) -> dict:
     """The identity a paper study's resume must match: the NAO in the paper's space, the
     efficiency quality, and the learning settings both paper studies share."""
     return {
@@ -485,8 +490,8 @@ def paper_settings(study: str, args, *, budget: int, duration: float, seeds: int
         "duration_s": duration,
         "budget": budget,
         "batch_size": args.batch_size,
-        "seed": args.seed,
-        "seeds": seeds,
+        "seed": seeds[0],
+        "seeds": list(seeds),
         "box_trials": box,
         "quality": "efficiency",
         "quick": bool(args.quick),

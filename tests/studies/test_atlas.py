@@ -142,7 +142,7 @@ def test_options_reach_the_optimizer_and_the_plan_reaches_it_too(tmp_path):
 
 
 @pytest.mark.parametrize(
-    "text, seeds", [("0-4", [0, 1, 2, 3, 4]), ("3,1,7", [3, 1, 7]), ("2", [2])]
+    "text, seeds", [("0-4", [0, 1, 2, 3, 4]), ("3,1,7", [3, 1, 7]), ("2-2", [2])]
 )
 def test_seed_lists_are_ranges_or_lists(text, seeds):
     from studies.lib import common
@@ -150,7 +150,7 @@ def test_seed_lists_are_ranges_or_lists(text, seeds):
     assert common.seed_list(text) == seeds
 
 
-@pytest.mark.parametrize("text", ["4-2", "1,1", "-1", "a-b", ""])
+@pytest.mark.parametrize("text", ["4-2", "1,1", "-1", "a-b", "", "2"])
 def test_bad_seed_lists_are_refused(text):
     import argparse
 

@@ -18,6 +18,7 @@ from hybrid.runner import RunDirectoryError
 from hybrid.runner.store import LOCK
 from robots import __main__ as robots_cli
 from studies import atlas, bench, nao, slopes
+from studies.lib import common
 from tests.fault_helpers import checkout_env, process_group, wait_for
 
 # a NAO study of short trials: 24 trials in 3 batches, no probe
@@ -329,6 +330,54 @@ def test_the_paper_studies_validate_before_writing(tmp_path, capsys, module, arg
     assert module.main([*argv, "--out", str(out), "--no-progress"]) == 2
     one_error_line(capsys.readouterr().err, needle)
     assert not out.exists()
+
+
+@pytest.mark.parametrize("module", [atlas, nao, slopes])
+def test_a_bare_integer_for_seeds_is_refused_in_one_line_naming_it(tmp_path, capsys, module):
+    out = tmp_path / "study"
+    with pytest.raises(SystemExit) as info:
+        module.main(["--seeds", "5", "--out", str(out), "--no-progress"])
+    assert info.value.code == 2
+    error = capsys.readouterr().err.strip().splitlines()[-1]
+    assert error.endswith(
+        "error: argument --seeds: expected a range A-B or a list A,B,C, got '5' "
+        "(one seed: --seed 5)"
+    )
+    assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    "module,argv,seeds",
+    [
+        (atlas, [], [0]),
+        (nao, [], [0, 1, 2, 3, 4]),  # the old default count 5 from --seed 0
+        (slopes, [], [0, 1, 2, 3, 4]),
+        (nao, ["--quick"], [0, 1]),  # the old quick count 2
+        (slopes, ["--quick"], [0, 1]),
+        (atlas, ["--seed", "3"], [3]),
+        (nao, ["--seed", "3"], [3]),
+        (slopes, ["--seeds", "2,7"], [2, 7]),
+        (atlas, ["--seed", "1", "--seeds", "1-3"], [1, 2, 3]),
+    ],
+)
+def test_the_studies_spell_their_seeds_alike(module, argv, seeds):
+    args, _ = common.parse_study_args(module.build_parser(), argv)
+    cfg = module.settings(args)
+    assert (cfg["seeds"], cfg["seed"]) == (seeds, seeds[0])
+
+
+def test_a_seed_beside_other_seeds_is_refused(capsys):
+    with pytest.raises(SystemExit):
+        common.parse_study_args(nao.build_parser(), ["--seed", "3", "--seeds", "0-4"])
+    assert "--seed 3 with --seeds 0,1,2,3,4" in capsys.readouterr().err
+
+
+def test_resume_of_a_folder_that_stored_a_count_of_seeds_is_refused(tmp_path, capsys):
+    args, _ = common.parse_study_args(nao.build_parser(), [])
+    stored = {**nao.settings(args), "seeds": 5}  # what an older version stored
+    (tmp_path / "study.json").write_text(json.dumps({**stored, "arguments": {"seeds": 5}}))
+    assert nao.main(["--resume", str(tmp_path), "--no-progress"]) == 2
+    one_error_line(capsys.readouterr().err, "study.json: bad settings: seeds=5 is a count of seeds")
 
 
 def test_the_robots_cli_checks_the_render_folder_before_the_trial(tmp_path, capsys):

@@ -15,6 +15,7 @@ import numpy as np
 
 import hybrid
 from hybrid.base import Optimizer, rng_from_state, rng_state
+from hybrid.runner import RunConfig
 
 TEST_OPTIMIZER = "test-runner-uniform"
 
@@ -69,6 +70,21 @@ BOUNDS = [(-1.0, 1.0), (0.0, 2.0), (10.0, 20.0)]
 
 def make_optimizer(seed: int = 0, **options) -> Optimizer:
     return hybrid.make(TEST_OPTIMIZER, BOUNDS, seed=seed, **options)
+
+
+def config_for(out_dir, **overrides) -> RunConfig:
+    """The run configuration of the runner's resume and fault tests: 20 trials in batches of 4,
+    seed 7, sequential, into ``out_dir`` (``overrides`` change any of them)."""
+    values = dict(
+        budget=20,
+        batch_size=4,
+        seed=7,
+        backend="sequential",
+        out_dir=out_dir,
+        describe={"script": "runner_script"},
+    )
+    values.update(overrides)
+    return RunConfig(**values)
 
 
 def pendulum_trial(x, seed: int, steps: int = 400) -> hybrid.Outcome:

@@ -45,22 +45,9 @@ def kill_group(proc):
             pass
 
 
-def config_for(out, **overrides):
-    values = dict(
-        budget=40,
-        batch_size=4,
-        seed=7,
-        backend="sequential",
-        out_dir=out,
-        describe={"script": "runner_script"},
-    )
-    values.update(overrides)
-    return RunConfig(**values)
-
-
 def reference(tmp_path, budget=40, delay=DELAY, **overrides):
     trial = functools.partial(h.slow_trial, delay_s=delay)
-    config = config_for(tmp_path / "reference", budget=budget, **overrides)
+    config = h.config_for(tmp_path / "reference", budget=budget, **overrides)
     return run(h.make_optimizer(3), trial, config, progress=False).records
 
 
@@ -69,7 +56,7 @@ def resume_here(out, budget=40, delay=DELAY, **overrides):
     return run(
         h.make_optimizer(3),
         trial,
-        config_for(out, budget=budget, **overrides),
+        h.config_for(out, budget=budget, **overrides),
         resume=True,
         progress=False,
     )

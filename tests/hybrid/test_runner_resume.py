@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from hybrid.runner import RunConfig, RunDirectoryError, read_log, run
+from hybrid.runner import RunDirectoryError, read_log, run
 from hybrid.runner.store import RunStore
 from tests.hybrid import runner_helpers as h
 from tests.hybrid.test_runner import comparable
@@ -23,22 +23,12 @@ class Interrupted(BaseException):
     """Stands in for the process dying at a chosen point of a batch's writes."""
 
 
-def config_for(out_dir, **overrides):
-    values = dict(
-        budget=20,
-        batch_size=4,
-        seed=7,
-        backend="sequential",
-        out_dir=out_dir,
-        describe={"script": "runner_script"},
-    )
-    values.update(overrides)
-    return RunConfig(**values)
-
-
 def uninterrupted(tmp_path, trial, **overrides):
     return run(
-        h.make_optimizer(3), trial, config_for(tmp_path / "reference", **overrides), progress=False
+        h.make_optimizer(3),
+        trial,
+        h.config_for(tmp_path / "reference", **overrides),
+        progress=False,
     ).records
 
 
@@ -74,7 +64,7 @@ def test_sigkill_mid_run_then_resume_gives_the_uninterrupted_run(tmp_path):
     trial = functools.partial(h.slow_trial, delay_s=delay)
     # resume in this process, on another backend: the sequence must not depend on it
     resumed = run(
-        h.make_optimizer(3), trial, config_for(out, budget=budget), resume=True, progress=False
+        h.make_optimizer(3), trial, h.config_for(out, budget=budget), resume=True, progress=False
     )
     assert comparable(resumed.records[: len(logged)]) == comparable(logged[: len(resumed.records)])
     reference = uninterrupted(tmp_path, trial, budget=budget)
@@ -110,12 +100,12 @@ def test_a_kill_between_log_and_checkpoint_replays_the_logged_batch(tmp_path, mo
     # checkpoint call 1 is the initial one; call 3 follows the log write of batch 1
     interrupt_on_call(monkeypatch, "write_checkpoint", 3)
     with pytest.raises(Interrupted):
-        run(h.make_optimizer(3), trial, config_for(out), progress=False)
+        run(h.make_optimizer(3), trial, h.config_for(out), progress=False)
     monkeypatch.undo()
     assert len(read_log(out)) == 8
     assert json.loads((out / "checkpoint.json").read_text())["trials_done"] == 4
     ran_before = calls_of(calls)
-    resumed = run(h.make_optimizer(3), trial, config_for(out), resume=True, progress=False)
+    resumed = run(h.make_optimizer(3), trial, h.config_for(out), resume=True, progress=False)
     ran_after = calls_of(calls)[len(ran_before) :]
     assert len(ran_before) == 8 and len(ran_after) == 12  # batch 1 was told, not run again
     logged_seeds = {str(r["seed"]) for r in resumed.records[4:8]}
@@ -137,12 +127,12 @@ def test_a_torn_batch_is_cut_off_and_run_again(tmp_path, monkeypatch):
 
     interrupt_on_call(monkeypatch, "append_batch", 3, before=write_one_and_a_half_lines)
     with pytest.raises(Interrupted):
-        run(h.make_optimizer(3), h.pendulum_trial, config_for(out), progress=False)
+        run(h.make_optimizer(3), h.pendulum_trial, h.config_for(out), progress=False)
     monkeypatch.undo()
     assert not (out / "trials.jsonl").read_bytes().endswith(b"\n")
     assert len(read_log(out)) == 9  # two whole batches, one line of the third, one torn line
     resumed = run(
-        h.make_optimizer(3), h.pendulum_trial, config_for(out), resume=True, progress=False
+        h.make_optimizer(3), h.pendulum_trial, h.config_for(out), resume=True, progress=False
     )
     reference = uninterrupted(tmp_path, h.pendulum_trial)
     assert_complete_and_identical(resumed.records, reference, 20)
@@ -152,9 +142,9 @@ def test_a_torn_batch_is_cut_off_and_run_again(tmp_path, monkeypatch):
 def test_resuming_a_finished_run_runs_nothing(tmp_path):
     calls = tmp_path / "calls.txt"
     trial = functools.partial(h.counting_trial, calls_file=str(calls))
-    first = run(h.make_optimizer(3), trial, config_for(tmp_path / "run"), progress=False)
+    first = run(h.make_optimizer(3), trial, h.config_for(tmp_path / "run"), progress=False)
     again = run(
-        h.make_optimizer(3), trial, config_for(tmp_path / "run"), resume=True, progress=False
+        h.make_optimizer(3), trial, h.config_for(tmp_path / "run"), resume=True, progress=False
     )
     assert len(calls_of(calls)) == 20
     assert again.records == json.loads(json.dumps(first.records))
@@ -166,7 +156,7 @@ def test_resume_into_an_empty_directory_starts_the_run(tmp_path):
     result = run(
         h.make_optimizer(3),
         h.pendulum_trial,
-        config_for(tmp_path / "new"),
+        h.config_for(tmp_path / "new"),
         resume=True,
         progress=False,
     )
@@ -187,24 +177,24 @@ def test_resume_into_an_empty_directory_starts_the_run(tmp_path):
 )
 def test_a_directory_of_another_configuration_is_refused(tmp_path, change, field):
     out = tmp_path / "run"
-    run(h.make_optimizer(3), h.pendulum_trial, config_for(out, budget=8), progress=False)
+    run(h.make_optimizer(3), h.pendulum_trial, h.config_for(out, budget=8), progress=False)
     before = {p.name: p.read_bytes() for p in out.iterdir()}
     change = dict(change)
     optimizer = h.make_optimizer(change.pop("optimizer_seed", 3))
     trial = change.pop("trial", h.pendulum_trial)
     overrides = {"budget": 8, **change}
     with pytest.raises(RunDirectoryError, match=f"holds another configuration.*{field}: stored"):
-        run(optimizer, trial, config_for(out, **overrides), resume=True, progress=False)
+        run(optimizer, trial, h.config_for(out, **overrides), resume=True, progress=False)
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
 
 
 def test_n_jobs_and_backend_may_change_between_sessions(tmp_path):
     out = tmp_path / "run"
-    run(h.make_optimizer(3), h.pendulum_trial, config_for(out, budget=8), progress=False)
+    run(h.make_optimizer(3), h.pendulum_trial, h.config_for(out, budget=8), progress=False)
     resumed = run(
         h.make_optimizer(3),
         h.pendulum_trial,
-        config_for(out, budget=8, backend="threading", n_jobs=2),
+        h.config_for(out, budget=8, backend="threading", n_jobs=2),
         resume=True,
         progress=False,
     )
@@ -215,7 +205,7 @@ def test_a_restored_optimizer_that_asks_other_points_is_refused(tmp_path, monkey
     out = tmp_path / "run"
     interrupt_on_call(monkeypatch, "write_checkpoint", 3)
     with pytest.raises(Interrupted):
-        run(h.make_optimizer(3), h.pendulum_trial, config_for(out), progress=False)
+        run(h.make_optimizer(3), h.pendulum_trial, h.config_for(out), progress=False)
     monkeypatch.undo()
     lines = (out / "trials.jsonl").read_text().splitlines()
     tampered = json.loads(lines[5])
@@ -223,12 +213,12 @@ def test_a_restored_optimizer_that_asks_other_points_is_refused(tmp_path, monkey
     lines[5] = json.dumps(tampered)
     (out / "trials.jsonl").write_text("\n".join(lines) + "\n")
     with pytest.raises(RunDirectoryError, match="asks other points than the log holds"):
-        run(h.make_optimizer(3), h.pendulum_trial, config_for(out), resume=True, progress=False)
+        run(h.make_optimizer(3), h.pendulum_trial, h.config_for(out), resume=True, progress=False)
 
 
 def test_a_corrupt_log_line_is_refused_not_dropped(tmp_path):
     out = tmp_path / "run"
-    run(h.make_optimizer(3), h.pendulum_trial, config_for(out, budget=8), progress=False)
+    run(h.make_optimizer(3), h.pendulum_trial, h.config_for(out, budget=8), progress=False)
     lines = (out / "trials.jsonl").read_text().splitlines()
     lines[2] = lines[2][:10]
     (out / "trials.jsonl").write_text("\n".join(lines) + "\n")
@@ -236,7 +226,7 @@ def test_a_corrupt_log_line_is_refused_not_dropped(tmp_path):
         run(
             h.make_optimizer(3),
             h.pendulum_trial,
-            config_for(out, budget=8),
+            h.config_for(out, budget=8),
             resume=True,
             progress=False,
         )
@@ -252,7 +242,7 @@ def test_resume_is_exact_with_the_built_in_optimizers(tmp_path, monkeypatch, nam
     def optimizer():
         return hybrid.make(name, h.BOUNDS, seed=1)
 
-    config = functools.partial(config_for, budget=16, batch_size=4, describe={"opt": name})
+    config = functools.partial(h.config_for, budget=16, batch_size=4, describe={"opt": name})
     interrupt_on_call(monkeypatch, "append_batch", 3)
     with pytest.raises(Interrupted):
         run(optimizer, h.pendulum_trial, config(tmp_path / "run"), progress=False)

@@ -3,6 +3,7 @@ import json
 import pytest
 
 from robots.__main__ import main
+from tests.robots.trial_helpers import fake_result
 
 
 def test_cli_prints_one_json_object(capsys):
@@ -69,35 +70,9 @@ def test_cli_target_and_lane_default_per_robot(monkeypatch, capsys, robot, param
 
     def fake_run_trial(spec):
         seen.append(spec)
-        return robots.trial.TrialResult(**{**FAKE, "robot": spec.robot, "params": spec.params})
+        return fake_result(robot=spec.robot, params=spec.params, space=spec.space)
 
     monkeypatch.setattr(robots.trial, "run_trial", fake_run_trial)
     space = "report" if robot == "compliant" else "paper"
     assert main(["--robot", robot, "--space", space, "--params", params, "--settle", "2"]) == 0
     assert (seen[0].target_m, seen[0].lane_m, seen[0].settle_s) == (target, lane, 2.0)
-
-
-FAKE = dict(
-    success=False,
-    fell=False,
-    fall_reason="",
-    failure_reason="short",
-    survival_s=1.0,
-    distance_m=0.0,
-    time_to_target_s=None,
-    speed_mps=0.0,
-    lateral_m=0.0,
-    max_lateral_m=0.0,
-    heading_rad=0.0,
-    energy_J=0.0,
-    kinetic_J=0.0,
-    efficiency=0.0,
-    terrain="flat",
-    space="paper",
-    seed=0,
-    dt=0.002,
-    steps=1,
-    wall_s=0.0,
-    cpu_s=0.0,
-    steps_per_s=0.0,
-)

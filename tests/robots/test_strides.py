@@ -5,6 +5,7 @@ import pytest
 from robots import TrialSpec, run_trial
 from robots.__main__ import main
 from robots.strides import MIN_SWING_S, STEADY_STRIDES, StrideLog, judge, plot_strides
+from tests.robots.trial_helpers import compliant_spec
 
 WALKER = (0.16817794095601424, 0.09467207905932151, 0.26307656905915433, 0.17081585541086208)
 
@@ -52,17 +53,7 @@ def test_irregular_or_too_few_strides_are_not_steady():
 
 
 def test_the_compliant_walker_walks_with_a_steady_rhythm(tmp_path):
-    res = run_trial(
-        TrialSpec(
-            robot="compliant",
-            space="report",
-            params=WALKER,
-            duration_s=8.0,
-            target_m=3.0,
-            lane_m=1.0,
-            settle_s=8.0,
-        )
-    )
+    res = run_trial(compliant_spec(params=WALKER, duration_s=8.0, settle_s=8.0))
     assert not res.fell and res.n_strides >= STEADY_STRIDES and res.steady
     assert 0.4 < res.stride_time_mean_s < 0.8 and 0.05 < res.stride_length_mean_m < 0.2
     assert len(res.stride_times_s) == res.n_strides == len(res.stride_feet)
@@ -71,16 +62,7 @@ def test_the_compliant_walker_walks_with_a_steady_rhythm(tmp_path):
 
 
 def test_standing_still_takes_no_stride():
-    res = run_trial(
-        TrialSpec(
-            robot="compliant",
-            space="report",
-            params=(0.0,) * 4,
-            duration_s=2.0,
-            target_m=3.0,
-            lane_m=1.0,
-        )
-    )
+    res = run_trial(compliant_spec(params=(0.0,) * 4, duration_s=2.0))
     assert res.n_strides == 0 and not res.steady and res.stride_time_cv is None
 
 
@@ -119,16 +101,9 @@ def test_bad_push_is_refused_naming_the_value():
 
 
 def test_a_lateral_push_moves_the_robot_sideways():
-    base = dict(
-        robot="compliant",
-        space="report",
-        params=(0.0,) * 4,
-        duration_s=2.0,
-        target_m=3.0,
-        lane_m=1.0,
-        push_at_s=1.0,
-    )
-    still, pushed = run_trial(TrialSpec(**base)), run_trial(TrialSpec(**base, push_mps=0.1))
+    base = dict(params=(0.0,) * 4, duration_s=2.0, push_at_s=1.0)
+    still = run_trial(compliant_spec(**base))
+    pushed = run_trial(compliant_spec(**base, push_mps=0.1))
     assert not pushed.fell
     assert pushed.max_lateral_m > still.max_lateral_m + 0.01
 

@@ -11,6 +11,7 @@ from robots.nao import NAO
 from robots.sensing import ground_contacts, torso_fall
 from robots.terrain import make_terrain
 from robots.world import build_world
+from tests.robots.trial_helpers import compliant_spec
 
 SHORT = dict(duration_s=0.6, startup_ramp_s=0.5)
 VOLATILE = ("wall_s", "steps_per_s", "cpu_s")
@@ -257,16 +258,7 @@ def test_a_robust_trial_stops_at_the_first_failure_and_counts_its_simulations():
 def test_the_perturbed_runs_are_the_documented_set():
     from robots.trial import perturbed_specs
 
-    spec = TrialSpec(
-        robot="compliant",
-        space="report",
-        params=(0.5,) * 4,
-        duration_s=20.0,
-        target_m=3.0,
-        lane_m=1.0,
-        settle_s=20.0,
-        seed=3,
-    )
+    spec = compliant_spec(params=(0.5,) * 4, duration_s=20.0, settle_s=20.0, seed=3)
     runs = dict(perturbed_specs(spec, Perturbations()))
     assert len(runs) == Perturbations().count()
     mu = spec.resolved_terrain().friction
@@ -344,16 +336,7 @@ def _counting_compliant():
 def test_a_joint_level_law_runs_every_physics_step_and_the_controller_every_10_ms(monkeypatch):
     monkeypatch.setitem(registry.ROBOTS, "counting", _counting_compliant)
     CALLS.update(command=0, reflexes=0)
-    res = run_trial(
-        TrialSpec(
-            robot="counting",
-            space="report",
-            params=(0.5,) * 4,
-            duration_s=0.2,
-            target_m=3.0,
-            lane_m=1.0,
-        )
-    )
+    res = run_trial(compliant_spec(robot="counting", params=(0.5,) * 4, duration_s=0.2))
     assert res.steps == 100 and res.dt == pytest.approx(0.002)  # 500 Hz physics
     assert CALLS == {"command": 100, "reflexes": 20}
 

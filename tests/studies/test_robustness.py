@@ -65,54 +65,23 @@ def test_the_best_gait_rerun_writes_filmstrip_animation_and_stride_plot(tmp_path
 
 
 def test_a_robust_failure_whose_nominal_run_succeeded_ranks_above_every_nominal_failure():
-    from robots.spec import TrialResult
     from studies.lib.trials import FAILURE_REWARDS, robust_failure_bonus
+    from tests.robots.trial_helpers import fake_result
 
     spec = replace(_easy_trial().spec, robust=robustness.perturbations(True))
-    base = {f: None for f in TrialResult.__dataclass_fields__}
-    base.update(
-        fell=False,
-        fall_reason="",
-        survival_s=1.5,
-        distance_m=0.5,
-        speed_mps=0.3,
-        energy_J=1.0,
-        kinetic_J=0.1,
-        efficiency=0.1,
-        robot="nao",
-        terrain="flat",
-        params=WALKER,
-        space="paper",
-        seed=0,
-        dt=0.004,
-        steps=1,
-        wall_s=1.0,
-        steps_per_s=1.0,
-        cpu_s=1.0,
-        lateral_m=0.0,
-        max_lateral_m=0.0,
-        heading_rad=0.0,
+    # the NAO walker up for 1.5 s, 0.5 m on (what the rewards read); a nominal failure, and a
+    # nominal success whose perturbed runs were not all held
+    walk = fake_result(
+        survival_s=1.5, distance_m=0.5, speed_mps=0.3, robot="nao", params=WALKER, space="paper"
+    )
+    standing = replace(walk, robust_success=False, robust_passed=0, robust_total=1)
+    fragile = replace(
+        standing,
+        success=True,
+        failure_reason="",
         time_to_target_s=0.1,
-    )
-    fragile = TrialResult(
-        **{
-            **base,
-            "success": True,
-            "failure_reason": "",
-            "robust_success": False,
-            "robust_passed": 4,
-            "robust_total": 5,
-        }
-    )
-    standing = TrialResult(
-        **{
-            **base,
-            "success": False,
-            "failure_reason": "short",
-            "robust_success": False,
-            "robust_passed": 0,
-            "robust_total": 1,
-        }
+        robust_passed=4,
+        robust_total=5,
     )
     n = Perturbations().count()
     assert robust_failure_bonus(fragile, spec) == 1.0 + 3 / n

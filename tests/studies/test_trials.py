@@ -2,40 +2,10 @@
 
 import pytest
 
-from robots.spec import TrialResult, TrialSpec
+from robots.spec import TrialSpec
 from studies import atlas
 from studies.lib.trials import FAILURE_REWARDS, RobotTrial
-
-
-def _result(**changes) -> TrialResult:
-    base = dict(
-        success=False,
-        fell=False,
-        fall_reason="",
-        failure_reason="short",
-        survival_s=20.0,
-        distance_m=1.5,
-        time_to_target_s=None,
-        speed_mps=0.075,
-        lateral_m=0.0,
-        max_lateral_m=0.0,
-        heading_rad=0.0,
-        energy_J=100.0,
-        kinetic_J=1.0,
-        efficiency=0.01,
-        robot="compliant",
-        terrain="flat",
-        params=(0.5,) * 4,
-        space="report",
-        seed=0,
-        dt=0.002,
-        steps=10_000,
-        wall_s=1.0,
-        cpu_s=1.0,
-        steps_per_s=10_000.0,
-    )
-    base.update(changes)
-    return TrialResult(**base)
+from tests.robots.trial_helpers import fake_result
 
 
 def _trial(failure_reward: str) -> RobotTrial:
@@ -44,22 +14,25 @@ def _trial(failure_reward: str) -> RobotTrial:
 
 
 def test_survival_is_the_reports_failure_reward():
-    assert _trial("survival").outcome(_result()).reward == 20.0
+    assert _trial("survival").outcome(fake_result()).reward == 20.0
 
 
 def test_progress_ranks_a_walker_above_a_robot_that_stood_still():
     trial = _trial("survival_progress")
-    walked, stood = trial.outcome(_result(distance_m=1.5)), trial.outcome(_result(distance_m=0.0))
+    walked, stood = (
+        trial.outcome(fake_result(distance_m=1.5)),
+        trial.outcome(fake_result(distance_m=0.0)),
+    )
     assert walked.reward == pytest.approx(20.5) and stood.reward == 20.0
 
 
 def test_progress_gives_nothing_to_a_fall_or_to_going_backwards():
     trial = _trial("survival_progress")
-    lunge = _result(
+    lunge = fake_result(
         fell=True, fall_reason="tilt", failure_reason="fell", survival_s=5.0, distance_m=2.9
     )
     assert trial.outcome(lunge).reward == 5.0
-    assert trial.outcome(_result(distance_m=-0.4)).reward == 20.0
+    assert trial.outcome(fake_result(distance_m=-0.4)).reward == 20.0
 
 
 def test_unknown_failure_reward_lists_the_valid_ones():

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 
 from ._validation import check_choice, check_finite, check_positive_int
 
@@ -62,16 +62,7 @@ class SOMConfig:
         return max(self.radius_final, max(shape) / 2.0)
 
     def to_dict(self) -> dict:
-        return {
-            "learning_rate": self.learning_rate,
-            "learning_rate_final": self.learning_rate_final,
-            "radius": self.radius,
-            "radius_final": self.radius_final,
-            "decay": self.decay,
-            "decay_steps": self.decay_steps,
-            "neighbourhood": self.neighbourhood,
-            "history": int(self.history),
-        }
+        return {**asdict(self), "history": int(self.history)}
 
     @classmethod
     def from_dict(cls, d: dict) -> "SOMConfig":

@@ -28,7 +28,6 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from robots.spec import TrialSpec
 from studies.lib import common, figures, robustness
 from studies.lib import paper_runs as pr
 from studies.lib.learning import (
@@ -107,18 +106,7 @@ def check_settings(cfg: dict) -> None:
 
 
 def make_trial(cfg: dict) -> RobotTrial:
-    spec = TrialSpec(
-        robot="nao",
-        terrain=cfg["terrain"],
-        params=(0.5, 0.5, 0.5),
-        space="paper",
-        duration_s=cfg["duration_s"],
-        target_m=cfg["target_m"],
-        lane_m=cfg["lane_m"],
-        seed=0,
-        robust=robustness.perturbations(cfg.get("robust", False)),
-    )
-    return RobotTrial(spec=spec, quality="efficiency")
+    return RobotTrial(spec=pr.paper_spec(cfg, cfg["terrain"]), quality="efficiency")
 
 
 BOX = "box_uniform"  # the run of --box-trials uniform draws (optimizer "random")

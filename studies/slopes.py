@@ -303,19 +303,10 @@ def check_settings(cfg: dict) -> None:
 
 
 def make_trial(cfg: dict, terrain: str) -> PatternTrial:
-    spec = TrialSpec(
-        robot="nao",
-        terrain=terrain,
-        params=(0.5, 0.5, 0.5),
-        space="paper",
-        duration_s=cfg["duration_s"],
-        target_m=cfg["target_m"],
-        lane_m=cfg["lane_m"],
-        seed=0,
-        robust=robustness.perturbations(cfg.get("robust", False)),
-    )
     return PatternTrial(
-        spec=spec, quality="efficiency", ankle_offset_rad=slope_ankle_offset(SLOPES[terrain])
+        spec=pr.paper_spec(cfg, terrain),
+        quality="efficiency",
+        ankle_offset_rad=slope_ankle_offset(SLOPES[terrain]),
     )
 
 

@@ -90,7 +90,7 @@ import numpy as np
 import checks
 
 from ..base import Optimizer, Outcome
-from .executors import BACKENDS, TrialLimits, make_executor
+from .executors import BACKENDS, open_executor
 from .progress import Progress
 from .store import (  # noqa: F401  (public: a study folder's lock)
     CHECKPOINT_REMEDY,
@@ -611,19 +611,12 @@ def _run_batches(state: _Run, progress: bool) -> list[float]:
     batch_wall_s: list[float] = []
     if state.finished():
         return batch_wall_s
-    limits = TrialLimits(config.timeout_s, config.kill_grace_s)
-    executor = make_executor(config.backend, config.n_jobs, config.scheduler, limits)
-    ended = False
-    try:
+    with open_executor(config) as executor:  # an interrupted run ends its workers with it
         while not state.finished():
             batch_start = time.perf_counter()
             state.run_batch(executor)
             batch_wall_s.append(time.perf_counter() - batch_start)
             bar.update(final=state.finished(), **state.progress_fields())
-        ended = True
-    finally:
-        # an interrupted run (SIGTERM, Ctrl-C, an error) ends its workers with it
-        executor.close(kill_workers=not ended)
     return batch_wall_s
 
 
@@ -648,26 +641,14 @@ def evaluate(
         timeout_s=timeout_s,
         kill_grace_s=kill_grace_s,
     )
-    executor = make_executor(
-        config.backend,
-        config.n_jobs,
-        config.scheduler,
-        TrialLimits(config.timeout_s, config.kill_grace_s),
-    )
-    ended = False
-    try:
-        with terminate_on_sigterm():
-            results = (
-                executor.run_batch(
-                    [(trial, np.asarray(x, dtype=float), int(seed)) for trial, x, seed in tasks]
-                )
-                if tasks
-                else []
+    with open_executor(config) as executor, terminate_on_sigterm():
+        return (
+            executor.run_batch(
+                [(trial, np.asarray(x, dtype=float), int(seed)) for trial, x, seed in tasks]
             )
-        ended = True
-    finally:
-        executor.close(kill_workers=not ended)
-    return results
+            if tasks
+            else []
+        )
 
 
 def holds_a_run(out_dir) -> bool:

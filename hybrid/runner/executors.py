@@ -30,13 +30,14 @@ deterministic: a rerun gives the result the first run would have given).
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing
 import os
 import re
 import socket
 import time
 from concurrent.futures.process import BrokenProcessPool
-from typing import Sequence
+from typing import Iterator, Sequence
 
 import joblib
 from joblib.externals.loky import ProcessPoolExecutor
@@ -391,3 +392,22 @@ def make_executor(
         executor.crashes = CRASHES + _ray_backend(scheduler)
         return executor
     raise ValueError(f"unknown backend {backend!r}; valid: {', '.join(BACKENDS)}")
+
+
+@contextlib.contextmanager
+def open_executor(config) -> Iterator[BatchExecutor]:
+    """The executor of a ``RunConfig``'s backend, jobs, scheduler and trial limits, closed when
+    the block ends; a block that does not end normally (SIGTERM, Ctrl-C, an error) ends its
+    workers with it."""
+    executor = make_executor(
+        config.backend,
+        config.n_jobs,
+        config.scheduler,
+        TrialLimits(config.timeout_s, config.kill_grace_s),
+    )
+    ended = False
+    try:
+        yield executor
+        ended = True
+    finally:
+        executor.close(kill_workers=not ended)

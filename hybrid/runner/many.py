@@ -34,7 +34,7 @@ from . import (
     run_identity,
     terminate_on_sigterm,
 )
-from .executors import TrialLimits, make_executor
+from .executors import open_executor
 from .progress import Progress
 from .store import RunStore
 
@@ -111,20 +111,10 @@ def _run_rounds(states: Sequence[_Run], config: RunConfig, progress: bool) -> No
     bar.begin(sum(len(s.records) for s in states))
     if all(s.finished() for s in states):
         return
-    executor = make_executor(
-        config.backend,
-        config.n_jobs,
-        config.scheduler,
-        TrialLimits(config.timeout_s, config.kill_grace_s),
-    )
-    ended = False
-    try:
+    with open_executor(config) as executor:
         while not all(s.finished() for s in states):
             _round(states, executor)
             bar.update(final=all(s.finished() for s in states), **_progress_fields(states))
-        ended = True
-    finally:
-        executor.close(kill_workers=not ended)
 
 
 def run_many(jobs: Sequence[RunJob], *, progress: bool = True) -> list[RunResult]:

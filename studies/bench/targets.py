@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 
 TRIAL_VS_PHYSICS_MIN = 0.85
 PARALLEL_EFFICIENCY_MIN = 0.90
@@ -24,13 +24,7 @@ class Verdict:
         return "n/a" if self.met is None else ("PASS" if self.met else "MISS")
 
     def to_dict(self) -> dict:
-        return {
-            "target": self.target,
-            "scope": self.scope,
-            "value": self.value,
-            "threshold": self.threshold,
-            "met": self.met,
-        }
+        return asdict(self)
 
 
 def _at_least(target, scope, value, minimum, text) -> Verdict:

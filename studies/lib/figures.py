@@ -23,6 +23,13 @@ def _series(records: Sequence[Mapping]):
     return index, success, reward
 
 
+def _mark_handoff(axes, handoff_trial, label: str = "handoff") -> None:
+    """A dashed line at the hybrid's handoff trial (none without one)."""
+    if handoff_trial is not None:
+        for ax in axes:
+            ax.axvline(handoff_trial, ls="--", c="tab:blue", label=label)
+
+
 def _save(fig, path: Path) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.tight_layout()
@@ -52,9 +59,8 @@ def reward_per_trial(
     bottom.scatter(index[~success], reward[~success], s=10, c=FAILURE_COLOUR, label="failure")
     bottom.set_ylabel(failure_label)
     bottom.set_xlabel("trial")
+    _mark_handoff((top, bottom), handoff_trial, "CMA-ES off (handoff)")
     for ax in (top, bottom):
-        if handoff_trial is not None:
-            ax.axvline(handoff_trial, ls="--", c="tab:blue", label="CMA-ES off (handoff)")
         ax.legend(loc="best", fontsize=8)
     top.set_title(title or "reward per trial")
     return _save(fig, path)
@@ -74,9 +80,7 @@ def cumulative_counts(records, path: Path, *, handoff_trial=None, title="") -> P
     bottom.axhline(1.0, c="grey", lw=0.8, ls=":")
     bottom.set_ylabel("N_s / N_f")
     bottom.set_xlabel("trial")
-    for ax in (top, bottom):
-        if handoff_trial is not None:
-            ax.axvline(handoff_trial, ls="--", c="tab:blue", label="handoff")
+    _mark_handoff((top, bottom), handoff_trial)
     top.legend(loc="best", fontsize=8)
     top.set_title(title or "successes and failures")
     return _save(fig, path)

@@ -13,6 +13,7 @@ import numpy as np
 
 import cpg
 from hybrid.runner import evaluate
+from robots.spec import TrialSpec
 from som import AdaptiveReward
 from studies.lib import common
 
@@ -76,6 +77,24 @@ def check_paper_runs(cfg: Mapping, variants: Iterable[tuple[bool, bool]]) -> Non
         )
     for qarl, adaptive in variants:
         paper_plan(cfg, cfg["seed"], qarl=qarl, adaptive=adaptive).make_optimizer()
+
+
+def paper_spec(cfg: Mapping, terrain: str) -> TrialSpec:
+    """The TrialSpec of a paper study's learning trials on ``terrain``: the NAO in the paper's
+    space, the study's trial length, target and lane, and --robust's perturbations."""
+    from studies.lib import robustness
+
+    return TrialSpec(
+        robot="nao",
+        terrain=terrain,
+        params=(0.5,) * PAPER_DIM,
+        space="paper",
+        duration_s=cfg["duration_s"],
+        target_m=cfg["target_m"],
+        lane_m=cfg["lane_m"],
+        seed=0,
+        robust=robustness.perturbations(cfg.get("robust", False)),
+    )
 
 
 def seed_dir(out: Path, seed: int) -> Path:

@@ -110,14 +110,14 @@ def test_asks_all_runs_before_running_any_round(tmp_path):
         def close(self, kill_workers=False):
             pass
 
-    import hybrid.runner.many as rm
+    import hybrid.runner.executors as rx
 
-    original = rm.make_executor
-    rm.make_executor = lambda *a, **k: Recording()
+    original = rx.make_executor
+    rx.make_executor = lambda *a, **k: Recording()
     try:
         run_many(_jobs(None, batch_sizes=(1, 3)), progress=False)
     finally:
-        rm.make_executor = original
+        rx.make_executor = original
     # run 0 (batch 1) needs 7 rounds, run 1 (batch 3) 3: 1 + 3 trials in the first 2 rounds,
     # 1 + 1 in the third, then run 0 alone
     assert calls == [4, 4, 2, 1, 1, 1, 1]

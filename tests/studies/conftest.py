@@ -1,4 +1,6 @@
-"""The fixture the study tests share: one quick run of the module's study."""
+"""The fixtures the study tests share: one quick run of the module's study, and its summary."""
+
+import json
 
 import pytest
 
@@ -11,3 +13,14 @@ def quick_run(request, tmp_path_factory):
     out = tmp_path_factory.mktemp(study.__name__.rsplit(".", 1)[-1]) / "run"
     args = ["--quick", "--out", str(out), *request.module.QUICK_ARGS, "--no-progress"]
     return study.main(args), out
+
+
+@pytest.fixture(scope="module")
+def quick_summary(quick_run, request):
+    """The quick run's summary.json, once the run has exited 0 and written the test module's
+    ``SUMMARY_KEYS`` (at least)."""
+    code, out = quick_run
+    assert code == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert request.module.SUMMARY_KEYS <= set(summary)
+    return summary

@@ -20,11 +20,9 @@ SUMMARY_KEYS = {
 STUDY, QUICK_ARGS = atlas, ("--n-jobs", "2")  # the quick_run fixture (conftest)
 
 
-def test_quick_run_writes_the_log_the_summary_and_the_figures(quick_run):
-    code, out = quick_run
-    assert code == 0
-    summary = json.loads((out / "summary.json").read_text())
-    assert SUMMARY_KEYS <= set(summary)
+def test_quick_run_writes_the_log_the_summary_and_the_figures(quick_run, quick_summary):
+    _, out = quick_run
+    summary = quick_summary
     assert summary["robot"] == "compliant" and summary["optimizer"] == "hybrid"
     lines = (out / "trials.jsonl").read_text().splitlines()
     assert len(lines) == summary["trials"] == summary["successes"] + summary["failures"]

@@ -16,14 +16,6 @@ LEARNING_KEYS = {
     "best_quality_median",
     "recommendation_quality_median",
 }
-POSITIVE_PER_ROBOT = (
-    "physics_steps_per_s",
-    "trial_steps_per_s",
-    "trial_vs_physics",
-    "cpg_us_per_step",
-    "real_time_factor_per_core",
-    "parallel_efficiency",
-)
 
 
 @pytest.fixture(scope="module")
@@ -40,7 +32,7 @@ def _positive(value) -> bool:
 def test_quick_run_writes_every_per_robot_figure_finite_and_positive(quick_report):
     code, _, report = quick_report
     assert code == 0
-    for key in POSITIVE_PER_ROBOT:
+    for key in bench.PER_ROBOT_KEYS:
         assert set(report[key]) == {"nao"}, key
         assert _positive(report[key]["nao"]), (key, report[key])
     assert _positive(report["decision_candidates_per_s"])

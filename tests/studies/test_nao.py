@@ -6,20 +6,9 @@ import pytest
 from studies import nao
 from studies.lib import figures
 from studies.lib import paper_runs as pr
+from tests.studies import paper_helpers
 
-SUMMARY_KEYS = {
-    "study",
-    "settings",
-    "seeds",
-    "box",
-    "table",
-    "paper",
-    "figures",
-    "wall_s",
-    "departures",
-    "agree_rule",
-}
-SEEDS = (0, 1)  # --quick runs two seeds
+SUMMARY_KEYS, SEEDS = paper_helpers.SUMMARY_KEYS, paper_helpers.SEEDS  # the quick_summary fixture
 VARIANT_KEYS = {
     "trials",
     "successes",
@@ -36,11 +25,9 @@ FIGURES = ("fig8_rewards.png", "fig9_success_maps.png", "fig10_ratio.png")
 STUDY, QUICK_ARGS = nao, ("--backend", "sequential")  # the quick_run fixture (conftest)
 
 
-def test_quick_run_writes_the_summary_the_table_and_the_figures(quick_run):
-    code, out = quick_run
-    assert code == 0
-    summary = json.loads((out / "summary.json").read_text())
-    assert SUMMARY_KEYS <= set(summary)
+def test_quick_run_writes_the_summary_the_table_and_the_figures(quick_run, quick_summary):
+    _, out = quick_run
+    summary = quick_summary
     assert sorted(summary["seeds"]) == [str(s) for s in SEEDS]
     for seed in SEEDS:
         per_seed = summary["seeds"][str(seed)]

@@ -9,23 +9,11 @@ from robots.spec import Perturbations
 from robots.switching import slope_ankle_offset
 from studies import slopes
 from studies.lib import figures
+from tests.studies import paper_helpers
 
-SUMMARY_KEYS = {
-    "study",
-    "settings",
-    "seeds",
-    "switching_seed",
-    "box",
-    "patterns",
-    "switching",
-    "table",
-    "paper",
-    "figures",
-    "wall_s",
-    "departures",
-    "agree_rule",
-}
-SEEDS = (0, 1)  # --quick runs two seeds
+# the quick_summary fixture
+SUMMARY_KEYS = paper_helpers.SUMMARY_KEYS | {"switching_seed", "patterns", "switching"}
+SEEDS = paper_helpers.SEEDS
 FIGURES = (
     "fig11_success_maps.png",
     "fig12_ratio_up10.png",
@@ -38,11 +26,9 @@ FIGURES = (
 STUDY, QUICK_ARGS = slopes, ("--backend", "sequential")  # the quick_run fixture (conftest)
 
 
-def test_quick_run_writes_the_summary_the_table_and_the_figures(quick_run):
-    code, out = quick_run
-    assert code == 0
-    summary = json.loads((out / "summary.json").read_text())
-    assert SUMMARY_KEYS <= set(summary)
+def test_quick_run_writes_the_summary_the_table_and_the_figures(quick_run, quick_summary):
+    _, out = quick_run
+    summary = quick_summary
     for seed in SEEDS:
         runs = summary["seeds"][str(seed)]["runs"]
         assert set(runs) == set(slopes.RUNS)

@@ -33,6 +33,12 @@ def one_error_line(err: str, *needles) -> str:
     return lines[0]
 
 
+def wait_for_first_batch(folder: Path) -> None:
+    """Until the study in ``folder`` has logged its first batch (8 trials; 120 s at most)."""
+    log = folder / "trials.jsonl"
+    wait_for(lambda: log.exists() and len(log.read_text().splitlines()) >= 8, 120, "8 trials")
+
+
 def lock_holder(folder: Path):
     text = (folder / LOCK).read_text() if (folder / LOCK).exists() else ""
     return int(text.split()[0]) if text.strip() else None
@@ -60,14 +66,7 @@ def killed_then_resumed_twice(tmp_path_factory):
     try:
         first = start(*STUDY, "--n-jobs", "2", "--out", out)
         procs.append(first)
-        wait_for(
-            lambda: (
-                (out / "trials.jsonl").exists()
-                and len((out / "trials.jsonl").read_text().splitlines()) >= 8
-            ),
-            120,
-            "8 trials",
-        )
+        wait_for_first_batch(out)
         os.kill(first.pid, signal.SIGKILL)
         first.communicate(timeout=30)
         wait_for(lambda: not process_group(first.pid), 15, "the killed study's workers to end")
@@ -135,14 +134,7 @@ def test_sigterm_ends_the_study_with_its_workers_and_it_resumes(
         text=True,
     )
     try:
-        wait_for(
-            lambda: (
-                (out / "trials.jsonl").exists()
-                and len((out / "trials.jsonl").read_text().splitlines()) >= 8
-            ),
-            120,
-            "8 trials",
-        )
+        wait_for_first_batch(out)
         os.kill(proc.pid, signal.SIGTERM)
         _, err = proc.communicate(timeout=60)
         wait_for(lambda: not process_group(proc.pid), 15, "the workers to end with the study")

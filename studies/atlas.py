@@ -101,9 +101,7 @@ def build_parser():
         default=None,
         help="success distance in m (default 3 for compliant, 1.5 for nao)",
     )
-    parser.add_argument(
-        "--duration", type=common.finite_float, default=20.0, help="trial length in s, in (0, 3600]"
-    )
+    common.add_duration_option(parser)
     parser.add_argument(
         "--settle",
         type=common.finite_float,

@@ -61,10 +61,12 @@ PAPER = {
     "success_gain_fixed": 0.16,
 }
 
+TERRAIN = "flat"  # of every learning run and the box draws
+
 
 def build_parser():
     parser = common.study_parser("python -m studies.nao", DESCRIPTION, budget=500)
-    pr.add_paper_trial_options(parser)
+    pr.add_paper_trial_options(parser, box_terrain=TERRAIN)
     parser.add_argument(
         "--neuron-eval",
         choices=NEURON_EVALS,
@@ -72,13 +74,6 @@ def build_parser():
         help="evaluate every success-map neuron as a trial, or take the "
         "efficiency of the nearest successful trial (cheaper proxy; --quick "
         "uses it)",
-    )
-    parser.add_argument(
-        "--box-trials",
-        type=common.non_negative_int,
-        default=50,
-        help="uniform draws of Omega run as trials without any screening (the "
-        "box's success share, a measured cause of the N_s/N_f rows); 0: none",
     )
     robustness.add_option(parser)
     return parser
@@ -92,7 +87,7 @@ def settings(args) -> dict:
         seeds, box = seeds[:2], min(box, 3)
     return {
         **pr.paper_settings("nao", args, budget=budget, duration=duration, seeds=seeds, box=box),
-        "terrain": "flat",
+        "terrain": TERRAIN,
         "neuron_eval": neuron_eval,
     }
 

@@ -130,7 +130,7 @@ class PatternTrial(RobotTrial):
 
 def build_parser():
     parser = common.study_parser("python -m studies.slopes", DESCRIPTION, budget=300)
-    pr.add_paper_trial_options(parser)
+    pr.add_paper_trial_options(parser, box_terrain=BOX_TERRAIN)
     parser.add_argument(
         "--repeats",
         type=common.positive_int,
@@ -145,13 +145,6 @@ def build_parser():
         "correction (default, a departure: it moves by about the slope and "
         "stays) or the torso pitch (the paper's cue, which that controller "
         "holds level)",
-    )
-    parser.add_argument(
-        "--box-trials",
-        type=common.non_negative_int,
-        default=50,
-        help=f"uniform draws of Omega on {BOX_TERRAIN} run as trials without "
-        "screening (its success share); 0: none",
     )
     parser.add_argument(
         "--init-noise",

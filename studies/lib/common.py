@@ -84,6 +84,13 @@ def add_seeds_option(parser: argparse.ArgumentParser, default: str | None) -> No
     )
 
 
+def add_duration_option(parser: argparse.ArgumentParser) -> None:
+    """``--duration``: a learning trial's length (checked by a dry build of the study's trial)."""
+    parser.add_argument(
+        "--duration", type=finite_float, default=20.0, help="trial length in s, in (0, 3600]"
+    )
+
+
 def _one_seed(parser: argparse.ArgumentParser, args, given: dict) -> None:
     """``--seed S`` without ``--seeds`` runs the one seed S; with ``--seeds`` it must be their
     first (the study's main seed)."""

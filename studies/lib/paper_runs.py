@@ -25,9 +25,10 @@ PAPER_DIM = 3
 PAPER_NAMES = cpg.get_space("paper").names  # mn_gain_pitch, mn_gain_roll, sigma_s
 
 
-def add_paper_trial_options(parser) -> None:
+def add_paper_trial_options(parser, box_terrain: str) -> None:
     """The trial options the paper's NAO studies share: seeds (default 0-4, five learning runs
-    per variant side by side on the cores), batch size, trial length, target."""
+    per variant side by side on the cores), batch size, trial length, target, and the uniform
+    draws of Omega on ``box_terrain``."""
     common.add_seeds_option(parser, "0-4")
     parser.add_argument(
         "--batch-size",
@@ -37,15 +38,20 @@ def add_paper_trial_options(parser) -> None:
         "1, after every trial; the cores run the seeds' and variants' "
         "trials side by side)",
     )
-    parser.add_argument(
-        "--duration", type=common.finite_float, default=20.0, help="trial length in s, in (0, 3600]"
-    )
+    common.add_duration_option(parser)
     parser.add_argument(
         "--target",
         type=common.finite_float,
         default=1.5,
         help="success distance in m (the paper: 1.5; other values are not the "
         "paper's task and the table says so)",
+    )
+    parser.add_argument(
+        "--box-trials",
+        type=common.non_negative_int,
+        default=50,
+        help=f"uniform draws of Omega on {box_terrain} run as trials without any screening "
+        "(the box's success share, a measured cause of the N_s/N_f rows); 0: none",
     )
 
 

@@ -15,14 +15,21 @@ def run(opt, land, trials, batch=1):
         opt.tell(X, land.evaluate(X))
 
 
-@pytest.mark.parametrize(
+# the hybrid's two region phases: QARL's, or CMA-ES screened by the maps
+REGION_SEARCHES = pytest.mark.parametrize(
     "region_search, region_phase", [("qarl", "qarl"), ("screened_cma", "region")]
 )
+
+
+def _on_a_band(seed: int, **options):
+    """A 3-d band of a fifth of the box and the hybrid on it (``options``), both seeded."""
+    land = make_landscape("band", 3, seed=seed, fraction=0.2)
+    return land, hybrid.make("hybrid", bounds=land.bounds, seed=seed, **options)
+
+
+@REGION_SEARCHES
 def test_phase_switches_after_handoff_successes_and_stays(region_search, region_phase):
-    land = make_landscape("band", 3, seed=0, fraction=0.2)
-    opt = hybrid.make(
-        "hybrid", bounds=land.bounds, seed=0, handoff_successes=3, region_search=region_search
-    )
+    land, opt = _on_a_band(seed=0, handoff_successes=3, region_search=region_search)
     assert opt.status()["phase"] == "cmaes" and opt.status()["handoff_trial"] is None
     successes = 0
     while opt.status()["phase"] == "cmaes":
@@ -74,14 +81,9 @@ def test_cma_phase_refuses_points_it_did_not_ask():
         opt.tell(np.full((2, 2), 0.5), [hybrid.Outcome(False, 0.1)] * 2)
 
 
-@pytest.mark.parametrize(
-    "region_search, region_phase", [("qarl", "qarl"), ("screened_cma", "region")]
-)
+@REGION_SEARCHES
 def test_restore_across_the_handoff_is_exact(region_search, region_phase):
-    land = make_landscape("band", 3, seed=1, fraction=0.2)
-    opt = hybrid.make(
-        "hybrid", bounds=land.bounds, seed=1, handoff_successes=2, region_search=region_search
-    )
+    land, opt = _on_a_band(seed=1, handoff_successes=2, region_search=region_search)
     states = []
     for _ in range(30):
         states.append(json.dumps(opt.state_dict()))

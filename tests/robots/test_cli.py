@@ -3,23 +3,14 @@ import json
 import pytest
 
 from robots.__main__ import main
-from tests.robots.trial_helpers import fake_result
+from tests.robots.trial_helpers import RESULT_KEYS, fake_result
 
 
 def test_cli_prints_one_json_object(capsys):
     assert main(["--robot", "nao", "--params", "0.5,0.3,0.8", "--duration", "0.3"]) == 0
     out = capsys.readouterr().out.strip()
     result = json.loads(out)  # stdout is exactly one JSON object
-    for key in (
-        "success",
-        "fell",
-        "survival_s",
-        "distance_m",
-        "time_to_target_s",
-        "speed_mps",
-        "energy_J",
-        "efficiency",
-    ):
+    for key in RESULT_KEYS:
         assert key in result
     assert result["time_to_target_s"] is None and "trace" not in result
 

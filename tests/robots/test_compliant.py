@@ -196,20 +196,25 @@ def _reflexes(**kw):
     return reflex, robot.stance_vector()
 
 
+def _upright(torso_pitch=0.025, left_contact=1.0, right_contact=1.0) -> Sensors:
+    """The sensors of the robot with its CoM over its feet, upright but for ``torso_pitch``."""
+    return Sensors(
+        com_x=0.0,
+        com_y=0.0,
+        torso_pitch=torso_pitch,
+        torso_roll=0.0,
+        left_contact=left_contact,
+        right_contact=right_contact,
+    )
+
+
 def test_sole_levelling_keeps_the_feet_parallel_to_the_pelvis():
     reflex, stance = _reflexes()
     target = stance.copy()
     target[_I["l_hip_roll"]] += 0.05
     target[_I["r_hip_roll"]] -= 0.03
     out = reflex(
-        Sensors(
-            com_x=0.0,
-            com_y=0.0,
-            torso_pitch=0.025,
-            torso_roll=0.0,
-            left_contact=1.0,
-            right_contact=1.0,
-        ),
+        _upright(),
         target,
     )
     for side in "lr":
@@ -224,14 +229,7 @@ def test_a_loaded_knee_does_not_lift_and_an_unloaded_one_does():
     target[_I["r_knee"]] += 0.2
     # single support on the right foot with the CoM right over it: the left leg is free
     out = reflex(
-        Sensors(
-            com_x=0.0,
-            com_y=0.0,
-            torso_pitch=0.025,
-            torso_roll=0.0,
-            left_contact=0.0,
-            right_contact=1.0,
-        ),
+        _upright(left_contact=0.0),
         target,
     )
     assert out[_I["l_knee"]] == pytest.approx(stance[_I["l_knee"]] + 0.2)
@@ -241,14 +239,7 @@ def test_a_loaded_knee_does_not_lift_and_an_unloaded_one_does():
 def test_torso_leaning_forward_extends_both_hips():
     reflex, stance = _reflexes()
     out = reflex(
-        Sensors(
-            com_x=0.0,
-            com_y=0.0,
-            torso_pitch=0.125,
-            torso_roll=0.0,
-            left_contact=1.0,
-            right_contact=1.0,
-        ),
+        _upright(torso_pitch=0.125),
         stance.copy(),
     )
     gain, target = ReflexConfig().torso_hip_gain, ReflexConfig().target_torso_pitch

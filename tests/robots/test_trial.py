@@ -11,7 +11,7 @@ from robots.nao import NAO
 from robots.sensing import ground_contacts, torso_fall
 from robots.terrain import make_terrain
 from robots.world import build_world
-from tests.robots.trial_helpers import compliant_spec
+from tests.robots.trial_helpers import RESULT_KEYS, compliant_spec
 
 SHORT = dict(duration_s=0.6, startup_ramp_s=0.5)
 VOLATILE = ("wall_s", "steps_per_s", "cpu_s")
@@ -96,19 +96,7 @@ def test_trial_result_is_json_able_and_deterministic():
     a, b = run_trial(spec), run_trial(spec)
     assert _stable(a) == _stable(b)
     d = json.loads(json.dumps(a.to_dict()))
-    for key in (
-        "success",
-        "fell",
-        "survival_s",
-        "distance_m",
-        "time_to_target_s",
-        "speed_mps",
-        "energy_J",
-        "efficiency",
-        "lateral_m",
-        "heading_rad",
-        "kinetic_J",
-    ):
+    for key in (*RESULT_KEYS, "lateral_m", "heading_rad", "kinetic_J"):
         assert key in d
     assert a.energy_J > 0 and a.kinetic_J >= 0 and a.efficiency >= 0
     assert a.steps == round(0.6 / a.dt)

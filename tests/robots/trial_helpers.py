@@ -1,11 +1,23 @@
-"""Helpers of the trial tests (shared by tests/robots and tests/studies): the compliant robot's
-default task as a TrialSpec, and a made-up TrialResult for judging a result without simulating
-one."""
+"""Helpers of the trial tests (shared by tests/robots and tests/studies): the keys of a result,
+the compliant robot's default task as a TrialSpec, and a made-up TrialResult for judging a
+result without simulating one."""
 
 from dataclasses import asdict
 
 from robots.registry import task_defaults
 from robots.spec import TrialResult, TrialSpec
+
+# keys every trial result's JSON holds (robots.spec.TrialResult.to_dict, the CLI's output)
+RESULT_KEYS = (
+    "success",
+    "fell",
+    "survival_s",
+    "distance_m",
+    "time_to_target_s",
+    "speed_mps",
+    "energy_J",
+    "efficiency",
+)
 
 # a compliant walk that stood its 20 s trial and fell short of the 3 m target
 SHORT_WALK = dict(

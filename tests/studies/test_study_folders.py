@@ -2,6 +2,7 @@
 folders, changed settings on --resume, bad settings, garbage files, --debug, and one-line errors
 (exit code 2) from every CLI."""
 
+import functools
 import json
 import os
 import shutil
@@ -33,6 +34,19 @@ def one_error_line(err: str, *needles) -> str:
     return lines[0]
 
 
+def start_atlas(cwd: Path, *args) -> Popen:
+    """``python -m studies.atlas args`` in a new session in ``cwd``, its output captured."""
+    return Popen(
+        [sys.executable, "-m", "studies.atlas", *map(str, args)],
+        cwd=cwd,
+        env=checkout_env(),
+        start_new_session=True,
+        stdout=PIPE,
+        stderr=PIPE,
+        text=True,
+    )
+
+
 def wait_for_first_batch(folder: Path) -> None:
     """Until the study in ``folder`` has logged its first batch (8 trials; 120 s at most)."""
     log = folder / "trials.jsonl"
@@ -51,17 +65,7 @@ def killed_then_resumed_twice(tmp_path_factory):
     base = tmp_path_factory.mktemp("concurrent")
     out, whole = base / "study", base / "whole"
 
-    def start(*args):
-        return Popen(
-            [sys.executable, "-m", "studies.atlas", *map(str, args)],
-            cwd=base,
-            env=checkout_env(),
-            start_new_session=True,
-            stdout=PIPE,
-            stderr=PIPE,
-            text=True,
-        )
-
+    start = functools.partial(start_atlas, base)
     procs = []
     try:
         first = start(*STUDY, "--n-jobs", "2", "--out", out)
@@ -124,15 +128,7 @@ def test_sigterm_ends_the_study_with_its_workers_and_it_resumes(
     killed_then_resumed_twice, tmp_path
 ):
     out = tmp_path / "study"
-    proc = Popen(
-        [sys.executable, "-m", "studies.atlas", *STUDY, "--n-jobs", "2", "--out", str(out)],
-        cwd=tmp_path,
-        env=checkout_env(),
-        start_new_session=True,
-        stdout=PIPE,
-        stderr=PIPE,
-        text=True,
-    )
+    proc = start_atlas(tmp_path, *STUDY, "--n-jobs", "2", "--out", out)
     try:
         wait_for_first_batch(out)
         os.kill(proc.pid, signal.SIGTERM)

@@ -154,7 +154,7 @@ _DEFAULT_PF_SOURCE = ("V", "q", "V", "q", "V", "V", "q", "V", "q", "V", "q", "q"
 PF_SOURCES = ("V", "q")
 
 # Ranges accepted by validation (generous, to keep all learner ranges inside).
-_SCALAR_RANGES = {
+SCALAR_RANGES = {
     "tau_m": (1e-3, 1.0),
     "tau_s": (1e-2, 20.0),
     "A_f": (0.05, 10.0),
@@ -266,7 +266,7 @@ class CPGConfig:
     sway_half_spacing_m: float = 0.0
 
     def __post_init__(self) -> None:
-        for name, (low, high) in _SCALAR_RANGES.items():
+        for name, (low, high) in SCALAR_RANGES.items():
             _check_finite_range(name, getattr(self, name), low, high)
         self._check_per_joint("rg_to_pf", 0.0, 10.0)
         self._check_per_joint("amplitude", 0.0, 3.0)
@@ -294,7 +294,7 @@ class CPGConfig:
                 f"as_release ({self.as_release}) must not exceed as_threshold ({self.as_threshold})"
             )
         # Coerce to plain floats and tuples so configs stay hashable, immutable and JSON-able.
-        for name in _SCALAR_RANGES:
+        for name in SCALAR_RANGES:
             object.__setattr__(self, name, float(getattr(self, name)))
         for name in ("rg_to_pf", "amplitude", "stance"):
             object.__setattr__(self, name, tuple(float(v) for v in getattr(self, name)))

@@ -34,6 +34,19 @@ def add_debug_option(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def comma_separated(convert: Callable[[str], object], expected: str) -> Callable[[str], tuple]:
+    """An argparse type: comma-separated values, each through ``convert``; a value it refuses
+    (ValueError) gives "expected <expected>, got '<text>'"."""
+
+    def parse(text: str) -> tuple:
+        try:
+            return tuple(convert(v) for v in text.split(","))
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {expected}, got {text!r}") from None
+
+    return parse
+
+
 def debug_requested(argv: Sequence[str] | None) -> bool:
     args = sys.argv[1:] if argv is None else argv
     return DEBUG_FLAG in args or os.environ.get(DEBUG_ENV, "") not in ("", "0")

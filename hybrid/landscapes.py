@@ -46,7 +46,8 @@ def _check_fraction(fraction, high: float = 0.2) -> float:
 
 @dataclass(frozen=True)
 class Landscape:
-    """Base: subclasses define ``_distance`` (0 inside the region) and ``_quality``."""
+    """Base: subclasses define ``_distance`` (0 inside the region) and set ``best_x``, ``length``
+    and ``peak`` for ``_quality`` (or define their own)."""
 
     dim: int
     seed: int = 0
@@ -116,10 +117,11 @@ class Landscape:
             raise ValueError(f"{self.name}: x must have shape ({self.dim},), got {x.shape}")
         return self.evaluate(x[None, :])[0]
 
-    @staticmethod
-    def _gaussian_quality(X, centre, length, peak) -> np.ndarray:
-        sq = np.sum((X - centre) ** 2, axis=1)
-        return peak * np.exp(-sq / (2.0 * length * length))
+    def _quality(self, X) -> np.ndarray:
+        """A Gaussian of width ``length`` around ``best_x``, ``peak`` at its top (the quality of
+        every landscape but Islands, whose islands peak apart)."""
+        sq = np.sum((X - self.best_x) ** 2, axis=1)
+        return self.peak * np.exp(-sq / (2.0 * self.length * self.length))
 
 
 @dataclass(frozen=True)
@@ -166,9 +168,6 @@ class ThinBand(Landscape):
     def _distance(self, X):
         return np.maximum(0.0, np.abs(X[:, 1] - self._curve(X[:, 0])) - self.half_width)
 
-    def _quality(self, X):
-        return self._gaussian_quality(X, self.best_x, self.length, self.peak)
-
 
 @dataclass(frozen=True)
 class SmallBall(Landscape):
@@ -202,9 +201,6 @@ class SmallBall(Landscape):
 
     def _distance(self, X):
         return np.maximum(0.0, np.linalg.norm(X - self.centre, axis=1) - self.radius)
-
-    def _quality(self, X):
-        return self._gaussian_quality(X, self.best_x, self.length, self.peak)
 
 
 @dataclass(frozen=True)
@@ -353,9 +349,6 @@ class ThinEllipsoid(Landscape):
 
     def _distance(self, X):
         return np.maximum(0.0, self._scaled_radius(X) - 1.0) * self.thin_axis
-
-    def _quality(self, X):
-        return self._gaussian_quality(X, self.best_x, self.length, self.peak)
 
 
 LANDSCAPES = {"band": ThinBand, "ball": SmallBall, "islands": Islands, "ellipsoid": ThinEllipsoid}

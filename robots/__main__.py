@@ -9,19 +9,12 @@ import os
 import sys
 from pathlib import Path
 
-from hybrid.errors import UsageError, add_debug_option, cli_main
+from hybrid.errors import UsageError, add_debug_option, cli_main, comma_separated
 from robots.registry import ROBOTS, task_defaults
 from robots.spec import SPACES, Perturbations, TrialSpec
 from robots.terrain import TERRAINS
 
-
-def _params(text: str) -> tuple[float, ...]:
-    try:
-        return tuple(float(v) for v in text.split(","))
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"--params must be comma-separated numbers in [0, 1], got {text!r}"
-        ) from None
+_params = comma_separated(float, "comma-separated numbers in [0, 1]")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -21,6 +21,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 import checks
+from cpg.config import SCALAR_RANGES
 from robots.base import JOINT_ORDER
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
@@ -238,6 +239,10 @@ class BalanceReflexes:
 # - The reproducible design search is ``python -m studies.design`` (same 18 numbers, the
 #   project's cmaes and runner, its objective in studies/design.py).  DESIGN_PROVENANCE names the
 #   run that validated the constants below and what it found.
+# the gains GaitConstants hands on to CPGConfig as they are (cpg_config): CPGConfig's ranges
+CPG_GAINS = ("sway_entrainment_gain", "fall_ankle_gain", "ankle_pitch_kp")
+
+
 @dataclass(frozen=True)
 class GaitConstants:
     """The CPG side of the design: base rhythm, amplitudes (rad per unit activity) and gains.
@@ -268,9 +273,7 @@ class GaitConstants:
             "amp_knee": (0.0, 2.0),
             "amp_ankle_pitch": (0.0, 2.0),
             "hip_flexion_bias": (-0.5, 0.5),
-            "sway_entrainment_gain": (-500.0, 500.0),
-            "fall_ankle_gain": (0.0, 10.0),
-            "ankle_pitch_kp": (0.0, 10.0),
+            **{name: SCALAR_RANGES[name] for name in CPG_GAINS},
         }
         for name, (low, high) in ranges.items():
             checks.number(f"GaitConstants.{name}", getattr(self, name), low, high)

@@ -31,7 +31,7 @@ import sys
 from datetime import datetime
 from pathlib import Path
 
-from hybrid.errors import UsageError, add_debug_option, cli_main
+from hybrid.errors import UsageError, add_debug_option, cli_main, comma_separated
 from studies.bench import tables as bench_tables
 from studies.bench.config import SUITES, LearningConfig, SpeedConfig
 from studies.bench.targets import all_verdicts
@@ -67,13 +67,7 @@ def _instances(text: str) -> tuple[int, ...]:
         ) from None
 
 
-def _int_list(text: str) -> tuple[int, ...]:
-    try:
-        return tuple(int(v) for v in text.split(","))
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"expected comma-separated integers, got {text!r}"
-        ) from None
+_int_list = comma_separated(int, "comma-separated integers")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -6,9 +6,9 @@ MN gain in roll, sigma_s), 5x5x5 maps, success = 1.5 m, quality = efficiency eta
 rho in [0.1, 2.5]. Then the success-map neurons of the fixed-vigilance runs are evaluated as
 trials (the paper's +60 % / +40 %). Figures 8-10 and a table of our numbers beside the paper's.
 
-Seeds: every variant runs --seeds times (seeds --seed, --seed + 1, ...), all runs side by side
-on the cores (``hybrid.runner.many``) while each learns after every trial (--batch-size 1, the
-paper's loop); each table row is the median and the range over the seeds and ``agree?`` follows
+Seeds: every variant runs at each of --seeds (default 0-4), all runs side by side on the cores
+(``hybrid.runner.many``) while each learns after every trial (--batch-size 1, the paper's loop);
+each table row is the median and the range over the seeds and ``agree?`` follows
 ``studies.lib.paper_runs.AGREE_RULE``. The rows below the paper's are measured causes of its gaps:
 the efficiency headroom of the walks our NAO model finds (the largest gain a success-map neuron
 could show), the success share of --box-trials uniform draws of Omega (what a risky fixed
@@ -28,11 +28,9 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from robots.spec import TrialSpec
 from studies.lib import common, figures, robustness
 from studies.lib import paper_runs as pr
 from studies.lib.learning import (
-    LearningRun,
     PlannedRun,
     best_success,
     execute_many,
@@ -63,10 +61,12 @@ PAPER = {
     "success_gain_fixed": 0.16,
 }
 
+TERRAIN = "flat"  # of every learning run and the box draws
+
 
 def build_parser():
     parser = common.study_parser("python -m studies.nao", DESCRIPTION, budget=500)
-    pr.add_paper_trial_options(parser)
+    pr.add_paper_trial_options(parser, box_terrain=TERRAIN)
     parser.add_argument(
         "--neuron-eval",
         choices=NEURON_EVALS,
@@ -74,13 +74,6 @@ def build_parser():
         help="evaluate every success-map neuron as a trial, or take the "
         "efficiency of the nearest successful trial (cheaper proxy; --quick "
         "uses it)",
-    )
-    parser.add_argument(
-        "--box-trials",
-        type=common.non_negative_int,
-        default=50,
-        help="uniform draws of Omega run as trials without any screening (the "
-        "box's success share, a measured cause of the N_s/N_f rows); 0: none",
     )
     robustness.add_option(parser)
     return parser
@@ -91,10 +84,10 @@ def settings(args) -> dict:
     seeds, box = args.seeds, args.box_trials
     if args.quick:
         budget, duration, neuron_eval = min(budget, 6), min(duration, 3.0), "nearest"
-        seeds, box = min(seeds, 2), min(box, 3)
+        seeds, box = seeds[:2], min(box, 3)
     return {
         **pr.paper_settings("nao", args, budget=budget, duration=duration, seeds=seeds, box=box),
-        "terrain": "flat",
+        "terrain": TERRAIN,
         "neuron_eval": neuron_eval,
     }
 
@@ -104,30 +97,11 @@ def check_settings(cfg: dict) -> None:
     make_trial(cfg)
     if cfg["neuron_eval"] not in NEURON_EVALS:
         raise ValueError(f"neuron_eval={cfg['neuron_eval']!r}; expected one of {NEURON_EVALS}")
-    for qarl, adaptive in VARIANTS.values():
-        LearningRun(
-            optimizer="qarl",
-            dim=pr.PAPER_DIM,
-            budget=cfg["budget"],
-            seed=cfg["seed"],
-            batch_size=cfg["batch_size"],
-            options=pr.qarl_options(adaptive_reward=qarl, adaptive_vigilance=adaptive),
-        ).make_optimizer()
+    pr.check_paper_runs(cfg, VARIANTS.values())
 
 
 def make_trial(cfg: dict) -> RobotTrial:
-    spec = TrialSpec(
-        robot="nao",
-        terrain=cfg["terrain"],
-        params=(0.5, 0.5, 0.5),
-        space="paper",
-        duration_s=cfg["duration_s"],
-        target_m=cfg["target_m"],
-        lane_m=cfg["lane_m"],
-        seed=0,
-        robust=robustness.perturbations(cfg.get("robust", False)),
-    )
-    return RobotTrial(spec=spec, quality="efficiency")
+    return RobotTrial(spec=pr.paper_spec(cfg, cfg["terrain"]), quality="efficiency")
 
 
 BOX = "box_uniform"  # the run of --box-trials uniform draws (optimizer "random")
@@ -136,7 +110,7 @@ BOX = "box_uniform"  # the run of --box-trials uniform draws (optimizer "random"
 def planned_runs(cfg: dict, trial, out: Path) -> dict:
     """{(seed, variant): PlannedRun} of every learning run, and (None, BOX) for the box draws."""
     runs = {}
-    for seed in pr.seed_list(cfg):
+    for seed in cfg["seeds"]:
         for name, (qarl, adaptive) in VARIANTS.items():
             runs[seed, name] = PlannedRun(
                 pr.paper_plan(cfg, seed, qarl=qarl, adaptive=adaptive),
@@ -154,7 +128,7 @@ def run_all(cfg: dict, trial, out: Path, args, resume: bool) -> dict:
     runs = planned_runs(cfg, trial, out)
     common.say(
         f"[nao] {len(runs)} runs side by side: {len(VARIANTS)} variants x seeds "
-        f"{pr.seed_list(cfg)} x {cfg['budget']} trials, batches of {cfg['batch_size']}"
+        f"{cfg['seeds']} x {cfg['budget']} trials, batches of {cfg['batch_size']}"
         + (f", and {cfg['box_trials']} uniform box trials" if cfg["box_trials"] else "")
     )
     results = execute_many(list(runs.values()), args, resume=resume, physical=physical_of(cfg))
@@ -199,7 +173,7 @@ def neuron_study(cfg: dict, trial, results: dict, out: Path, args) -> dict:
     """Per seed: best and worst success-map neuron efficiency of the QARL / no-QARL
     fixed-vigilance maps (eq. (13) of each neuron's own trial; all seeds' neurons side by side)."""
     evals, pending = {}, []
-    for seed in pr.seed_list(cfg):
+    for seed in cfg["seeds"]:
         for name in NEURON_PAIR:
             result = results[seed, name]
             weights, _ = success_maps(result.optimizer)
@@ -223,8 +197,7 @@ def neuron_study(cfg: dict, trial, results: dict, out: Path, args) -> dict:
         ):
             evals[seed, name] = e
     return {
-        seed: _neuron_gains(cfg, {n: evals[seed, n] for n in NEURON_PAIR})
-        for seed in pr.seed_list(cfg)
+        seed: _neuron_gains(cfg, {n: evals[seed, n] for n in NEURON_PAIR}) for seed in cfg["seeds"]
     }
 
 
@@ -408,7 +381,7 @@ def _median_text(values) -> str:
 
 def draw(cfg: dict, all_results: dict, out: Path) -> list[Path]:
     """Figs. 8-10 from the first seed's runs; counts per run."""
-    seed = pr.seed_list(cfg)[0]
+    seed = cfg["seeds"][0]
     results = {name: all_results[seed, name] for name in VARIANTS}
     budget = cfg["budget"]
     qarl = results["qarl_fixed"].records
@@ -472,13 +445,13 @@ def _main(argv=None) -> int:
     trial = make_trial(cfg)
     common.say(
         f"nao study (QARL paper §IV): 4 variants x {cfg['budget']} trials x "
-        f"{cfg['seeds']} seeds on flat ground, target {cfg['target_m']} m in "
+        f"{len(cfg['seeds'])} seeds on flat ground, target {cfg['target_m']} m in "
         f"{cfg['duration_s']} s -> {out}"
     )
     results = run_all(cfg, trial, out, args, resume)
     neurons = neuron_study(cfg, trial, results, out, args)
     summary = {"study": "nao", "settings": cfg, "seeds": {}}
-    for seed in pr.seed_list(cfg):
+    for seed in cfg["seeds"]:
         summary["seeds"][seed] = {
             "variants": {name: variant_summary(results[seed, name]) for name in VARIANTS},
             "neurons": neurons[seed],
@@ -486,7 +459,7 @@ def _main(argv=None) -> int:
         }
     if (None, BOX) in results:
         summary["box"] = box_summary(results[None, BOX])
-    first = pr.seed_list(cfg)[0]
+    first = cfg["seeds"][0]
     summary["robustness"] = check_robustness(trial, results[first, CHECKED])
     summary["simulations"] = (
         sum(robustness.simulations(r.records) for r in results.values())

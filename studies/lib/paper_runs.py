@@ -7,12 +7,13 @@ from __future__ import annotations
 import functools
 import json
 from pathlib import Path
-from typing import Callable, Mapping, Sequence
+from typing import Callable, Iterable, Mapping, Sequence
 
 import numpy as np
 
 import cpg
 from hybrid.runner import evaluate
+from robots.spec import TrialSpec
 from som import AdaptiveReward
 from studies.lib import common
 
@@ -24,16 +25,11 @@ PAPER_DIM = 3
 PAPER_NAMES = cpg.get_space("paper").names  # mn_gain_pitch, mn_gain_roll, sigma_s
 
 
-def add_paper_trial_options(parser) -> None:
-    """The trial options the paper's NAO studies share: batch size, trial length, target."""
-    parser.add_argument(
-        "--seeds",
-        type=common.positive_int,
-        default=5,
-        help="learning runs per variant, seeds --seed ... --seed + SEEDS - 1, "
-        "run side by side on the cores (each table row: median and range "
-        "over the seeds)",
-    )
+def add_paper_trial_options(parser, box_terrain: str) -> None:
+    """The trial options the paper's NAO studies share: seeds (default 0-4, five learning runs
+    per variant side by side on the cores), batch size, trial length, target, and the uniform
+    draws of Omega on ``box_terrain``."""
+    common.add_seeds_option(parser, "0-4")
     parser.add_argument(
         "--batch-size",
         type=common.positive_int,
@@ -42,15 +38,20 @@ def add_paper_trial_options(parser) -> None:
         "1, after every trial; the cores run the seeds' and variants' "
         "trials side by side)",
     )
-    parser.add_argument(
-        "--duration", type=common.finite_float, default=20.0, help="trial length in s, in (0, 3600]"
-    )
+    common.add_duration_option(parser)
     parser.add_argument(
         "--target",
         type=common.finite_float,
         default=1.5,
         help="success distance in m (the paper: 1.5; other values are not the "
         "paper's task and the table says so)",
+    )
+    parser.add_argument(
+        "--box-trials",
+        type=common.non_negative_int,
+        default=50,
+        help=f"uniform draws of Omega on {box_terrain} run as trials without any screening "
+        "(the box's success share, a measured cause of the N_s/N_f rows); 0: none",
     )
 
 
@@ -70,9 +71,36 @@ def qarl_options(*, adaptive_reward: bool, adaptive_vigilance: bool) -> dict:
     }
 
 
-def seed_list(cfg: Mapping) -> list[int]:
-    """The study's learning seeds: --seed, --seed + 1, ... (``seeds`` of them)."""
-    return [int(cfg["seed"]) + i for i in range(int(cfg.get("seeds", 1)))]
+def check_paper_runs(cfg: Mapping, variants: Iterable[tuple[bool, bool]]) -> None:
+    """A dry build of the optimizer of every (QARL?, adaptive vigilance?) variant, and the stored
+    seeds are a list (ValueError names a bad value)."""
+    seeds = cfg["seeds"]
+    if not isinstance(seeds, list):
+        raise ValueError(
+            f"seeds={seeds!r} is a count of seeds (stored by an older version); this version "
+            "stores the seed list (--seeds A-B|A,B,C) and cannot continue the study: start it "
+            "again in a new folder"
+        )
+    for qarl, adaptive in variants:
+        paper_plan(cfg, cfg["seed"], qarl=qarl, adaptive=adaptive).make_optimizer()
+
+
+def paper_spec(cfg: Mapping, terrain: str) -> TrialSpec:
+    """The TrialSpec of a paper study's learning trials on ``terrain``: the NAO in the paper's
+    space, the study's trial length, target and lane, and --robust's perturbations."""
+    from studies.lib import robustness
+
+    return TrialSpec(
+        robot="nao",
+        terrain=terrain,
+        params=(0.5,) * PAPER_DIM,
+        space="paper",
+        duration_s=cfg["duration_s"],
+        target_m=cfg["target_m"],
+        lane_m=cfg["lane_m"],
+        seed=0,
+        robust=robustness.perturbations(cfg.get("robust", False)),
+    )
 
 
 def seed_dir(out: Path, seed: int) -> Path:
@@ -95,7 +123,7 @@ def paper_plan(cfg: Mapping, seed: int, *, qarl: bool, adaptive: bool):
 
 def box_plan(cfg: Mapping):
     """The LearningRun of --box-trials uniform draws of Omega (optimizer "random": no maps, no
-    screening), seeded by --seed."""
+    screening), seeded by the first seed."""
     from studies.lib.learning import LearningRun
 
     return LearningRun(
@@ -455,7 +483,7 @@ def finish(
     common.write_json(out / "summary.json", summary)
     common.say()
     common.say(comparison_table(summary["table"]))
-    common.say(f"{AGREE_RULE}; {len(seed_list(cfg))} seed(s) {seed_list(cfg)}")
+    common.say(f"{AGREE_RULE}; {len(cfg['seeds'])} seed(s) {cfg['seeds']}")
     rob = summary.get("robustness")
     if rob and rob.get("runs"):
         from studies.lib import robustness
@@ -473,7 +501,9 @@ def finish(
     return 0
 
 
-def paper_settings(study: str, args, *, budget: int, duration: float, seeds: int, box: int) -> dict:
+def paper_settings(
+    study: str, args, *, budget: int, duration: float, seeds: Sequence[int], box: int
+) -> dict:
     """The identity a paper study's resume must match: the NAO in the paper's space, the
     efficiency quality, and the learning settings both paper studies share."""
     return {
@@ -485,8 +515,8 @@ def paper_settings(study: str, args, *, budget: int, duration: float, seeds: int
         "duration_s": duration,
         "budget": budget,
         "batch_size": args.batch_size,
-        "seed": args.seed,
-        "seeds": seeds,
+        "seed": seeds[0],
+        "seeds": list(seeds),
         "box_trials": box,
         "quality": "efficiency",
         "quick": bool(args.quick),

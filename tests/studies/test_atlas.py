@@ -20,11 +20,9 @@ SUMMARY_KEYS = {
 STUDY, QUICK_ARGS = atlas, ("--n-jobs", "2")  # the quick_run fixture (conftest)
 
 
-def test_quick_run_writes_the_log_the_summary_and_the_figures(quick_run):
-    code, out = quick_run
-    assert code == 0
-    summary = json.loads((out / "summary.json").read_text())
-    assert SUMMARY_KEYS <= set(summary)
+def test_quick_run_writes_the_log_the_summary_and_the_figures(quick_run, quick_summary):
+    _, out = quick_run
+    summary = quick_summary
     assert summary["robot"] == "compliant" and summary["optimizer"] == "hybrid"
     lines = (out / "trials.jsonl").read_text().splitlines()
     assert len(lines) == summary["trials"] == summary["successes"] + summary["failures"]
@@ -142,7 +140,7 @@ def test_options_reach_the_optimizer_and_the_plan_reaches_it_too(tmp_path):
 
 
 @pytest.mark.parametrize(
-    "text, seeds", [("0-4", [0, 1, 2, 3, 4]), ("3,1,7", [3, 1, 7]), ("2", [2])]
+    "text, seeds", [("0-4", [0, 1, 2, 3, 4]), ("3,1,7", [3, 1, 7]), ("2-2", [2])]
 )
 def test_seed_lists_are_ranges_or_lists(text, seeds):
     from studies.lib import common
@@ -150,7 +148,7 @@ def test_seed_lists_are_ranges_or_lists(text, seeds):
     assert common.seed_list(text) == seeds
 
 
-@pytest.mark.parametrize("text", ["4-2", "1,1", "-1", "a-b", ""])
+@pytest.mark.parametrize("text", ["4-2", "1,1", "-1", "a-b", "", "2"])
 def test_bad_seed_lists_are_refused(text):
     import argparse
 

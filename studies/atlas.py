@@ -128,8 +128,10 @@ def build_parser():
     parser.add_argument(
         "--handoff-successes",
         type=common.positive_int,
-        default=3,
-        help="successes after which the hybrid switches CMA-ES off",
+        default=1,
+        help="successes after which the hybrid's search phase ends and its region phase "
+        "begins (1: the hybrid's own default; the report let CMA-ES run on for 'some "
+        "amount of successful trials', 3 in --optimizer-option preset=paper)",
     )
     parser.add_argument(
         "--recommendation",

@@ -319,21 +319,22 @@ class _Decoder:
                     f"{where}: stored {_kind(value)} where the new strategy holds {_kind(current)}"
                 )
             setattr(obj, name, value)
-        if "mapping" in enc:
-            if not isinstance(obj, dict):
-                raise ValueError(f"{path}: mapping contents for a non-mapping")
-            items = self.value(enc["mapping"], f"{path}{{}}")
-            if not isinstance(items, dict):
-                raise ValueError(f"{path}: mapping contents must be a dict")
-            obj.clear()
-            obj.update(items)
-        if "items" in enc:
-            if not isinstance(obj, list):
-                raise ValueError(f"{path}: list contents for a non-list")
-            items = self.value(enc["items"], f"{path}[]")
-            if not isinstance(items, list):
-                raise ValueError(f"{path}: list contents must be a list")
-            obj[:] = items
+        for key, kind, noun, suffix in (
+            ("mapping", dict, "mapping", "{}"),
+            ("items", list, "list", "[]"),
+        ):
+            if key not in enc:
+                continue
+            if not isinstance(obj, kind):
+                raise ValueError(f"{path}: {noun} contents for a non-{noun}")
+            items = self.value(enc[key], f"{path}{suffix}")
+            if not isinstance(items, kind):
+                raise ValueError(f"{path}: {noun} contents must be a {kind.__name__}")
+            if kind is dict:
+                obj.clear()
+                obj.update(items)
+            else:
+                obj[:] = items
 
 
 def load_es_state(fresh, state: Mapping) -> None:

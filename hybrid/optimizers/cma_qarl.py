@@ -427,10 +427,9 @@ class HybridCMAQARL(SuccessFailureMaps, Optimizer):
         return np.vstack([s, f]), flags
 
     def _best_point(self) -> np.ndarray:
-        if self.region_start is not None:  # a later region: its own best success
-            return np.array(self._region_best()[0])
-        best = self.best
-        return self.to_unit(best[0]) if best is not None else self.trial_points[-1]
+        """The unit point of the best success told so far (of this region, after explorations),
+        from the trial memory: ``self.best`` does not hold the batch being told yet."""
+        return np.array(self._region_best()[0])
 
     # ----- state --------------------------------------------------------------------------------
     def _state(self) -> dict:
@@ -521,11 +520,12 @@ class HybridCMAQARL(SuccessFailureMaps, Optimizer):
 
 @register("hybrid_regions")
 class HybridRegions(HybridCMAQARL):
-    """``hybrid`` configured to look for further success regions: ``explore_regions=3``.
+    """``hybrid`` configured to look for further success regions: ``explore_regions=3``, each
+    region searched by a CMA-ES restarted at its first success (``region_sigma_factor=0.5``).
 
     It finds the best of several separated regions far more often than ``hybrid`` (which keeps
     to the first region it finds) and fails more often for it, also where there is only one
     region: a search for a region costs trials that mostly fail (README, "Several regions").
     """
 
-    defaults = replace(HybridCMAQARL.defaults, explore_regions=3)
+    defaults = replace(HybridCMAQARL.defaults, explore_regions=3, region_sigma_factor=0.5)

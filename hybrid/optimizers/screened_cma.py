@@ -17,10 +17,15 @@ evaluated outcome of its generation and, among the virtual ones, by its margin d
 CMA-ES learns to move away from predicted falls for free, and its step-size and covariance
 adaptation see the whole generation instead of a resampled, centre-biased one.
 
-The start. The region phase restarts CMA-ES at the best success with step size
-sigma = ``region_sigma_factor`` x d_f / sqrt(dim), d_f the distance from that success to its
-nearest failure: the search phase's step was set by how far away the region was, while the region
-is no wider than d_f where it was found (0 continues the search phase's distribution instead).
+The start. By default (``region_sigma_factor=0``) the region phase continues the search
+phase's CMA-ES: its mean, step size and covariance have followed the failures' rewards to the
+region and point along it. With ``region_sigma_factor`` = kappa > 0 it restarts CMA-ES at the best
+success with step size sigma = kappa x d_f / sqrt(dim), d_f the distance from that success to
+its nearest failure (the region is no wider than d_f where it was found). Measured (README,
+"Status"): the restart falls less on the toy landscapes at dims 5 and 10 and on the compliant
+robot (0.36 x CMA-ES's failures against 0.50 x), but there it refines the part of the region
+where the first success was found and its best gait stays 32 % below CMA-ES's, while the
+continued search matches CMA-ES's best gait.
 
 Vigilance. Algorithm 1 with a target: after every region-phase trial, s_vig falls by
 ``vigilance_step`` when N_s > r N_f and rises when N_s < r N_f, where N_s / N_f count the
@@ -62,7 +67,7 @@ class ScreenConfig:
     max_rejections: int = 1000  # saturation rule, in consecutive no-go samples
     memory: str = "trials"
     restart_sigma: float = 0.05  # unit-box step size of a restart at the best success
-    region_sigma_factor: float = 0.5  # kappa of the region start (0: continue the search's CMA-ES)
+    region_sigma_factor: float = 0.0  # kappa of a region restart (0: continue the search's CMA-ES)
 
     def __post_init__(self):
         checks.positive("target_success_ratio", self.target_success_ratio)

@@ -44,9 +44,9 @@ def test_summary_is_best_first_and_counts_the_neurons_inside():
     assert regions[0]["best_point"] == [0.9, 0.9] and regions[0]["first_trial"] == 3
 
 
-def islands_run(seed, dim=2, budget=300, **options):
+def islands_run(seed, dim=2, budget=300, name="hybrid", **options):
     land = make_landscape("islands", dim, seed=seed)
-    opt = hybrid.make("hybrid", bounds=land.bounds, seed=seed, **options)
+    opt = hybrid.make(name, bounds=land.bounds, seed=seed, **options)
     opt.configure(budget=budget, batch_size=8)
     phases = set()
     while opt.n_told < budget:
@@ -64,7 +64,7 @@ def on_best_island(opt, land):
 def test_exploring_finds_the_best_island_in_more_runs_and_the_maps_keep_each_region():
     seeds = range(10)
     stay = [on_best_island(*islands_run(s)[:2]) for s in seeds]
-    runs = [islands_run(s, explore_regions=3) for s in seeds]
+    runs = [islands_run(s, name="hybrid_regions") for s in seeds]
     explore = [on_best_island(opt, land) for opt, land, _ in runs]
     assert sum(explore) >= sum(stay) + 2, (sum(explore), sum(stay))  # measured 7 vs 4
     assert sum("explore" in phases for _, _, phases in runs) >= 8  # a late first region: none
@@ -80,7 +80,7 @@ def test_without_exploration_the_hybrid_never_leaves_its_region():
 
 def test_the_state_round_trips_during_an_exploration():
     land = make_landscape("islands", 2, seed=1)
-    opt = hybrid.make("hybrid", bounds=land.bounds, seed=1, explore_regions=2)
+    opt = hybrid.make("hybrid_regions", bounds=land.bounds, seed=1, explore_regions=2)
     opt.configure(budget=300, batch_size=8)
     while opt.status()["phase"] != "explore":
         X = opt.ask(8)

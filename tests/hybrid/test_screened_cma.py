@@ -119,8 +119,10 @@ def test_preset_paper_is_the_reports_hybrid():
         hybrid.make("hybrid", bounds=land.bounds, preset="nope")
 
 
-def test_the_region_phase_starts_at_the_best_success_on_the_scale_of_its_clearance():
-    opt, _ = into_region(dim=3, seed=1, x0="random")
+@pytest.mark.parametrize("seed", range(5))
+def test_the_region_phase_starts_at_the_best_success_on_the_scale_of_its_clearance(seed):
+    # the best success may be in the batch whose tell starts the region phase
+    opt, _ = into_region(dim=3, seed=seed, x0="random", region_sigma_factor=0.5)
     points = np.array(opt.trial_points)
     success = np.array(opt.trial_success)
     best = opt.to_unit(np.array([opt.best[0]]))[0]
@@ -130,8 +132,8 @@ def test_the_region_phase_starts_at_the_best_success_on_the_scale_of_its_clearan
     assert es.sigma0 == pytest.approx(0.5 * d_f / np.sqrt(3))
 
 
-def test_region_sigma_factor_zero_continues_the_search_distribution():
-    opt, _ = into_region(dim=3, seed=1, x0="random", region_sigma_factor=0)
+def test_by_default_the_region_phase_continues_the_search_distribution():
+    opt, _ = into_region(dim=3, seed=1, x0="random")
     assert opt.region.es is opt.region.engine.es
     assert opt.region.es.countiter > 0  # the search phase's generations go on
 

@@ -138,14 +138,27 @@ def test_sigterm_ends_the_study_with_its_workers_and_it_resumes(
         for pid in process_group(proc.pid):
             os.kill(pid, signal.SIGKILL)
     assert proc.returncode == 128 + signal.SIGTERM
-    lines = [line for line in err.splitlines() if not line.startswith("pybullet build time")]
-    assert lines == ["python -m studies.atlas: terminated (SIGTERM); continue it with --resume DIR"]
+    assert study_lines(err) == [
+        "python -m studies.atlas: terminated (SIGTERM); continue it with --resume DIR"
+    ]
     assert len(_log(out)) < 24
     assert atlas.main(["--resume", str(out), "--no-progress", "--n-jobs", "2"]) == 0
     keys = ("index", "seed", "x", "success", "reward", "status")
     assert [{k: r[k] for k in keys} for r in _log(out)] == [
         {k: r[k] for k in keys} for r in _log(killed_then_resumed_twice["whole"])
     ]
+
+
+def study_lines(err: str) -> list[str]:
+    """The study's own stderr lines: without PyBullet's banner and without the warning loky's
+    resource-tracker process prints (with its source lines) when it cleans up a semaphore of a
+    worker killed mid-batch, which a loaded machine sometimes shows."""
+    lines, in_warning = [], False
+    for line in err.splitlines():
+        in_warning = "resource_tracker" in line or (in_warning and line[:1].isspace())
+        if not in_warning and not line.startswith("pybullet build time"):
+            lines.append(line)
+    return lines
 
 
 @pytest.fixture

@@ -25,7 +25,8 @@ its nearest failure (the region is no wider than d_f where it was found). Measur
 "Status"): the restart falls less on the toy landscapes at dims 5 and 10 and on the compliant
 robot (0.36 x CMA-ES's failures against 0.50 x), but there it refines the part of the region
 where the first success was found and its best gait stays 32 % below CMA-ES's, while the
-continued search matches CMA-ES's best gait.
+continued search matches CMA-ES's best gait (the robot's restart figures predate the fix that
+starts the restart at the best success of the batch being told).
 
 Vigilance. Algorithm 1 with a target: after every region-phase trial, s_vig falls by
 ``vigilance_step`` when N_s > r N_f and rises when N_s < r N_f, where N_s / N_f count the

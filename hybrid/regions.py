@@ -11,27 +11,25 @@ from __future__ import annotations
 
 import numpy as np
 
+from .optimizers.qarl import pairwise
+
 
 def failure_radii(points: np.ndarray, success: np.ndarray) -> np.ndarray:
     """d_f of each success (inf without any failure), in the points' coordinates."""
     S, F = points[success], points[~success]
-    if len(F) == 0:
+    if len(S) == 0 or len(F) == 0:
         return np.full(len(S), np.inf)
-    return np.sqrt(((S[:, None, :] - F[None, :, :]) ** 2).sum(axis=2)).min(axis=1)
+    return pairwise(S, F, lambda d: d.min(axis=1))
 
 
-def region_labels(points, success) -> np.ndarray:
-    """Region index (0, 1, ... by first appearance) of each trial; -1 for failures."""
-    points = np.asarray(points, dtype=float).reshape(len(success), -1)
-    success = np.asarray(success, dtype=bool)
+def _labels_and_radii(points: np.ndarray, success: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     labels = np.full(len(success), -1)
     index = np.flatnonzero(success)
-    if len(index) == 0:
-        return labels
-    S = points[index]
     radii = failure_radii(points, success)
-    gaps = np.sqrt(((S[:, None, :] - S[None, :, :]) ** 2).sum(axis=2))
-    linked = gaps < radii[:, None] + radii[None, :]
+    if len(index) == 0:
+        return labels, radii
+    S = points[index]
+    linked = pairwise(S, S, lambda d: d) < radii[:, None] + radii[None, :]
     component = np.full(len(index), -1)
     for start in range(len(index)):  # flood fill in order of appearance
         if component[start] >= 0:
@@ -44,18 +42,25 @@ def region_labels(points, success) -> np.ndarray:
                 component[j] = label
                 frontier.append(j)
     labels[index] = component
-    return labels
+    return labels, radii
+
+
+def region_labels(points, success) -> np.ndarray:
+    """Region index (0, 1, ... by first appearance) of each trial; -1 for failures."""
+    success = np.asarray(success, dtype=bool)
+    points = np.asarray(points, dtype=float).reshape(len(success), -1)
+    return _labels_and_radii(points, success)[0]
 
 
 def summarize_regions(points, success, rewards, neurons=None) -> list[dict]:
     """One dict per region, best first: its successes, best reward and best point, and (with
     ``neurons``) how many of those points lie in the region's failure-free balls."""
-    points = np.asarray(points, dtype=float).reshape(len(success), -1)
     success = np.asarray(success, dtype=bool)
+    points = np.asarray(points, dtype=float).reshape(len(success), -1)
     rewards = np.asarray(rewards, dtype=float)
-    labels = region_labels(points, success)
+    labels, success_radii = _labels_and_radii(points, success)
     radii = np.full(len(success), np.nan)
-    radii[success] = failure_radii(points, success)
+    radii[success] = success_radii
     regions = []
     for label in range(labels.max() + 1):
         members = np.flatnonzero(labels == label)
@@ -67,8 +72,11 @@ def summarize_regions(points, success, rewards, neurons=None) -> list[dict]:
             "first_trial": int(members[0]),
         }
         if neurons is not None:
-            N = np.asarray(neurons, dtype=float)
-            gaps = np.sqrt(((N[:, None, :] - points[members][None, :, :]) ** 2).sum(axis=2))
-            region["map_neurons"] = int((gaps < radii[members][None, :]).any(axis=1).sum())
+            inside = pairwise(
+                np.asarray(neurons, dtype=float),
+                points[members],
+                lambda d, r=radii[members]: (d < r[None, :]).any(axis=1),
+            )
+            region["map_neurons"] = int(inside.sum())
         regions.append(region)
     return sorted(regions, key=lambda r: -r["best_reward"])

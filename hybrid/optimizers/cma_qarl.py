@@ -58,7 +58,7 @@ from ..declaration import option
 from ..regions import region_labels, summarize_regions
 from ..registry import register
 from .cmaes import CMAConfig, CMAEngine
-from .qarl import QARLConfig, SuccessFailureLearner, SuccessFailureMaps
+from .qarl import QARLConfig, SuccessFailureLearner, SuccessFailureMaps, pairwise
 from .screened_cma import ScreenConfig, ScreenedCMA
 
 PHASES = ("cmaes", "qarl", "region", "explore")
@@ -351,9 +351,11 @@ class HybridCMAQARL(SuccessFailureMaps, Optimizer):
         success = np.array(self.trial_success, dtype=bool)
         rewards = np.array(self.trial_rewards)
         failures, failure_rewards = points[~success], rewards[~success]
-        gaps = np.sqrt(((failures[:, None] - points[success][None]) ** 2).sum(axis=2)).min(axis=1)
-        far = np.flatnonzero(gaps > np.median(gaps))
-        if len(far) == 0:  # every failure as near the successes: nothing points elsewhere
+        far = np.array([], dtype=int)
+        if len(failures):
+            gaps = pairwise(failures, points[success], lambda d: d.min(axis=1))
+            far = np.flatnonzero(gaps > np.median(gaps))
+        if len(far) == 0:  # no failure farther than the others: nothing points elsewhere
             self.explorations = self.config.explore_regions
             return
         self.region_records.append(self._region_best())

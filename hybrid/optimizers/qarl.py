@@ -378,7 +378,7 @@ class SuccessFailureLearner:
         S, _, _ = self._told_points()
         if len(S) == 0:
             return None
-        total = _pairwise(S, S, lambda d: d.sum(axis=1))
+        total = pairwise(S, S, lambda d: d.sum(axis=1))
         return S[int(np.argmin(total))].copy()
 
     def deepest_success(self) -> np.ndarray | None:
@@ -387,8 +387,8 @@ class SuccessFailureLearner:
         S, F, reward = self._told_points()
         if len(S) == 0 or len(F) == 0:
             return None
-        clearance = _pairwise(S, F, lambda d: d.min(axis=1))
-        nearest = _pairwise(S, S, lambda d: np.where(d > 0, d, np.inf).min(axis=1))
+        clearance = pairwise(S, F, lambda d: d.min(axis=1))
+        nearest = pairwise(S, S, lambda d: np.where(d > 0, d, np.inf).min(axis=1))
         supported = nearest < clearance
         if not supported.any():
             supported[:] = True
@@ -455,7 +455,7 @@ class SuccessFailureLearner:
         self.told = [list(t) for t in state.get("told", [])]
 
 
-def _pairwise(A: np.ndarray, B: np.ndarray, reduce) -> np.ndarray:
+def pairwise(A: np.ndarray, B: np.ndarray, reduce) -> np.ndarray:
     """``reduce`` (row-wise) of the Euclidean distances from each row of A to all rows of B,
     a block of PAIRWISE_ROWS rows of A at a time."""
     out = [

@@ -106,7 +106,7 @@ def test_the_blockwise_distances_match_the_direct_ones(monkeypatch):
     A, B = np.random.default_rng(0).random((7, 3)), np.random.default_rng(1).random((5, 3))
     direct = np.sqrt(((A[:, None] - B[None]) ** 2).sum(-1)).min(axis=1)
     monkeypatch.setattr(q, "PAIRWISE_ROWS", 2)
-    assert np.allclose(q._pairwise(A, B, lambda d: d.min(axis=1)), direct)
+    assert np.allclose(q.pairwise(A, B, lambda d: d.min(axis=1)), direct)
 
 
 @pytest.mark.parametrize("kind", ["medoid", "deepest"])

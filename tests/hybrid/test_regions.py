@@ -68,7 +68,7 @@ def test_exploring_finds_the_best_island_in_more_runs_and_the_maps_keep_each_reg
     explore = [on_best_island(opt, land) for opt, land, _ in runs]
     assert sum(explore) >= sum(stay) + 2, (sum(explore), sum(stay))  # measured 7 vs 4
     assert sum("explore" in phases for _, _, phases in runs) >= 8  # a late first region: none
-    several = [opt.success_regions() for opt, _, _ in runs if len(opt.success_regions()) > 1]
+    several = [r for r in (opt.success_regions() for opt, _, _ in runs) if len(r) > 1]
     assert len(several) >= 5
     assert all(r["map_neurons"] >= 1 for regions in several for r in regions)
 

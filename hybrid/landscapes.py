@@ -65,6 +65,17 @@ class Landscape:
         for key, value in derived.items():
             object.__setattr__(self, key, value)
 
+    def _set_one_region(self, best_x, fraction: float, length: float, **derived):
+        """``_set`` for a one-region landscape: its quality ``peak`` at ``best_x`` (``_quality``
+        with width ``length``) and its success ``fraction``."""
+        self._set(
+            **derived,
+            best_x=best_x,
+            success_fraction=fraction,
+            best_quality=float(self.peak),
+            length=length,
+        )
+
     def _placement_rng(self) -> np.random.Generator:
         code = sum(ord(c) for c in self.name)
         return np.random.default_rng([_PLACEMENT_SALT, code, self.seed])
@@ -161,14 +172,7 @@ class ThinBand(Landscape):
         phase = float(rng.random())
         best_x = rng.uniform(0.2, 0.8, self.dim)
         best_x[1] = self._curve(best_x[0], phase)
-        self._set(
-            half_width=half_width,
-            phase=phase,
-            best_x=best_x,
-            success_fraction=fraction,
-            best_quality=float(self.peak),
-            length=0.25,
-        )
+        self._set_one_region(best_x, fraction, 0.25, half_width=half_width, phase=phase)
 
     def _curve(self, t, phase=None):
         phase = self.phase if phase is None else phase
@@ -199,14 +203,7 @@ class SmallBall(Landscape):
         centre = rng.uniform(radius, 1.0 - radius, self.dim)
         direction = rng.standard_normal(self.dim)
         best_x = centre + 0.5 * radius * direction / np.linalg.norm(direction)
-        self._set(
-            radius=radius,
-            centre=centre,
-            best_x=best_x,
-            success_fraction=fraction,
-            best_quality=float(self.peak),
-            length=radius,
-        )
+        self._set_one_region(best_x, fraction, radius, radius=radius, centre=centre)
 
     def _distance(self, X):
         return np.maximum(0.0, np.linalg.norm(X - self.centre, axis=1) - self.radius)
@@ -322,16 +319,15 @@ class ThinEllipsoid(Landscape):
         # The centre depends on the seed (anywhere the ellipsoid still fits in the box), so a
         # method that starts at the box centre is not handed the region.
         centre = rng.uniform(extent, 1.0 - extent, self.dim)
-        self._set(
+        self._set_one_region(
+            centre + 0.5 * long_axis * axis,
+            fraction,
+            long_axis / 2,
             long_axis=long_axis,
             thin_axis=long_axis / aspect,
             axis=axis,
             centre=centre,
-            best_x=centre + 0.5 * long_axis * axis,
-            best_quality=float(self.peak),
-            success_fraction=fraction,
             aspect_used=float(aspect),
-            length=long_axis / 2,
         )
 
     def _long_axis(self, fraction, aspect) -> float:

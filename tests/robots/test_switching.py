@@ -28,6 +28,19 @@ def feed(detector, t, pitch):
     return [detector.update(float(ti), float(p)) for ti, p in zip(t, pitch)]
 
 
+def instant_detector(threshold_rad, **changes):
+    """A detector without filter, hold or arming delay (unless ``changes`` give them): it fires
+    at the first sample beyond ``threshold_rad``."""
+    delays = {"filter_s": 0.0, "hold_s": 0.0, "arm_after_s": 0.0}
+    return DetectorConfig(threshold_rad=threshold_rad, **{**delays, **changes})
+
+
+def a_to_b_controller(robot, detector):
+    """A controller switching from pattern A to B within 0.1 s once ``detector`` fires."""
+    spec = SwitchingSpec(TrialSpec(), Pattern(A), Pattern(B), detector, switch_ramp_s=0.1)
+    return SwitchingController(robot, "paper", spec)
+
+
 # ------------------------------------------------------------------------------ detector
 def test_detector_fires_after_the_filter_lag_and_the_hold_time():
     cfg = DetectorConfig(
@@ -43,9 +56,7 @@ def test_detector_fires_after_the_filter_lag_and_the_hold_time():
 
 
 def test_detector_keeps_filtering_after_it_fired():
-    cfg = DetectorConfig(
-        threshold_rad=0.1, direction="above", filter_s=0.0, hold_s=0.0, arm_after_s=0.0
-    )
+    cfg = instant_detector(0.1, direction="above")
     det = PitchDetector(cfg)
     feed(det, [0.0, 0.1, 0.2], [0.0, 0.3, -0.4])
     assert det.fired_at == pytest.approx(0.1)
@@ -64,9 +75,7 @@ def test_detector_ignores_spikes_shorter_than_the_hold_and_samples_before_arming
 
 
 def test_detector_direction_above():
-    cfg = DetectorConfig(
-        threshold_rad=0.2, direction="above", filter_s=0.0, hold_s=0.0, arm_after_s=0.0
-    )
+    cfg = instant_detector(0.2, direction="above")
     det = PitchDetector(cfg)
     assert feed(det, [0.0, 0.01, 0.02], [0.1, 0.19, 0.25]) == [False, False, True]
     assert det.fired_at == pytest.approx(0.02)
@@ -147,7 +156,7 @@ def test_pattern_and_spec_validation():
 # ---------------------------------------------------------------- controller, no physics
 def test_controller_blends_the_cpg_parameters_and_keeps_the_rhythm():
     robot = NAO()
-    detector = DetectorConfig(threshold_rad=-0.1, filter_s=0.0, hold_s=0.0, arm_after_s=0.0)
+    detector = instant_detector(-0.1)
     spec = SwitchingSpec(TrialSpec(), Pattern(A), Pattern(B, -0.1), detector, switch_ramp_s=0.1)
     ctl = SwitchingController(robot, "paper", spec)
     dt = 0.01
@@ -177,18 +186,8 @@ def test_controller_blends_the_cpg_parameters_and_keeps_the_rhythm():
 
 def test_the_ankle_correction_detector_reads_the_controllers_output_not_the_pitch():
     robot = NAO()
-    detector = DetectorConfig(
-        threshold_rad=0.05,
-        direction="above",
-        filter_s=0.0,
-        hold_s=0.0,
-        arm_after_s=0.0,
-        signal="ankle_correction",
-    )
-    ctl = SwitchingController(
-        robot,
-        "paper",
-        SwitchingSpec(TrialSpec(), Pattern(A), Pattern(B), detector, switch_ramp_s=0.1),
+    ctl = a_to_b_controller(
+        robot, instant_detector(0.05, direction="above", signal="ankle_correction")
     )
     target = ctl.network.config.target_torso_pitch
     for _ in range(5):  # the torso held at its target: no correction
@@ -203,14 +202,8 @@ def test_the_ankle_correction_detector_reads_the_controllers_output_not_the_pitc
     fired = ctl.trace["t"].index(ctl.switch_time_s)
     assert ctl.trace["correction"][fired] > 0.05 > ctl.trace["correction"][fired - 1]
     assert ctl.trace["filtered"][fired] == pytest.approx(ctl.trace["correction"][fired])
-    pitch_only = DetectorConfig(
-        threshold_rad=0.05, direction="above", filter_s=0.0, hold_s=0.0, arm_after_s=0.0
-    )  # the pitch never rises above 0.05
-    ctl2 = SwitchingController(
-        robot,
-        "paper",
-        SwitchingSpec(TrialSpec(), Pattern(A), Pattern(B), pitch_only, switch_ramp_s=0.1),
-    )
+    pitch_only = instant_detector(0.05, direction="above")  # the pitch never rises above 0.05
+    ctl2 = a_to_b_controller(robot, pitch_only)
     for _ in range(fired + 5):
         ctl2.step(0.01, Sensors(torso_pitch=target - 0.1))
     assert ctl2.switch_time_s is None
@@ -227,9 +220,7 @@ def test_without_switching_the_trial_is_robots_trial():
 
 
 def test_a_short_real_switching_trial_switches_and_is_deterministic():
-    detector = DetectorConfig(
-        threshold_rad=-1.0, direction="above", filter_s=0.0, hold_s=0.0, arm_after_s=0.3
-    )  # fires as soon as it is armed
+    detector = instant_detector(-1.0, direction="above", arm_after_s=0.3)  # fires once armed
     spec = SwitchingSpec(
         TrialSpec(
             robot="nao",

@@ -10,7 +10,7 @@ samplers treat them as Optuna does in parallel runs (TPE ignores them unless ``c
 from __future__ import annotations
 
 import warnings
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 
 import optuna
 
@@ -24,10 +24,14 @@ optuna.logging.set_verbosity(optuna.logging.WARNING)
 
 
 class OptunaOptimizer(HandleOptimizer):
-    """A study over [0, 1]^dim driven by ``self._sampler()``."""
+    """A study over [0, 1]^dim driven by ``self._sampler()``: a ``Sampler`` seeded with
+    ``library_seed``, given every option of ``Options`` by its name and ``sampler_extras``."""
+
+    Sampler: type[optuna.samplers.BaseSampler]
+    sampler_extras: dict = {}
 
     def _sampler(self) -> optuna.samplers.BaseSampler:
-        raise NotImplementedError
+        return self.Sampler(seed=self.library_seed, **asdict(self.config), **self.sampler_extras)
 
     def _new_library(self) -> optuna.Study:
         self._distributions = {
@@ -66,15 +70,7 @@ class OptunaTPE(OptunaOptimizer):
     """Optuna's ``TPESampler``. Options: ``TPEConfig``."""
 
     Options = TPEConfig
-
-    def _sampler(self):
-        c = self.config
-        return optuna.samplers.TPESampler(
-            seed=self.library_seed,
-            n_startup_trials=c.n_startup_trials,
-            multivariate=c.multivariate,
-            constant_liar=c.constant_liar,
-        )
+    Sampler = optuna.samplers.TPESampler
 
 
 @dataclass(frozen=True)
@@ -98,13 +94,5 @@ class OptunaCMAES(OptunaOptimizer):
     """Optuna's ``CmaEsSampler`` (needs the ``cmaes`` package). Options: ``OptunaCMAConfig``."""
 
     Options = OptunaCMAConfig
-
-    def _sampler(self):
-        c = self.config
-        return optuna.samplers.CmaEsSampler(
-            seed=self.library_seed,
-            sigma0=c.sigma0,
-            popsize=c.popsize,
-            n_startup_trials=c.n_startup_trials,
-            warn_independent_sampling=False,
-        )
+    Sampler = optuna.samplers.CmaEsSampler
+    sampler_extras = {"warn_independent_sampling": False}

@@ -69,6 +69,43 @@ def _instances(text: str) -> tuple[int, ...]:
 
 _int_list = comma_separated(int, "comma-separated integers")
 
+# The options that change a suite's preset (``SpeedConfig``, ``LearningConfig``, ``CocoConfig``,
+# full or --quick); without them the preset's value stands. (flag, type, help) rows.
+PRESET_OPTIONS = (
+    (
+        "--seeds",
+        common.positive_int,
+        "learning: seeds per optimizer, landscape and dim (default 10; quick 2)",
+    ),
+    ("--budget", common.positive_int, "learning: trials per run (default 300; quick 48)"),
+    (
+        "--optimizers",
+        _name_list,
+        "learning: comma-separated optimizers (default the built-ins hybrid, "
+        "qarl, cmaes, random and the installed peers)",
+    ),
+    ("--robots", _name_list, "speed: comma-separated robots (default nao,compliant)"),
+    (
+        "--landscapes",
+        _name_list,
+        "learning: comma-separated landscapes (default all four; quick ball)",
+    ),
+    ("--dims", _int_list, "learning: comma-separated dimensions (default 2,3,5,10; quick 2,3)"),
+)
+COCO_PRESET_OPTIONS = (
+    ("--instances", _instances, "coco: COCO instance ids, e.g. 2-6 (default 2-6; quick 2)"),
+    (
+        "--problems-per-dim",
+        common.positive_int,
+        "coco: narrow problems per dimension (default 15; quick 2)",
+    ),
+)
+
+
+def _add_preset_options(parser: argparse.ArgumentParser, options) -> None:
+    for flag, kind, text in options:
+        parser.add_argument(flag, type=kind, default=None, help=text)
+
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
@@ -86,43 +123,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="PNG",
         help="learning plot (default: beside --json, else runs/<time>-bench/)",
     )
-    p.add_argument(
-        "--seeds",
-        type=common.positive_int,
-        default=None,
-        help="learning: seeds per optimizer, landscape and dim (default 10; quick 2)",
-    )
-    p.add_argument(
-        "--budget",
-        type=common.positive_int,
-        default=None,
-        help="learning: trials per run (default 300; quick 48)",
-    )
-    p.add_argument(
-        "--optimizers",
-        type=_name_list,
-        default=None,
-        help="learning: comma-separated optimizers (default the built-ins hybrid, "
-        "qarl, cmaes, random and the installed peers)",
-    )
-    p.add_argument(
-        "--robots",
-        type=_name_list,
-        default=None,
-        help="speed: comma-separated robots (default nao,compliant)",
-    )
-    p.add_argument(
-        "--landscapes",
-        type=_name_list,
-        default=None,
-        help="learning: comma-separated landscapes (default all four; quick ball)",
-    )
-    p.add_argument(
-        "--dims",
-        type=_int_list,
-        default=None,
-        help="learning: comma-separated dimensions (default 2,3,5,10; quick 2,3)",
-    )
+    _add_preset_options(p, PRESET_OPTIONS)
     p.add_argument(
         "--n-jobs",
         type=common.n_jobs_arg,
@@ -130,18 +131,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="learning: processes sharing the runs (-1 = all cores; results do not "
         "depend on it). The speed suite always measures 1 and all cores",
     )
-    p.add_argument(
-        "--instances",
-        type=_instances,
-        default=None,
-        help="coco: COCO instance ids, e.g. 2-6 (default 2-6; quick 2)",
-    )
-    p.add_argument(
-        "--problems-per-dim",
-        type=common.positive_int,
-        default=None,
-        help="coco: narrow problems per dimension (default 15; quick 2)",
-    )
+    _add_preset_options(p, COCO_PRESET_OPTIONS)
     p.add_argument("--seed", type=common.non_negative_int, default=0, help="base seed")
     add_debug_option(p)
     return p
@@ -149,6 +139,19 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _changes(**values) -> dict:
     return {k: v for k, v in values.items() if v is not None}
+
+
+def _run_changes(args, **more) -> dict:
+    """The changes the command line makes to the learning and the COCO presets' runs (seeds,
+    budget, dims, base seed, processes), and ``more``."""
+    return _changes(
+        seeds=args.seeds,
+        budget=args.budget,
+        dims=args.dims,
+        seed=args.seed,
+        n_jobs=args.n_jobs,
+        **more,
+    )
 
 
 def coco_config(args):
@@ -159,15 +162,11 @@ def coco_config(args):
 
     preset = CocoConfig.quick if args.quick else CocoConfig.full
     return preset(
-        **_changes(
+        **_run_changes(
+            args,
             optimizers=args.optimizers or default_coco_optimizers(),
-            seeds=args.seeds,
-            budget=args.budget,
-            dims=args.dims,
             instances=args.instances,
             problems_per_dim=args.problems_per_dim,
-            seed=args.seed,
-            n_jobs=args.n_jobs,
         )
     )
 
@@ -194,15 +193,7 @@ def make_configs(args) -> tuple[SpeedConfig | None, LearningConfig | None]:
     if args.suite in ("learning", "all"):
         preset = LearningConfig.quick if args.quick else LearningConfig.full
         learning = preset(
-            **_changes(
-                optimizers=args.optimizers,
-                seeds=args.seeds,
-                budget=args.budget,
-                dims=args.dims,
-                landscapes=args.landscapes,
-                seed=args.seed,
-                n_jobs=args.n_jobs,
-            )
+            **_run_changes(args, optimizers=args.optimizers, landscapes=args.landscapes)
         )
     return speed, learning
 

@@ -128,6 +128,49 @@ class PatternTrial(RobotTrial):
         return run_switching_trial(SwitchingSpec(replace(spec, robust=None), pattern)).result
 
 
+# The detector's and the switching walks' number options: (flag, type, default, help) rows.
+DETECTOR_OPTIONS = (
+    (
+        "--threshold-margin",
+        common.finite_float,
+        0.5,
+        "measured thresholds: deg beyond the own-terrain extreme",
+    ),
+    ("--hold", common.finite_float, 0.1, "detector hold time (s)"),
+    (
+        "--filter",
+        common.finite_float,
+        0.3,
+        "detector low-pass time constant (s); 0.3 s averages out the "
+        "step's sway (measured: at 0.1 s the flat walk's own dips reach "
+        "the uphill's, see calibrate_detectors)",
+    ),
+    (
+        "--arm-after",
+        common.finite_float,
+        1.5,
+        "detector ignores the first ARM_AFTER s (start-up transient)",
+    ),
+)
+PATTERN_AND_WALK_OPTIONS = (
+    ("--pattern-candidates", common.positive_int, 8, "'reliable': neurons tried per terrain"),
+    (
+        "--pattern-checks",
+        common.positive_int,
+        5,
+        "own-terrain walks per pattern (also measure the thresholds)",
+    ),
+    ("--ramp", common.finite_float, 1.0, "time over which the pattern blends from A to B (s)"),
+    (
+        "--switch-target",
+        common.finite_float,
+        2.0,
+        "distance (m) of the switching walks: 0.5 m before the transition, the rest after it",
+    ),
+    ("--switch-duration", common.finite_float, 40.0, "length of the switching walks (s)"),
+)
+
+
 def build_parser():
     parser = common.study_parser("python -m studies.slopes", DESCRIPTION, budget=300)
     pr.add_paper_trial_options(parser, box_terrain=BOX_TERRAIN)
@@ -163,29 +206,7 @@ def build_parser():
             "extreme of its own-terrain walks beyond --threshold-margin). "
             "Fires in the measured direction (SIGNAL_DIRECTIONS)",
         )
-    parser.add_argument(
-        "--threshold-margin",
-        type=common.finite_float,
-        default=0.5,
-        help="measured thresholds: deg beyond the own-terrain extreme",
-    )
-    parser.add_argument(
-        "--hold", type=common.finite_float, default=0.1, help="detector hold time (s)"
-    )
-    parser.add_argument(
-        "--filter",
-        type=common.finite_float,
-        default=0.3,
-        help="detector low-pass time constant (s); 0.3 s averages out the "
-        "step's sway (measured: at 0.1 s the flat walk's own dips reach "
-        "the uphill's, see calibrate_detectors)",
-    )
-    parser.add_argument(
-        "--arm-after",
-        type=common.finite_float,
-        default=1.5,
-        help="detector ignores the first ARM_AFTER s (start-up transient)",
-    )
+    common.add_number_options(parser, DETECTOR_OPTIONS)
     parser.add_argument(
         "--pattern",
         choices=PATTERN_CHOICES,
@@ -196,36 +217,7 @@ def build_parser():
         "reaches --switch-target on its own terrain in --pattern-checks "
         "noisy walks (ties: the paper's order)",
     )
-    parser.add_argument(
-        "--pattern-candidates",
-        type=common.positive_int,
-        default=8,
-        help="'reliable': neurons tried per terrain",
-    )
-    parser.add_argument(
-        "--pattern-checks",
-        type=common.positive_int,
-        default=5,
-        help="own-terrain walks per pattern (also measure the thresholds)",
-    )
-    parser.add_argument(
-        "--ramp",
-        type=common.finite_float,
-        default=1.0,
-        help="time over which the pattern blends from A to B (s)",
-    )
-    parser.add_argument(
-        "--switch-target",
-        type=common.finite_float,
-        default=2.0,
-        help="distance (m) of the switching walks: 0.5 m before the transition, the rest after it",
-    )
-    parser.add_argument(
-        "--switch-duration",
-        type=common.finite_float,
-        default=40.0,
-        help="length of the switching walks (s)",
-    )
+    common.add_number_options(parser, PATTERN_AND_WALK_OPTIONS)
     robustness.add_option(parser)
     return parser
 

@@ -91,6 +91,12 @@ def add_duration_option(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def add_number_options(parser: argparse.ArgumentParser, options) -> None:
+    """One option per (flag, type, default, help) row, in the rows' order."""
+    for flag, kind, default, text in options:
+        parser.add_argument(flag, type=kind, default=default, help=text)
+
+
 def _one_seed(parser: argparse.ArgumentParser, args, given: dict) -> None:
     """``--seed S`` without ``--seeds`` runs the one seed S; with ``--seeds`` it must be their
     first (the study's main seed)."""

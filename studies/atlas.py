@@ -65,11 +65,10 @@ def build_parser():
         "--optimizer-option optimizer=CMA; checked against the optimizer's "
         "declared options",
     )
-    parser.add_argument(
-        "--batch-size",
-        type=common.positive_int,
-        default=8,
-        help="trials asked and run per batch (the optimizer is told the budget "
+    common.add_batch_size_option(
+        parser,
+        8,
+        "trials asked and run per batch (the optimizer is told the budget "
         "and this batch size before its first ask)",
     )
     parser.add_argument(

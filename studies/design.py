@@ -195,9 +195,7 @@ def build_parser():
         default=0.25,
         help="relative half-width of the box around the current constants, in (0, 1)",
     )
-    parser.add_argument(
-        "--batch-size", type=common.positive_int, default=8, help="designs per CMA-ES batch"
-    )
+    common.add_batch_size_option(parser, 8, "designs per CMA-ES batch")
     return parser
 
 

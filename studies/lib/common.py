@@ -84,6 +84,11 @@ def add_seeds_option(parser: argparse.ArgumentParser, default: str | None) -> No
     )
 
 
+def add_batch_size_option(parser: argparse.ArgumentParser, default: int, text: str) -> None:
+    """``--batch-size``: the trials a study asks for and runs together."""
+    parser.add_argument("--batch-size", type=positive_int, default=default, help=text)
+
+
 def add_duration_option(parser: argparse.ArgumentParser) -> None:
     """``--duration``: a learning trial's length (checked by a dry build of the study's trial)."""
     parser.add_argument(

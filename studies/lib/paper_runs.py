@@ -30,11 +30,10 @@ def add_paper_trial_options(parser, box_terrain: str) -> None:
     per variant side by side on the cores), batch size, trial length, target, and the uniform
     draws of Omega on ``box_terrain``."""
     common.add_seeds_option(parser, "0-4")
-    parser.add_argument(
-        "--batch-size",
-        type=common.positive_int,
-        default=1,
-        help="trials per batch; the maps learn after each batch (the paper: "
+    common.add_batch_size_option(
+        parser,
+        1,
+        "trials per batch; the maps learn after each batch (the paper: "
         "1, after every trial; the cores run the seeds' and variants' "
         "trials side by side)",
     )

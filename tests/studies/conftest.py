@@ -16,11 +16,17 @@ def quick_run(request, tmp_path_factory):
 
 
 @pytest.fixture(scope="module")
-def quick_summary(quick_run, request):
-    """The quick run's summary.json, once the run has exited 0 and written the test module's
-    ``SUMMARY_KEYS`` (at least)."""
+def quick_out(quick_run):
+    """The quick run's folder, once the run has exited 0."""
     code, out = quick_run
     assert code == 0
-    summary = json.loads((out / "summary.json").read_text())
+    return out
+
+
+@pytest.fixture(scope="module")
+def quick_summary(quick_out, request):
+    """The quick run's summary.json, once the run has exited 0 and written the test module's
+    ``SUMMARY_KEYS`` (at least)."""
+    summary = json.loads((quick_out / "summary.json").read_text())
     assert request.module.SUMMARY_KEYS <= set(summary)
     return summary

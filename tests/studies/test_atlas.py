@@ -20,31 +20,28 @@ SUMMARY_KEYS = {
 STUDY, QUICK_ARGS = atlas, ("--n-jobs", "2")  # the quick_run fixture (conftest)
 
 
-def test_quick_run_writes_the_log_the_summary_and_the_figures(quick_run, quick_summary):
-    _, out = quick_run
+def test_quick_run_writes_the_log_the_summary_and_the_figures(quick_out, quick_summary):
     summary = quick_summary
     assert summary["robot"] == "compliant" and summary["optimizer"] == "hybrid"
-    lines = (out / "trials.jsonl").read_text().splitlines()
+    lines = (quick_out / "trials.jsonl").read_text().splitlines()
     assert len(lines) == summary["trials"] == summary["successes"] + summary["failures"]
     assert [json.loads(line)["index"] for line in lines] == list(range(len(lines)))
     for name in ("reward_per_trial.png", "successes_failures.png", "maps.png"):
-        assert (out / name).stat().st_size > 1000
+        assert (quick_out / name).stat().st_size > 1000
     assert summary["random_probe"]["draws"] == 4
 
 
-def test_resume_of_a_finished_study_runs_no_new_trial(quick_run, capsys):
-    _, out = quick_run
-    before = (out / "trials.jsonl").read_text()
-    assert atlas.main(["--resume", str(out), "--n-jobs", "1", "--no-progress"]) == 0
-    assert (out / "trials.jsonl").read_text() == before
+def test_resume_of_a_finished_study_runs_no_new_trial(quick_out, capsys):
+    before = (quick_out / "trials.jsonl").read_text()
+    assert atlas.main(["--resume", str(quick_out), "--n-jobs", "1", "--no-progress"]) == 0
+    assert (quick_out / "trials.jsonl").read_text() == before
 
 
-def test_a_run_folder_is_never_overwritten(quick_run, capsys):
-    _, out = quick_run
-    before = (out / "study.json").read_text()
-    assert atlas.main(["--quick", "--out", str(out), "--n-jobs", "1", "--no-progress"]) == 2
+def test_a_run_folder_is_never_overwritten(quick_out, capsys):
+    before = (quick_out / "study.json").read_text()
+    assert atlas.main(["--quick", "--out", str(quick_out), "--n-jobs", "1", "--no-progress"]) == 2
     assert "already holds a study" in capsys.readouterr().err
-    assert (out / "study.json").read_text() == before
+    assert (quick_out / "study.json").read_text() == before
 
 
 def test_scheduler_without_dask_is_refused(capsys):

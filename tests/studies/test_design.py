@@ -49,17 +49,15 @@ def test_a_bad_span_is_refused_in_one_line(tmp_path, capsys):
     assert len(err) == 1 and "span must be a number in (0, 1), got 1.5" in err[0]
 
 
-def test_quick_run_writes_the_constants_it_found_and_how(quick_run):
-    code, out = quick_run
-    assert code == 0
-    found = json.loads((out / "design.json").read_text())
+def test_quick_run_writes_the_constants_it_found_and_how(quick_out):
+    found = json.loads((quick_out / "design.json").read_text())
     assert found["command"].startswith("python -m studies.design --quick")
     assert found["seed"] == 0 and "perturbation set" in found["objective"]
     assert found["current"]["constants"] == design.current_constants()
     names = {name for _, name in design.DESIGN}
     best = found["best"]["constants"]
     assert {n for group in best.values() for n in group} == names
-    lines = [json.loads(line) for line in (out / "trials.jsonl").read_text().splitlines()]
+    lines = [json.loads(line) for line in (quick_out / "trials.jsonl").read_text().splitlines()]
     assert len(lines) == found["trials"] == 2
     assert set(lines[found["best_trial"]]["physical"]) == names
     # every simulation is counted: 2 per design (stand, walk) here, plus the two re-scores

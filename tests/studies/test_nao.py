@@ -25,8 +25,7 @@ FIGURES = ("fig8_rewards.png", "fig9_success_maps.png", "fig10_ratio.png")
 STUDY, QUICK_ARGS = nao, ("--backend", "sequential")  # the quick_run fixture (conftest)
 
 
-def test_quick_run_writes_the_summary_the_table_and_the_figures(quick_run, quick_summary):
-    _, out = quick_run
+def test_quick_run_writes_the_summary_the_table_and_the_figures(quick_out, quick_summary):
     summary = quick_summary
     assert sorted(summary["seeds"]) == [str(s) for s in SEEDS]
     for seed in SEEDS:
@@ -36,7 +35,7 @@ def test_quick_run_writes_the_summary_the_table_and_the_figures(quick_run, quick
         for name, v in per_seed["variants"].items():
             assert VARIANT_KEYS <= set(v)
             assert v["trials"] == 6 == v["successes"] + v["failures"]
-            lines = (out / f"seed{seed}" / name / "trials.jsonl").read_text().splitlines()
+            lines = (quick_out / f"seed{seed}" / name / "trials.jsonl").read_text().splitlines()
             assert len(lines) == 6
             # batch 1 (the paper's loop): every trial is its own batch
             assert [json.loads(line)["batch"] for line in lines] == list(range(6))
@@ -46,15 +45,14 @@ def test_quick_run_writes_the_summary_the_table_and_the_figures(quick_run, quick
     ratio = rows["N_s/N_f, fixed s_vig = -0.15 (mean from trial 3)"]
     assert len(ratio["values"]) == len(SEEDS)
     for name in FIGURES:
-        assert (out / name).stat().st_size > 1000
+        assert (quick_out / name).stat().st_size > 1000
 
 
-def test_the_seeds_are_different_runs(quick_run):
-    _, out = quick_run
+def test_the_seeds_are_different_runs(quick_out):
     xs = [
         [
             json.loads(line)["x"]
-            for line in (out / f"seed{seed}" / "qarl_fixed" / "trials.jsonl")
+            for line in (quick_out / f"seed{seed}" / "qarl_fixed" / "trials.jsonl")
             .read_text()
             .splitlines()
         ]
@@ -63,20 +61,18 @@ def test_the_seeds_are_different_runs(quick_run):
     assert xs[0] != xs[1]
 
 
-def test_the_variants_are_the_papers_options(quick_run):
-    _, out = quick_run
+def test_the_variants_are_the_papers_options(quick_out):
     for name, (qarl, adaptive) in nao.VARIANTS.items():
-        options = json.loads((out / "seed1" / name / "manifest.json").read_text())["identity"][
-            "optimizer"
-        ]["options"]
+        options = json.loads((quick_out / "seed1" / name / "manifest.json").read_text())[
+            "identity"
+        ]["optimizer"]["options"]
         assert options["adaptive_reward"] is qarl and options["adaptive_vigilance"] is adaptive
         assert options["vigilance"] == (0.0 if adaptive else -0.15)
         assert options["map_shape"] == [5, 5, 5]
         assert (options["rho_min"], options["rho_max"]) == (0.1, 2.5)
 
 
-def test_same_seed_same_trials(quick_run, tmp_path):
-    _, out = quick_run
+def test_same_seed_same_trials(quick_out, tmp_path):
     again = tmp_path / "again"
     assert (
         nao.main(["--quick", "--out", str(again), "--backend", "sequential", "--no-progress"]) == 0
@@ -84,16 +80,15 @@ def test_same_seed_same_trials(quick_run, tmp_path):
     for name in nao.VARIANTS:
         for seed in SEEDS:
             log = f"seed{seed}/{name}/trials.jsonl"
-            xs = [json.loads(line)["x"] for line in (out / log).read_text().splitlines()]
+            xs = [json.loads(line)["x"] for line in (quick_out / log).read_text().splitlines()]
             ys = [json.loads(line)["x"] for line in (again / log).read_text().splitlines()]
             assert xs == ys
 
 
-def test_resume_of_a_finished_study_runs_no_new_trial(quick_run):
-    _, out = quick_run
-    logs = [out / f"seed{s}" / n / "trials.jsonl" for s in SEEDS for n in nao.VARIANTS]
+def test_resume_of_a_finished_study_runs_no_new_trial(quick_out):
+    logs = [quick_out / f"seed{s}" / n / "trials.jsonl" for s in SEEDS for n in nao.VARIANTS]
     before = [log.read_text() for log in logs]
-    assert nao.main(["--resume", str(out), "--backend", "sequential", "--no-progress"]) == 0
+    assert nao.main(["--resume", str(quick_out), "--backend", "sequential", "--no-progress"]) == 0
     assert before == [log.read_text() for log in logs]
 
 

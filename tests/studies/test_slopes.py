@@ -26,15 +26,14 @@ FIGURES = (
 STUDY, QUICK_ARGS = slopes, ("--backend", "sequential")  # the quick_run fixture (conftest)
 
 
-def test_quick_run_writes_the_summary_the_table_and_the_figures(quick_run, quick_summary):
-    _, out = quick_run
+def test_quick_run_writes_the_summary_the_table_and_the_figures(quick_out, quick_summary):
     summary = quick_summary
     for seed in SEEDS:
         runs = summary["seeds"][str(seed)]["runs"]
         assert set(runs) == set(slopes.RUNS)
         for name, run in runs.items():
             assert run["trials"] == 4 == run["successes"] + run["failures"]
-            log = out / f"seed{seed}" / name / "trials.jsonl"
+            log = quick_out / f"seed{seed}" / name / "trials.jsonl"
             assert [json.loads(line)["batch"] for line in log.read_text().splitlines()] == [
                 0,
                 1,
@@ -42,13 +41,13 @@ def test_quick_run_writes_the_summary_the_table_and_the_figures(quick_run, quick
                 3,
             ]  # batch 1: the paper's loop
     assert summary["box"]["trials"] == 2
-    box = json.loads((out / "box_uniform" / "manifest.json").read_text())
+    box = json.loads((quick_out / "box_uniform" / "manifest.json").read_text())
     assert box["identity"]["describe"]["run"] == "box_uniform"
     for transition in slopes.TRANSITIONS:
         sw = summary["switching"][transition]
         assert sw["without"]["runs"] == sw["with"]["runs"] == 2
         assert 0 <= sw["with"]["falls"] <= 2
-        stored = json.loads((out / f"switching_{transition}.json").read_text())
+        stored = json.loads((quick_out / f"switching_{transition}.json").read_text())
         shown = sw["figure_seed"]
         assert stored["without"][shown]["trace"]["filtered"]  # the drawn pair
         assert stored["with"][shown]["trace"]["pitch"]
@@ -59,32 +58,34 @@ def test_quick_run_writes_the_summary_the_table_and_the_figures(quick_run, quick
         cal = summary["switching_settings"]["calibrated"][transition]
         assert cal["direction"] == slopes.SIGNAL_DIRECTIONS["ankle_correction"][transition]
         assert cal["signal"] == "ankle_correction"
-    patterns_json = json.loads((out / "patterns.json").read_text())["patterns"]
+    patterns_json = json.loads((quick_out / "patterns.json").read_text())["patterns"]
     assert all(len(p["check"]["walks"]) == 1 for p in patterns_json.values())
     assert set(summary["patterns"]) == set(slopes.SLOPES)
     for name in FIGURES:
-        assert (out / name).stat().st_size > 1000
+        assert (quick_out / name).stat().st_size > 1000
 
 
-def test_slope_runs_learn_on_their_terrain_with_its_posture(quick_run):
-    _, out = quick_run
+def test_slope_runs_learn_on_their_terrain_with_its_posture(quick_out):
     for name, (terrain, _) in slopes.RUNS.items():
-        first = json.loads((out / "seed0" / name / "trials.jsonl").read_text().splitlines()[0])
+        first = json.loads(
+            (quick_out / "seed0" / name / "trials.jsonl").read_text().splitlines()[0]
+        )
         assert first["status"] == "ok"
         assert first["metrics"]["survival_s"] > 0
-    patterns = json.loads((out / "summary.json").read_text())["patterns"]
+    patterns = json.loads((quick_out / "summary.json").read_text())["patterns"]
     assert patterns["up10"]["ankle_offset_rad"] == pytest.approx(slope_ankle_offset(10.0))
     assert patterns["down10"]["ankle_offset_rad"] > 0 == patterns["flat"]["ankle_offset_rad"]
 
 
-def test_resume_does_not_repeat_trials_or_switching_runs(quick_run):
-    _, out = quick_run
+def test_resume_does_not_repeat_trials_or_switching_runs(quick_out):
     names = [f"seed{s}/{n}/trials.jsonl" for s in SEEDS for n in slopes.RUNS] + [
         f"switching_{t}.json" for t in slopes.TRANSITIONS
     ]
-    before = {n: (out / n).read_text() for n in names}
-    assert slopes.main(["--resume", str(out), "--backend", "sequential", "--no-progress"]) == 0
-    assert before == {n: (out / n).read_text() for n in names}
+    before = {n: (quick_out / n).read_text() for n in names}
+    assert (
+        slopes.main(["--resume", str(quick_out), "--backend", "sequential", "--no-progress"]) == 0
+    )
+    assert before == {n: (quick_out / n).read_text() for n in names}
 
 
 def test_pattern_trial_is_picklable_and_uses_the_terrain_posture():
@@ -191,12 +192,11 @@ def test_bad_switching_options_are_refused():
         slopes.switching_settings(parser.parse_args(["--arm-after", "-2"]), False)
 
 
-def test_resume_with_other_switching_settings_reruns_only_the_switching(quick_run, tmp_path):
+def test_resume_with_other_switching_settings_reruns_only_the_switching(quick_out, tmp_path):
     import shutil
 
-    _, out = quick_run
     copy = tmp_path / "copy"
-    shutil.copytree(out, copy)
+    shutil.copytree(quick_out, copy)
     logs = {n: (copy / "seed0" / n / "trials.jsonl").read_text() for n in slopes.RUNS}
     assert (
         slopes.main(
@@ -262,9 +262,8 @@ def test_robust_is_a_setting_of_the_slopes_study():
     assert slopes.settings(slopes.build_parser().parse_args([]))["robust"] is False
 
 
-def test_quick_run_counts_simulations_and_checks_the_downhill_run(quick_run):
-    _, out = quick_run
-    summary = json.loads((out / "summary.json").read_text())
+def test_quick_run_counts_simulations_and_checks_the_downhill_run(quick_out):
+    summary = json.loads((quick_out / "summary.json").read_text())
     assert summary["robustness"]["run"] == slopes.CHECKED == "down10_adaptive"
     runs = [run for seed in summary["seeds"].values() for run in seed["runs"].values()]
     runs += [summary["box"]] if "box" in summary else []

@@ -171,6 +171,22 @@ PATTERN_AND_WALK_OPTIONS = (
 )
 
 
+def add_detector_options(parser) -> None:
+    """The terrain detector's threshold per transition, then ``DETECTOR_OPTIONS``."""
+    for transition, default in DEFAULT_THRESHOLDS_DEG.items():
+        parser.add_argument(
+            f"--threshold-{transition.replace('_', '-')}",
+            type=common.finite_float,
+            default=default,
+            dest=f"threshold_{transition}",
+            help=f"detector threshold on {transition} (deg of the detector's "
+            "signal); default: measured on the first terrain (the "
+            "extreme of its own-terrain walks beyond --threshold-margin). "
+            "Fires in the measured direction (SIGNAL_DIRECTIONS)",
+        )
+    common.add_number_options(parser, DETECTOR_OPTIONS)
+
+
 def build_parser():
     parser = common.study_parser("python -m studies.slopes", DESCRIPTION, budget=300)
     pr.add_paper_trial_options(parser, box_terrain=BOX_TERRAIN)
@@ -195,18 +211,7 @@ def build_parser():
         default=0.01,
         help="initial joint noise (rad) of the repeated switching runs",
     )
-    for transition, default in DEFAULT_THRESHOLDS_DEG.items():
-        parser.add_argument(
-            f"--threshold-{transition.replace('_', '-')}",
-            type=common.finite_float,
-            default=default,
-            dest=f"threshold_{transition}",
-            help=f"detector threshold on {transition} (deg of the detector's "
-            "signal); default: measured on the first terrain (the "
-            "extreme of its own-terrain walks beyond --threshold-margin). "
-            "Fires in the measured direction (SIGNAL_DIRECTIONS)",
-        )
-    common.add_number_options(parser, DETECTOR_OPTIONS)
+    add_detector_options(parser)
     parser.add_argument(
         "--pattern",
         choices=PATTERN_CHOICES,

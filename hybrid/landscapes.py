@@ -65,17 +65,6 @@ class Landscape:
         for key, value in derived.items():
             object.__setattr__(self, key, value)
 
-    def _set_one_region(self, best_x, fraction: float, length: float, **derived):
-        """``_set`` for a one-region landscape: its quality ``peak`` at ``best_x`` (``_quality``
-        with width ``length``) and its success ``fraction``."""
-        self._set(
-            **derived,
-            best_x=best_x,
-            success_fraction=fraction,
-            best_quality=float(self.peak),
-            length=length,
-        )
-
     def _placement_rng(self) -> np.random.Generator:
         code = sum(ord(c) for c in self.name)
         return np.random.default_rng([_PLACEMENT_SALT, code, self.seed])
@@ -145,7 +134,31 @@ class Landscape:
 
 
 @dataclass(frozen=True)
-class ThinBand(Landscape):
+class _OneRegion(Landscape):
+    """Base of the landscapes with one success region (their own ``fraction`` and ``peak``
+    fields): ``_place(fraction)`` sets the region from the checked fraction."""
+
+    def __post_init__(self):
+        super().__post_init__()
+        self._place(_check_fraction(self.fraction))
+
+    def _place(self, fraction: float) -> None:
+        raise NotImplementedError
+
+    def _set_region(self, best_x, fraction: float, length: float, **derived):
+        """``_set`` with the quality ``peak`` at ``best_x`` (``_quality`` with width ``length``)
+        and the success ``fraction``."""
+        self._set(
+            **derived,
+            best_x=best_x,
+            success_fraction=fraction,
+            best_quality=float(self.peak),
+            length=length,
+        )
+
+
+@dataclass(frozen=True)
+class ThinBand(_OneRegion):
     """|x_2 - g(x_1)| < w with g(t) = 0.5 + amplitude sin(2 pi (waves t + phase)); fraction = 2 w.
 
     A band around a curve in the (x_1, x_2) plane, extruded along the other coordinates; the
@@ -158,9 +171,7 @@ class ThinBand(Landscape):
     peak: float = 1.0
     name = "band"
 
-    def __post_init__(self):
-        super().__post_init__()
-        fraction = _check_fraction(self.fraction)
+    def _place(self, fraction: float) -> None:
         checks.positive("waves", self.waves)
         half_width = fraction / 2.0
         if not 0.0 <= self.amplitude <= 0.5 - half_width:
@@ -172,7 +183,7 @@ class ThinBand(Landscape):
         phase = float(rng.random())
         best_x = rng.uniform(0.2, 0.8, self.dim)
         best_x[1] = self._curve(best_x[0], phase)
-        self._set_one_region(best_x, fraction, 0.25, half_width=half_width, phase=phase)
+        self._set_region(best_x, fraction, 0.25, half_width=half_width, phase=phase)
 
     def _curve(self, t, phase=None):
         phase = self.phase if phase is None else phase
@@ -183,16 +194,14 @@ class ThinBand(Landscape):
 
 
 @dataclass(frozen=True)
-class SmallBall(Landscape):
+class SmallBall(_OneRegion):
     """A ball of volume ``fraction`` wholly inside the box; the quality peaks off-centre."""
 
     fraction: float = 0.001
     peak: float = 1.0
     name = "ball"
 
-    def __post_init__(self):
-        super().__post_init__()
-        fraction = _check_fraction(self.fraction)
+    def _place(self, fraction: float) -> None:
         radius = (fraction / ball_volume(self.dim, 1.0)) ** (1.0 / self.dim)
         if radius >= 0.5:
             raise ValueError(
@@ -203,7 +212,7 @@ class SmallBall(Landscape):
         centre = rng.uniform(radius, 1.0 - radius, self.dim)
         direction = rng.standard_normal(self.dim)
         best_x = centre + 0.5 * radius * direction / np.linalg.norm(direction)
-        self._set_one_region(best_x, fraction, radius, radius=radius, centre=centre)
+        self._set_region(best_x, fraction, radius, radius=radius, centre=centre)
 
     def _distance(self, X):
         return np.maximum(0.0, np.linalg.norm(X - self.centre, axis=1) - self.radius)
@@ -283,7 +292,7 @@ class Islands(Landscape):
 
 
 @dataclass(frozen=True)
-class ThinEllipsoid(Landscape):
+class ThinEllipsoid(_OneRegion):
     """A prolate spheroid along a (seeded, signed) main diagonal of the box, at a seeded centre.
 
     Semi-axes a (long) and a / aspect (the dim - 1 others); volume fraction exact. ``aspect=None``
@@ -300,9 +309,7 @@ class ThinEllipsoid(Landscape):
     max_aspect = 20.0
     max_extent = 0.45
 
-    def __post_init__(self):
-        super().__post_init__()
-        fraction = _check_fraction(self.fraction)
+    def _place(self, fraction: float) -> None:
         aspect = self._default_aspect(fraction) if self.aspect is None else self.aspect
         if isinstance(aspect, bool) or not isinstance(aspect, (int, float)) or aspect < 1.0:
             raise ValueError(f"aspect={aspect!r}: expected None or a number >= 1")
@@ -319,7 +326,7 @@ class ThinEllipsoid(Landscape):
         # The centre depends on the seed (anywhere the ellipsoid still fits in the box), so a
         # method that starts at the box centre is not handed the region.
         centre = rng.uniform(extent, 1.0 - extent, self.dim)
-        self._set_one_region(
+        self._set_region(
             centre + 0.5 * long_axis * axis,
             fraction,
             long_axis / 2,

@@ -15,7 +15,7 @@ statistics over many draws (median survival, success share) are stable.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -243,6 +243,11 @@ class BalanceReflexes:
 CPG_GAINS = ("sway_entrainment_gain", "fall_ankle_gain", "ankle_pitch_kp")
 
 
+def _amplitude_fields(constants) -> list[str]:
+    """The learnt amplitudes (``amp_*`` fields) of GaitConstants, in their order."""
+    return [f.name for f in fields(constants) if f.name.startswith("amp_")]
+
+
 @dataclass(frozen=True)
 class GaitConstants:
     """The CPG side of the design: base rhythm, amplitudes (rad per unit activity) and gains.
@@ -268,10 +273,7 @@ class GaitConstants:
     def __post_init__(self) -> None:
         ranges = {
             "sigma_s": (0.1, 50.0),
-            "amp_hip_roll": (0.0, 2.0),
-            "amp_hip_pitch": (0.0, 2.0),
-            "amp_knee": (0.0, 2.0),
-            "amp_ankle_pitch": (0.0, 2.0),
+            **dict.fromkeys(_amplitude_fields(self), (0.0, 2.0)),
             "hip_flexion_bias": (-0.5, 0.5),
             **{name: SCALAR_RANGES[name] for name in CPG_GAINS},
         }

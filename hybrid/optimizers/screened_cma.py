@@ -22,11 +22,9 @@ phase's CMA-ES: its mean, step size and covariance have followed the failures' r
 region and point along it. With ``region_sigma_factor`` = kappa > 0 it restarts CMA-ES at the best
 success with step size sigma = kappa x d_f / sqrt(dim), d_f the distance from that success to
 its nearest failure (the region is no wider than d_f where it was found). Measured (README,
-"Status"): the restart falls less on the toy landscapes at dims 5 and 10 and on the compliant
-robot (0.36 x CMA-ES's failures against 0.50 x), but there it refines the part of the region
-where the first success was found and its best gait stays 32 % below CMA-ES's, while the
-continued search matches CMA-ES's best gait (the robot's restart figures predate the fix that
-starts the restart at the best success of the batch being told).
+"Status"): the restart falls less on the toy landscapes at dims 5 and 10, but on the compliant
+robot's seed 0 it fell more than the continued search and its best gait was a third slower (it
+refines the part of the region where the first success was found).
 
 Vigilance. Algorithm 1 with a target: after every region-phase trial, s_vig falls by
 ``vigilance_step`` when N_s > r N_f and rises when N_s < r N_f, where N_s / N_f count the

@@ -184,7 +184,7 @@ def add_detector_options(parser) -> None:
             "extreme of its own-terrain walks beyond --threshold-margin). "
             "Fires in the measured direction (SIGNAL_DIRECTIONS)",
         )
-    common.add_number_options(parser, DETECTOR_OPTIONS)
+    common.add_options(parser, DETECTOR_OPTIONS)
 
 
 def build_parser():
@@ -222,7 +222,7 @@ def build_parser():
         "reaches --switch-target on its own terrain in --pattern-checks "
         "noisy walks (ties: the paper's order)",
     )
-    common.add_number_options(parser, PATTERN_AND_WALK_OPTIONS)
+    common.add_options(parser, PATTERN_AND_WALK_OPTIONS)
     robustness.add_option(parser)
     return parser
 

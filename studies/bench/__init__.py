@@ -102,11 +102,6 @@ COCO_PRESET_OPTIONS = (
 )
 
 
-def _add_preset_options(parser: argparse.ArgumentParser, options) -> None:
-    for flag, kind, text in options:
-        parser.add_argument(flag, type=kind, default=None, help=text)
-
-
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="python -m studies.bench",
@@ -123,7 +118,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="PNG",
         help="learning plot (default: beside --json, else runs/<time>-bench/)",
     )
-    _add_preset_options(p, PRESET_OPTIONS)
+    common.add_options(p, PRESET_OPTIONS)
     p.add_argument(
         "--n-jobs",
         type=common.n_jobs_arg,
@@ -131,7 +126,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="learning: processes sharing the runs (-1 = all cores; results do not "
         "depend on it). The speed suite always measures 1 and all cores",
     )
-    _add_preset_options(p, COCO_PRESET_OPTIONS)
+    common.add_options(p, COCO_PRESET_OPTIONS)
     p.add_argument("--seed", type=common.non_negative_int, default=0, help="base seed")
     add_debug_option(p)
     return p

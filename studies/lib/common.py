@@ -96,10 +96,12 @@ def add_duration_option(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def add_number_options(parser: argparse.ArgumentParser, options) -> None:
-    """One option per (flag, type, default, help) row, in the rows' order."""
-    for flag, kind, default, text in options:
-        parser.add_argument(flag, type=kind, default=default, help=text)
+def add_options(parser: argparse.ArgumentParser, rows, default=None) -> None:
+    """One option per (flag, type, help) or (flag, type, default, help) row, in the rows'
+    order; a three-field row takes ``default``."""
+    for row in rows:
+        flag, kind, *value, text = row
+        parser.add_argument(flag, type=kind, default=value[0] if value else default, help=text)
 
 
 def _one_seed(parser: argparse.ArgumentParser, args, given: dict) -> None:

@@ -25,6 +25,8 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+import checks
+
 from . import declaration
 
 ASKED_MEMORY = 10_000  # asked, not yet told unit points kept for exact tells (oldest dropped)
@@ -191,6 +193,14 @@ class Optimizer(ABC):
         """The optimizer's own recommendation; by default the best evaluated success."""
         best = self.best
         return None if best is None else best[0]
+
+    def recommendations(self, k: int) -> np.ndarray:
+        """Up to k candidate recommendations as rows, the optimizer's choice first (the first
+        row is ``recommend()``); by default ``recommend()`` alone. For a caller that can test
+        candidates, e.g. under perturbations, before it trusts one."""
+        checks.integer("k", k, 1)
+        rec = self.recommend()
+        return np.empty((0, self.dim)) if rec is None else np.asarray(rec, dtype=float)[None]
 
     @property
     def stopped(self) -> bool:

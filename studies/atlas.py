@@ -142,6 +142,18 @@ def build_parser():
         "perturbations -- or the paper's Sec. II-F neuron nearest the best "
         "trial (best); see hybrid/optimizers/qarl.py",
     )
+    parser.add_argument(
+        "--validate",
+        type=common.non_negative_int,
+        default=4,
+        metavar="K",
+        help="test the recommendation before trusting it: up to K candidates "
+        "(recommendations(K) of the optimizer: for the medoid, the most central "
+        "success, then the most central of each of K parts of the successes) re-run "
+        "under the perturbation set with other random draws than the final check's; "
+        "the first that holds every run is recommended, else the one that held most "
+        "(0: the optimizer's recommend(); costs up to 10 K simulations)",
+    )
     robustness.add_option(parser)
     return parser
 
@@ -179,6 +191,7 @@ def settings(args) -> dict:
         "quick": bool(args.quick),
         "robust": bool(args.robust),
         "recommendation": args.recommendation,
+        "validate": args.validate,
     }
 
 
@@ -465,6 +478,7 @@ def _main(argv=None) -> int:
     if len(cfg["seeds"]) > 1:
         summary["seeds"] = over_seeds(cfg, trial, out, args, resume, summary)
 
+    summary["validation"] = validate_recommendation(trial, result.optimizer, cfg, summary)
     summary["robustness"] = check_robustness(trial, summary)
     summary["simulations_total"] = total_simulations(summary)
     summary["wall_s"] = watch.elapsed
@@ -474,6 +488,20 @@ def _main(argv=None) -> int:
     common.say(report(summary))
     common.say(f"\nfigures, trials.jsonl and summary.json are in {out}/")
     return 0
+
+
+def validate_recommendation(trial: RobotTrial, optimizer, cfg: dict, summary: dict):
+    """``--validate K``: the recommendation chosen among the optimizer's K candidates by the
+    perturbation set (``robustness.validate``); it replaces ``summary["recommendation"]``.
+    None (nothing run) with K = 0 or fewer than two candidates."""
+    k = cfg.get("validate", 0)  # a study stored before --validate existed did not validate
+    candidates = optimizer.recommendations(k) if k and summary["recommendation"] else []
+    if len(candidates) < 2:
+        return None
+    common.say(f"validating the recommendation: up to {len(candidates)} candidates")
+    validation = robustness.validate(trial, candidates)
+    summary["recommendation"] = validation["candidates"][validation["chosen"]]["params"]
+    return validation
 
 
 def check_robustness(trial: RobotTrial, summary: dict) -> dict:
@@ -488,6 +516,7 @@ def total_simulations(summary: dict) -> int:
     probe, the compared optimizers, the further seeds, the best-gait re-run and the robustness
     check."""
     total = summary["simulations"] + summary["robustness"]["simulations"]
+    total += (summary.get("validation") or {}).get("simulations", 0)
     total += 1 if "best_gait" in summary else 0
     total += (summary.get("random_probe") or {}).get("simulations", 0)
     total += sum(
@@ -612,6 +641,21 @@ def report(summary: dict) -> str:
             + str(rob["recommendation"])
             + "\n"
             + common.format_table(robustness.headers(rob), robustness.table(rob))
+        )
+    validation = summary.get("validation")
+    if validation:
+        text += "\n\nvalidation of the recommendation (other random draws than the check's)\n"
+        text += common.format_table(
+            ("candidate", "held", "failed runs", "chosen"),
+            [
+                (
+                    i,
+                    c["held"],
+                    ", ".join(c["failed"]) or "-",
+                    "yes" if i == validation["chosen"] else "",
+                )
+                for i, c in enumerate(validation["candidates"])
+            ],
         )
     if "compare" in summary:
         comp = [

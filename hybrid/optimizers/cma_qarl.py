@@ -238,6 +238,14 @@ class HybridCMAQARL(SuccessFailureMaps, Optimizer):
             unit = neurons[np.argmin(np.sum((neurons - best) ** 2, axis=1))].copy()
         return None if unit is None else self.to_physical(unit)
 
+    def recommendations(self, k: int) -> np.ndarray:
+        """``recommend()`` first, then the rule's further candidates (``medoid`` /
+        ``deepest``: told successes; ``best``: the neuron alone)."""
+        checks.integer("k", k, 1)
+        if self.learner.config.recommendation == "best":
+            return super().recommendations(k)
+        return self.to_physical(self.learner.recommend_units(k))
+
     def _success_neurons(self) -> np.ndarray:
         """The live success map's neurons and those of the regions left."""
         maps = [self.learner.success_map, *self.region_maps]

@@ -31,7 +31,10 @@ Departures from the strictly sequential loop of the paper, all documented choice
   success closer to them than that failure (an isolated lucky success is not a region), ties to
   the higher reward. ``"deepest"`` falls back to ``"best"`` without any failure. Both keep the
   told points in the learner (and its state). How often each survives the perturbation set on
-  the flagship is measured in the README ("Long walks and robustness").
+  the flagship is measured in the README ("Long walks and robustness"). ``recommendations(k)``
+  gives up to k candidates for a caller that tests them before trusting one (the flagship's
+  ``--validate``): the medoid, then the most central success of each other part of a k-means
+  partition of the successes; the k deepest successes; the Sec. II-F neuron alone.
 * Sampling. ``sampling="uniform"`` is the paper. ``"near_success"`` (an improvement for higher
   dimensions, not in the seeds) draws a share ``near_success_share`` of the candidates from a
   Gaussian of width ``near_success_sigma`` around success-map neurons once a success exists.
@@ -357,15 +360,24 @@ class SuccessFailureLearner:
     def recommend_unit(self) -> np.ndarray | None:
         """Sec. II-F: the success-map neuron closest to the trial with the maximal reward;
         "medoid" / "deepest": a told success inside the region (module docstring)."""
+        units = self.recommend_units(1)
+        return units[0].copy() if len(units) else None
+
+    def recommend_units(self, k: int) -> np.ndarray:
+        """Up to k candidate recommendations (unit rows), the rule's choice first: "medoid"
+        the most central told success and those of the parts of the successes
+        (``medoid_successes``), "deepest" the told successes by clearance from the told
+        failures (the supported ones first); "best" the Sec. II-F neuron alone (and
+        "deepest" without any failure)."""
         if self.best_unit is None:
-            return None
+            return np.empty((0, self.dim))
         if self.config.recommendation == "medoid":
-            return self.medoid_success()
+            return self.medoid_successes(k)
         if self.config.recommendation == "deepest":
-            deepest = self.deepest_success()
-            if deepest is not None:
+            deepest = self.deepest_successes(k)
+            if len(deepest):
                 return deepest
-        return self.success_map.weights[self.success_map.winner(self.best_unit)].copy()
+        return self.success_map.weights[[self.success_map.winner(self.best_unit)]].copy()
 
     def _told_points(self):
         points = np.array([t[0] for t in self.told], dtype=float).reshape(-1, self.dim)
@@ -373,28 +385,40 @@ class SuccessFailureLearner:
         reward = np.array([t[2] for t in self.told], dtype=float)
         return points[success], points[~success], reward[success]
 
-    def medoid_success(self) -> np.ndarray | None:
-        """The told success with the smallest summed distance to all other successes."""
+    def medoid_successes(self, k: int) -> np.ndarray:
+        """The most central told success (smallest summed distance to the other successes),
+        then, of a k-means partition of the successes into k parts, the most central success
+        of each part but the one holding that first candidate, the largest part first: up to
+        k candidates spread over the region."""
         S, _, _ = self._told_points()
         if len(S) == 0:
-            return None
-        total = pairwise(S, S, lambda d: d.sum(axis=1))
-        return S[int(np.argmin(total))].copy()
+            return S
+        first = _medoid(S)
+        if k == 1 or len(S) == 1:
+            return first[None]
+        from scipy.cluster.vq import kmeans2  # here: workers never need it
 
-    def deepest_success(self) -> np.ndarray | None:
-        """The told success farthest from every told failure, among the successes that have
-        another success closer than their nearest failure; None without failures."""
+        parts = min(k, len(S))
+        # a fixed stream: asking for candidates never moves the learner's own RNG
+        _, labels = kmeans2(S, parts, minit="++", seed=np.random.default_rng(0))
+        own = labels[int(np.flatnonzero(np.all(S == first, axis=1))[0])]
+        groups = [np.flatnonzero(labels == c) for c in range(parts) if c != own]
+        groups = sorted((g for g in groups if len(g)), key=len, reverse=True)
+        return np.array([first, *(_medoid(S[g]) for g in groups)])
+
+    def deepest_successes(self, k: int) -> np.ndarray:
+        """The k told successes farthest from every told failure, those with another success
+        closer than their nearest failure first (ties: the higher reward); none without a
+        failure."""
         S, F, reward = self._told_points()
         if len(S) == 0 or len(F) == 0:
-            return None
+            return np.empty((0, self.dim))
         clearance = pairwise(S, F, lambda d: d.min(axis=1))
         nearest = pairwise(S, S, lambda d: np.where(d > 0, d, np.inf).min(axis=1))
         supported = nearest < clearance
-        if not supported.any():
-            supported[:] = True
-        order = np.lexsort((reward, clearance))  # clearance, then reward
-        chosen = next(i for i in order[::-1] if supported[i])
-        return S[chosen].copy()
+        order = np.lexsort((reward, clearance))[::-1]  # clearance, then reward, descending
+        order = np.concatenate([order[supported[order]], order[~supported[order]]])
+        return S[order[:k]].copy()
 
     def map_weights(self) -> tuple[np.ndarray, np.ndarray]:
         return self.success_map.weights.copy(), self.failure_map.weights.copy()
@@ -455,6 +479,12 @@ class SuccessFailureLearner:
         self.told = [list(t) for t in state.get("told", [])]
 
 
+def _medoid(S: np.ndarray) -> np.ndarray:
+    """The row of S with the smallest summed distance to the other rows (ties: the first)."""
+    total = pairwise(S, S, lambda d: d.sum(axis=1))
+    return S[int(np.argmin(total))].copy()
+
+
 def pairwise(A: np.ndarray, B: np.ndarray, reduce) -> np.ndarray:
     """``reduce`` (row-wise) of the Euclidean distances from each row of A to all rows of B,
     a block of PAIRWISE_ROWS rows of A at a time."""
@@ -508,6 +538,10 @@ class QARL(SuccessFailureMaps, Optimizer):
     def recommend(self):
         unit = self.learner.recommend_unit()
         return None if unit is None else self.to_physical(unit)
+
+    def recommendations(self, k: int) -> np.ndarray:
+        checks.integer("k", k, 1)
+        return self.to_physical(self.learner.recommend_units(k))
 
     def _ask_unit(self, n: int) -> np.ndarray:
         return self.learner.screen(n)

@@ -9,6 +9,13 @@ simulation is counted (``simulations``) and the study summary reports trials *an
 
 ``check``: the best trial and the recommendation re-run under the whole perturbation set (no
 early stop), as ``{"best": "k/n", "recommendation": "k/n", "variants": {...}}``.
+
+``validate``: a recommendation tested before it is trusted. Candidates (the optimizer's
+``recommendations(k)``, its own choice first) re-run under the whole set one after another; the
+first that holds every run is chosen, else the one that held most (the earlier on a tie). Its
+jitter and noise draws use ``VALIDATION_SEED``, which ``check`` does not use, so the final
+check's random runs are fresh draws for the chosen point (its friction, push, step and long-walk
+runs are the same runs: those the choice is made for).
 """
 
 from __future__ import annotations
@@ -20,6 +27,8 @@ from studies.lib.learning import best_success
 
 STUDY_SET = Perturbations(stop_at_failure=True)  # --robust: stop at the first failing run
 CHECK_SET = Perturbations()  # the final check: every run, for the table
+CHECK_SEED = 0  # the final check's random draws (jitter, noise)
+VALIDATION_SEED = 1  # the validation's: other draws than the check's
 
 
 def add_option(parser) -> None:
@@ -44,7 +53,7 @@ def simulations(records: Sequence[Mapping]) -> int:
     return int(sum(int(r.get("metrics", {}).get("simulations") or 1) for r in records))
 
 
-def check(trial, points: Mapping[str, Sequence[float] | None], seed: int = 0) -> dict:
+def check(trial, points: Mapping[str, Sequence[float] | None], seed: int = CHECK_SEED) -> dict:
     """Re-run each named point (e.g. best, recommendation) under the whole perturbation set.
 
     ``trial`` is a ``studies.lib.trials.RobotTrial``; a None point is skipped (reported as None).
@@ -63,6 +72,35 @@ def check(trial, points: Mapping[str, Sequence[float] | None], seed: int = 0) ->
         for run in res.robust_runs:
             out["variants"].setdefault(run["variant"], {})[name] = bool(run["success"])
     return out
+
+
+def validate(trial, candidates: Sequence[Sequence[float]], seed: int = VALIDATION_SEED) -> dict:
+    """Choose among candidate recommendations by re-running them under the whole perturbation
+    set (module docstring). Returns {"chosen": index, "candidates": [{"params", "held",
+    "failed": [variants]}...], "simulations": n}; the candidates after the first that held
+    every run are not run."""
+    tried, passed = [], []
+    for x in candidates:
+        res = trial.result(x, seed=seed, robust=CHECK_SET)
+        tried.append(
+            {
+                "params": [float(v) for v in x],
+                "held": f"{res.robust_passed}/{res.robust_total}",
+                "failed": [r["variant"] for r in res.robust_runs if not r["success"]],
+                "simulations": res.simulations,
+            }
+        )
+        passed.append(res.robust_passed)
+        if res.robust_passed == res.robust_total:
+            break
+    if not tried:
+        raise ValueError("validate: no candidate recommendation to run")
+    chosen = max(range(len(tried)), key=lambda i: (passed[i], -i))
+    return {
+        "chosen": chosen,
+        "candidates": tried,
+        "simulations": sum(t["simulations"] for t in tried),
+    }
 
 
 def table(robustness: Mapping) -> list[tuple]:

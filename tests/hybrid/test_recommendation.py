@@ -115,3 +115,66 @@ def test_inside_recommendations_pass_the_optimizer_contract(name, kind):
     check_optimizer(
         lambda bounds, seed: hybrid.make(name, bounds=bounds, seed=seed, recommendation=kind)
     )
+
+
+def _two_discs(x):
+    """Successes in two discs, of radius 0.1 at (0.25, 0.5) and of radius 0.2 at (0.75, 0.5);
+    failures elsewhere, rewarded as they near a disc."""
+    near = min(np.linalg.norm(x - [0.25, 0.5]) / 0.1, np.linalg.norm(x - [0.75, 0.5]) / 0.2)
+    return Outcome(True, 1.0) if near < 1 else Outcome(False, 1.0 - near / 10)
+
+
+def _told_discs(name, kind, n, seed):
+    opt = hybrid.make(name, bounds=BOUNDS, seed=0, recommendation=kind)
+    X = np.random.default_rng(seed).random((n, 2))
+    outcomes = [_two_discs(x) for x in X]
+    opt.tell(X, outcomes)
+    return opt, X, outcomes
+
+
+def test_medoid_candidates_start_at_the_recommendation_and_cover_both_regions():
+    opt, X, outcomes = _told_discs("qarl", "medoid", 400, 3)
+    rows = opt.recommendations(4)
+    assert np.allclose(rows[0], opt.recommend()) and len(rows) == 4
+    assert len({tuple(r) for r in rows}) == len(rows)
+    told = {tuple(x) for x, o in zip(X, outcomes) if o.success}
+    assert all(tuple(r) in told for r in rows)
+    assert {bool(r[0] > 0.5) for r in rows} == {True, False}  # a candidate in each disc
+    assert np.allclose(opt.recommendations(1), [opt.recommend()])
+    twin = hybrid.restore(opt.state_dict())
+    assert np.allclose(twin.recommendations(4), rows)
+    assert (twin.ask(3) == opt.ask(3)).all()  # asking for candidates moved no random stream
+
+
+def test_deepest_candidates_are_ordered_by_their_clearance_from_the_failures():
+    opt, X, outcomes = _told_discs("qarl", "deepest", 300, 4)
+    rows = opt.recommendations(5)
+    assert np.allclose(rows[0], opt.recommend()) and len(rows) == 5
+    F = X[[not o.success for o in outcomes]]
+    clearance = [np.min(np.linalg.norm(F - r, axis=1)) for r in rows]
+    assert clearance == sorted(clearance, reverse=True)
+
+
+def test_the_hybrids_candidates_are_its_told_successes_its_recommendation_first():
+    opt = hybrid.make("hybrid", bounds=BOUNDS, seed=0, recommendation="medoid")
+    told = set()
+    for _ in range(40):
+        X = opt.ask(8)
+        outcomes = [_two_discs(x) for x in X]
+        opt.tell(X, outcomes)
+        told |= {tuple(x) for x, o in zip(X, outcomes) if o.success}
+    rows = opt.recommendations(4)
+    assert len(rows) == 4 and np.allclose(rows[0], opt.recommend())
+    assert all(tuple(r) in told for r in rows)
+
+
+@pytest.mark.parametrize("name", ["cmaes", "random", "hybrid"])
+def test_recommendations_default_to_the_recommendation_alone(name):
+    opt = hybrid.make(name, bounds=BOUNDS, seed=0)
+    assert opt.recommendations(3).shape == (0, 2)
+    with pytest.raises(ValueError, match="k=0: expected an int >= 1"):
+        opt.recommendations(0)
+    X = opt.ask(8)
+    opt.tell(X, [Outcome(True, float(x[0])) for x in X])
+    rows = opt.recommendations(3)
+    assert rows.shape == (1, 2) and np.allclose(rows[0], opt.recommend())

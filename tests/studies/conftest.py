@@ -1,6 +1,8 @@
-"""The fixtures the study tests share: one quick run of the module's study, and its summary."""
+"""The fixtures the study tests share: one quick run of the module's study, and its summary;
+a trial with scripted perturbation-set results."""
 
 import json
+from types import SimpleNamespace
 
 import pytest
 
@@ -30,3 +32,22 @@ def quick_summary(quick_out, request):
     summary = json.loads((quick_out / "summary.json").read_text())
     assert request.module.SUMMARY_KEYS <= set(summary)
     return summary
+
+
+class _ScriptedTrial:
+    """A trial whose perturbation-set result per candidate is given: {x[0]: passed of 10}."""
+
+    def __init__(self, passed):
+        self.passed, self.calls = passed, []
+
+    def result(self, x, seed, robust):
+        self.calls.append((float(x[0]), seed))
+        k = self.passed[float(x[0])]
+        runs = [{"variant": f"v{i}", "success": i < k} for i in range(10)]
+        return SimpleNamespace(robust_passed=k, robust_total=10, robust_runs=runs, simulations=10)
+
+
+@pytest.fixture
+def scripted_trial():
+    """``_ScriptedTrial``: build one with {candidate's first coordinate: runs held of 10}."""
+    return _ScriptedTrial

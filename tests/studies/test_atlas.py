@@ -1,5 +1,6 @@
 import json
 
+import numpy as np
 import pytest
 
 from studies import atlas
@@ -175,3 +176,28 @@ def test_compare_with_limits_the_compared_optimizers():
     cfg = {"optimizer": "hybrid", "compare": True, "compare_with": ["cmaes", "hybrid"]}
     assert atlas.run_names(cfg) == ["hybrid", "cmaes"]
     assert atlas.run_names({**cfg, "compare": False}) == ["hybrid"]
+
+
+class _Candidates:
+    def __init__(self, rows):
+        self.rows = rows
+
+    def recommendations(self, k):
+        return np.array(self.rows[:k], dtype=float)
+
+
+def test_validate_replaces_the_recommendation_by_the_candidate_that_held_all(scripted_trial):
+    summary = {"recommendation": [0.0]}
+    trial = scripted_trial({0.0: 8, 1.0: 10})
+    out = atlas.validate_recommendation(
+        trial, _Candidates([[0.0], [1.0]]), {"validate": 4}, summary
+    )
+    assert out["chosen"] == 1 and summary["recommendation"] == [1.0]
+    for cfg, rows in (
+        ({"validate": 0}, [[0.0], [1.0]]),
+        ({}, [[0.0], [1.0]]),
+        ({"validate": 4}, [[0.0]]),
+    ):
+        kept = {"recommendation": [0.0]}  # off, a study stored before --validate, one candidate
+        assert atlas.validate_recommendation(trial, _Candidates(rows), cfg, kept) is None
+        assert kept["recommendation"] == [0.0]

@@ -90,3 +90,28 @@ def test_a_robust_failure_whose_nominal_run_succeeded_ranks_above_every_nominal_
     assert not trial.outcome(fragile).success
     best_nominal_failure = FAILURE_REWARDS["survival_progress"](standing, 0.02) + 0.0
     assert trial.outcome(fragile).reward > max(best_nominal_failure, spec.duration_s + 1.0)
+
+
+def test_validation_takes_the_first_candidate_that_holds_every_run_and_runs_no_more(
+    scripted_trial,
+):
+    trial = scripted_trial({0.0: 8, 1.0: 10, 2.0: 10})
+    out = robustness.validate(trial, [[0.0], [1.0], [2.0]])
+    assert out["chosen"] == 1 and len(out["candidates"]) == 2 and out["simulations"] == 20
+    assert out["candidates"][0]["held"] == "8/10" and out["candidates"][0]["failed"] == ["v8", "v9"]
+    assert {seed for _, seed in trial.calls} == {robustness.VALIDATION_SEED}
+    assert robustness.VALIDATION_SEED != robustness.CHECK_SEED
+
+
+def test_without_a_candidate_holding_all_validation_takes_the_one_that_held_most_earliest(
+    scripted_trial,
+):
+    out = robustness.validate(scripted_trial({0.0: 7, 1.0: 9, 2.0: 9}), [[0.0], [1.0], [2.0]])
+    assert out["chosen"] == 1 and len(out["candidates"]) == 3
+    assert robustness.validate(scripted_trial({0.0: 3}), [[0.0]])["chosen"] == 0
+
+
+def test_validation_runs_the_real_perturbation_set():
+    out = robustness.validate(_easy_trial(), [WALKER])
+    assert out["chosen"] == 0 and out["simulations"] == 1 + Perturbations().count()
+    assert out["candidates"][0]["params"] == list(WALKER)

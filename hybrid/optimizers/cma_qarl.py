@@ -104,6 +104,11 @@ class HybridConfig(QARLConfig, CMAConfig):
         "with sigma = this x its distance to the nearest "
         "failure / sqrt(dim) (0: the search's CMA-ES goes on)",
     )
+    success_step_rate: float = option(
+        ScreenConfig.success_step_rate,
+        "c of the screened phase's success-share step rule: sigma x exp(c (successes - "
+        "r/(1+r) x evaluated)) per generation (0: CMA-ES's own step size only)",
+    )
     restart_sigma: float = option(
         ScreenConfig.restart_sigma,
         "unit-box step size of a region-phase restart at the best success",
@@ -151,6 +156,7 @@ class HybridConfig(QARLConfig, CMAConfig):
             self.screen_memory,
             self.restart_sigma,
             self.region_sigma_factor,
+            self.success_step_rate,
         )
 
 
@@ -163,8 +169,14 @@ class HybridCMAQARL(SuccessFailureMaps, Optimizer):
     ``target_success_ratio=9``, and from ``cmaes``'s in ``x0="center"``: without knowledge of
     where the success region lies, the box centre is the start with the smallest expected (and
     worst-case) distance to it (``x0="random"`` is ``cmaes``'s uniform start, drawn from the same
-    stream), and ``evaluate_x0=True``: that start is the first trial, as in Nevergrad's CMA. ``restart_without_success=False`` hands off on any stop, as the report does (QARL
-    has no success region to work in yet otherwise).
+    stream), and ``evaluate_x0=True``: that start is the first trial, as in Nevergrad's CMA.
+    The region phase restarts CMA-ES at the best success on the scale of its clearance
+    (``region_sigma_factor=0.5``) and lets the success share grow or shrink that step
+    (``success_step_rate=0.1``): measured in the README ("Status"), this falls less and ends
+    better on the toy landscapes and COCO than continuing the search's CMA-ES
+    (``region_sigma_factor=0, success_step_rate=0``), and on the compliant robot it falls a
+    little more often with the same median best gait. ``restart_without_success=False`` hands
+    off on any stop, as the report does (QARL has no success region to work in yet otherwise).
     """
 
     Options = HybridConfig
@@ -175,6 +187,8 @@ class HybridCMAQARL(SuccessFailureMaps, Optimizer):
         target_success_ratio=9.0,
         x0="center",
         evaluate_x0=True,
+        region_sigma_factor=0.5,
+        success_step_rate=0.1,
     )
     presets = {"paper": PAPER_PRESET}
 

@@ -17,14 +17,22 @@ evaluated outcome of its generation and, among the virtual ones, by its margin d
 CMA-ES learns to move away from predicted falls for free, and its step-size and covariance
 adaptation see the whole generation instead of a resampled, centre-biased one.
 
-The start. By default (``region_sigma_factor=0``) the region phase continues the search
-phase's CMA-ES: its mean, step size and covariance have followed the failures' rewards to the
-region and point along it. With ``region_sigma_factor`` = kappa > 0 it restarts CMA-ES at the best
-success with step size sigma = kappa x d_f / sqrt(dim), d_f the distance from that success to
-its nearest failure (the region is no wider than d_f where it was found). Measured (README,
-"Status"): the restart falls less on the toy landscapes at dims 5 and 10, but on the compliant
-robot's seed 0 it fell more than the continued search and its best gait was a third slower (it
-refines the part of the region where the first success was found).
+The start. With ``region_sigma_factor`` = kappa > 0 (the hybrid's default: 0.5) the region phase
+restarts CMA-ES at the best success with step size sigma = kappa x d_f / sqrt(dim), d_f the
+distance from that success to its nearest failure (the region is no wider than d_f where it was
+found). With kappa = 0 (``ScreenConfig``'s default) it continues the search phase's CMA-ES: its
+mean, step size and covariance have followed the failures' rewards to the region and point along
+it. Measured (README, "Status"): the restart alone falls less on the toy landscapes at dims 5
+and 10, but on the compliant robot its best gait was slower (it refines the part of the region
+where the first success was found); with the success-share step rule below it can grow again.
+
+Step size. ``success_step_rate`` = c > 0 adds a success-share rule on top of pycma's own step
+adaptation: after each told generation, sigma x exp(c sum(s_i - r / (1 + r))) over its evaluated
+samples (s_i = 1 for a success), r = ``target_success_ratio``. A step that finds more successes
+than Algorithm 1's target share is smaller than the region there, so it grows; one that fails
+more often shrinks. With a region restart (``region_sigma_factor`` > 0), whose step is set from
+the clearance where the region was entered, this lets the step grow again when the region is
+wider than that clearance. 0 (the default) leaves the step to pycma.
 
 Vigilance. Algorithm 1 with a target: after every region-phase trial, s_vig falls by
 ``vigilance_step`` when N_s > r N_f and rises when N_s < r N_f, where N_s / N_f count the
@@ -67,6 +75,7 @@ class ScreenConfig:
     memory: str = "trials"
     restart_sigma: float = 0.05  # unit-box step size of a restart at the best success
     region_sigma_factor: float = 0.0  # kappa of a region restart (0: continue the search's CMA-ES)
+    success_step_rate: float = 0.0  # c of the success-share step rule (0: CMA-ES's own step)
 
     def __post_init__(self):
         checks.positive("target_success_ratio", self.target_success_ratio)
@@ -75,6 +84,7 @@ class ScreenConfig:
         checks.choice("memory", self.memory, MEMORIES)
         checks.positive("restart_sigma", self.restart_sigma, 1.0)
         checks.number("region_sigma_factor", self.region_sigma_factor, 0.0)
+        checks.number("success_step_rate", self.success_step_rate, 0.0)
 
 
 Memory = Callable[[], tuple[np.ndarray, np.ndarray]]  # () -> (points (m, dim), success (m,))
@@ -265,9 +275,21 @@ class ScreenedCMA:
                 costs.append(below + gap)
         self.virtual_told += len(virtual)
         self.es.tell([e[0] for e in self.generation], costs)
+        self._scale_step(real)
         self.generation, self.handed = [], []
         if self.es.stop() or not np.all(np.isfinite(self.es.sm.D)):
             self._restart()
+
+    def _scale_step(self, real: list[Outcome]) -> None:
+        """The success-share step rule: sigma x exp(c sum(s - r / (1 + r))) over the
+        generation's evaluated samples, so the step grows while more of them succeed than
+        Algorithm 1's target share and shrinks while fewer do."""
+        rate = self.config.success_step_rate
+        if rate == 0 or not real:
+            return
+        share = self.config.target_success_ratio / (1.0 + self.config.target_success_ratio)
+        excess = sum(float(o.success) - share for o in real)
+        self.es.sigma = float(np.clip(self.es.sigma * math.exp(rate * excess), 1e-8, 1.0))
 
     def _restart(self) -> None:
         """CMA-ES again at the best success so far, with step size ``restart_sigma``."""

@@ -132,10 +132,17 @@ def test_the_region_phase_starts_at_the_best_success_on_the_scale_of_its_clearan
     assert es.sigma0 == pytest.approx(0.5 * d_f / np.sqrt(3))
 
 
-def test_by_default_the_region_phase_continues_the_search_distribution():
-    opt, _ = into_region(dim=3, seed=1, x0="random")
+def test_without_a_restart_the_region_phase_continues_the_search_distribution():
+    opt, _ = into_region(dim=3, seed=1, x0="random", region_sigma_factor=0, success_step_rate=0)
     assert opt.region.es is opt.region.engine.es
     assert opt.region.es.countiter > 0  # the search phase's generations go on
+
+
+def test_by_default_the_region_phase_restarts_and_scales_its_step_by_the_success_share():
+    options = hybrid.make("hybrid", bounds=[(0, 1)] * 3).options()
+    assert options["region_sigma_factor"] == 0.5 and options["success_step_rate"] == 0.1
+    opt, _ = into_region(dim=3, seed=1, x0="random")
+    assert opt.region.es.countiter == 0  # a fresh CMA-ES at the best success
 
 
 def test_evaluate_x0_makes_the_start_the_first_trial():
@@ -144,3 +151,34 @@ def test_evaluate_x0_makes_the_start_the_first_trial():
     plain = hybrid.make("cmaes", bounds=[(0.0, 1.0)] * 4, seed=2, x0="center")
     assert not np.allclose(plain.ask(3)[0], 0.5)
     assert np.allclose(hybrid.make("hybrid", bounds=[(0.0, 1.0)] * 4, seed=2).ask(1)[0], 0.5)
+
+
+def test_the_success_share_step_rule_grows_the_step_on_successes_and_shrinks_it_on_failures():
+    from hybrid import Outcome
+
+    opt, _ = into_region(success_step_rate=0.1)  # target share r / (1 + r) = 0.9
+    region = opt.region
+    sigma = region.es.sigma
+    region._scale_step([Outcome(True, 1.0)] * 10)  # 10 x (1 - 0.9) above the target
+    assert region.es.sigma == pytest.approx(sigma * np.exp(0.1 * 1.0))
+    region._scale_step([Outcome(False, 0.5)] * 2)  # 2 x (0 - 0.9) below it
+    assert region.es.sigma == pytest.approx(sigma * np.exp(0.1 * (1.0 - 1.8)))
+    off, _ = into_region(success_step_rate=0)
+    before = off.region.es.sigma
+    off.region._scale_step([Outcome(True, 1.0)] * 10)  # rate 0: CMA-ES's own step only
+    assert off.region.es.sigma == before
+
+
+def test_the_success_share_step_rule_keeps_runs_reproducible_and_resumable():
+    opt, land = into_region(dim=3, seed=2, success_step_rate=0.1)
+    for _ in range(6):
+        X = opt.ask(8)
+        opt.tell(X, land.evaluate(X))
+    twin = hybrid.restore(json.loads(json.dumps(opt.state_dict())))
+    for _ in range(3):
+        X, Y = opt.ask(8), twin.ask(8)
+        assert np.array_equal(X, Y)
+        opt.tell(X, land.evaluate(X))
+        twin.tell(Y, land.evaluate(Y))
+    with pytest.raises(ValueError, match="success_step_rate=-0.1"):
+        ScreenConfig(success_step_rate=-0.1)

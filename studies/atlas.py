@@ -149,7 +149,8 @@ def build_parser():
         metavar="K",
         help="test the recommendation before trusting it: up to K candidates "
         "(recommendations(K) of the optimizer: for the medoid, the most central "
-        "success, then the most central of each of K parts of the successes) re-run "
+        "success, then the most central of each other part of a k-means partition "
+        "of the successes into K parts) re-run "
         "under the perturbation set with other random draws than the final check's; "
         "the first that holds every run is recommended, else the one that held most "
         "(0: the optimizer's recommend(); costs up to 10 K simulations)",
@@ -513,8 +514,8 @@ def check_robustness(trial: RobotTrial, summary: dict) -> dict:
 
 def total_simulations(summary: dict) -> int:
     """Every simulation the study ran: learning trials (with their robust re-runs), the random
-    probe, the compared optimizers, the further seeds, the best-gait re-run and the robustness
-    check."""
+    probe, the compared optimizers, the further seeds, the best-gait re-run, the validation of
+    the recommendation and the robustness check."""
     total = summary["simulations"] + summary["robustness"]["simulations"]
     total += (summary.get("validation") or {}).get("simulations", 0)
     total += 1 if "best_gait" in summary else 0
@@ -608,7 +609,10 @@ def report(summary: dict) -> str:
         ("optimizer", summary["optimizer"]),
         ("trials", summary["trials"]),
         ("simulations of those trials", summary["simulations"]),
-        ("simulations in all (probe, re-runs, check)", summary.get("simulations_total")),
+        (
+            "simulations in all (probe, re-runs, validation, check)",
+            summary.get("simulations_total"),
+        ),
         ("successes", summary["successes"]),
         ("failures", summary["failures"]),
         ("first success (trial)", summary["first_success_trial"]),

@@ -48,6 +48,7 @@ def test_region_phase_fails_rarely_and_keeps_improving():
 
 def test_the_state_round_trips_mid_batch_in_the_region_phase():
     opt, land = into_region(dim=4, seed=3)
+    assert opt.options()["success_step_rate"] > 0  # the step rule's sigma is in the state too
     for _ in range(3):
         X = opt.ask(5)
         opt.tell(X, land.evaluate(X))
@@ -81,6 +82,7 @@ def test_algorithm_1_with_a_target_ratio_moves_the_vigilance_both_ways():
         ("memory", "both", "memory='both' is not valid"),
         ("restart_sigma", 2.0, "restart_sigma=2.0"),
         ("max_rejections", True, "max_rejections=True"),
+        ("success_step_rate", -0.1, "success_step_rate=-0.1"),
     ],
 )
 def test_bad_screen_options_are_refused_in_one_line(field, value, message):
@@ -167,18 +169,3 @@ def test_the_success_share_step_rule_grows_the_step_on_successes_and_shrinks_it_
     before = off.region.es.sigma
     off.region._scale_step([Outcome(True, 1.0)] * 10)  # rate 0: CMA-ES's own step only
     assert off.region.es.sigma == before
-
-
-def test_the_success_share_step_rule_keeps_runs_reproducible_and_resumable():
-    opt, land = into_region(dim=3, seed=2, success_step_rate=0.1)
-    for _ in range(6):
-        X = opt.ask(8)
-        opt.tell(X, land.evaluate(X))
-    twin = hybrid.restore(json.loads(json.dumps(opt.state_dict())))
-    for _ in range(3):
-        X, Y = opt.ask(8), twin.ask(8)
-        assert np.array_equal(X, Y)
-        opt.tell(X, land.evaluate(X))
-        twin.tell(Y, land.evaluate(Y))
-    with pytest.raises(ValueError, match="success_step_rate=-0.1"):
-        ScreenConfig(success_step_rate=-0.1)

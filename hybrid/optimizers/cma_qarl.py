@@ -109,6 +109,11 @@ class HybridConfig(QARLConfig, CMAConfig):
         "c of the screened phase's success-share step rule: sigma x exp(c (successes - "
         "r/(1+r) x evaluated)) per generation (0: CMA-ES's own step size only)",
     )
+    screen_go_floor: float = option(
+        ScreenConfig.vigilance_go_floor,
+        "the screened phase's vigilance rises only while at least this share of the "
+        "generation's samples passes the screen (0: Algorithm 1 unbounded)",
+    )
     restart_sigma: float = option(
         ScreenConfig.restart_sigma,
         "unit-box step size of a region-phase restart at the best success",
@@ -157,6 +162,7 @@ class HybridConfig(QARLConfig, CMAConfig):
             self.restart_sigma,
             self.region_sigma_factor,
             self.success_step_rate,
+            self.screen_go_floor,
         )
 
 
@@ -189,6 +195,7 @@ class HybridCMAQARL(SuccessFailureMaps, Optimizer):
         evaluate_x0=True,
         region_sigma_factor=0.5,
         success_step_rate=0.1,
+        screen_go_floor=0.5,
     )
     presets = {"paper": PAPER_PRESET}
 

@@ -40,6 +40,21 @@ region phase's trials and r = ``target_success_ratio`` (the paper's Algorithm 1 
 steers the failure share to one half). The saturation rule of Sec. IV-C stays: after
 ``max_rejections`` consecutive no-go samples s_vig falls by one step.
 
+Anti-windup. With ``vigilance_go_floor`` = g > 0 (the hybrid's default: 0.5) s_vig rises only
+while at least a share g of the generation's screened samples went: once the screen rejects most
+of what CMA-ES proposes, the failures that remain come from where no trial has been yet, which
+no vigilance can foresee, and raising it further only keeps the samples next to known successes.
+Measured (README, "Status"): on the thin band at dim 5 the vigilance climbed to +2.7 step units,
+the best success stalled near 0.03 and one ``ask`` told 137 000 virtual failures before the
+saturation rule let a sample through. The step-size rules shrink the step instead. 0
+(``ScreenConfig``'s default) is Algorithm 1 unbounded.
+
+Virtual generations. A generation whose samples were all vetoed is told to pycma (its mean and
+covariance move away from the predicted falls) but keeps its step size: the margins are measured
+in units of the step itself, so pycma's step-size control would be judging the step by a scale
+it sets (on the compliant robot, 24 such generations in a row grew the step 23-fold and the
+next trials fell).
+
 Batches. A generation holds pycma's samples; its go samples are handed out in order and, when an
 ``ask`` needs more go samples than the generation has, more are drawn from the same distribution
 (pycma accepts a tell with more solutions than its popsize). Go samples an ``ask`` did not hand
@@ -76,6 +91,7 @@ class ScreenConfig:
     restart_sigma: float = 0.05  # unit-box step size of a restart at the best success
     region_sigma_factor: float = 0.0  # kappa of a region restart (0: continue the search's CMA-ES)
     success_step_rate: float = 0.0  # c of the success-share step rule (0: CMA-ES's own step)
+    vigilance_go_floor: float = 0.0  # g of the anti-windup (0: s_vig rises without bound)
 
     def __post_init__(self):
         checks.positive("target_success_ratio", self.target_success_ratio)
@@ -85,6 +101,7 @@ class ScreenConfig:
         checks.positive("restart_sigma", self.restart_sigma, 1.0)
         checks.number("region_sigma_factor", self.region_sigma_factor, 0.0)
         checks.number("success_step_rate", self.success_step_rate, 0.0)
+        checks.number("vigilance_go_floor", self.vigilance_go_floor, 0.0, 1.0)
 
 
 Memory = Callable[[], tuple[np.ndarray, np.ndarray]]  # () -> (points (m, dim), success (m,))
@@ -110,6 +127,7 @@ class ScreenedCMA:
         self.vigilance = 0.0
         self.n_success = self.n_failure = 0
         self.rejections = 0
+        self.screened = self.passed = 0  # this generation's screened samples / those that went
         self.restarts = 0
         self.virtual_told = 0
         # The generation: [unit point, kind, Outcome (real, once told) or margin (virtual)].
@@ -193,6 +211,8 @@ class ScreenedCMA:
     def _screen_into_generation(self, X: np.ndarray, hand_out: bool) -> list[int]:
         margins = self.margins(X)
         go = margins > self.vigilance  # eq. (3): EWS = 0
+        self.screened += len(X)
+        self.passed += int(go.sum())
         queue = []
         for x, g, m in zip(X, go, margins):
             if g and hand_out:
@@ -250,8 +270,13 @@ class ScreenedCMA:
         target = self.config.target_success_ratio * self.n_failure
         if self.n_success > target:
             self.vigilance -= self.config.vigilance_step
-        elif self.n_success < target:
+        elif self.n_success < target and not self._screen_saturated():
             self.vigilance += self.config.vigilance_step
+
+    def _screen_saturated(self) -> bool:
+        """The anti-windup's test: fewer than a share g of this generation's samples went."""
+        floor = self.config.vigilance_go_floor
+        return floor > 0 and self.screened > 0 and self.passed < floor * self.screened
 
     def _complete(self) -> bool:
         return (
@@ -274,9 +299,13 @@ class ScreenedCMA:
                 gap = best_margin - value if math.isfinite(value) else 1e6
                 costs.append(below + gap)
         self.virtual_told += len(virtual)
+        sigma = self.es.sigma
         self.es.tell([e[0] for e in self.generation], costs)
+        if not real:  # a virtual generation: its margins are in units of sigma itself
+            self.es.sigma = sigma
         self._scale_step(real)
         self.generation, self.handed = [], []
+        self.screened = self.passed = 0
         if self.es.stop() or not np.all(np.isfinite(self.es.sm.D)):
             self._restart()
 
@@ -329,6 +358,8 @@ class ScreenedCMA:
             "n_success": self.n_success,
             "n_failure": self.n_failure,
             "rejections": self.rejections,
+            "screened": self.screened,
+            "passed": self.passed,
             "restarts": self.restarts,
             "virtual_told": self.virtual_told,
             "generation": [entry(e) for e in self.generation],
@@ -339,10 +370,22 @@ class ScreenedCMA:
         self.engine.load_state_dict(state["engine"])
         self.vigilance = float(state["vigilance"])
         for key in ("n_success", "n_failure", "rejections", "restarts", "virtual_told"):
-            value = state[key]
-            if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-                raise ValueError(f"state {key}={value!r}: expected an int >= 0")
-            setattr(self, key, value)
+            setattr(self, key, self._count(state, key))
+        # states written before the anti-windup have no generation counters: none screened
+        self.screened = self._count(state, "screened", 0)
+        self.passed = self._count(state, "passed", 0)
+        if self.passed > self.screened:
+            raise ValueError(f"state passed={self.passed}: expected <= screened={self.screened}")
+        self._load_generation(state)
+
+    @staticmethod
+    def _count(state: Mapping, key: str, default: int | None = None) -> int:
+        value = state[key] if default is None else state.get(key, default)
+        if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+            raise ValueError(f"state {key}={value!r}: expected an int >= 0")
+        return value
+
+    def _load_generation(self, state: Mapping) -> None:
         generation = []
         for x, kind, value in state["generation"]:
             if kind not in (REAL, VIRTUAL):

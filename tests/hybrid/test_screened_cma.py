@@ -75,6 +75,45 @@ def test_algorithm_1_with_a_target_ratio_moves_the_vigilance_both_ways():
     assert region.vigilance < up
 
 
+def test_the_vigilance_stops_rising_once_the_screen_rejects_most_samples():
+    opt, _ = into_region(screen_go_floor=0.5)
+    region = opt.region
+    region.screened, region.passed = 10, 4  # 40 % went: below the floor
+    before = region.vigilance
+    region._adapt_vigilance(False)
+    assert region.vigilance == before
+    region.passed = 5  # half went: Algorithm 1 again
+    region._adapt_vigilance(False)
+    assert region.vigilance > before
+
+
+def test_a_generation_of_virtual_failures_keeps_its_step_size():
+    opt, _ = into_region()
+    region = opt.region
+    es = region.es
+    sigma, mean = es.sigma, es.mean.copy()
+    X = np.array([np.asarray(x, dtype=float) for x in es.ask()])
+    region.generation = [[x, "virtual", float(-i)] for i, x in enumerate(X)]
+    region._tell_generation()
+    assert es.countiter >= 1 and not np.allclose(es.mean, mean)  # pycma learnt from it
+    assert region.es.sigma == sigma
+
+
+def test_the_anti_windup_keeps_the_thin_band_s_vigilance_and_screening_bounded():
+    # Measured on this case (300 trials): without it the vigilance climbs to +5.3 step units
+    # and 2 041 samples are told as virtual failures; with it +2.1 and 766.
+    land = make_landscape("band", 5, seed=0)
+    runs = {}
+    for floor in (0.0, 0.5):
+        opt = hybrid.make("hybrid", bounds=land.bounds, seed=0, screen_go_floor=floor)
+        for _ in range(37):
+            X = opt.ask(8)
+            opt.tell(X, land.evaluate(X))
+        runs[floor] = opt.status()
+    assert runs[0.0]["vigilance"] > 2 * runs[0.5]["vigilance"]
+    assert runs[0.0]["virtual_told"] > 2 * runs[0.5]["virtual_told"]
+
+
 @pytest.mark.parametrize(
     "field, value, message",
     [
@@ -83,6 +122,7 @@ def test_algorithm_1_with_a_target_ratio_moves_the_vigilance_both_ways():
         ("restart_sigma", 2.0, "restart_sigma=2.0"),
         ("max_rejections", True, "max_rejections=True"),
         ("success_step_rate", -0.1, "success_step_rate=-0.1"),
+        ("vigilance_go_floor", 1.5, "vigilance_go_floor=1.5"),
     ],
 )
 def test_bad_screen_options_are_refused_in_one_line(field, value, message):

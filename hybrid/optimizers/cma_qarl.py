@@ -112,7 +112,8 @@ class HybridConfig(QARLConfig, CMAConfig):
     screen_go_floor: float = option(
         ScreenConfig.vigilance_go_floor,
         "the screened phase's vigilance rises only while at least this share of the "
-        "generation's samples passes the screen (0: Algorithm 1 unbounded)",
+        "generation's samples passes the screen, and a generation refused whole keeps "
+        "its step size (0: Algorithm 1 unbounded, pycma's step always)",
     )
     restart_sigma: float = option(
         ScreenConfig.restart_sigma,
@@ -181,7 +182,10 @@ class HybridCMAQARL(SuccessFailureMaps, Optimizer):
     (``success_step_rate=0.1``): measured in the README ("Status"), this falls less and ends
     better on the toy landscapes and COCO than continuing the search's CMA-ES
     (``region_sigma_factor=0, success_step_rate=0``), and on the compliant robot it falls a
-    little more often with the same median best gait. ``restart_without_success=False`` hands
+    little more often with the same median best gait. The vigilance's anti-windup
+    (``screen_go_floor=0.5``; 0 is the previous version's region phase) cut the robot's falls
+    from 83 to 54 by median over five seeds and raised its median best gait.
+    ``restart_without_success=False`` hands
     off on any stop, as the report does (QARL has no success region to work in yet otherwise).
     """
 

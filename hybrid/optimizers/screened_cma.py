@@ -46,14 +46,12 @@ of what CMA-ES proposes, the failures that remain come from where no trial has b
 no vigilance can foresee, and raising it further only keeps the samples next to known successes.
 Measured (README, "Status"): on the thin band at dim 5 the vigilance climbed to +2.7 step units,
 the best success stalled near 0.03 and one ``ask`` told 137 000 virtual failures before the
-saturation rule let a sample through. The step-size rules shrink the step instead. 0
-(``ScreenConfig``'s default) is Algorithm 1 unbounded.
-
-Virtual generations. A generation whose samples were all vetoed is told to pycma (its mean and
-covariance move away from the predicted falls) but keeps its step size: the margins are measured
-in units of the step itself, so pycma's step-size control would be judging the step by a scale
-it sets (on the compliant robot, 24 such generations in a row grew the step 23-fold and the
-next trials fell).
+saturation rule let a sample through. The step-size rules shrink the step instead. With g > 0,
+too, a generation whose samples were all vetoed is told to pycma (its mean and covariance move
+away from the predicted falls) but keeps its step size: the margins are measured in units of
+the step itself, so pycma's step-size control would be judging the step by a scale it sets (on
+the compliant robot, 24 such generations in a row grew the step 23-fold and the next trials
+fell). 0 (``ScreenConfig``'s default) is neither: Algorithm 1 unbounded, pycma's step always.
 
 Batches. A generation holds pycma's samples; its go samples are handed out in order and, when an
 ``ask`` needs more go samples than the generation has, more are drawn from the same distribution
@@ -301,7 +299,7 @@ class ScreenedCMA:
         self.virtual_told += len(virtual)
         sigma = self.es.sigma
         self.es.tell([e[0] for e in self.generation], costs)
-        if not real:  # a virtual generation: its margins are in units of sigma itself
+        if not real and self.config.vigilance_go_floor > 0:  # margins are in units of sigma
             self.es.sigma = sigma
         self._scale_step(real)
         self.generation, self.handed = [], []

@@ -87,8 +87,9 @@ def test_the_vigilance_stops_rising_once_the_screen_rejects_most_samples():
     assert region.vigilance > before
 
 
-def test_a_generation_of_virtual_failures_keeps_its_step_size():
-    opt, _ = into_region()
+@pytest.mark.parametrize("floor", [0.5, 0.0])
+def test_a_generation_of_virtual_failures_keeps_its_step_size_with_the_anti_windup(floor):
+    opt, _ = into_region(screen_go_floor=floor)
     region = opt.region
     es = region.es
     sigma, mean = es.sigma, es.mean.copy()
@@ -96,22 +97,35 @@ def test_a_generation_of_virtual_failures_keeps_its_step_size():
     region.generation = [[x, "virtual", float(-i)] for i, x in enumerate(X)]
     region._tell_generation()
     assert es.countiter >= 1 and not np.allclose(es.mean, mean)  # pycma learnt from it
-    assert region.es.sigma == sigma
+    assert (region.es.sigma == sigma) == (floor > 0)
+
+
+def test_without_the_anti_windup_the_region_phase_is_the_previous_versions():
+    # The last batch of 20 and the virtual failures told, recorded with the version before
+    # screen_go_floor existed (same seed, landscape and batches).
+    land = make_landscape("band", 5, seed=0)
+    opt = hybrid.make("hybrid", bounds=land.bounds, seed=0, screen_go_floor=0)
+    for _ in range(20):
+        X = opt.ask(8)
+        opt.tell(X, land.evaluate(X))
+    previous = [0.56570905195, 0.755451779035, 0.290085429551, 0.810604058935, 0.99697834441]
+    assert np.allclose(X[-1], previous, atol=1e-9)
+    assert opt.status()["virtual_told"] == 1036
 
 
 def test_the_anti_windup_keeps_the_thin_band_s_vigilance_and_screening_bounded():
-    # Measured on this case (300 trials): without it the vigilance climbs to +5.3 step units
-    # and 2 041 samples are told as virtual failures; with it +2.1 and 766.
+    # Measured on this case (160 trials): without it s_vig climbs to +2.6 step units and
+    # 1 036 samples are told as virtual failures; with it +1.1 and 292.
     land = make_landscape("band", 5, seed=0)
     runs = {}
     for floor in (0.0, 0.5):
         opt = hybrid.make("hybrid", bounds=land.bounds, seed=0, screen_go_floor=floor)
-        for _ in range(37):
+        for _ in range(20):
             X = opt.ask(8)
             opt.tell(X, land.evaluate(X))
         runs[floor] = opt.status()
     assert runs[0.0]["vigilance"] > 2 * runs[0.5]["vigilance"]
-    assert runs[0.0]["virtual_told"] > 2 * runs[0.5]["virtual_told"]
+    assert runs[0.0]["virtual_told"] > 3 * runs[0.5]["virtual_told"]
 
 
 @pytest.mark.parametrize(

@@ -63,6 +63,17 @@ def test_the_state_round_trips_mid_batch_in_the_region_phase():
         twin.tell(Y, land.evaluate(Y))
 
 
+def test_a_region_state_with_more_passed_than_screened_samples_is_refused():
+    opt, _ = into_region()
+    state = json.loads(json.dumps(opt.region.state_dict()))
+    state["screened"], state["passed"] = 2, 3
+    with pytest.raises(ValueError, match="passed=3: expected <= screened=2"):
+        opt.region.load_state_dict(state)
+    del state["screened"], state["passed"]  # a state from before the anti-windup
+    opt.region.load_state_dict(state)
+    assert opt.region.screened == opt.region.passed == 0
+
+
 def test_algorithm_1_with_a_target_ratio_moves_the_vigilance_both_ways():
     opt, _ = into_region(target_success_ratio=4.0)
     region = opt.region

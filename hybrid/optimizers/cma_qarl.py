@@ -63,6 +63,13 @@ from .screened_cma import ScreenConfig, ScreenedCMA
 
 PHASES = ("cmaes", "qarl", "region", "explore")
 REGION_SEARCHES = ("screened_cma", "qarl")
+# ScreenConfig's fields under the names the hybrid's options give them (the rest are the same)
+SCREEN_OPTION_NAMES = {
+    "vigilance_step": "screen_vigilance_step",
+    "max_rejections": "screen_max_rejections",
+    "memory": "screen_memory",
+    "vigilance_go_floor": "screen_go_floor",
+}
 # preset="paper": the report's hybrid (Sec. 3.5) -- CMA-ES hands off to pure QARL on the maps,
 # uniform QARL sampling, maps initialised in Omega, a stop of pycma hands off too.
 PAPER_PRESET = {
@@ -146,13 +153,24 @@ class HybridConfig(QARLConfig, CMAConfig):
         CMAConfig.__post_init__(self)
         QARLConfig.__post_init__(self)
         checks.choice("region_search", self.region_search, REGION_SEARCHES)
-        self.screen_config()
+        self._check_screen_options()
         checks.integer("handoff_successes", self.handoff_successes, 1)
         checks.integer("explore_regions", self.explore_regions, 0)
         checks.positive("converged_step_ratio", self.converged_step_ratio, 1.0)
         checks.integer("explore_trials", self.explore_trials, 1, none=True)
         checks.flag("handoff_on_stop", self.handoff_on_stop)
         checks.flag("restart_without_success", self.restart_without_success)
+
+    def _check_screen_options(self) -> None:
+        """``screen_config()``'s checks, a bad value named as the user spelt it."""
+        try:
+            self.screen_config()
+        except ValueError as error:
+            message = str(error)
+            for field, name in SCREEN_OPTION_NAMES.items():
+                if message.startswith(f"{field}="):
+                    raise ValueError(name + message[len(field) :]) from None
+            raise
 
     def screen_config(self) -> ScreenConfig:
         return ScreenConfig(

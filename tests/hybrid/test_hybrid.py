@@ -107,6 +107,10 @@ def test_restore_across_the_handoff_is_exact(region_search, region_phase):
         ({"handoff_on_stop": 1}, "handoff_on_stop"),
         ({"sigma0": -1}, "sigma0"),
         ({"failure_reward": "x"}, "failure_reward"),
+        ({"screen_max_rejections": 0}, "^screen_max_rejections=0: expected an int >= 1"),
+        ({"screen_vigilance_step": -1}, "^screen_vigilance_step=-1"),
+        ({"screen_memory": "x"}, "^screen_memory='x' is not valid"),
+        ({"screen_go_floor": 2}, r"^screen_go_floor=2: expected a finite number in \[0, 1\]"),
     ],
 )
 def test_bad_options_are_refused(options, message):

@@ -50,8 +50,8 @@ saturation rule let a sample through. The step-size rules shrink the step instea
 too, a generation whose samples were all vetoed is told to pycma (its mean and covariance move
 away from the predicted falls) but keeps its step size: the margins are measured in units of
 the step itself, so pycma's step-size control would be judging the step by a scale it sets (on
-the compliant robot, 24 such generations in a row grew the step 23-fold and the next trials
-fell). 0 (``ScreenConfig``'s default) is neither: Algorithm 1 unbounded, pycma's step always.
+the compliant robot, with the floor alone, 24 such generations in a row grew the step 23-fold
+and the next trials fell). 0 (``ScreenConfig``'s default) is neither: Algorithm 1 unbounded, pycma's step always.
 
 Batches. A generation holds pycma's samples; its go samples are handed out in order and, when an
 ``ask`` needs more go samples than the generation has, more are drawn from the same distribution

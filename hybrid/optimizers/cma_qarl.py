@@ -45,7 +45,7 @@ is left and a region left earlier was better, the search returns there once.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, replace
 from typing import Mapping
 
 import numpy as np
@@ -63,7 +63,8 @@ from .screened_cma import ScreenConfig, ScreenedCMA
 
 PHASES = ("cmaes", "qarl", "region", "explore")
 REGION_SEARCHES = ("screened_cma", "qarl")
-# ScreenConfig's fields under the names the hybrid's options give them (the rest are the same)
+# ScreenConfig's fields under the names the hybrid's options give them (the rest are the same):
+# screen_config() builds the region phase's config and names a bad value through it
 SCREEN_OPTION_NAMES = {
     "vigilance_step": "screen_vigilance_step",
     "max_rejections": "screen_max_rejections",
@@ -174,14 +175,10 @@ class HybridConfig(QARLConfig, CMAConfig):
 
     def screen_config(self) -> ScreenConfig:
         return ScreenConfig(
-            self.target_success_ratio,
-            self.screen_vigilance_step,
-            self.screen_max_rejections,
-            self.screen_memory,
-            self.restart_sigma,
-            self.region_sigma_factor,
-            self.success_step_rate,
-            self.screen_go_floor,
+            **{
+                field.name: getattr(self, SCREEN_OPTION_NAMES.get(field.name, field.name))
+                for field in fields(ScreenConfig)
+            }
         )
 
 
@@ -280,14 +277,6 @@ class HybridCMAQARL(SuccessFailureMaps, Optimizer):
             neurons = self._success_neurons()
             unit = neurons[np.argmin(np.sum((neurons - best) ** 2, axis=1))].copy()
         return None if unit is None else self.to_physical(unit)
-
-    def recommendations(self, k: int) -> np.ndarray:
-        """``recommend()`` first, then the rule's further candidates (``medoid`` /
-        ``deepest``: told successes; ``best``: the neuron alone)."""
-        checks.integer("k", k, 1)
-        if self.learner.config.recommendation == "best":
-            return super().recommendations(k)
-        return self.to_physical(self.learner.recommend_units(k))
 
     def _success_neurons(self) -> np.ndarray:
         """The live success map's neurons and those of the regions left."""

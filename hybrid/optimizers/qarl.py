@@ -513,6 +513,14 @@ class SuccessFailureMaps:
         """Eq. (3)'s go decision for each unit-box row of U at the current vigilance."""
         return self.learner.go(U)
 
+    def recommendations(self, k: int) -> np.ndarray:
+        """``recommend()`` first, then the rule's further candidates (``medoid`` /
+        ``deepest``: told successes; ``best``: ``recommend()`` alone)."""
+        if self.learner.config.recommendation == "best":
+            return super().recommendations(k)
+        checks.integer("k", k, 1)
+        return self.to_physical(self.learner.recommend_units(k))
+
 
 @register("qarl")
 class QARL(SuccessFailureMaps, Optimizer):
@@ -538,10 +546,6 @@ class QARL(SuccessFailureMaps, Optimizer):
     def recommend(self):
         unit = self.learner.recommend_unit()
         return None if unit is None else self.to_physical(unit)
-
-    def recommendations(self, k: int) -> np.ndarray:
-        checks.integer("k", k, 1)
-        return self.to_physical(self.learner.recommend_units(k))
 
     def _ask_unit(self, n: int) -> np.ndarray:
         return self.learner.screen(n)

@@ -58,6 +58,7 @@ from ..declaration import option
 from ..regions import region_labels, summarize_regions
 from ..registry import register
 from .cmaes import CMAConfig, CMAEngine
+from .preselection import RankSurrogate, fit_rank_surrogate
 from .qarl import QARLConfig, SuccessFailureLearner, SuccessFailureMaps, pairwise
 from .screened_cma import ScreenConfig, ScreenedCMA
 
@@ -141,6 +142,12 @@ class HybridConfig(QARLConfig, CMAConfig):
         "trials one search for another region may take (None: twice the trials "
         "the first search took, at least 10 x dim)",
     )
+    search_candidates: int = option(
+        1,
+        "candidates CMA-ES draws per trial in the search phase; the trials are those an RBF "
+        "surrogate of the told trials' ranks predicts best (1: pycma's samples as drawn; "
+        "hybrid.optimizers.preselection)",
+    )
     handoff_successes: int = option(1, "CMA-phase successes after which the region phase starts")
     handoff_on_stop: bool = option(True, "hand off when pycma's termination criteria hold")
     restart_without_success: bool = option(
@@ -155,6 +162,7 @@ class HybridConfig(QARLConfig, CMAConfig):
         QARLConfig.__post_init__(self)
         checks.choice("region_search", self.region_search, REGION_SEARCHES)
         self._check_screen_options()
+        checks.integer("search_candidates", self.search_candidates, 1)
         checks.integer("handoff_successes", self.handoff_successes, 1)
         checks.integer("explore_regions", self.explore_regions, 0)
         checks.positive("converged_step_ratio", self.converged_step_ratio, 1.0)
@@ -202,6 +210,11 @@ class HybridCMAQARL(SuccessFailureMaps, Optimizer):
     from 83 to 54 by median over five seeds and raised its median best gait.
     ``restart_without_success=False`` hands
     off on any stop, as the report does (QARL has no success region to work in yet otherwise).
+    ``search_candidates`` > 1 pre-selects the search phase's samples by a surrogate of the told
+    trials' ranks (``hybrid.optimizers.preselection``); it is off by default: measured in the
+    README, it finds the first success far sooner and falls far less on COCO and the toy
+    landscapes, whose failure reward grows towards the region, and falls twice as often on the
+    compliant robot, whose failure reward is highest for gaits that stand.
     """
 
     Options = HybridConfig
@@ -229,11 +242,10 @@ class HybridCMAQARL(SuccessFailureMaps, Optimizer):
         self.cma_restarts = 0
         self.cma_config = self.qarl_config = config
         # CMA-ES draws from the stream ``cmaes`` uses for the same seed: with the same x0 (e.g.
-        # x0="random"), until the handoff the hybrid asks exactly the points plain ``cmaes`` would.
+        # x0="random") and search_candidates=1, until the handoff the hybrid asks exactly the
+        # points plain ``cmaes`` would.
         _, qarl_seed = np.random.SeedSequence(self.seed).spawn(2)
-        self.cma: CMAEngine | None = CMAEngine(
-            self.dim, np.random.default_rng(self.seed), self.cma_config
-        )
+        self.cma: CMAEngine | None = self._search_engine(np.random.default_rng(self.seed))
         self.learner = SuccessFailureLearner(
             self.dim, np.random.default_rng(qarl_seed), self.qarl_config
         )
@@ -333,7 +345,7 @@ class HybridCMAQARL(SuccessFailureMaps, Optimizer):
             and self.cma_successes == 0
             and self.restart_without_success
         ):
-            self.cma = CMAEngine(self.dim, self.cma.rng, self.cma_config)
+            self.cma = self._search_engine(self.cma.rng)
             self.cma_restarts += 1
         if self.phase == "region" and self._exploration_due():
             self._explore()
@@ -342,6 +354,22 @@ class HybridCMAQARL(SuccessFailureMaps, Optimizer):
             self.region_records = []  # once: the last region searched is the best one
         elif self.phase == "explore" and not self.cma.pending:
             self._judge_exploration()
+
+    def _search_engine(self, rng: np.random.Generator) -> CMAEngine:
+        """The search phase's CMA-ES, its samples pre-selected by ``_search_surrogate``."""
+        return CMAEngine(
+            self.dim,
+            rng,
+            self.cma_config,
+            surrogate=self._search_surrogate,
+            candidates=self.config.search_candidates,
+        )
+
+    def _search_surrogate(self, es) -> RankSurrogate | None:
+        """The search phase's model of the told trials (None in any other phase)."""
+        if self.phase != "cmaes":
+            return None
+        return fit_rank_surrogate(self.trial_points, self.trial_success, self.trial_rewards, es)
 
     def _handoff_due(self) -> bool:
         if self.region_search == "screened_cma" and self.cma.pending:

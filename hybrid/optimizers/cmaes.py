@@ -24,7 +24,7 @@ tell with more than ``popsize`` solutions).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Mapping, Sequence
+from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -34,6 +34,7 @@ from ..base import Optimizer, Outcome, rng_from_state, rng_state
 from ..declaration import option
 from ..registry import register
 from .cma_state import check_engine_state, es_state, load_es_state
+from .preselection import Surrogate, preselect
 
 DEFAULT_SIGMA0 = 0.25
 X0_CHOICES = ("random", "center")
@@ -84,8 +85,21 @@ class CMAConfig:
 class CMAEngine:
     """pycma in [0, 1]^dim with a population buffer; shared by ``cmaes`` and ``hybrid``."""
 
-    def __init__(self, dim: int, rng: np.random.Generator, config: CMAConfig, mean=None):
-        """``mean``: the start in the unit box (None: ``config.x0``, drawn from ``rng``)."""
+    def __init__(
+        self,
+        dim: int,
+        rng: np.random.Generator,
+        config: CMAConfig,
+        mean=None,
+        surrogate: Callable[[object], Surrogate | None] | None = None,
+        candidates: int = 1,
+    ):
+        """``mean``: the start in the unit box (None: ``config.x0``, drawn from ``rng``).
+        ``surrogate``, ``candidates``: pre-selection (``hybrid.optimizers.preselection``): with
+        ``candidates`` > 1, each generation is drawn ``candidates`` times over and the samples
+        are those ``surrogate(es)`` ranks best (while it returns None, pycma's samples)."""
+        self.surrogate = surrogate
+        self.candidates = candidates
         self.randn = GeneratorRandn(rng)
         if mean is not None:
             mean = np.asarray(mean, dtype=float)
@@ -129,13 +143,26 @@ class CMAEngine:
 
     def ask(self, n: int) -> np.ndarray:
         if not self.generation:
-            self.generation = [np.asarray(x, dtype=float) for x in self.es.ask()]
+            self.generation = self._draw(None)
         shortfall = self.handed + n - len(self.generation)
         if shortfall > 0:
-            self.generation += [np.asarray(x, dtype=float) for x in self.es.ask(shortfall)]
+            self.generation += self._draw(shortfall)
         out = np.array(self.generation[self.handed : self.handed + n])
         self.handed += n
         return out
+
+    def _draw(self, count: int | None) -> list[np.ndarray]:
+        """``count`` new samples (None: a generation of pycma's popsize), pre-selected from
+        ``candidates`` x as many when there is a surrogate."""
+        model = None
+        if self.candidates > 1 and self.surrogate is not None:
+            model = self.surrogate(self.es)
+        if model is None:
+            drawn = self.es.ask() if count is None else self.es.ask(count)
+            return [np.asarray(x, dtype=float) for x in drawn]
+        k = self.es.popsize if count is None else count
+        candidates = np.array(self.es.ask(self.candidates * k), dtype=float)
+        return list(preselect(candidates, model, k))
 
     def check_told(self, U: np.ndarray) -> None:
         """Refuse points that are not the next asked, untold ones (in order)."""

@@ -73,6 +73,7 @@ import checks
 
 from ..base import Outcome
 from .cmaes import MATCH_TOLERANCE, CMAEngine, outcome_costs
+from .preselection import sampling_transform
 
 MEMORIES = ("trials", "maps")
 REAL, VIRTUAL = "real", "virtual"
@@ -174,7 +175,7 @@ class ScreenedCMA:
         points, success = self.memory()
         if not success.any():
             return np.full(len(X), -math.inf)
-        transform = self.es.sm.B / (self.es.sm.D * self.es.sigma)  # columns: B D^-1 / sigma
+        transform = sampling_transform(self.es)
         Z = X @ transform
         P = points @ transform
         sq = np.sum(Z * Z, axis=1)[:, None] + np.sum(P * P, axis=1)[None, :] - 2.0 * Z @ P.T

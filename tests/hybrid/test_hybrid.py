@@ -48,7 +48,12 @@ def test_phase_switches_after_handoff_successes_and_stays(region_search, region_
 def test_handoff_when_cmaes_stops():
     land = make_landscape("ball", 2, seed=0, fraction=0.001)
     opt = hybrid.make(
-        "hybrid", bounds=land.bounds, seed=0, handoff_successes=10**6, restart_without_success=False
+        "hybrid",
+        bounds=land.bounds,
+        seed=0,
+        handoff_successes=10**6,
+        restart_without_success=False,
+        search_candidates=1,  # pre-selection finds the ball within the two generations
     )
     opt.cma.es.opts["maxiter"] = 2  # make pycma's termination come quickly
     run(opt, land, 40, batch=2)

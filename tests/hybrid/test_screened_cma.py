@@ -111,11 +111,11 @@ def test_a_generation_of_virtual_failures_keeps_its_step_size_with_the_anti_wind
     assert (region.es.sigma == sigma) == (floor > 0)
 
 
-def test_without_the_anti_windup_the_region_phase_is_the_previous_versions():
+def test_without_the_anti_windup_and_pre_selection_the_hybrid_is_the_previous_versions():
     # The last batch of 20 and the virtual failures told, recorded with the version before
-    # screen_go_floor existed (same seed, landscape and batches).
+    # screen_go_floor and search_candidates existed (same seed, landscape and batches).
     land = make_landscape("band", 5, seed=0)
-    opt = hybrid.make("hybrid", bounds=land.bounds, seed=0, screen_go_floor=0)
+    opt = hybrid.make("hybrid", bounds=land.bounds, seed=0, screen_go_floor=0, search_candidates=1)
     for _ in range(20):
         X = opt.ask(8)
         opt.tell(X, land.evaluate(X))
@@ -130,7 +130,9 @@ def test_the_anti_windup_keeps_the_thin_band_s_vigilance_and_screening_bounded()
     land = make_landscape("band", 5, seed=0)
     runs = {}
     for floor in (0.0, 0.5):
-        opt = hybrid.make("hybrid", bounds=land.bounds, seed=0, screen_go_floor=floor)
+        opt = hybrid.make(
+            "hybrid", bounds=land.bounds, seed=0, screen_go_floor=floor, search_candidates=1
+        )
         for _ in range(20):
             X = opt.ask(8)
             opt.tell(X, land.evaluate(X))
@@ -175,6 +177,7 @@ def test_preset_paper_is_the_reports_hybrid():
         sampling="uniform",
         success_map_init="omega",
         target_success_ratio=1.0,
+        search_candidates=1,
     )
     for a, b in ((opt, paper),):
         for _ in range(30):
@@ -195,7 +198,8 @@ def test_the_region_phase_starts_at_the_best_success_on_the_scale_of_its_clearan
     best = opt.to_unit(np.array([opt.best[0]]))[0]
     d_f = np.min(np.linalg.norm(points[~success] - best, axis=1))
     es = opt.region.es
-    assert es.countiter == 0 and np.allclose(es.mean, best)
+    # pycma's mean is the genotype: BoundTransform maps it onto the best near a bound
+    assert es.countiter == 0 and np.allclose(es.boundary_handler.transform(es.mean), best)
     assert es.sigma0 == pytest.approx(0.5 * d_f / np.sqrt(3))
 
 

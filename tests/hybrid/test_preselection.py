@@ -138,3 +138,18 @@ def test_pre_selection_finds_the_first_success_sooner():
     with_model = np.median([first(s, 4) for s in range(7)])
     without = np.median([first(s, 1) for s in range(7)])
     assert with_model < 0.85 * without, (with_model, without)
+
+
+def test_a_pre_selecting_search_resumes_exactly_from_its_state():
+    land = make_landscape("islands", 3, seed=0)
+    opt = hybrid.make("hybrid", bounds=land.bounds, seed=0, search_candidates=4)
+    for _ in range(3):
+        X = opt.ask(5)  # 15 trials, generations of 7: the state holds a part-told one
+        opt.tell(X, land.evaluate(X))
+    assert opt.phase == "cmaes" and opt.cma.pending == 0
+    twin = hybrid.restore(opt.state_dict())
+    for _ in range(4):
+        X, Y = opt.ask(5), twin.ask(5)
+        assert np.array_equal(X, Y)
+        opt.tell(X, land.evaluate(X))
+        twin.tell(Y, land.evaluate(Y))

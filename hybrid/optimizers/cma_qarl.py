@@ -599,3 +599,18 @@ class HybridRegions(HybridCMAQARL):
     """
 
     defaults = replace(HybridCMAQARL.defaults, explore_regions=3, region_sigma_factor=0.5)
+
+
+@register("hybrid_preselect")
+class HybridPreselect(HybridCMAQARL):
+    """``hybrid`` whose search phase pre-selects its samples: ``search_candidates=4``
+    (``hybrid.optimizers.preselection``).
+
+    For trials whose failure reward grows towards the success region (a distance, a constraint
+    violation): on COCO and the toy landscapes it finds the first success far sooner and fails
+    far less often than ``hybrid``. Not for the compliant robot, whose failure reward is highest
+    for gaits that stand the whole trial: there it fell twice as often (README, "Opt-in:
+    pre-selection in the search phase").
+    """
+
+    defaults = replace(HybridCMAQARL.defaults, search_candidates=4)

@@ -121,6 +121,17 @@ def test_a_bad_search_candidates_is_refused_in_one_line(value):
         hybrid.make("hybrid", bounds=[(0, 1)] * 2, search_candidates=value)
 
 
+def test_hybrid_preselect_is_the_hybrid_with_four_candidates():
+    land = make_landscape("ball", 2, seed=3)
+    named = hybrid.make("hybrid_preselect", bounds=land.bounds, seed=3)
+    explicit = hybrid.make("hybrid", bounds=land.bounds, seed=3, search_candidates=4)
+    for _ in range(10):
+        X, Y = named.ask(8), explicit.ask(8)
+        assert np.array_equal(X, Y)
+        named.tell(X, land.evaluate(X))
+        explicit.tell(Y, land.evaluate(Y))
+
+
 def test_pre_selection_finds_the_first_success_sooner():
     # ball, dim 2 (0.1 % of the box), 7 seeds; measured medians 51 against 75 trials
     def first(seed, candidates):

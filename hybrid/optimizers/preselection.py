@@ -57,6 +57,8 @@ class RankSurrogate:
         ranks = outcome_ranks(np.asarray(success, dtype=bool), np.asarray(rewards, dtype=float))
         # a point told twice would make the interpolation singular: keep its mean rank
         unique, inverse = np.unique(np.asarray(points, dtype=float), axis=0, return_inverse=True)
+        if len(unique) < unique.shape[1] + 2:
+            raise ValueError(f"{len(unique)} distinct points: the model needs dim + 2")
         inverse = np.asarray(inverse).reshape(-1)
         mean_ranks = np.bincount(inverse, weights=ranks) / np.bincount(inverse)
         self.model = RBFInterpolator(
@@ -70,9 +72,7 @@ class RankSurrogate:
 def fit_rank_surrogate(points, success, rewards, es) -> RankSurrogate | None:
     """A ``RankSurrogate`` of the told trials, or None while there are too few distinct points
     (fewer than dim + 2) or they span no affine basis (the linear tail would be singular)."""
-    points = np.asarray(points, dtype=float)
-    dim = int(es.N)
-    if len(points) < dim + 2 or len(np.unique(points, axis=0)) < dim + 2:
+    if len(points) < int(es.N) + 2:
         return None
     try:
         return RankSurrogate(points, success, rewards, es)

@@ -13,28 +13,12 @@ import pytest
 import hybrid
 from hybrid.base import MAX_ASK, Outcome
 from hybrid.landscapes import make_landscape
-
-
-def drive(opt, trial, generations, batch):
-    asked = []
-    for _ in range(generations):
-        if opt.stopped:
-            break
-        X = opt.ask(batch)
-        asked.append(X)
-        opt.tell(X, [trial(x) for x in X])
-    return asked
+from tests.hybrid.asks_helpers import assert_same_asks, drive
 
 
 def flat_failure(x, seed=0):
     """Every trial fails alike: pycma's flat-fitness criterion stops it within a generation."""
     return Outcome(False, 0.0)
-
-
-def assert_same_asks(a, b):
-    assert len(a) == len(b)
-    for i, (x, y) in enumerate(zip(a, b)):
-        assert np.array_equal(x, y), f"ask {i} differs after the round trip"
 
 
 def json_round_trip(opt):

@@ -12,6 +12,7 @@ from hybrid.optimizers.preselection import (
     preselect,
     sampling_transform,
 )
+from tests.hybrid.asks_helpers import assert_same_asks, drive
 
 
 def engine(seed=0, dim=3, **kwargs):
@@ -125,11 +126,7 @@ def test_hybrid_preselect_is_the_hybrid_with_four_candidates():
     land = make_landscape("ball", 2, seed=3)
     named = hybrid.make("hybrid_preselect", bounds=land.bounds, seed=3)
     explicit = hybrid.make("hybrid", bounds=land.bounds, seed=3, search_candidates=4)
-    for _ in range(10):
-        X, Y = named.ask(8), explicit.ask(8)
-        assert np.array_equal(X, Y)
-        named.tell(X, land.evaluate(X))
-        explicit.tell(Y, land.evaluate(Y))
+    assert_same_asks(drive(named, land, 10, 8), drive(explicit, land, 10, 8))
 
 
 def test_pre_selection_finds_the_first_success_sooner():
@@ -154,13 +151,7 @@ def test_pre_selection_finds_the_first_success_sooner():
 def test_a_pre_selecting_search_resumes_exactly_from_its_state():
     land = make_landscape("islands", 3, seed=0)
     opt = hybrid.make("hybrid", bounds=land.bounds, seed=0, search_candidates=4)
-    for _ in range(3):
-        X = opt.ask(5)  # 15 trials, generations of 7: the state holds a part-told one
-        opt.tell(X, land.evaluate(X))
+    drive(opt, land, 3, 5)  # 15 trials, generations of 7: the state holds a part-told one
     assert opt.phase == "cmaes" and opt.cma.pending == 0
     twin = hybrid.restore(opt.state_dict())
-    for _ in range(4):
-        X, Y = opt.ask(5), twin.ask(5)
-        assert np.array_equal(X, Y)
-        opt.tell(X, land.evaluate(X))
-        twin.tell(Y, land.evaluate(Y))
+    assert_same_asks(drive(opt, land, 4, 5), drive(twin, land, 4, 5))

@@ -255,14 +255,17 @@ def _space(cfg: dict):
 
 
 def optimizer_options(name: str, cfg: dict) -> dict:
-    """``--handoff-successes`` and ``--recommendation`` for the hybrid (the recommendation for
-    qarl too), then ``--optimizer-option`` for --optimizer."""
+    """``--handoff-successes``, ``--recommendation`` and ``search_candidates=1`` for the hybrid
+    (the recommendation for qarl too), then ``--optimizer-option`` for --optimizer."""
     # a study stored before --recommendation existed used the paper's recommendation
     options = (
         {"recommendation": cfg.get("recommendation", "best")} if name in ("hybrid", "qarl") else {}
     )
     if name == "hybrid":
         options["handoff_successes"] = cfg["handoff_successes"]
+        # survival time ranks the gaits that stand highest among the failures, away from the
+        # walking gaits beside the falls: pre-selecting by it fell more often (README)
+        options["search_candidates"] = 1
     if name == cfg["optimizer"]:
         options.update(cfg.get("optimizer_options") or {})
     return options

@@ -81,6 +81,7 @@ PAPER_PRESET = {
     "sampling": "uniform",
     "success_map_init": "omega",
     "target_success_ratio": 1.0,
+    "search_candidates": 1,
 }
 
 
@@ -145,8 +146,8 @@ class HybridConfig(QARLConfig, CMAConfig):
     search_candidates: int = option(
         1,
         "candidates CMA-ES draws per trial in the search phase; the trials are those an RBF "
-        "surrogate of the told trials' ranks predicts best (1: pycma's samples as drawn; "
-        "hybrid.optimizers.preselection)",
+        "surrogate of the told trials' ranks predicts best, but for one pycma sample per draw "
+        "(1: pycma's samples as drawn; hybrid.optimizers.preselection)",
     )
     handoff_successes: int = option(1, "CMA-phase successes after which the region phase starts")
     handoff_on_stop: bool = option(True, "hand off when pycma's termination criteria hold")
@@ -210,11 +211,13 @@ class HybridCMAQARL(SuccessFailureMaps, Optimizer):
     from 83 to 54 by median over five seeds and raised its median best gait.
     ``restart_without_success=False`` hands
     off on any stop, as the report does (QARL has no success region to work in yet otherwise).
-    ``search_candidates`` > 1 pre-selects the search phase's samples by a surrogate of the told
-    trials' ranks (``hybrid.optimizers.preselection``); it is off by default: measured in the
-    README, it finds the first success far sooner and falls far less on COCO and the toy
-    landscapes, whose failure reward grows towards the region, and falls twice as often on the
-    compliant robot, whose failure reward is highest for gaits that stand.
+    ``search_candidates=4``: the search phase pre-selects its samples by a surrogate of the told
+    trials' ranks (``hybrid.optimizers.preselection``), one sample per draw left as pycma drew
+    it; measured in the README, it finds the first success far sooner and falls far less on
+    COCO and the toy landscapes, whose failure reward grows towards the region
+    (``search_candidates=1``: pycma's samples as drawn, the report's search). The robot study
+    ``studies.atlas`` sets 1: on the compliant robot, whose failure reward (survival time) is
+    highest for gaits that stand, pre-selection fell more often.
     """
 
     Options = HybridConfig
@@ -228,6 +231,7 @@ class HybridCMAQARL(SuccessFailureMaps, Optimizer):
         region_sigma_factor=0.5,
         success_step_rate=0.1,
         screen_go_floor=0.5,
+        search_candidates=4,
     )
     presets = {"paper": PAPER_PRESET}
 
@@ -599,18 +603,3 @@ class HybridRegions(HybridCMAQARL):
     """
 
     defaults = replace(HybridCMAQARL.defaults, explore_regions=3, region_sigma_factor=0.5)
-
-
-@register("hybrid_preselect")
-class HybridPreselect(HybridCMAQARL):
-    """``hybrid`` whose search phase pre-selects its samples: ``search_candidates=4``
-    (``hybrid.optimizers.preselection``).
-
-    For trials whose failure reward grows towards the success region (a distance, a constraint
-    violation): on COCO and the toy landscapes it finds the first success far sooner and fails
-    far less often than ``hybrid``. Not for the compliant robot, whose failure reward is highest
-    for gaits that stand the whole trial: there it fell twice as often (README, "Opt-in:
-    pre-selection in the search phase").
-    """
-
-    defaults = replace(HybridCMAQARL.defaults, search_candidates=4)

@@ -96,8 +96,9 @@ class CMAEngine:
     ):
         """``mean``: the start in the unit box (None: ``config.x0``, drawn from ``rng``).
         ``surrogate``, ``candidates``: pre-selection (``hybrid.optimizers.preselection``): with
-        ``candidates`` > 1, each generation is drawn ``candidates`` times over and the samples
-        are those ``surrogate(es)`` ranks best (while it returns None, pycma's samples)."""
+        ``candidates`` > 1, the first sample of each draw is pycma's and the others are those
+        ``surrogate(es)`` ranks best among ``candidates`` x as many draws (while it returns
+        None, all are pycma's samples)."""
         self.surrogate = surrogate
         self.candidates = candidates
         self.randn = GeneratorRandn(rng)
@@ -161,8 +162,12 @@ class CMAEngine:
             drawn = self.es.ask() if count is None else self.es.ask(count)
             return [np.asarray(x, dtype=float) for x in drawn]
         k = self.es.popsize if count is None else count
-        candidates = np.array(self.es.ask(self.candidates * k), dtype=float)
-        return list(preselect(candidates, model, k))
+        # the first sample stays pycma's draw: a model is refuted only by trials where it
+        # predicts badly, so CMA-ES keeps one sample per draw the model did not choose
+        plain = [np.asarray(x, dtype=float) for x in self.es.ask(1)] if k > 1 else []
+        chosen = k - len(plain)
+        candidates = np.array(self.es.ask(self.candidates * chosen), dtype=float)
+        return plain + list(preselect(candidates, model, chosen))
 
     def check_told(self, U: np.ndarray) -> None:
         """Refuse points that are not the next asked, untold ones (in order)."""

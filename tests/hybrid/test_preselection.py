@@ -69,17 +69,20 @@ def test_preselect_keeps_the_best_predicted_in_the_order_drawn():
     assert np.array_equal(chosen, [[0.1], [0.3]])
 
 
-def test_an_engine_with_candidates_asks_the_surrogate_s_best_of_that_many_draws():
+def test_an_engine_with_candidates_keeps_one_pycma_draw_and_asks_the_surrogate_s_best():
     prefer_small_x0 = lambda es: lambda X: -X[:, 0]  # noqa: E731
     chosen = engine(seed=5, surrogate=prefer_small_x0, candidates=3)
     plain = engine(seed=5)
     k = chosen.es.popsize
     X = chosen.ask(k)
-    drawn = np.array(plain.es.ask(3 * k))
-    assert np.allclose(X, preselect(drawn, lambda D: -D[:, 0], k))
-    more = chosen.ask(2)  # a shortfall is pre-selected too, from 3 x 2 draws
-    drawn = np.array(plain.es.ask(6))
-    assert np.allclose(more, preselect(drawn, lambda D: -D[:, 0], 2))
+    assert np.array_equal(X[:1], plain.es.ask(1))  # the first sample as pycma drew it
+    drawn = np.array(plain.es.ask(3 * (k - 1)))
+    assert np.allclose(X[1:], preselect(drawn, lambda D: -D[:, 0], k - 1))
+    more = chosen.ask(3)  # a shortfall is drawn the same way: one plain, 2 of 3 x 2 draws
+    assert np.array_equal(more[:1], plain.es.ask(1))
+    assert np.allclose(more[1:], preselect(np.array(plain.es.ask(6)), lambda D: -D[:, 0], 2))
+    one = chosen.ask(1)  # a single sample is pre-selected
+    assert np.allclose(one, preselect(np.array(plain.es.ask(3)), lambda D: -D[:, 0], 1))
 
 
 def test_an_engine_without_a_model_yet_asks_pycma_s_samples():
@@ -90,8 +93,7 @@ def test_an_engine_without_a_model_yet_asks_pycma_s_samples():
 
 def test_the_hybrid_pre_selects_only_in_the_search_phase():
     land = make_landscape("ball", 3, seed=0, fraction=0.05)
-    assert hybrid.make("hybrid", bounds=land.bounds).options()["search_candidates"] == 1
-    opt = hybrid.make("hybrid", bounds=land.bounds, seed=0, search_candidates=4)
+    opt = hybrid.make("hybrid", bounds=land.bounds, seed=0)
     assert opt.cma.candidates == 4
     assert opt._search_surrogate(opt.cma.es) is None  # nothing told yet
     while opt.phase == "cmaes":
@@ -122,15 +124,14 @@ def test_a_bad_search_candidates_is_refused_in_one_line(value):
         hybrid.make("hybrid", bounds=[(0, 1)] * 2, search_candidates=value)
 
 
-def test_hybrid_preselect_is_the_hybrid_with_four_candidates():
-    land = make_landscape("ball", 2, seed=3)
-    named = hybrid.make("hybrid_preselect", bounds=land.bounds, seed=3)
-    explicit = hybrid.make("hybrid", bounds=land.bounds, seed=3, search_candidates=4)
-    assert_same_asks(drive(named, land, 10, 8), drive(explicit, land, 10, 8))
+def test_the_hybrid_pre_selects_from_four_candidates_by_default_and_the_paper_preset_not():
+    bounds = [(0, 1)] * 2
+    assert hybrid.make("hybrid", bounds=bounds).options()["search_candidates"] == 4
+    assert hybrid.make("hybrid", bounds=bounds, preset="paper").options()["search_candidates"] == 1
 
 
 def test_pre_selection_finds_the_first_success_sooner():
-    # ball, dim 2 (0.1 % of the box), 7 seeds; measured medians 51 against 75 trials
+    # ball, dim 2 (0.1 % of the box), 7 seeds; measured medians 42 against 75 trials
     def first(seed, candidates):
         land = make_landscape("ball", 2, seed=seed)
         opt = hybrid.make("hybrid", bounds=land.bounds, seed=seed, search_candidates=candidates)

@@ -62,14 +62,15 @@ def on_best_island(opt, land):
 
 
 def test_exploring_finds_the_best_island_in_more_runs_and_the_maps_keep_each_region():
-    seeds = range(10)
+    seeds = range(30)
     stay = [on_best_island(*islands_run(s)[:2]) for s in seeds]
     runs = [islands_run(s, name="hybrid_regions") for s in seeds]
     explore = [on_best_island(opt, land) for opt, land, _ in runs]
-    assert sum(explore) >= sum(stay) + 2, (sum(explore), sum(stay))  # measured 7 vs 4
-    assert sum("explore" in phases for _, _, phases in runs) >= 8  # a late first region: none
+    assert sum(explore) >= sum(stay) + 3, (sum(explore), sum(stay))  # measured 19 vs 14
+    # measured 23 (a late first region: none) and 9
+    assert sum("explore" in phases for _, _, phases in runs) >= 20
     several = [r for r in (opt.success_regions() for opt, _, _ in runs) if len(r) > 1]
-    assert len(several) >= 5
+    assert len(several) >= 7
     assert all(r["map_neurons"] >= 1 for regions in several for r in regions)
 
 

@@ -105,6 +105,14 @@ def test_compare_runs_hybrid_the_chosen_optimizer_and_the_installed_peers():
     assert set(hybrid.peers.installed()) <= set(names) and len(set(names)) == len(names)
 
 
+def test_the_robot_study_runs_the_hybrid_s_search_without_pre_selection_unless_asked():
+    cfg = {"optimizer": "hybrid", "handoff_successes": 1, "optimizer_options": {}}
+    assert atlas.optimizer_options("hybrid", cfg)["search_candidates"] == 1
+    cfg["optimizer_options"] = {"search_candidates": 4}
+    assert atlas.optimizer_options("hybrid", cfg)["search_candidates"] == 4
+    assert "search_candidates" not in atlas.optimizer_options("cmaes", cfg)
+
+
 def test_options_reach_the_optimizer_and_the_plan_reaches_it_too(tmp_path):
     pytest.importorskip("nevergrad")
     out = tmp_path / "ng"

@@ -34,7 +34,7 @@ from pathlib import Path
 from hybrid.errors import UsageError, add_debug_option, cli_main, comma_separated
 from studies.bench import tables as bench_tables
 from studies.bench.config import SUITES, LearningConfig, SpeedConfig
-from studies.bench.targets import all_verdicts
+from studies.bench.targets import all_verdicts, coco_verdicts
 from studies.lib import common
 
 PER_ROBOT_KEYS = (
@@ -310,7 +310,7 @@ def _main(argv: list[str] | None = None) -> int:
 
 
 def _coco_main(args, parser) -> int:
-    from studies.bench.coco import coco_available
+    from studies.bench.coco import BASELINE, coco_available
 
     if not coco_available():
         common.say(
@@ -340,6 +340,10 @@ def _coco_main(args, parser) -> int:
     )
     report.update(coco_report(config, plot))
     report["meta"].update(wall_s=watch.elapsed, loadavg_after=list(os.getloadavg()))
+    verdicts = coco_verdicts(report["coco"], BASELINE)
+    report["targets"] = [v.to_dict() for v in verdicts]
+    if verdicts:
+        common.say("COCO targets\n\n" + bench_tables.learning_targets_table(verdicts))
     common.say(f"coco: {watch.elapsed:.0f} s; plot {plot}")
     if args.json is not None:
         common.write_json(args.json, report)

@@ -187,11 +187,14 @@ def regions_table(by_landscape: dict) -> str:
     return format_table(("optimizer", "dim", "best on the best island", "failure share"), rows)
 
 
+LEARNING_TARGETS = ("failure_share", "first_success", "best_quality", "best_log10_gap")
+
+
 def learning_targets_table(verdicts: list[Verdict]) -> str:
     rows = [
         (v.target, v.scope, _fmt(v.value, ".3g"), v.threshold, v.label)
         for v in verdicts
-        if v.target.endswith("hybrid / cmaes") or v.target.endswith("hybrid - cmaes")
+        if v.target.startswith(LEARNING_TARGETS)
     ]
     return format_table(("target", "scope", "value", "threshold", "verdict"), rows)
 

@@ -139,6 +139,31 @@ def test_learning_targets_compare_hybrid_with_cmaes():
     assert first.met is None and first.label == "n/a"
 
 
+def test_learning_targets_check_the_best_quality_and_the_best_peer_of_the_run():
+    learning = {
+        "hybrid": {
+            "3": {"failure_share": 0.2, "first_success_median": 30.0, "best_quality_median": 0.985}
+        },
+        "cmaes": {
+            "3": {"failure_share": 0.5, "first_success_median": 60.0, "best_quality_median": 1.0}
+        },
+        "hybrid_regions": {"3": {"failure_share": 0.1, "first_success_median": 5.0}},
+        "nevergrad": {"3": {"failure_share": 0.25, "first_success_median": 25.0}},
+        "random": {"3": {"failure_share": 0.9, "first_success_median": None}},
+    }
+    verdicts = {v.target: v for v in learning_verdicts(learning)}
+    assert verdicts["best_quality hybrid / cmaes"].met  # 0.985 >= 0.98
+    share = verdicts["failure_share hybrid - nevergrad"]  # hybrids are not peers
+    assert share.met and share.value == pytest.approx(-0.05)
+    first = verdicts["first_success hybrid - nevergrad"]
+    assert first.met is False and first.value == 5.0
+    learning["hybrid"]["3"]["best_quality_median"] = 0.97
+    learning["random"]["3"]["failure_share"] = 0.15
+    verdicts = {v.target: v for v in learning_verdicts(learning)}
+    assert verdicts["best_quality hybrid / cmaes"].met is False
+    assert verdicts["failure_share hybrid - random"].met is False
+
+
 def test_speed_targets_use_the_issue_thresholds():
     verdicts = speed_verdicts(
         {
@@ -240,3 +265,25 @@ def test_an_islands_run_says_whether_its_best_success_is_on_the_best_island():
     assert [r.best_region for r in runs] == [True, False]
     table = regions_table(group(runs, by_landscape=True))
     assert "best on the best island" in table and "1 / 2" in table
+
+
+def test_coco_targets_compare_hybrid_with_pycma_and_the_best_peer():
+    from studies.bench.targets import coco_verdicts
+
+    def row(share, first, gap):
+        return {"failure_share": share, "first_success_median": first, "best_log10_gap_median": gap}
+
+    coco = {
+        "hybrid": {"2": row(0.2, 20.0, 1.0), "10": row(0.7, 150.0, None)},
+        "pycma_penalty": {"2": row(0.5, 30.0, 0.9), "10": row(0.8, 160.0, 3.0)},
+        "nevergrad": {"2": row(0.3, 10.0, 0.5), "10": row(0.9, None, 2.5)},
+    }
+    verdicts = {(v.target, v.scope): v for v in coco_verdicts(coco, "pycma_penalty")}
+    assert verdicts[("failure_share hybrid / pycma_penalty", "dim 2")].met  # 0.4 <= 0.5
+    assert verdicts[("failure_share hybrid / pycma_penalty", "dim 10")].met  # <= 1 at dim 10
+    gap = verdicts[("best_log10_gap hybrid - pycma_penalty", "dim 2")]
+    assert gap.met is False and gap.value == pytest.approx(0.1)
+    assert verdicts[("best_log10_gap hybrid - pycma_penalty", "dim 10")].met is None
+    assert verdicts[("first_success hybrid - nevergrad", "dim 2")].met is False
+    assert verdicts[("first_success hybrid - nevergrad", "dim 10")].met is True  # censored peer
+    assert coco_verdicts({"hybrid": coco["hybrid"]}, "pycma_penalty") == []

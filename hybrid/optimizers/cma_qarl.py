@@ -31,10 +31,12 @@ favours the untrained ones far from the CMA-ES failures.
 
 Several regions (``explore_regions`` > 0; ``hybrid_regions`` is ``hybrid`` with 3): by default
 the hybrid keeps to the first region it finds. With explorations it leaves a region once its
-CMA-ES step has fallen below ``converged_step_ratio`` x its start step and starts CMA-ES (step
-``restart_sigma``) at the failure with the highest reward among those farther from every success
-than the median failure: a failure that nearly succeeded far from the known regions is the
-trace of another one. The first success of that search opens a new region if it is not connected
+CMA-ES step has fallen below ``converged_step_ratio`` x its start step or its best success has
+stagnated (``converged_stagnation_trials``) and starts CMA-ES (step ``restart_sigma``, its samples
+pre-selected by a model of the failures alone, its start not tried again) at the failure with the
+highest reward among those farther from every success than the median failure: a failure that
+nearly succeeded far from the known regions is the trace of another one. The first success of
+that search opens a new region if it is not connected
 to a known one (``hybrid.regions``: successes whose failure-free balls overlap are one region);
 a success in a known region, a pycma stop or ``explore_trials`` trials send it back to the best
 region found. Each region keeps its own success map (the map learnt so far is frozen when a
@@ -63,6 +65,7 @@ from .qarl import QARLConfig, SuccessFailureLearner, SuccessFailureMaps, pairwis
 from .screened_cma import ScreenConfig, ScreenedCMA
 
 PHASES = ("cmaes", "qarl", "region", "explore")
+STAGNATION_GAIN = 0.02  # the share of a region's gain that its last trials must still add
 REGION_SEARCHES = ("screened_cma", "qarl")
 # ScreenConfig's fields under the names the hybrid's options give them (the rest are the same):
 # screen_config() builds the region phase's config and names a bad value through it
@@ -138,6 +141,11 @@ class HybridConfig(QARLConfig, CMAConfig):
         0.3,
         "a region has converged when its CMA-ES step is below this x its start step",
     )
+    converged_stagnation_trials: int = option(
+        48,
+        "a region has also converged when its best success gained at most 2 % of the "
+        "region's whole gain over this many trials (0: the step rule alone)",
+    )
     explore_trials: int | None = option(
         None,
         "trials one search for another region may take (None: twice the trials "
@@ -167,6 +175,7 @@ class HybridConfig(QARLConfig, CMAConfig):
         checks.integer("handoff_successes", self.handoff_successes, 1)
         checks.integer("explore_regions", self.explore_regions, 0)
         checks.positive("converged_step_ratio", self.converged_step_ratio, 1.0)
+        checks.integer("converged_stagnation_trials", self.converged_stagnation_trials, 0)
         checks.integer("explore_trials", self.explore_trials, 1, none=True)
         checks.flag("handoff_on_stop", self.handoff_on_stop)
         checks.flag("restart_without_success", self.restart_without_success)
@@ -340,6 +349,13 @@ class HybridCMAQARL(SuccessFailureMaps, Optimizer):
         self.trial_success.extend(o.success for o in outcomes)
         self.trial_rewards.extend(float(o.reward) for o in outcomes)
         adapt = self.phase == "qarl" and self.qarl_config.adaptive_vigilance
+        if self.phase == "explore" and not self.cma.pending:
+            # judged before the maps learn: a success that opens a region is learnt by that
+            # region's fresh success map, not by the map of the region left (which would be
+            # pulled out of its own region by it)
+            self._judge_exploration()
+            self.learner.learn(U, outcomes, adapt_vigilance=adapt)
+            return
         self.learner.learn(U, outcomes, adapt_vigilance=adapt)
         if in_cma_phase and self._handoff_due():
             self._hand_off(self.n_told + len(outcomes))
@@ -356,24 +372,34 @@ class HybridCMAQARL(SuccessFailureMaps, Optimizer):
         elif self.phase == "region" and self._return_due():
             self._open_region(max(self.region_records, key=lambda r: r[1]), len(self.trial_points))
             self.region_records = []  # once: the last region searched is the best one
-        elif self.phase == "explore" and not self.cma.pending:
-            self._judge_exploration()
 
-    def _search_engine(self, rng: np.random.Generator) -> CMAEngine:
-        """The search phase's CMA-ES, its samples pre-selected by ``_search_surrogate``."""
+    def _search_engine(self, rng: np.random.Generator, config=None, mean=None) -> CMAEngine:
+        """A search's CMA-ES (the first one, or one for another region: ``config`` and
+        ``mean``), its samples pre-selected by ``_search_surrogate``."""
         return CMAEngine(
             self.dim,
             rng,
-            self.cma_config,
+            self.cma_config if config is None else config,
+            mean=mean,
             surrogate=self._search_surrogate,
             candidates=self.config.search_candidates,
         )
 
     def _search_surrogate(self, es) -> RankSurrogate | None:
-        """The search phase's model of the told trials (None in any other phase)."""
-        if self.phase != "cmaes":
+        """The searches' model of the told trials: every trial in the first search; the
+        failures alone in a search for another region, where the known regions' successes
+        would lead the model back to them. None in any other phase."""
+        if self.phase == "cmaes":
+            return fit_rank_surrogate(self.trial_points, self.trial_success, self.trial_rewards, es)
+        if self.phase != "explore":
             return None
-        return fit_rank_surrogate(self.trial_points, self.trial_success, self.trial_rewards, es)
+        failures = [i for i, ok in enumerate(self.trial_success) if not ok]
+        return fit_rank_surrogate(
+            [self.trial_points[i] for i in failures],
+            [False] * len(failures),
+            [self.trial_rewards[i] for i in failures],
+            es,
+        )
 
     def _handoff_due(self) -> bool:
         if self.region_search == "screened_cma" and self.cma.pending:
@@ -405,14 +431,35 @@ class HybridCMAQARL(SuccessFailureMaps, Optimizer):
             left = self.planned_budget - len(self.trial_points)
             if left <= self._explore_cap() // 2:
                 return False  # too few trials left to find a region and search it
-        return self.region.converged(self.config.converged_step_ratio)
+        return self._region_converged()
+
+    def _region_converged(self) -> bool:
+        """The region's CMA-ES step fell below ``converged_step_ratio`` x its start step, or its
+        best success stagnated (``_region_stagnant``)."""
+        return self.region.converged(self.config.converged_step_ratio) or (
+            not self.region.handed and self._region_stagnant()
+        )
+
+    def _region_stagnant(self) -> bool:
+        """Over the last ``converged_stagnation_trials`` trials the region's best success gained
+        at most ``STAGNATION_GAIN`` of what it gained since the region was entered (a region
+        whose quality has converged while its step, restarted on the scale of its clearance,
+        is still large: the step rule alone took the whole budget there)."""
+        window = self.config.converged_stagnation_trials
+        first = self.region_first_trial if self.region_start is not None else self.handoff_trial
+        if window == 0 or first is None or len(self.trial_points) - first <= window:
+            return False
+        start = self.best_cma_reward if self.region_start is None else self.region_start[1]
+        rewards = np.where(self.trial_success[first:], self.trial_rewards[first:], -np.inf)
+        best = np.maximum.accumulate(np.r_[start, rewards])
+        return best[-1] - best[-1 - window] <= STAGNATION_GAIN * (best[-1] - best[0])
 
     def _return_due(self) -> bool:
         """No exploration left, this region converged, and a region left earlier was better."""
         if not self.region_records or self._exploration_due():
             return False
         better = max(r[1] for r in self.region_records) > self._region_best()[1]
-        return better and self.region.converged(self.config.converged_step_ratio)
+        return better and self._region_converged()
 
     def _explore(self) -> None:
         """Leave the converged region for the failure that came nearest to succeeding (the
@@ -432,8 +479,11 @@ class HybridCMAQARL(SuccessFailureMaps, Optimizer):
             return
         self.region_records.append(self._region_best())
         start = failures[far[np.argmax(failure_rewards[far])]]
-        config = replace(self.cma_config, sigma0=self.screen_config.restart_sigma)
-        self.cma = CMAEngine(self.dim, self.cma.rng, config, mean=start)
+        # the start is a told failure: evaluating it again would repeat a known fall
+        config = replace(
+            self.cma_config, sigma0=self.screen_config.restart_sigma, evaluate_x0=False
+        )
+        self.cma = self._search_engine(self.cma.rng, config, mean=start)
         self.region, self.phase = None, "explore"
         self.explore_start = len(self.trial_points)
         self.explorations += 1

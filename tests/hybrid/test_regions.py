@@ -67,10 +67,10 @@ def test_exploring_finds_the_best_island_in_more_runs_and_the_maps_keep_each_reg
     runs = [islands_run(s, name="hybrid_regions") for s in seeds]
     explore = [on_best_island(opt, land) for opt, land, _ in runs]
     assert sum(explore) >= sum(stay) + 3, (sum(explore), sum(stay))  # measured 19 vs 14
-    # measured 23 (a late first region: none) and 9
-    assert sum("explore" in phases for _, _, phases in runs) >= 20
+    # measured 29 (a late first region: none) and 12
+    assert sum("explore" in phases for _, _, phases in runs) >= 25
     several = [r for r in (opt.success_regions() for opt, _, _ in runs) if len(r) > 1]
-    assert len(several) >= 7
+    assert len(several) >= 9
     assert all(r["map_neurons"] >= 1 for regions in several for r in regions)
 
 
@@ -102,8 +102,39 @@ def test_the_state_round_trips_during_an_exploration():
         ({"explore_regions": -1}, "explore_regions"),
         ({"converged_step_ratio": 0.0}, "converged_step_ratio"),
         ({"explore_trials": 0}, "explore_trials"),
+        ({"converged_stagnation_trials": -1}, "converged_stagnation_trials"),
+        ({"converged_stagnation_trials": 4.5}, "converged_stagnation_trials"),
     ],
 )
 def test_bad_exploration_options_are_refused(options, message):
     with pytest.raises(ValueError, match=message):
         hybrid.make("hybrid", bounds=[(0, 1)] * 2, **options)
+
+
+def first_exploration(seed, **options):
+    """The trial index of the first search for another region (None: never), and its asks."""
+    land = make_landscape("islands", 3, seed=seed)
+    opt = hybrid.make("hybrid_regions", bounds=land.bounds, seed=seed, **options)
+    opt.configure(budget=300, batch_size=8)
+    while opt.n_told < 300:
+        if opt.status()["phase"] == "explore":
+            told = np.array(opt.trial_points)
+            return opt.n_told, opt.ask(8), told
+        X = opt.ask(8)
+        opt.tell(X, land.evaluate(X))
+    return None, None, None
+
+
+def test_a_region_whose_best_stopped_improving_is_left_though_its_step_is_still_large():
+    # islands dim 3 seed 0: the region's best reaches 0.695 of its island's 0.7 by trial 128,
+    # but its step, restarted at the clearance, stays above 0.3 x the start to the end
+    assert first_exploration(0, converged_stagnation_trials=0)[0] is None
+    when, _, _ = first_exploration(0)
+    assert when is not None and when < 250
+
+
+def test_a_search_for_another_region_does_not_try_its_start_again():
+    when, asks, told = first_exploration(0)
+    assert when is not None
+    gaps = np.min(np.linalg.norm(asks[:, None, :] - told[None, :, :], axis=2), axis=1)
+    assert gaps.min() > 0  # the start is a told failure: no ask repeats it

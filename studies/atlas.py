@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 import cpg
+import hybrid
 from robots.registry import ROBOTS, task_defaults
 from robots.spec import TrialSpec
 from studies.lib import common, figures, robustness
@@ -255,14 +256,16 @@ def _space(cfg: dict):
 
 
 def optimizer_options(name: str, cfg: dict) -> dict:
-    """``--handoff-successes``, ``--recommendation`` and ``search_candidates=1`` for the hybrid
-    (the recommendation for qarl too), then ``--optimizer-option`` for --optimizer."""
+    """``--handoff-successes`` and ``--recommendation`` for the hybrid (the recommendation for
+    qarl too), ``search_candidates=1`` for every optimizer that has the option (the hybrids),
+    then ``--optimizer-option`` for --optimizer."""
     # a study stored before --recommendation existed used the paper's recommendation
     options = (
         {"recommendation": cfg.get("recommendation", "best")} if name in ("hybrid", "qarl") else {}
     )
     if name == "hybrid":
         options["handoff_successes"] = cfg["handoff_successes"]
+    if any(info.name == "search_candidates" for info in hybrid.options(name)):
         # survival time ranks the gaits that stand highest among the failures, away from the
         # walking gaits beside the falls: pre-selecting by it fell more often (README)
         options["search_candidates"] = 1

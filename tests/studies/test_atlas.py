@@ -111,6 +111,7 @@ def test_the_robot_study_runs_the_hybrid_s_search_without_pre_selection_unless_a
     cfg["optimizer_options"] = {"search_candidates": 4}
     assert atlas.optimizer_options("hybrid", cfg)["search_candidates"] == 4
     assert "search_candidates" not in atlas.optimizer_options("cmaes", cfg)
+    assert atlas.optimizer_options("hybrid_regions", cfg)["search_candidates"] == 1
 
 
 def test_options_reach_the_optimizer_and_the_plan_reaches_it_too(tmp_path):

@@ -56,6 +56,10 @@ def test_the_quick_suite_reports_every_optimizer_per_dim(tmp_path):
     runs = report["coco_runs"]
     assert all(r["trials"] == 40 for r in runs)
     assert (tmp_path / "coco_coco.png").exists()
+    targets = {(t["target"], t["scope"]) for t in report["targets"]}
+    for dim in ("2", "3"):
+        assert ("failure_share hybrid / pycma_penalty", f"dim {dim}") in targets
+        assert ("first_success hybrid - cmaes", f"dim {dim}") in targets  # cmaes: the peer
 
 
 def test_bad_coco_settings_are_refused():

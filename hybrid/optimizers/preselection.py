@@ -15,9 +15,9 @@ tail, exact interpolation) of the told trials' ranks, successes above failures a
 within each class, scaled to (0, 1]. Ranks make it invariant to any increasing change of the
 rewards, as CMA-ES is, so a survival time in seconds, a log-distance to feasibility and a
 success quality are handled alike. It is fitted in CMA-ES's sampling metric (x -> x B D^-1 /
-sigma, pycma's C = B D^2 B^T), where CMA-ES's own sample spread is isotropic. Until
-``min_points`` distinct trials are told (the linear tail needs dim + 1) there is no model and the
-samples are pycma's as drawn.
+sigma, pycma's C = B D^2 B^T), where CMA-ES's own sample spread is isotropic. Until dim + 2
+distinct trials are told (the linear tail needs dim + 1) there is no model and the samples are
+pycma's as drawn.
 """
 
 from __future__ import annotations

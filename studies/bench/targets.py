@@ -82,16 +82,7 @@ def learning_verdicts(learning: dict) -> list[Verdict]:
         if cma is None:
             continue
         scope = f"dim {dim}"
-        ratio = hyb["failure_share"] / cma["failure_share"] if cma["failure_share"] > 0 else None
-        out.append(
-            Verdict(
-                "failure_share hybrid / cmaes",
-                scope,
-                ratio,
-                f"<= {FAILURE_SHARE_RATIO_MAX}",
-                None if ratio is None else ratio <= FAILURE_SHARE_RATIO_MAX,
-            )
-        )
+        out.append(_failure_ratio_verdict(scope, hyb, cma, "cmaes", FAILURE_SHARE_RATIO_MAX))
         out.append(
             _first_success_verdict(scope, hyb["first_success_median"], cma["first_success_median"])
         )
@@ -101,6 +92,13 @@ def learning_verdicts(learning: dict) -> list[Verdict]:
         if peers:
             out.extend(_peer_verdicts(scope, hyb, peers))
     return out
+
+
+def _failure_ratio_verdict(scope, hyb: dict, other: dict, against: str, cap: float) -> Verdict:
+    share = other["failure_share"]
+    ratio = hyb["failure_share"] / share if share > 0 else None
+    met = None if ratio is None else ratio <= cap
+    return Verdict(f"failure_share hybrid / {against}", scope, ratio, f"<= {cap}", met)
 
 
 def _best_quality_verdict(scope, hybrid_best: float, cma: dict) -> Verdict:
@@ -152,16 +150,7 @@ def coco_verdicts(coco: dict, baseline: str) -> list[Verdict]:
             continue
         scope = f"dim {dim}"
         cap = FAILURE_SHARE_RATIO_MAX if int(dim) <= 5 else 1.0
-        ratio = hyb["failure_share"] / base["failure_share"] if base["failure_share"] > 0 else None
-        out.append(
-            Verdict(
-                f"failure_share hybrid / {baseline}",
-                scope,
-                ratio,
-                f"<= {cap}",
-                None if ratio is None else ratio <= cap,
-            )
-        )
+        out.append(_failure_ratio_verdict(scope, hyb, base, baseline, cap))
         out.append(
             _first_success_verdict(
                 scope, hyb["first_success_median"], base["first_success_median"], baseline

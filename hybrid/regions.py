@@ -80,3 +80,27 @@ def summarize_regions(points, success, rewards, neurons=None) -> list[dict]:
             region["map_neurons"] = int(inside.sum())
         regions.append(region)
     return sorted(regions, key=lambda r: -r["best_reward"])
+
+
+def unexplained_rewards(points, success, rewards) -> tuple[np.ndarray, np.ndarray]:
+    """(distance to the nearest success, unexplained reward) of each failure.
+
+    Near a success region failures do well because they are near it: their reward falls with
+    their distance to the nearest success. That part is explained by the regions known; what a
+    failure earns beyond it points elsewhere. The explained part is the decreasing function of
+    the distance that fits the failures' rewards best (least squares, scipy's
+    ``isotonic_regression``); the unexplained reward is the reward minus it. Without a success
+    nothing is explained: every failure keeps its reward."""
+    from scipy.optimize import isotonic_regression
+
+    success = np.asarray(success, dtype=bool)
+    points = np.asarray(points, dtype=float).reshape(len(success), -1)
+    rewards = np.asarray(rewards, dtype=float)[~success]
+    failures = points[~success]
+    if not success.any() or len(failures) == 0:
+        return np.full(len(failures), np.inf), rewards.copy()
+    gaps = pairwise(failures, points[success], lambda d: d.min(axis=1))
+    order = np.argsort(gaps, kind="stable")
+    explained = np.empty(len(rewards))
+    explained[order] = isotonic_regression(rewards[order], increasing=False).x
+    return gaps, rewards - explained

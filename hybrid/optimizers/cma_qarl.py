@@ -32,10 +32,13 @@ favours the untrained ones far from the CMA-ES failures.
 Several regions (``explore_regions`` > 0; ``hybrid_regions`` is ``hybrid`` with 3): by default
 the hybrid keeps to the first region it finds. With explorations it leaves a region once its
 CMA-ES step has fallen below ``converged_step_ratio`` x its start step or its best success has
-stagnated (``converged_stagnation_trials``) and starts CMA-ES (step ``restart_sigma``, its samples
-pre-selected by a model of the failures alone, its start not tried again) at the failure with the
-highest reward among those farther from every success than the median failure: a failure that
-nearly succeeded far from the known regions is the trace of another one. The first success of
+stagnated (``converged_stagnation_trials``) and starts CMA-ES (step ``restart_sigma``, its start
+not tried again) at the failure with the highest unexplained reward among those farther from every
+success than the median failure: near a known region failures do well because they are near it,
+and what a failure earns beyond what its distance to the known successes explains
+(``hybrid.regions.unexplained_rewards``) is the trace of another region. That search ranks its
+failures, and pre-selects its samples by a model of the failures, by the same unexplained reward,
+so it climbs towards what the known regions do not explain instead of back to them. The first success of
 that search opens a new region if it is not connected
 to a known one (``hybrid.regions``: successes whose failure-free balls overlap are one region);
 a success in a known region, a pycma stop or ``explore_trials`` trials send it back to the best
@@ -57,11 +60,11 @@ from som import SOM
 
 from ..base import Optimizer, Outcome
 from ..declaration import option
-from ..regions import region_labels, summarize_regions
+from ..regions import region_labels, summarize_regions, unexplained_rewards
 from ..registry import register
 from .cmaes import CMAConfig, CMAEngine
 from .preselection import RankSurrogate, fit_rank_surrogate
-from .qarl import QARLConfig, SuccessFailureLearner, SuccessFailureMaps, pairwise
+from .qarl import QARLConfig, SuccessFailureLearner, SuccessFailureMaps
 from .screened_cma import ScreenConfig, ScreenedCMA
 
 PHASES = ("cmaes", "qarl", "region", "explore")
@@ -343,11 +346,11 @@ class HybridCMAQARL(SuccessFailureMaps, Optimizer):
                         self.best_cma_reward = o.reward
         elif self.phase == "region":
             self.region.tell(U, outcomes)
-        elif self.phase == "explore":
-            self.cma.tell(U, outcomes)
         self.trial_points.extend(np.array(u) for u in U)
         self.trial_success.extend(o.success for o in outcomes)
         self.trial_rewards.extend(float(o.reward) for o in outcomes)
+        if self.phase == "explore":
+            self.cma.tell(U, self._unexplained_outcomes(outcomes))
         adapt = self.phase == "qarl" and self.qarl_config.adaptive_vigilance
         if self.phase == "explore" and not self.cma.pending:
             # judged before the maps learn: a success that opens a region is learnt by that
@@ -386,19 +389,20 @@ class HybridCMAQARL(SuccessFailureMaps, Optimizer):
         )
 
     def _search_surrogate(self, es) -> RankSurrogate | None:
-        """The searches' model of the told trials: every trial in the first search; the
-        failures alone in a search for another region, where the known regions' successes
-        would lead the model back to them. None in any other phase."""
+        """The searches' model of the told trials: every trial in the first search; in a
+        search for another region the failures alone, by their unexplained reward, where the
+        known regions' successes and the failures near them would lead the model back to
+        them. None in any other phase."""
         if self.phase == "cmaes":
             return fit_rank_surrogate(self.trial_points, self.trial_success, self.trial_rewards, es)
         if self.phase != "explore":
             return None
         failures = [i for i, ok in enumerate(self.trial_success) if not ok]
+        _, unexplained = unexplained_rewards(
+            self.trial_points, self.trial_success, self.trial_rewards
+        )
         return fit_rank_surrogate(
-            [self.trial_points[i] for i in failures],
-            [False] * len(failures),
-            [self.trial_rewards[i] for i in failures],
-            es,
+            [self.trial_points[i] for i in failures], [False] * len(failures), unexplained, es
         )
 
     def _handoff_due(self) -> bool:
@@ -462,23 +466,24 @@ class HybridCMAQARL(SuccessFailureMaps, Optimizer):
         return better and self._region_converged()
 
     def _explore(self) -> None:
-        """Leave the converged region for the failure that came nearest to succeeding (the
-        highest reward) among the failures farther from every success than the median failure
-        is: a high survival far from the known regions is the trace of another region. CMA-ES
-        (as in the search phase, step ``restart_sigma``) starts there."""
+        """Leave the converged region for the failure with the highest unexplained reward
+        (``hybrid.regions.unexplained_rewards``) among the failures farther from every success
+        than the median failure is: a survival that the distance to the known regions does not
+        explain is the trace of another region. CMA-ES (as in the search phase, step
+        ``restart_sigma``) starts there."""
         points = np.array(self.trial_points)
         success = np.array(self.trial_success, dtype=bool)
         rewards = np.array(self.trial_rewards)
-        failures, failure_rewards = points[~success], rewards[~success]
+        failures = points[~success]
         far = np.array([], dtype=int)
         if len(failures):
-            gaps = pairwise(failures, points[success], lambda d: d.min(axis=1))
+            gaps, unexplained = unexplained_rewards(points, success, rewards)
             far = np.flatnonzero(gaps > np.median(gaps))
         if len(far) == 0:  # no failure farther than the others: nothing points elsewhere
             self.explorations = self.config.explore_regions
             return
         self.region_records.append(self._region_best())
-        start = failures[far[np.argmax(failure_rewards[far])]]
+        start = failures[far[np.argmax(unexplained[far])]]
         # the start is a told failure: evaluating it again would repeat a known fall
         config = replace(
             self.cma_config, sigma0=self.screen_config.restart_sigma, evaluate_x0=False
@@ -506,6 +511,16 @@ class HybridCMAQARL(SuccessFailureMaps, Optimizer):
             return
         best = max(self.region_records, key=lambda record: record[1])
         self._open_region(best, len(self.trial_points))
+
+    def _unexplained_outcomes(self, outcomes: list[Outcome]) -> list[Outcome]:
+        """The last told failures ranked by their unexplained reward (``hybrid.regions``): a
+        search for another region climbs what the known regions do not explain, not back
+        towards them."""
+        _, unexplained = unexplained_rewards(
+            self.trial_points, self.trial_success, self.trial_rewards
+        )
+        told = iter(unexplained[-sum(not o.success for o in outcomes) :])
+        return [o if o.success else replace(o, reward=float(next(told))) for o in outcomes]
 
     def _explore_cap(self) -> int:
         if self.config.explore_trials is not None:

@@ -7,7 +7,7 @@ import pytest
 
 import hybrid
 from hybrid.landscapes import make_landscape
-from hybrid.regions import region_labels, summarize_regions
+from hybrid.regions import region_labels, summarize_regions, unexplained_rewards
 
 
 def two_clusters():
@@ -44,6 +44,24 @@ def test_summary_is_best_first_and_counts_the_neurons_inside():
     assert regions[0]["best_point"] == [0.9, 0.9] and regions[0]["first_trial"] == 3
 
 
+def test_a_failure_beyond_what_its_distance_to_the_region_explains_stands_out():
+    # a region at 0.5; failures near it do well (0.9, 0.8), farther ones worse, but the one at
+    # 0.95 does better than its distance explains: it is the trace of something else
+    points = np.array([[0.5], [0.52], [0.55], [0.7], [0.8], [0.95], [0.1]])
+    success = np.array([True, False, False, False, False, False, False])
+    rewards = np.array([1.0, 0.9, 0.8, 0.5, 0.3, 0.6, 0.2])
+    gaps, unexplained = unexplained_rewards(points, success, rewards)
+    assert np.allclose(gaps, [0.02, 0.05, 0.2, 0.3, 0.45, 0.4])
+    assert np.argmax(unexplained) == 4  # the failure at 0.95, not the best-rewarded near ones
+    assert np.allclose(unexplained[:2], 0.0) and unexplained[4] > 0.1
+
+
+def test_without_a_success_nothing_is_explained():
+    points, rewards = np.array([[0.1], [0.4]]), np.array([0.3, 0.7])
+    gaps, unexplained = unexplained_rewards(points, np.array([False, False]), rewards)
+    assert np.all(np.isinf(gaps)) and np.array_equal(unexplained, rewards)
+
+
 def islands_run(seed, dim=2, budget=300, name="hybrid", **options):
     land = make_landscape("islands", dim, seed=seed)
     opt = hybrid.make(name, bounds=land.bounds, seed=seed, **options)
@@ -66,11 +84,11 @@ def test_exploring_finds_the_best_island_in_more_runs_and_the_maps_keep_each_reg
     stay = [on_best_island(*islands_run(s)[:2]) for s in seeds]
     runs = [islands_run(s, name="hybrid_regions") for s in seeds]
     explore = [on_best_island(opt, land) for opt, land, _ in runs]
-    assert sum(explore) >= sum(stay) + 3, (sum(explore), sum(stay))  # measured 19 vs 14
-    # measured 29 (a late first region: none) and 12
+    assert sum(explore) >= sum(stay) + 8, (sum(explore), sum(stay))  # measured 26 vs 14
+    # measured 29 (a late first region: none) and 28
     assert sum("explore" in phases for _, _, phases in runs) >= 25
     several = [r for r in (opt.success_regions() for opt, _, _ in runs) if len(r) > 1]
-    assert len(several) >= 9
+    assert len(several) >= 20
     assert all(r["map_neurons"] >= 1 for regions in several for r in regions)
 
 

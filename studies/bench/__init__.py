@@ -255,6 +255,7 @@ def _meta(args, speed, learning) -> dict:
         "quick": bool(args.quick),
         "cores": os.cpu_count(),
         "python": platform.python_version(),
+        "packages": common.environment()["packages"],
         "loadavg_before": list(os.getloadavg()),
         "speed_config": None if speed is None else dataclasses.asdict(speed),
         "learning_config": None if learning is None else dataclasses.asdict(learning),

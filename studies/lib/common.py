@@ -18,6 +18,9 @@ from hybrid.errors import UsageError, add_debug_option, cli_main
 from hybrid.runner import LOCK, FolderLock
 
 BACKENDS = ("loky", "dask", "sequential")
+# the packages whose versions decide a study's trials (a robot trial is chaotic: a last-digit
+# change in pybullet's contacts or in numpy's linear algebra changes every later trial)
+RECORDED_PACKAGES = ("hybrid-qarl", "numpy", "scipy", "cma", "pybullet", "joblib", "matplotlib")
 STUDY_FILE = "study.json"
 # options a resume may give: how the trials run, not which trials
 EXECUTION_OPTIONS = ("n_jobs", "backend", "scheduler", "no_progress")
@@ -343,6 +346,7 @@ def open_study(
         _lock(out)
         stored = _read_study(out, study)
         stored_args = stored.pop("arguments", None)
+        _check_environment(out, stored.pop("environment", None))
         _check_resume_options(out, stored_args, args, given, resume_may_change)
         _validated(check, stored, out / STUDY_FILE)
         return out, stored, True
@@ -352,7 +356,9 @@ def open_study(
     out.mkdir(parents=True, exist_ok=True)
     _lock(out)
     _check_new_folder(out)  # again under the lock: another study may have started here
-    write_json(out / STUDY_FILE, {**cfg, "arguments": _arguments(args)})
+    write_json(
+        out / STUDY_FILE, {**cfg, "arguments": _arguments(args), "environment": environment()}
+    )
     return out, cfg, False
 
 
@@ -405,6 +411,46 @@ def run_study(main: Callable[[list[str] | None], int], argv, prog: str) -> int:
         return cli_main(main, argv, prog, stop_hint="; continue it with --resume DIR")
     finally:
         release_study_locks()
+
+
+def environment() -> dict:
+    """The Python and the package versions a study ran with (``RECORDED_PACKAGES``; None for
+    one that is not installed), written into study.json and summary.json: the same seed gives
+    the same trials with the same versions."""
+    import platform
+    from importlib import metadata
+
+    def version(name):
+        try:
+            return metadata.version(name)
+        except metadata.PackageNotFoundError:
+            return None
+
+    return {
+        "python": platform.python_version(),
+        "platform": platform.platform(),
+        "packages": {name: version(name) for name in RECORDED_PACKAGES},
+    }
+
+
+def _check_environment(out: Path, stored: dict | None) -> None:
+    """Say which package versions differ from those the study started with (its later trials
+    may then differ from an uninterrupted run's); a folder written before versions were
+    recorded says nothing."""
+    if not isinstance(stored, dict) or not isinstance(stored.get("packages"), dict):
+        return
+    now = environment()["packages"]
+    changed = [
+        f"{name} {stored['packages'].get(name)} -> {now[name]}"
+        for name in now
+        if name in stored["packages"] and stored["packages"][name] != now[name]
+    ]
+    if changed:
+        say(
+            f"resuming {out} with other package versions than it started with ("
+            + ", ".join(changed)
+            + "): the trials from here on may differ from an uninterrupted run's"
+        )
 
 
 def write_json(path: Path, data) -> None:

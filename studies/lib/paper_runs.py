@@ -479,6 +479,7 @@ def finish(
     summary["paper"] = paper
     summary["figures"] = [str(p) for p in figures]
     summary["wall_s"] = watch.elapsed
+    summary["environment"] = common.environment()
     common.write_json(out / "summary.json", summary)
     common.say()
     common.say(comparison_table(summary["table"]))

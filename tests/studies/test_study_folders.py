@@ -418,3 +418,28 @@ def test_os_errors_become_one_line_with_the_file_and_a_remedy():
         text == "/x/study.json: Permission denied; check the permissions or choose another folder"
     )
     assert one_line(UsageError("a\nb")) == "a b"
+
+
+def test_the_study_and_its_summary_record_the_package_versions(study):
+    import numpy
+
+    for name in ("study.json", "summary.json"):
+        environment = json.loads((study / name).read_text())["environment"]
+        assert environment["packages"]["numpy"] == numpy.__version__
+        assert set(environment["packages"]) >= {"cma", "pybullet", "scipy", "hybrid-qarl"}
+
+
+def test_resume_with_other_package_versions_says_so_and_keeps_the_trials(study, capsys):
+    settings = json.loads((study / "study.json").read_text())
+    settings["environment"]["packages"]["numpy"] = "0.0.1"
+    (study / "study.json").write_text(json.dumps(settings))
+    log = (study / "trials.jsonl").read_text()
+    assert atlas.main(["--resume", str(study), "--n-jobs", "1", "--no-progress"]) == 0
+    out = capsys.readouterr().out
+    assert "other package versions than it started with (numpy 0.0.1 -> " in out
+    assert (study / "trials.jsonl").read_text().startswith(log)
+
+
+def test_resume_with_the_same_versions_says_nothing_about_them(study, capsys):
+    assert atlas.main(["--resume", str(study), "--n-jobs", "1", "--no-progress"]) == 0
+    assert "package versions" not in capsys.readouterr().out

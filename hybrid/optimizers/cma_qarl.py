@@ -519,7 +519,8 @@ class HybridCMAQARL(SuccessFailureMaps, Optimizer):
         _, unexplained = unexplained_rewards(
             self.trial_points, self.trial_success, self.trial_rewards
         )
-        told = iter(unexplained[-sum(not o.success for o in outcomes) :])
+        new_failures = sum(not o.success for o in outcomes)  # the last of the told failures
+        told = iter(unexplained[len(unexplained) - new_failures :])
         return [o if o.success else replace(o, reward=float(next(told))) for o in outcomes]
 
     def _explore_cap(self) -> int:

@@ -19,7 +19,8 @@ from hybrid.runner import LOCK, FolderLock
 
 BACKENDS = ("loky", "dask", "sequential")
 # the packages whose versions decide a study's trials (a robot trial is chaotic: a last-digit
-# change in pybullet's contacts or in numpy's linear algebra changes every later trial)
+# change in pycma's sampling, pybullet's contacts or numpy's linear algebra changes every later
+# trial; measured: cma 4.6.0 and 4.5.0 give other flagship trials from the same seed)
 RECORDED_PACKAGES = ("hybrid-qarl", "numpy", "scipy", "cma", "pybullet", "joblib", "matplotlib")
 STUDY_FILE = "study.json"
 # options a resume may give: how the trials run, not which trials

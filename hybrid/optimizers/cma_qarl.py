@@ -398,9 +398,7 @@ class HybridCMAQARL(SuccessFailureMaps, Optimizer):
         if self.phase != "explore":
             return None
         failures = [i for i, ok in enumerate(self.trial_success) if not ok]
-        _, unexplained = unexplained_rewards(
-            self.trial_points, self.trial_success, self.trial_rewards
-        )
+        _, unexplained = self._unexplained_rewards()
         return fit_rank_surrogate(
             [self.trial_points[i] for i in failures], [False] * len(failures), unexplained, es
         )
@@ -471,13 +469,11 @@ class HybridCMAQARL(SuccessFailureMaps, Optimizer):
         than the median failure is: a survival that the distance to the known regions does not
         explain is the trace of another region. CMA-ES (as in the search phase, step
         ``restart_sigma``) starts there."""
-        points = np.array(self.trial_points)
         success = np.array(self.trial_success, dtype=bool)
-        rewards = np.array(self.trial_rewards)
-        failures = points[~success]
+        failures = np.array(self.trial_points)[~success]
         far = np.array([], dtype=int)
         if len(failures):
-            gaps, unexplained = unexplained_rewards(points, success, rewards)
+            gaps, unexplained = self._unexplained_rewards()
             far = np.flatnonzero(gaps > np.median(gaps))
         if len(far) == 0:  # no failure farther than the others: nothing points elsewhere
             self.explorations = self.config.explore_regions
@@ -512,13 +508,15 @@ class HybridCMAQARL(SuccessFailureMaps, Optimizer):
         best = max(self.region_records, key=lambda record: record[1])
         self._open_region(best, len(self.trial_points))
 
+    def _unexplained_rewards(self) -> tuple[np.ndarray, np.ndarray]:
+        """``hybrid.regions.unexplained_rewards`` of the told failures."""
+        return unexplained_rewards(self.trial_points, self.trial_success, self.trial_rewards)
+
     def _unexplained_outcomes(self, outcomes: list[Outcome]) -> list[Outcome]:
         """The last told failures ranked by their unexplained reward (``hybrid.regions``): a
         search for another region climbs what the known regions do not explain, not back
         towards them."""
-        _, unexplained = unexplained_rewards(
-            self.trial_points, self.trial_success, self.trial_rewards
-        )
+        _, unexplained = self._unexplained_rewards()
         new_failures = sum(not o.success for o in outcomes)  # the last of the told failures
         told = iter(unexplained[len(unexplained) - new_failures :])
         return [o if o.success else replace(o, reward=float(next(told))) for o in outcomes]

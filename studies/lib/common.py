@@ -442,7 +442,7 @@ def _check_environment(out: Path, stored: dict | None) -> None:
         return
     now = environment()["packages"]
     changed = [
-        f"{name} {stored['packages'].get(name)} -> {now[name]}"
+        f"{name} {stored['packages'][name]} -> {now[name]}"
         for name in now
         if name in stored["packages"] and stored["packages"][name] != now[name]
     ]

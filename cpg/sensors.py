@@ -40,6 +40,9 @@ class Sensors:
     torso_roll     rad, + = leaning left (recorded; not read by the current network)
     left_contact, right_contact   bool or normal force -> single-support reference of the sway
                    entrainment (CPGConfig.sway_half_spacing_m); otherwise only recorded
+    heading        rad, the torso's yaw since the start (+ = turned left); not read by the network
+    lateral        m, the torso's sideways offset from where it started (+ = left); not read by
+                   the network (a robot's own reflexes may steer with both)
     """
 
     joint_angles: Optional[np.ndarray] = None
@@ -49,6 +52,8 @@ class Sensors:
     torso_roll: Optional[float] = None
     left_contact: Optional[float] = None
     right_contact: Optional[float] = None
+    heading: Optional[float] = None
+    lateral: Optional[float] = None
 
     def __post_init__(self) -> None:
         for name in (
@@ -58,6 +63,8 @@ class Sensors:
             "torso_roll",
             "left_contact",
             "right_contact",
+            "heading",
+            "lateral",
         ):
             object.__setattr__(self, name, _optional_finite(name, getattr(self, name)))
         if self.joint_angles is not None:

@@ -54,8 +54,16 @@ def positions_velocities(states) -> tuple[np.ndarray, np.ndarray]:
     return both[:, 0], both[:, 1]
 
 
-def sense(world: World, q: np.ndarray, quat, contacts: list | None = None):
-    """cpg.Sensors from the simulator: joint angles, CoM vs support centre, torso pitch/roll, contacts."""
+def sense(
+    world: World,
+    q: np.ndarray,
+    quat,
+    contacts: list | None = None,
+    heading: float | None = None,
+    lateral: float | None = None,
+):
+    """cpg.Sensors from the simulator: joint angles, CoM vs support centre, torso pitch/roll,
+    contacts, and the heading and lateral offset since the start when the trial passes them."""
     from cpg.sensors import Sensors
 
     links = world.client.getLinkStates(world.body, world.link_ids)  # one query for CoM and feet
@@ -72,6 +80,8 @@ def sense(world: World, q: np.ndarray, quat, contacts: list | None = None):
         torso_roll=math.asin(max(-1.0, min(1.0, axis_y))),
         left_contact=float(loaded[0]),
         right_contact=float(loaded[1]),
+        heading=heading,
+        lateral=lateral,
     )
 
 

@@ -300,7 +300,8 @@ def _simulate(
             gif.append((step * dt, camera_frame(c, pos, robot.height_m), pos[0]))
         if control:
             q, qd = positions_velocities(states)
-            sensors = sense(world, q, quat, contacts)
+            heading = wrap_angle(c.getEulerFromQuaternion(quat)[2] - start_yaw)
+            sensors = sense(world, q, quat, contacts, heading, pos[1] - start_y)
             strides.update(
                 step * dt,
                 (sensors.left_contact > 0, sensors.right_contact > 0),

@@ -1,6 +1,6 @@
 """python -m studies.design — the compliant humanoid's design search, reproducible.
 
-The compliant robot walks from 18 design constants (``robots.compliant.gait.GaitConstants``, the
+The compliant robot walks from 20 design constants (``robots.compliant.gait.GaitConstants``, the
 gains of ``ReflexConfig`` and ``ImpedanceConfig.kp``; ``DESIGN`` below). This study searches them
 with the project's ``cmaes`` (``hybrid.make``) through the project's runner
 (``hybrid.runner.run``): every design is one runner trial, logged in ``trials.jsonl`` with its
@@ -68,6 +68,8 @@ DESIGN: tuple[tuple[str, str], ...] = (
             "lateral_pos_gain",
             "lateral_vel_gain",
             "target_speed",
+            "heading_gain",
+            "lane_gain",
         )
     ),
     ("impedance", "kp"),

@@ -68,6 +68,10 @@ class ReflexConfig:
     foot_half_spacing_m lateral distance of each foot from the feet's midpoint (load-share estimate)
     sole_levelling      ankle rolls keep the soles parallel to the ground (replaces the CPG's
                         ankle-roll rhythm)
+    heading_gain        heading error → swing hip flexion, opposite on the two legs (rad/rad): the
+                        outer leg steps further, so the walk turns back to its start direction
+    lane_gain           lateral offset → the heading aimed at (rad/m): a walk that drifted left
+                        aims right of its start direction until it is back on its line
     modulation_ramp_s              start-up: the CPG's modulation around the stance is faded in linearly over
                         this time (a 150 kg body thrown into a full-amplitude square wave at t = 0
                         is kicked off its feet); 0 = no ramp
@@ -81,6 +85,8 @@ class ReflexConfig:
     lateral_pos_gain: float = 0.64366
     lateral_vel_gain: float = 1.0243
     target_speed: float = 0.40726
+    heading_gain: float = 1.0
+    lane_gain: float = 0.3
     speed_filter_s: float = 0.05
     modulation_ramp_s: float = 2.0
     knee_gate_share: float = 0.9999
@@ -95,6 +101,8 @@ class ReflexConfig:
             "placement_vel_gain",
             "lateral_pos_gain",
             "lateral_vel_gain",
+            "heading_gain",
+            "lane_gain",
         ):
             checks.number(f"ReflexConfig.{name}", getattr(self, name), 0.0, 20.0)
         checks.number("ReflexConfig.target_torso_pitch", self.target_torso_pitch, -0.5, 0.5)
@@ -200,6 +208,13 @@ class BalanceReflexes:
         )
         q[_IDX["l_hip_pitch"]] -= swing_l * forward
         q[_IDX["r_hip_pitch"]] -= swing_r * forward
+        # Steering: turned left of the heading aimed at (+) → the left swing foot steps further
+        # and the right one shorter, which turns the walk right (no hip yaw on this robot).
+        if c.heading_gain and sensors.heading is not None:
+            aim = -c.lane_gain * (sensors.lateral or 0.0)
+            steer = c.heading_gain * (sensors.heading - aim)
+            q[_IDX["l_hip_pitch"]] -= swing_l * steer
+            q[_IDX["r_hip_pitch"]] += swing_r * steer
         # Lateral foot placement: CoM drifting left → left swing foot further left (+ roll on the
         # left hip moves its foot to +y), right swing foot less far right (also + roll).
         lateral = c.lateral_pos_gain * com[1] + c.lateral_vel_gain * self._velocity[1]

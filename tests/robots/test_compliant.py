@@ -249,9 +249,38 @@ def test_torso_leaning_forward_extends_both_hips():
         )
 
 
+def test_a_walk_turned_left_steps_further_with_the_left_swing_leg():
+    from dataclasses import replace
+
+    reflex, stance = _reflexes()
+    turned = replace(_upright(left_contact=0.0), heading=0.1, lateral=0.0)  # left leg swings
+    out = reflex(turned, stance.copy())
+    straight, _ = _reflexes()
+    ref = straight(replace(turned, heading=0.0), stance.copy())
+    gain = ReflexConfig().heading_gain
+    # hip flexion is negative on this robot: the left swing thigh swings further forward
+    assert out[_I["l_hip_pitch"]] - ref[_I["l_hip_pitch"]] == pytest.approx(-gain * 0.1)
+    assert out[_I["r_hip_pitch"]] == pytest.approx(ref[_I["r_hip_pitch"]])  # loaded: unchanged
+
+
+def test_a_walk_left_of_its_line_aims_right_of_its_start_direction():
+    from dataclasses import replace
+
+    reflex, stance = _reflexes()
+    drifted = replace(_upright(left_contact=0.0), heading=0.0, lateral=0.2)
+    out = reflex(drifted, stance.copy())
+    straight, _ = _reflexes()
+    ref = straight(replace(drifted, lateral=0.0), stance.copy())
+    c = ReflexConfig()
+    expected = -c.heading_gain * c.lane_gain * 0.2  # heading error = 0 - (-lane_gain * 0.2)
+    assert out[_I["l_hip_pitch"]] - ref[_I["l_hip_pitch"]] == pytest.approx(expected)
+    off, _ = _reflexes(heading_gain=0.0)
+    assert off(drifted, stance.copy())[_I["l_hip_pitch"]] == pytest.approx(ref[_I["l_hip_pitch"]])
+
+
 @pytest.mark.parametrize(
     "field,value",
-    [("torso_hip_gain", -1.0), ("knee_gate_share", 1.5), ("modulation_ramp_s", float("inf"))],
+    [("torso_hip_gain", -1.0), ("heading_gain", -0.5), ("lane_gain", float("nan")), ("knee_gate_share", 1.5), ("modulation_ramp_s", float("inf"))],
 )
 def test_bad_reflex_settings_raise(field, value):
     with pytest.raises(ValueError, match=field):
@@ -304,3 +333,21 @@ def test_a_runaway_across_the_line_passes_a_short_settle_but_not_the_whole_trial
     assert whole.time_to_target_s == pytest.approx(short_settle.time_to_target_s)
     assert not whole.success and whole.fell and whole.failure_reason == "fell"
     assert whole.survival_s > whole.time_to_target_s + 1.0
+
+
+# Two learned gaits (REPORT_SPACE unit points, region-phase successes of a flagship run at seed 0,
+# rounded to 4 digits) that walk their 20 s trial: without steering one falls at 31 s and the other
+# leaves the lane at 46 s of a 60 s walk; with it (the defaults) both walk the 60 s in the lane.
+LEARNED = ((0.1244, 0.128, 0.2446, 0.5024), (0.1206, 0.1274, 0.2187, 0.47))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("params", LEARNED)
+def test_steering_keeps_a_learned_gait_walking_for_60_s(params):
+    from dataclasses import replace
+
+    spec = _spec(params=params, duration_s=60.0, settle_s=60.0)
+    steered = run_trial(spec)
+    assert steered.success and abs(steered.lateral_m) < 0.5, steered.failure_reason
+    unsteered = run_trial(spec, CompliantHumanoid(reflex=replace(ReflexConfig(), heading_gain=0.0)))
+    assert not unsteered.success and unsteered.failure_reason in ("fell", "left_lane")

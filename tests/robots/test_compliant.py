@@ -280,7 +280,13 @@ def test_a_walk_left_of_its_line_aims_right_of_its_start_direction():
 
 @pytest.mark.parametrize(
     "field,value",
-    [("torso_hip_gain", -1.0), ("heading_gain", -0.5), ("lane_gain", float("nan")), ("knee_gate_share", 1.5), ("modulation_ramp_s", float("inf"))],
+    [
+        ("torso_hip_gain", -1.0),
+        ("heading_gain", -0.5),
+        ("lane_gain", float("nan")),
+        ("knee_gate_share", 1.5),
+        ("modulation_ramp_s", float("inf")),
+    ],
 )
 def test_bad_reflex_settings_raise(field, value):
     with pytest.raises(ValueError, match=field):

@@ -251,9 +251,11 @@ class BalanceReflexes:
 #   succeeds, median survival 3.3 s (measured).  The ankle-pitch amplitude stays tiny (the search
 #   drove it to 0.003 rad; larger values cost survival), so REPORT_SPACE's ankle-pitch weight
 #   has little effect on this robot: the ankles follow the inertial torso-pitch adjustment.
-# - The reproducible design search is ``python -m studies.design`` (same 18 numbers, the
-#   project's cmaes and runner, its objective in studies/design.py).  DESIGN_PROVENANCE names the
-#   run that validated the constants below and what it found.
+# - The reproducible design search is ``python -m studies.design`` (those 18 numbers and the two
+#   steering gains, the project's cmaes and runner, its objective in studies/design.py).
+#   DESIGN_PROVENANCE names the run that validated the constants below and what it found.
+# - The steering gains (ReflexConfig.heading_gain, lane_gain) came later, chosen by hand from
+#   the 60 s walks of learned gaits (DESIGN_PROVENANCE["steering"]).
 # the gains GaitConstants hands on to CPGConfig as they are (cpg_config): CPGConfig's ranges
 CPG_GAINS = ("sway_entrainment_gain", "fall_ankle_gain", "ankle_pitch_kp")
 
@@ -322,6 +324,16 @@ DESIGN_PROVENANCE = {
         "designs, the best wins on speed alone), while the flagship's fragility lies "
         "at its learned gaits; adopting it changes every flagship trial and was not "
         "measured over seeds",
+    },
+    "steering": {
+        "constants": "ReflexConfig.heading_gain = 1.0, lane_gain = 0.3 (added after the run "
+        "above, which searched the other 18)",
+        "chosen_by": "hand, from 60 s walks (no stop at the target, 3 m task, ±1 m lane) of 16 "
+        "region-phase successes of a flagship run at seed 0, every 12th after trial 60",
+        "result": "without steering 1 of 16 walked the 60 s (11 fell at 23-43 s, 4 left the "
+        "lane); heading_gain 0.5: 13 of 16; 1.0: 14 of 16. The test "
+        "tests/robots/test_compliant.py::test_steering_keeps_a_learned_gait_walking_for_60_s "
+        "keeps two of them",
     },
 }
 

@@ -73,7 +73,11 @@ class AdaptiveReward:
             # the differences finite for qualities near the float limits.
             clipped = np.clip(etas, self.eta_min, self.eta_max)
             half_min = 0.5 * self.eta_min
-            f = (0.5 * clipped - half_min) / (0.5 * self.eta_max - half_min)
+            span = 0.5 * self.eta_max - half_min
+            if span > 0:
+                f = (0.5 * clipped - half_min) / span
+            else:  # a range of subnormals that halving rounds away: its difference is finite
+                f = (clipped - self.eta_min) / (self.eta_max - self.eta_min)
             rhos = np.clip((1.0 - f) * self.rho_min + f * self.rho_max, self.rho_min, self.rho_max)
         return float(rhos) if rhos.ndim == 0 else rhos
 

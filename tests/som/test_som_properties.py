@@ -1,5 +1,5 @@
 import numpy as np
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from scipy.spatial.distance import cdist
@@ -62,6 +62,8 @@ finite = st.floats(allow_nan=False, allow_infinity=False)
     st.floats(min_value=0.0, max_value=10.0),
     st.floats(min_value=1e-3, max_value=10.0),
 )
+@example(etas=[0.0, 5e-324], rho_min=0.0, width=1.0)  # halving rounds this range to 0
+@example(etas=[-5e-324, 5e-324], rho_min=1.0, width=0.5)
 def test_adaptive_reward_stays_in_range_and_the_best_gets_rho_max(etas, rho_min, width):
     r = AdaptiveReward(rho_min=rho_min, rho_max=rho_min + width)
     for eta in etas:

@@ -317,10 +317,10 @@ def test_the_gait_constants_reach_the_cpg_and_survive_a_new_dt():
     assert config.amplitude[JOINTS.index("l_knee")] == 0.4
 
 
-# Two uniform random REPORT_SPACE draws (numpy default_rng(11), rows 153 and 199 of 200 (0-based);
-# /work/scratch/walk3/probe3.py) under the current design: the only one of the 200 that walks 3 m and
-# stays up for the whole 20 s, and one that crosses the 3 m line in a forward runaway and falls
-# seconds later.
+# Two uniform random REPORT_SPACE draws, rows 153 and 199 (0-based) of
+# np.random.default_rng(11).random((200, 4)), under the design before the steering reflex: the only
+# one of the 200 that walked 3 m and stayed up for the whole 20 s, and one that crosses the 3 m line
+# in a forward runaway and falls seconds later (both still do with steering).
 WALKER = (0.16817794095601424, 0.09467207905932151, 0.26307656905915433, 0.17081585541086208)
 RUNAWAY = (0.08168411114278984, 0.2294018059476608, 0.44786525138362554, 0.4517414220133963)
 

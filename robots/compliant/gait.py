@@ -315,10 +315,12 @@ DESIGN_PROVENANCE = {
     "validated_by": {
         "command": "python -m studies.design --budget 16 --n-jobs 2",
         "seed": 0,
-        "result": "the current constants (the box centre) succeed: 9/9 of the perturbation set at "
-        "the reference gait, the 60 s walk steady, 0.178 m/s, reward 1.678; 12 of 16 "
-        "designs in the ±25 % box succeed; the best (trial 9, reward 1.721) also holds "
-        "9/9 and walks steadily, and is faster (0.221 m/s)",
+        "result": "with the steering gains, 20 constants: the current constants (the box centre) "
+        "succeed: 9/9 of the perturbation set at the reference gait, the 60 s walk steady, "
+        "0.178 m/s, reward 1.678 (the same as the 18-constant run before the steering "
+        "gains); 9 of 16 designs in the ±25 % box succeed; the best (trial 9, reward "
+        "1.715) also holds 9/9 and walks steadily, and is faster (0.215 m/s); 146 "
+        "simulations, 3 min 18 s",
         "adopted": False,
         "why_not": "the objective at the reference gait is saturated (robustness 9/9 for most "
         "designs, the best wins on speed alone), while the flagship's fragility lies "
@@ -326,8 +328,8 @@ DESIGN_PROVENANCE = {
         "measured over seeds",
     },
     "steering": {
-        "constants": "ReflexConfig.heading_gain = 1.0, lane_gain = 0.3 (added after the run "
-        "above, which searched the other 18)",
+        "constants": "ReflexConfig.heading_gain = 1.0, lane_gain = 0.3 (the design search "
+        "above then validated them with the other 18)",
         "chosen_by": "hand, from 60 s walks (no stop at the target, 3 m task, ±1 m lane) of 16 "
         "region-phase successes of a flagship run at seed 0, every 12th after trial 60",
         "result": "without steering 1 of 16 walked the 60 s (11 fell at 23-43 s, 4 left the "

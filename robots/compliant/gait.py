@@ -331,7 +331,8 @@ DESIGN_PROVENANCE = {
         "constants": "ReflexConfig.heading_gain = 1.0, lane_gain = 0.3 (the design search "
         "above then validated them with the other 18)",
         "chosen_by": "hand, from 60 s walks (no stop at the target, 3 m task, ±1 m lane) of 16 "
-        "region-phase successes of a flagship run at seed 0, every 12th after trial 60",
+        "region-phase successes of a seed-0 flagship run before the reflex (a scratch "
+        "variant of the region phase), every 12th after trial 60",
         "result": "without steering 1 of 16 walked the 60 s (11 fell at 23-43 s, 4 left the "
         "lane); heading_gain 0.5: 13 of 16; 1.0: 14 of 16. The test "
         "tests/robots/test_compliant.py::test_steering_keeps_a_learned_gait_walking_for_60_s "

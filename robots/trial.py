@@ -300,8 +300,9 @@ def _simulate(
             gif.append((step * dt, camera_frame(c, pos, robot.height_m), pos[0]))
         if control:
             q, qd = positions_velocities(states)
-            heading = wrap_angle(c.getEulerFromQuaternion(quat)[2] - start_yaw)
-            sensors = sense(world, q, quat, contacts, heading, pos[1] - start_y)
+            sensors = sense(
+                world, q, quat, contacts, _heading(c, quat, start_yaw), pos[1] - start_y
+            )
             strides.update(
                 step * dt,
                 (sensors.left_contact > 0, sensors.right_contact > 0),
@@ -329,7 +330,7 @@ def _simulate(
         tally.energy += power * dt
         x, y = c.getBasePositionAndOrientation(body)[0][:2]
     end_quat = c.getBasePositionAndOrientation(body)[1]
-    heading = wrap_angle(c.getEulerFromQuaternion(end_quat)[2] - start_yaw)
+    heading = _heading(c, end_quat, start_yaw)
     settled = tally.time_to_target is not None and (not failure or step >= settle_end)
     return {
         "steps": step,
@@ -343,6 +344,11 @@ def _simulate(
         "trace": trace,
         "strides": strides.strides(),
     }
+
+
+def _heading(c, quat, start_yaw: float) -> float:
+    """The torso's yaw since the start (rad, + = turned left)."""
+    return wrap_angle(c.getEulerFromQuaternion(quat)[2] - start_yaw)
 
 
 def control_steps(robot: RobotModel) -> int:

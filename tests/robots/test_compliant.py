@@ -342,8 +342,9 @@ def test_a_runaway_across_the_line_passes_a_short_settle_but_not_the_whole_trial
 
 
 # Two learned gaits (REPORT_SPACE unit points, region-phase successes of a seed-0 flagship run
-# before the steering reflex, rounded to 4 digits) that walk their 20 s trial: without steering one falls at 31 s and the other
-# leaves the lane at 46 s of a 60 s walk; with it (the defaults) both walk the 60 s in the lane.
+# before the steering reflex, rounded to 4 digits) that walk their 20 s trial: without steering
+# one falls at 31 s and the other leaves the lane at 46 s of a 60 s walk; with it (the defaults)
+# both walk the 60 s in the lane.
 LEARNED = ((0.1244, 0.128, 0.2446, 0.5024), (0.1206, 0.1274, 0.2187, 0.47))
 
 

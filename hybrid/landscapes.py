@@ -7,10 +7,11 @@ the box and do not overlap) and a known best quality (``best_quality`` at ``best
 * a failure's reward is survival-like: ``1 / (1 + distance / survival_scale)`` in (0, 1), growing
   as the point nears the success region;
 * a success's reward is a smooth quality ``peak * exp(-|x - x*|^2 / (2 l^2))`` whose optimum x* is
-  inside the region.
+  inside the region; on "edge" it is linear instead, so its optimum lies on the region's
+  boundary, where a robot's fastest gait lies just short of a fall.
 
 ``make_landscape(name, dim, **options)`` builds one by name: "band", "ball", "islands",
-"ellipsoid".
+"ellipsoid", "edge".
 """
 
 from __future__ import annotations
@@ -370,7 +371,55 @@ class ThinEllipsoid(_OneRegion):
         return np.maximum(0.0, self._scaled_radius(X) - 1.0) * self.thin_axis
 
 
-LANDSCAPES = {"band": ThinBand, "ball": SmallBall, "islands": Islands, "ellipsoid": ThinEllipsoid}
+@dataclass(frozen=True)
+class EdgeEllipsoid(ThinEllipsoid):
+    """``ThinEllipsoid``'s region with a linear quality, so the best success lies on its boundary.
+
+    The quality rises along u = (tilt a + n) / |tilt a + n|, a the long axis and n a seeded unit
+    vector across it: ``peak * (u . (x - c) + h) / (2 h)``, 0 to ``peak`` over the region, h =
+    sqrt(u^T M^-1 u) for the region {(x - c)^T M (x - c) <= 1}. Its maximum is at x* = c +
+    M^-1 u / h, near the tip of the long axis for any tilt > 1 / aspect: where a success is
+    found, the quality climbs mostly across the thin axis (towards a failure), while the best
+    success lies far along the long one. This is the shape of the compliant robot's success
+    region (README, "The flagship over five seeds"): the speed grows with one gait parameter up
+    to a fall, and how far it may grow depends on the others.
+    """
+
+    tilt: float = 0.2
+    name = "edge"
+
+    def _place(self, fraction: float) -> None:
+        checks.positive("tilt", self.tilt)
+        super()._place(fraction)
+        rng = np.random.default_rng([_PLACEMENT_SALT, 1, self.seed])
+        across = rng.standard_normal(self.dim)
+        across -= (across @ self.axis) * self.axis
+        across /= np.linalg.norm(across)
+        u = self.tilt * self.axis + across
+        u /= np.linalg.norm(u)
+        along = u @ self.axis
+        # M^-1 u with M^-1 = a^2 axis axis^T + b^2 (I - axis axis^T)
+        stretched = self.thin_axis**2 * u + (self.long_axis**2 - self.thin_axis**2) * along * self.axis
+        half_span = math.sqrt(float(u @ stretched))
+        self._set(
+            # just inside: on the boundary itself rounding can put it outside
+            best_x=self.centre + (1.0 - 1e-9) * stretched / half_span,
+            quality_direction=u,
+            half_span=half_span,
+        )
+
+    def _quality(self, X):
+        height = (X - self.centre) @ self.quality_direction
+        return self.peak * np.clip((height + self.half_span) / (2.0 * self.half_span), 0.0, 1.0)
+
+
+LANDSCAPES = {
+    "band": ThinBand,
+    "ball": SmallBall,
+    "islands": Islands,
+    "ellipsoid": ThinEllipsoid,
+    "edge": EdgeEllipsoid,
+}
 
 
 def make_landscape(name: str, dim: int, **options) -> Landscape:

@@ -63,6 +63,18 @@ def test_ellipsoid_is_thin_and_rotated():
     assert land(tip).success and not land(side).success
 
 
+@pytest.mark.parametrize("dim", [2, 3, 5])
+def test_edge_has_its_best_success_on_the_boundary_far_along_the_long_axis(dim):
+    land = make_landscape("edge", dim, seed=3)
+    outward = land.best_x - land.centre
+    assert land(land.best_x).success and not land(land.centre + 1.001 * outward).success
+    assert land(land.centre).reward == pytest.approx(0.5 * land.best_quality)
+    # where a success is found the quality climbs mostly across the thin axis ...
+    assert abs(land.quality_direction @ land.axis) < 0.5
+    # ... while the best success lies most of the way to the tip of the long one
+    assert outward @ land.axis > 0.6 * land.long_axis
+
+
 def test_landscape_is_a_picklable_trial():
     land = make_landscape("band", 3, seed=0)
     again = pickle.loads(pickle.dumps(land))
@@ -82,6 +94,7 @@ def test_landscape_is_a_picklable_trial():
         (lambda: make_landscape("islands", 10, fraction=0.2), "too large"),
         (lambda: make_landscape("band", 3, amplitude=0.6), "amplitude"),
         (lambda: make_landscape("ellipsoid", 3, aspect=1000.0), "reaches"),
+        (lambda: make_landscape("edge", 3, tilt=0.0), r"tilt=0.0: expected"),
         (lambda: make_landscape("ball", 3)(np.zeros(4)), r"shape \(3,\)"),
     ],
 )

@@ -399,7 +399,9 @@ class EdgeEllipsoid(ThinEllipsoid):
         u /= np.linalg.norm(u)
         along = u @ self.axis
         # M^-1 u with M^-1 = a^2 axis axis^T + b^2 (I - axis axis^T)
-        stretched = self.thin_axis**2 * u + (self.long_axis**2 - self.thin_axis**2) * along * self.axis
+        stretched = (
+            self.thin_axis**2 * u + (self.long_axis**2 - self.thin_axis**2) * along * self.axis
+        )
         half_span = math.sqrt(float(u @ stretched))
         self._set(
             # just inside: on the boundary itself rounding can put it outside

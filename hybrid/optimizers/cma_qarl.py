@@ -209,7 +209,9 @@ class HybridCMAQARL(SuccessFailureMaps, Optimizer):
 
     Options: ``HybridConfig`` (``hybrid.options("hybrid")``); its defaults depart from
     ``qarl``'s in ``failure_reward="adaptive"`` (the report), ``explore="maps"`` and
-    ``target_success_ratio=9``, and from ``cmaes``'s in ``x0="center"``: without knowledge of
+    ``target_success_ratio=6`` (a region-phase failure share of 1/7; 9 before version 0.3.0:
+    measured in the README, 9 fell less but ended with worse best successes where the best
+    success lies on the region's boundary, as on the robot and COCO), and from ``cmaes``'s in ``x0="center"``: without knowledge of
     where the success region lies, the box centre is the start with the smallest expected (and
     worst-case) distance to it (``x0="random"`` is ``cmaes``'s uniform start, drawn from the same
     stream), and ``evaluate_x0=True``: that start is the first trial, as in Nevergrad's CMA.
@@ -237,7 +239,7 @@ class HybridCMAQARL(SuccessFailureMaps, Optimizer):
         HybridConfig(),
         failure_reward="adaptive",
         explore="maps",
-        target_success_ratio=9.0,
+        target_success_ratio=6.0,
         x0="center",
         evaluate_x0=True,
         region_sigma_factor=0.5,

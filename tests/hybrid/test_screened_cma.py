@@ -113,9 +113,17 @@ def test_a_generation_of_virtual_failures_keeps_its_step_size_with_the_anti_wind
 
 def test_without_the_anti_windup_and_pre_selection_the_hybrid_is_the_previous_versions():
     # The last batch of 20 and the virtual failures told, recorded with the version before
-    # screen_go_floor and search_candidates existed (same seed, landscape and batches).
+    # screen_go_floor and search_candidates existed and the target success ratio was 9 (same
+    # seed, landscape and batches).
     land = make_landscape("band", 5, seed=0)
-    opt = hybrid.make("hybrid", bounds=land.bounds, seed=0, screen_go_floor=0, search_candidates=1)
+    opt = hybrid.make(
+        "hybrid",
+        bounds=land.bounds,
+        seed=0,
+        screen_go_floor=0,
+        search_candidates=1,
+        target_success_ratio=9.0,
+    )
     for _ in range(20):
         X = opt.ask(8)
         opt.tell(X, land.evaluate(X))
@@ -125,13 +133,18 @@ def test_without_the_anti_windup_and_pre_selection_the_hybrid_is_the_previous_ve
 
 
 def test_the_anti_windup_keeps_the_thin_band_s_vigilance_and_screening_bounded():
-    # Measured on this case (160 trials): without it s_vig climbs to +2.6 step units and
-    # 1 036 samples are told as virtual failures; with it +1.1 and 292.
+    # Measured on this case (160 trials, target success ratio 9): without it s_vig climbs to
+    # +2.6 step units and 1 036 samples are told as virtual failures; with it +1.1 and 292.
     land = make_landscape("band", 5, seed=0)
     runs = {}
     for floor in (0.0, 0.5):
         opt = hybrid.make(
-            "hybrid", bounds=land.bounds, seed=0, screen_go_floor=floor, search_candidates=1
+            "hybrid",
+            bounds=land.bounds,
+            seed=0,
+            screen_go_floor=floor,
+            search_candidates=1,
+            target_success_ratio=9.0,
         )
         for _ in range(20):
             X = opt.ask(8)
@@ -227,7 +240,7 @@ def test_evaluate_x0_makes_the_start_the_first_trial():
 def test_the_success_share_step_rule_grows_the_step_on_successes_and_shrinks_it_on_failures():
     from hybrid import Outcome
 
-    opt, _ = into_region(success_step_rate=0.1)  # target share r / (1 + r) = 0.9
+    opt, _ = into_region(success_step_rate=0.1, target_success_ratio=9.0)  # r / (1 + r) = 0.9
     region = opt.region
     sigma = region.es.sigma
     region._scale_step([Outcome(True, 1.0)] * 10)  # 10 x (1 - 0.9) above the target

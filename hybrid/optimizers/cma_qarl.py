@@ -211,10 +211,10 @@ class HybridCMAQARL(SuccessFailureMaps, Optimizer):
     ``qarl``'s in ``failure_reward="adaptive"`` (the report), ``explore="maps"`` and
     ``target_success_ratio=6`` (a region-phase failure share of 1/7; 9 before version 0.3.0:
     measured in the README, 9 fell less but ended with worse best successes where the best
-    success lies on the region's boundary, as on the robot and COCO), and from ``cmaes``'s in ``x0="center"``: without knowledge of
-    where the success region lies, the box centre is the start with the smallest expected (and
-    worst-case) distance to it (``x0="random"`` is ``cmaes``'s uniform start, drawn from the same
-    stream), and ``evaluate_x0=True``: that start is the first trial, as in Nevergrad's CMA.
+    success lies on the region's boundary, as on the robot and COCO), and from ``cmaes``'s in
+    ``x0="center"``: without knowledge of where the success region lies, the box centre is the
+    start with the smallest expected (and worst-case) distance to it (``x0="random"`` is
+    ``cmaes``'s uniform start, drawn from the same stream), and ``evaluate_x0=True``: that start is the first trial, as in Nevergrad's CMA.
     The region phase restarts CMA-ES at the best success on the scale of its clearance
     (``region_sigma_factor=0.5``) and lets the success share grow or shrink that step
     (``success_step_rate=0.1``): measured in the README ("Status"), this falls less and ends

@@ -132,6 +132,16 @@ def test_without_the_anti_windup_and_pre_selection_the_hybrid_is_the_previous_ve
     assert opt.status()["virtual_told"] == 1036
 
 
+def test_the_region_phase_aims_at_six_successes_per_failure_by_default():
+    opt, _ = into_region()
+    assert opt.options()["target_success_ratio"] == 6.0
+    assert opt.screen_config.target_success_ratio == 6.0
+    region = opt.region
+    region.n_success, region.n_failure, region.vigilance = 6, 1, 0.0
+    region._adapt_vigilance(True)  # 7 > 6 x 1: more successes than aimed at, s_vig falls
+    assert region.vigilance < 0.0
+
+
 def test_the_anti_windup_keeps_the_thin_band_s_vigilance_and_screening_bounded():
     # Measured on this case (160 trials, target success ratio 9): without it s_vig climbs to
     # +2.6 step units and 1 036 samples are told as virtual failures; with it +1.1 and 292.

@@ -215,9 +215,9 @@ class HybridCMAQARL(SuccessFailureMaps, Optimizer):
     ``x0="center"``: without knowledge of where the success region lies, the box centre is the
     start with the smallest expected (and worst-case) distance to it (``x0="random"`` is
     ``cmaes``'s uniform start, drawn from the same stream), and ``evaluate_x0=True``: that
-    start is the first trial, as in Nevergrad's CMA. The region phase restarts CMA-ES at the best success on the scale of its clearance
-    (``region_sigma_factor=0.5``) and lets the success share grow or shrink that step
-    (``success_step_rate=0.1``): measured in the README ("Status"), this falls less and ends
+    start is the first trial, as in Nevergrad's CMA. The region phase restarts CMA-ES at the
+    best success on the scale of its clearance (``region_sigma_factor=0.5``) and lets the
+    success share grow or shrink that step (``success_step_rate=0.1``): measured in the README ("Status"), this falls less and ends
     better on the toy landscapes and COCO than continuing the search's CMA-ES
     (``region_sigma_factor=0, success_step_rate=0``), and on the compliant robot it falls a
     little more often with the same median best gait. The vigilance's anti-windup

@@ -267,7 +267,7 @@ def optimizer_options(name: str, cfg: dict) -> dict:
         options["handoff_successes"] = cfg["handoff_successes"]
     if any(info.name == "search_candidates" for info in hybrid.options(name)):
         # survival time ranks the gaits that stand highest among the failures, away from the
-        # walking gaits beside the falls: pre-selecting by it fell more often (README)
+        # walking gaits beside the falls: pre-selecting by it fell more often (docs/measurements.md)
         options["search_candidates"] = 1
     if name == cfg["optimizer"]:
         options.update(cfg.get("optimizer_options") or {})

@@ -31,7 +31,7 @@ Departures from the strictly sequential loop of the paper, all documented choice
   success closer to them than that failure (an isolated lucky success is not a region), ties to
   the higher reward. ``"deepest"`` falls back to ``"best"`` without any failure. Both keep the
   told points in the learner (and its state). How often each survives the perturbation set on
-  the flagship is measured in the README ("Long walks and robustness"). ``recommendations(k)``
+  the flagship is measured in docs/measurements.md ("Long walks and robustness"). ``recommendations(k)``
   gives up to k candidates for a caller that tests them before trusting one (the flagship's
   ``--validate``): the medoid, then the most central success of each other part of a k-means
   partition of the successes; the k deepest successes; the Sec. II-F neuron alone.

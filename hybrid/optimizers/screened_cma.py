@@ -22,7 +22,7 @@ restarts CMA-ES at the best success with step size sigma = kappa x d_f / sqrt(di
 distance from that success to its nearest failure (the region is no wider than d_f where it was
 found). With kappa = 0 (``ScreenConfig``'s default) it continues the search phase's CMA-ES: its
 mean, step size and covariance have followed the failures' rewards to the region and point along
-it. Measured (README, "Status"): the restart alone falls less on the toy landscapes at dims 5
+it. Measured (docs/measurements.md): the restart alone falls less on the toy landscapes at dims 5
 and 10, but on the compliant robot its best gait was slower (it refines the part of the region
 where the first success was found); with the success-share step rule below it can grow again.
 
@@ -44,7 +44,7 @@ Anti-windup. With ``vigilance_go_floor`` = g > 0 (the hybrid's default: 0.5) s_v
 while at least a share g of the generation's screened samples went: once the screen rejects most
 of what CMA-ES proposes, the failures that remain come from where no trial has been yet, which
 no vigilance can foresee, and raising it further only keeps the samples next to known successes.
-Measured (README, "Status"): on the thin band at dim 5 the vigilance climbed to +2.7 step units,
+Measured (docs/measurements.md): on the thin band at dim 5 the vigilance climbed to +2.7 step units,
 the best success stalled near 0.03 and one ``ask`` told 137 000 virtual failures before the
 saturation rule let a sample through. The step-size rules shrink the step instead. With g > 0,
 too, a generation whose samples were all vetoed is told to pycma (its mean and covariance move

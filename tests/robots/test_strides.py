@@ -108,7 +108,7 @@ def test_a_lateral_push_moves_the_robot_sideways():
     assert pushed.max_lateral_m > still.max_lateral_m + 0.01
 
 
-# the recommendation (medoid) of python -m studies.atlas, seed 0 (README: long walks)
+# the recommendation (medoid) of python -m studies.atlas, seed 0 (docs/measurements.md: long walks)
 RECOMMENDED = (0.10343090969376337, 0.12845319269687844, 0.10028198203494834, 0.0)
 
 

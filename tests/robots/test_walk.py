@@ -19,7 +19,7 @@ def test_nao_walks_the_papers_distance_on_flat_ground():
 @pytest.mark.slow
 def test_the_walk_holds_half_of_the_default_perturbations():
     res = run_trial(TrialSpec(params=WALKER, duration_s=20.0, robust=Perturbations()))
-    # Measured with settle_s = 1 s: 5 of 10 hold (README): both jitters, one noisy start,
+    # Measured with settle_s = 1 s: 5 of 10 hold (docs/measurements.md): both jitters, one noisy start,
     # dt 1/1000 s and the 3x walk (60 s, falls at 26.7 s) fail.
     assert res.success and res.robust_total == 1 + Perturbations().count()
     assert res.robust_passed >= 5, res.robust_runs

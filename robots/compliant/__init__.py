@@ -245,7 +245,9 @@ class CompliantHumanoid(RobotModel):
         import pybullet
 
         tau = self.impedance_torques(np.asarray(q_target), np.asarray(q), np.asarray(qd))
-        client.setJointMotorControlArray(body, joint_ids, pybullet.TORQUE_CONTROL, forces=tau)
+        client.setJointMotorControlArray(
+            body, joint_ids, pybullet.TORQUE_CONTROL, forces=tau.tolist()
+        )  # pybullet reads a list of floats faster than an array
         return tau
 
     def cpg_config(self):

@@ -130,11 +130,12 @@ class BalanceReflexes:
         self.config = config
         self.dt = dt
         self.stance = np.asarray(stance, dtype=float)
+        self._stance = self.stance.tolist()
         self.reset()
 
     def reset(self) -> None:
-        self._last = None
-        self._velocity = np.zeros(2)
+        self._last: tuple[float, float] | None = None
+        self._velocity = [0.0, 0.0]
         self._time = 0.0
 
     def _ramped(self, q_target: np.ndarray) -> np.ndarray:
@@ -143,12 +144,12 @@ class BalanceReflexes:
         self._time += self.dt
         return self.stance + fade * (np.asarray(q_target, dtype=float) - self.stance)
 
-    def _update_velocity(self, com: np.ndarray) -> None:
+    def _update_velocity(self, com: tuple[float, float]) -> None:
         if self._last is not None:
-            raw = (com - self._last) / self.dt
-            if np.all(np.abs(raw) < self._JUMP_SPEED):
+            raw = [(now - last) / self.dt for now, last in zip(com, self._last)]
+            if all(abs(v) < self._JUMP_SPEED for v in raw):
                 alpha = self.dt / (self.config.speed_filter_s + self.dt)
-                self._velocity += alpha * (raw - self._velocity)
+                self._velocity = [v + alpha * (r - v) for v, r in zip(self._velocity, raw)]
         self._last = com
 
     def _left_load_share(self, sensors, com_y: float) -> float:
@@ -171,10 +172,12 @@ class BalanceReflexes:
 
     def __call__(self, sensors, q_target: np.ndarray) -> np.ndarray:
         c = self.config
-        q = self._ramped(q_target)
+        ramped = self._ramped(q_target)
         if sensors.com_x is None or sensors.com_y is None:
-            return q
-        com = np.array([sensors.com_x, sensors.com_y])
+            return ramped
+        # plain floats from here: the same arithmetic, cheaper than numpy scalars one by one
+        q, stance = ramped.tolist(), self._stance
+        com = (sensors.com_x, sensors.com_y)
         self._update_velocity(com)
         share_l = self._left_load_share(sensors, com[1])
         # swing weight: 0 while a leg carries at least half the weight, 1 when it carries none
@@ -188,9 +191,9 @@ class BalanceReflexes:
             width = 1.0 - c.knee_gate_share
             for side, share in (("l", share_l), ("r", 1.0 - share_l)):
                 knee = _IDX[f"{side}_knee"]
-                flexion = max(0.0, q[knee] - self.stance[knee])
+                flexion = max(0.0, q[knee] - stance[knee])
                 gate = min(1.0, max(0.0, (1.0 - share - c.knee_gate_share) / width))
-                q[knee] = self.stance[knee] + gate * flexion
+                q[knee] = stance[knee] + gate * flexion
         # Torso pitch → hips: leaning forward (+) extends both hips (+ on this robot's axis).
         if sensors.torso_pitch is not None:
             correction = c.torso_hip_gain * (sensors.torso_pitch - c.target_torso_pitch)
@@ -231,8 +234,8 @@ class BalanceReflexes:
             tilt = 0.0 if sensors.torso_roll is None else sensors.torso_roll
             for side, swing in (("l", swing_l), ("r", swing_r)):
                 hip, ankle = _IDX[f"{side}_hip_roll"], _IDX[f"{side}_ankle_roll"]
-                q[ankle] = self.stance[ankle] - (q[hip] - self.stance[hip]) + swing * tilt
-        return q
+                q[ankle] = stance[ankle] - (q[hip] - stance[hip]) + swing * tilt
+        return np.array(q)
 
 
 # The base rhythm and amplitudes (rad per unit activity), with the ReflexConfig defaults and

@@ -272,8 +272,7 @@ class CPGNetwork:
         self._z_tanhV[:] = self._z_V
         np.tanh(self._z_nonlin, out=self._z_nonlin)  # fast current's N-shape; bounded outputs
         np.dot(self._K, self._z, out=self._next)
-        self._next += self._k_active
-        self._z_state[:] = self._next
+        np.add(self._next, self._k_active, out=self._z_state)
 
     def _update_outputs(self) -> None:
         tmp = self._tmp

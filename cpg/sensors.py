@@ -25,6 +25,18 @@ def _optional_finite(name: str, value) -> Optional[float]:
     return value
 
 
+_NUMBER_FIELDS = (
+    "com_x",
+    "com_y",
+    "torso_pitch",
+    "torso_roll",
+    "left_contact",
+    "right_contact",
+    "heading",
+    "lateral",
+)
+
+
 @dataclass(frozen=True)
 class Sensors:
     """One control step's sensor readings; every field defaults to None = "not measured".
@@ -56,17 +68,11 @@ class Sensors:
     lateral: Optional[float] = None
 
     def __post_init__(self) -> None:
-        for name in (
-            "com_x",
-            "com_y",
-            "torso_pitch",
-            "torso_roll",
-            "left_contact",
-            "right_contact",
-            "heading",
-            "lateral",
-        ):
-            object.__setattr__(self, name, _optional_finite(name, getattr(self, name)))
+        for name in _NUMBER_FIELDS:
+            value = getattr(self, name)
+            # the usual reading, None or a finite float, is what _optional_finite would return
+            if value is not None and (type(value) is not float or not math.isfinite(value)):
+                object.__setattr__(self, name, _optional_finite(name, value))
         if self.joint_angles is not None:
             angles = np.array(self.joint_angles, dtype=float).reshape(-1)
             if angles.shape != (N_JOINTS,):

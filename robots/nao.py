@@ -54,6 +54,7 @@ flat-foot reflex (:meth:`NAO.reflexes`) are robot-side settings found by search,
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -299,6 +300,13 @@ def nao_robot_description(prefix: str = "") -> Robot:
     return Robot(prefix + "nao_h25", tuple(links), tuple(joints))
 
 
+@functools.cache
+def nao_urdf() -> str:
+    """The URDF text of ``nao_robot_description()``, made once per process (every NAO model
+    loads the same body; building the text costs ~4 ms a trial)."""
+    return nao_robot_description().to_urdf()
+
+
 SERVOS = ("dc_motor", "pybullet")
 
 
@@ -356,10 +364,10 @@ class NAO(RobotModel):
         self._w_max = np.array([j.velocity for j in self.joints])
         self._inv_w_max = 1.0 / self._w_max
         self._stance_vec = self.stance_vector()
-        names = list(JOINT_ORDER)
-        self._hip_idx = [names.index("l_hip_pitch"), names.index("r_hip_pitch")]
-        self._knee_idx = [names.index("l_knee"), names.index("r_knee")]
-        self._ankle_idx = [names.index("l_ankle_pitch"), names.index("r_ankle_pitch")]
+        names = list(JOINT_ORDER)  # index arrays: numpy converts an index list on every use
+        self._hip_idx = np.array([names.index("l_hip_pitch"), names.index("r_hip_pitch")])
+        self._knee_idx = np.array([names.index("l_knee"), names.index("r_knee")])
+        self._ankle_idx = np.array([names.index("l_ankle_pitch"), names.index("r_ankle_pitch")])
         self.validate()
 
     def with_dt(self, dt: float) -> "NAO":
@@ -368,7 +376,7 @@ class NAO(RobotModel):
         return NAO(replace(self.settings, dt=dt))
 
     def urdf(self) -> str:
-        return nao_robot_description().to_urdf()
+        return nao_urdf()
 
     def load(self, client, position, orientation) -> int:
         flags = client.URDF_USE_INERTIA_FROM_FILE
@@ -416,7 +424,8 @@ class NAO(RobotModel):
         """Normalised voltage u in [-1, 1] from the board's proportional position loop."""
         u = np.subtract(q_target, q)
         u *= self.settings.position_gain_per_rad
-        return np.clip(u, -1.0, 1.0, out=u)
+        np.minimum(u, 1.0, out=u)  # np.clip costs ~2x more per call
+        return np.maximum(u, -1.0, out=u)
 
     def command(self, client, body, joint_ids, q_target, q, qd) -> np.ndarray:
         """Apply the DC motor law τ = τ_stall·(u − qd/w0); returns the torque bounds used.

@@ -8,6 +8,7 @@ import math
 
 import numpy as np
 
+from cpg.sensors import Sensors
 from robots.terrain import Terrain
 from robots.urdf import link_name
 from robots.world import World
@@ -16,19 +17,23 @@ MAX_JOINT_SPEED = 100.0  # rad/s: beyond this the simulation is numerically unst
 MAX_BASE_SPEED = 20.0  # m/s
 
 
-def centre_of_mass(world: World, link_states: list | None = None) -> tuple[float, float, float]:
-    """The whole body's CoM; ``link_states`` = getLinkStates(body, world.link_ids) if at hand."""
+def centre_of_mass(
+    world: World, link_states: list | None = None, base: tuple | None = None
+) -> tuple[float, float, float]:
+    """The whole body's CoM; ``link_states`` = getLinkStates(body, world.link_ids) and ``base``
+    = the base position, if at hand."""
     c = world.client
-    base = c.getBasePositionAndOrientation(world.body)[0]
-    masses = world.link_mass_list
-    sx, sy, sz = (masses[0] * v for v in base)
+    if base is None:
+        base = c.getBasePositionAndOrientation(world.body)[0]
+    m = world.link_mass_list[0]
+    sx, sy, sz = m * base[0], m * base[1], m * base[2]
     if link_states is None:
         link_states = c.getLinkStates(world.body, world.link_ids)
-    for m, st in zip(masses[1:], link_states):
-        p = st[0]
-        sx += m * p[0]
-        sy += m * p[1]
-        sz += m * p[2]
+    for m, st in zip(world.child_link_masses, link_states):
+        x, y, z = st[0]
+        sx += m * x
+        sy += m * y
+        sz += m * z
     total = world.total_mass
     return sx / total, sy / total, sz / total
 
@@ -49,9 +54,9 @@ def support_centre(feet: list, loaded: tuple) -> tuple[float, float]:
 
 
 def positions_velocities(states) -> tuple[np.ndarray, np.ndarray]:
-    """Joint angles and speeds from getJointStates (one array build: cheaper than two fromiter)."""
-    both = np.array([s_[:2] for s_ in states])
-    return both[:, 0], both[:, 1]
+    """Joint angles and speeds from getJointStates (two arrays from lists of floats: cheaper
+    than one from the 2-tuples, or fromiter)."""
+    return np.array([s_[0] for s_ in states]), np.array([s_[1] for s_ in states])
 
 
 def sense(
@@ -61,13 +66,13 @@ def sense(
     contacts: list | None = None,
     heading: float | None = None,
     lateral: float | None = None,
+    base: tuple | None = None,
 ):
     """cpg.Sensors from the simulator: joint angles, CoM vs support centre, torso pitch/roll,
-    contacts, and the heading and lateral offset since the start when the trial passes them."""
-    from cpg.sensors import Sensors
-
+    contacts, and the heading and lateral offset since the start when the trial passes them
+    (``base``: the torso's position, if at hand)."""
     links = world.client.getLinkStates(world.body, world.link_ids)  # one query for CoM and feet
-    com = centre_of_mass(world, links)
+    com = centre_of_mass(world, links, base)
     feet = [links[row][0] for row in world.foot_rows]
     loaded = loaded_feet(world, ground_contacts(world) if contacts is None else contacts)
     support = support_centre(feet, loaded)
@@ -86,7 +91,9 @@ def sense(
 
 
 def loaded_feet(world: World, contacts: list) -> tuple:
-    return tuple(any(link == f and force > 0 for link, force in contacts) for f in world.foot_ids)
+    """Per foot: does any of its ground contacts carry a positive normal force?"""
+    loaded = {link for link, force in contacts if force > 0}
+    return tuple(f in loaded for f in world.foot_ids)
 
 
 def torso_up(quat) -> tuple[float, float, float]:

@@ -223,10 +223,7 @@ def _simulate(
     n_steps = int(round(spec.duration_s / dt))
     control_every = control_steps(robot)
     control_dt = control_every * dt
-    coef = [
-        j.motor.resistance_ohm / (j.motor.torque_constant_nm_per_a * j.motor.gear_ratio) ** 2
-        for j in robot.joints
-    ]  # P = Σ R_i I_i², I_i = τ_i / (k_t g)   eq. (10)
+    coef = copper_coefficients(robot)
     readback = robot.applied_torque_readback
     every_step = robot.command_every_step
     start_pos, start_quat = c.getBasePositionAndOrientation(body)
@@ -260,7 +257,7 @@ def _simulate(
     while step < n_steps:
         states = c.getJointStates(body, ids)
         if readback and step > 0:
-            power = sum(k * s[3] * s[3] for k, s in zip(coef, states))
+            power = applied_power(coef, states)
             tally.energy += power * dt  # eq. (11), applied torques
         elif step > 0:
             tally.energy += power * dt  # eq. (11), commanded torques
@@ -301,7 +298,7 @@ def _simulate(
         if control:
             q, qd = positions_velocities(states)
             sensors = sense(
-                world, q, quat, contacts, _heading(c, quat, start_yaw), pos[1] - start_y
+                world, q, quat, contacts, _heading(c, quat, start_yaw), pos[1] - start_y, pos
             )
             strides.update(
                 step * dt,
@@ -314,19 +311,19 @@ def _simulate(
             q_target = robot.reflexes(sensors, q_cpg)
             commanded = robot.command(c, body, ids, q_target, q, qd)
             if not readback:
-                power = float(np.dot(coef, np.square(commanded)))
+                power = commanded_power(coef, commanded)
         elif every_step:  # the joint-level law between control steps, latest targets
             q, qd = positions_velocities(states)
             commanded = robot.command(c, body, ids, q_target, q, qd)
             if not readback:
-                power = float(np.dot(coef, np.square(commanded)))
+                power = commanded_power(coef, commanded)
         if push_from <= step < push_to:  # external forces last one step: re-apply each
             c.applyExternalForce(body, -1, push_force, pos, c.WORLD_FRAME)
         c.stepSimulation()
         step += 1
     else:  # ran the full duration: account the last step, then read the final pose
         if readback:
-            power = sum(k * s_[3] * s_[3] for k, s_ in zip(coef, c.getJointStates(body, ids)))
+            power = applied_power(coef, c.getJointStates(body, ids))
         tally.energy += power * dt
         x, y = c.getBasePositionAndOrientation(body)[0][:2]
     end_quat = c.getBasePositionAndOrientation(body)[1]
@@ -344,6 +341,26 @@ def _simulate(
         "trace": trace,
         "strides": strides.strides(),
     }
+
+
+def copper_coefficients(robot: RobotModel) -> list[float]:
+    """R_i / (k_t g)_i² per joint: the copper power P = Σ R_i I_i² with I_i = τ_i / (k_t g),
+    eq. (10), is Σ coef_i τ_i²."""
+    return [
+        j.motor.resistance_ohm / (j.motor.torque_constant_nm_per_a * j.motor.gear_ratio) ** 2
+        for j in robot.joints
+    ]
+
+
+def applied_power(coef: list[float], states) -> float:
+    """Copper power (W) of the applied joint torques read back (getJointStates' 4th field),
+    summed in joint order as plain floats (a list, not a generator: cheaper at 12 terms)."""
+    return sum([k * s[3] * s[3] for k, s in zip(coef, states)])
+
+
+def commanded_power(coef: list[float], torques: np.ndarray) -> float:
+    """Copper power (W) of the commanded joint torques."""
+    return float(np.dot(coef, np.square(torques)))
 
 
 def _heading(c, quat, start_yaw: float) -> float:

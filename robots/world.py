@@ -28,6 +28,7 @@ class World:
 
     def __post_init__(self) -> None:
         self.link_mass_list = [float(m) for m in self.link_masses]
+        self.child_link_masses = self.link_mass_list[1:]  # of link_ids, base left out
         self.total_mass = float(sum(self.link_mass_list))
         self.foot_rows = [self.link_ids.index(f) for f in self.foot_ids]  # in getLinkStates
 

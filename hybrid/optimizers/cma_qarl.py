@@ -149,6 +149,11 @@ class HybridConfig(QARLConfig, CMAConfig):
         "a region has also converged when its best success gained at most 2 % of the "
         "region's whole gain over this many trials (0: the step rule alone)",
     )
+    region_visit_share: float | None = option(
+        None,
+        "while explorations remain, a region is also left once it has taken this share of the "
+        "planned budget (None: the step and stagnation rules alone)",
+    )
     explore_trials: int | None = option(
         None,
         "trials one search for another region may take (None: twice the trials "
@@ -180,6 +185,7 @@ class HybridConfig(QARLConfig, CMAConfig):
         checks.positive("converged_step_ratio", self.converged_step_ratio, 1.0)
         checks.integer("converged_stagnation_trials", self.converged_stagnation_trials, 0)
         checks.integer("explore_trials", self.explore_trials, 1, none=True)
+        checks.positive("region_visit_share", self.region_visit_share, 1.0, none=True)
         checks.flag("handoff_on_stop", self.handoff_on_stop)
         checks.flag("restart_without_success", self.restart_without_success)
 
@@ -433,7 +439,7 @@ class HybridCMAQARL(SuccessFailureMaps, Optimizer):
             left = self.planned_budget - len(self.trial_points)
             if left <= self._explore_cap() // 2:
                 return False  # too few trials left to find a region and search it
-        return self._region_converged()
+        return self._region_converged() or self._region_visit_spent()
 
     def _region_converged(self) -> bool:
         """The region's CMA-ES step fell below ``converged_step_ratio`` x its start step, or its
@@ -441,6 +447,15 @@ class HybridCMAQARL(SuccessFailureMaps, Optimizer):
         return self.region.converged(self.config.converged_step_ratio) or (
             not self.region.handed and self._region_stagnant()
         )
+
+    def _region_visit_spent(self) -> bool:
+        """The region has taken ``region_visit_share`` of the planned budget: its visit has shown
+        what it is worth, the last return to the best region refines that one."""
+        share, budget = self.config.region_visit_share, self.planned_budget
+        first = self.region_first_trial if self.region_start is not None else self.handoff_trial
+        if share is None or budget is None or first is None or self.region.handed:
+            return False
+        return len(self.trial_points) - first >= share * budget
 
     def _region_stagnant(self) -> bool:
         """Over the last ``converged_stagnation_trials`` trials the region's best success gained
@@ -659,11 +674,18 @@ class HybridCMAQARL(SuccessFailureMaps, Optimizer):
 @register("hybrid_regions")
 class HybridRegions(HybridCMAQARL):
     """``hybrid`` configured to look for further success regions: ``explore_regions=3``, each
-    region searched by a CMA-ES restarted at its first success (``region_sigma_factor=0.5``).
+    region searched by a CMA-ES restarted at its first success (``region_sigma_factor=0.5``),
+    and a region left, while explorations remain, once it has taken a fifth of the planned
+    budget (``region_visit_share=0.2``): a first visit need only show what a region is worth,
+    and the last return to the best region found refines it.
 
     It finds the best of several separated regions far more often than ``hybrid`` (which keeps
     to the first region it finds) and fails more often for it, also where there is only one
-    region: a search for a region costs trials that mostly fail (docs/measurements.md, "Several regions").
+    region: a search for a region costs trials that mostly fail (docs/measurements.md,
+    "Several regions"; the visit share ends the best island in 98 of 120 runs at dims 2 and 3
+    instead of 90, at 0.44 instead of 0.36 of the trials failed).
     """
 
-    defaults = replace(HybridCMAQARL.defaults, explore_regions=3, region_sigma_factor=0.5)
+    defaults = replace(
+        HybridCMAQARL.defaults, explore_regions=3, region_sigma_factor=0.5, region_visit_share=0.2
+    )

@@ -122,6 +122,8 @@ def test_the_state_round_trips_during_an_exploration():
         ({"explore_trials": 0}, "explore_trials"),
         ({"converged_stagnation_trials": -1}, "converged_stagnation_trials"),
         ({"converged_stagnation_trials": 4.5}, "converged_stagnation_trials"),
+        ({"region_visit_share": 0.0}, "region_visit_share"),
+        ({"region_visit_share": 1.5}, "region_visit_share"),
     ],
 )
 def test_bad_exploration_options_are_refused(options, message):
@@ -146,9 +148,34 @@ def first_exploration(seed, **options):
 def test_a_region_whose_best_stopped_improving_is_left_though_its_step_is_still_large():
     # islands dim 3 seed 0: the region's best reaches 0.695 of its island's 0.7 by trial 128,
     # but its step, restarted at the clearance, stays above 0.3 x the start to the end
-    assert first_exploration(0, converged_stagnation_trials=0)[0] is None
-    when, _, _ = first_exploration(0)
+    alone = {"region_visit_share": None}  # the convergence rules alone
+    assert first_exploration(0, converged_stagnation_trials=0, **alone)[0] is None
+    when, _, _ = first_exploration(0, **alone)
     assert when is not None and when < 250
+
+
+def test_a_region_is_left_once_its_visit_took_its_share_of_the_budget():
+    # the same run: without the stagnation and step rules the share alone starts the search
+    # for another region, 0.2 x 300 = 60 trials after the region phase began
+    rules = {"converged_stagnation_trials": 0, "converged_step_ratio": 1e-9}
+    when, _, _ = first_exploration(0, **rules)
+    land = make_landscape("islands", 3, seed=0)
+    opt = hybrid.make("hybrid_regions", bounds=land.bounds, seed=0, **rules)
+    opt.configure(budget=300, batch_size=8)
+    while opt.status()["phase"] == "cmaes":
+        X = opt.ask(8)
+        opt.tell(X, land.evaluate(X))
+    assert when is not None and 60 <= when - opt.handoff_trial < 60 + 8
+
+
+def test_without_a_planned_budget_the_visit_share_leaves_no_region():
+    land = make_landscape("islands", 3, seed=0)
+    rules = {"converged_stagnation_trials": 0, "converged_step_ratio": 1e-9}
+    opt = hybrid.make("hybrid_regions", bounds=land.bounds, seed=0, **rules)
+    while opt.n_told < 300:  # ask/tell without configure(): no budget to take a share of
+        assert opt.status()["phase"] != "explore"
+        X = opt.ask(8)
+        opt.tell(X, land.evaluate(X))
 
 
 def test_a_search_for_another_region_does_not_try_its_start_again():

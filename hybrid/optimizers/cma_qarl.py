@@ -448,11 +448,15 @@ class HybridCMAQARL(SuccessFailureMaps, Optimizer):
             not self.region.handed and self._region_stagnant()
         )
 
+    def _region_entered(self) -> int | None:
+        """The index of the region's first trial: the handoff for the first region."""
+        return self.region_first_trial if self.region_start is not None else self.handoff_trial
+
     def _region_visit_spent(self) -> bool:
         """The region has taken ``region_visit_share`` of the planned budget: its visit has shown
         what it is worth, the last return to the best region refines that one."""
         share, budget = self.config.region_visit_share, self.planned_budget
-        first = self.region_first_trial if self.region_start is not None else self.handoff_trial
+        first = self._region_entered()
         if share is None or budget is None or first is None or self.region.handed:
             return False
         return len(self.trial_points) - first >= share * budget
@@ -463,7 +467,7 @@ class HybridCMAQARL(SuccessFailureMaps, Optimizer):
         whose quality has converged while its step, restarted on the scale of its clearance,
         is still large: the step rule alone took the whole budget there)."""
         window = self.config.converged_stagnation_trials
-        first = self.region_first_trial if self.region_start is not None else self.handoff_trial
+        first = self._region_entered()
         if window == 0 or first is None or len(self.trial_points) - first <= window:
             return False
         start = self.best_cma_reward if self.region_start is None else self.region_start[1]

@@ -199,7 +199,8 @@ def simulate(spec: TrialSpec, robot: RobotModel, controller, q0: np.ndarray) -> 
         if spec.render:
             from robots.render import save_filmstrip
 
-            save_filmstrip(frames, spec.render, title=f"{spec.robot} {terrain.name} {spec.params}")
+            params = ", ".join(f"{p:.3g}" for p in spec.params)
+            save_filmstrip(frames, spec.render, title=f"{spec.robot} {terrain.name} ({params})")
         if spec.animate:
             from robots.render import gif_period, save_gif
 

@@ -624,6 +624,7 @@ def report(summary: dict) -> str:
         ("failures", summary["failures"]),
         ("first success (trial)", summary["first_success_trial"]),
         ("handoff (trial)", summary["handoff_trial"]),
+        ("best reward", best.get("reward")),
         ("best distance (m)", best.get("distance_m")),
         ("best speed (m/s)", best.get("speed_mps")),
         ("best energy E_e (J)", best.get("energy_J")),

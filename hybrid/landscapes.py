@@ -381,8 +381,8 @@ class EdgeEllipsoid(ThinEllipsoid):
     M^-1 u / h, near the tip of the long axis for any tilt > 1 / aspect: where a success is
     found, the quality climbs mostly across the thin axis (towards a failure), while the best
     success lies far along the long one. This is the shape of the compliant robot's success
-    region (docs/measurements.md, "The flagship over five seeds"): the speed grows with one gait parameter up
-    to a fall, and how far it may grow depends on the others.
+    region (docs/measurements.md, "The flagship over five seeds"): the speed grows with one gait
+    parameter up to a fall, and how far it may grow depends on the others.
     """
 
     tilt: float = 0.2

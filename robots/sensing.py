@@ -25,8 +25,8 @@ def centre_of_mass(
     c = world.client
     if base is None:
         base = c.getBasePositionAndOrientation(world.body)[0]
-    m = world.link_mass_list[0]
-    sx, sy, sz = m * base[0], m * base[1], m * base[2]
+    base_mass = world.link_mass_list[0]
+    sx, sy, sz = base_mass * base[0], base_mass * base[1], base_mass * base[2]
     if link_states is None:
         link_states = c.getLinkStates(world.body, world.link_ids)
     for m, st in zip(world.child_link_masses, link_states):

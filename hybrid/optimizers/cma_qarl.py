@@ -215,27 +215,28 @@ class HybridCMAQARL(SuccessFailureMaps, Optimizer):
 
     Options: ``HybridConfig`` (``hybrid.options("hybrid")``); its defaults depart from ``qarl``'s in
     ``failure_reward="adaptive"`` (the report), ``explore="maps"`` and ``target_success_ratio=6`` (a
-    region-phase failure share of 1/7; 9 before version 0.3.0: measured in docs/measurements.md, 9 fell less
-    but ended with worse best successes where the best success lies on the region's boundary, as on
-    the robot and COCO), and from ``cmaes``'s in ``x0="center"``: without knowledge of where the
-    success region lies, the box centre is the start with the smallest expected (and worst-case)
-    distance to it (``x0="random"`` is ``cmaes``'s uniform start, drawn from the same stream), and
-    ``evaluate_x0=True``: that start is the first trial, as in Nevergrad's CMA. The region phase
-    restarts CMA-ES at the best success on the scale of its clearance (``region_sigma_factor=0.5``)
-    and lets the success share grow or shrink that step (``success_step_rate=0.1``): measured in
-    docs/measurements.md, this falls less and ends better on the toy landscapes and COCO than
-    continuing the search's CMA-ES (``region_sigma_factor=0, success_step_rate=0``), and on the
-    compliant robot it falls a little more often with the same median best gait. The vigilance's
-    anti-windup (``screen_go_floor=0.5``; 0 is the previous version's region phase) cut the robot's
-    falls from 83 to 54 by median over five seeds and raised its median best gait.
-    ``restart_without_success=False`` hands off on any stop, as the report does (QARL has no success
-    region to work in yet otherwise). ``search_candidates=4``: the search phase pre-selects its
-    samples by a surrogate of the told trials' ranks (``hybrid.optimizers.preselection``), one
-    sample per draw left as pycma drew it; measured in docs/measurements.md, it finds the first success far
-    sooner and falls far less on COCO and the toy landscapes, whose failure reward grows towards the
-    region (``search_candidates=1``: pycma's samples as drawn, the report's search). The robot study
-    ``studies.atlas`` sets 1: on the compliant robot, whose failure reward (survival time) is
-    highest for gaits that stand, pre-selection fell more often.
+    region-phase failure share of 1/7; 9 before version 0.3.0: measured in docs/measurements.md, 9
+    fell less but ended with worse best successes where the best success lies on the region's
+    boundary, as on the robot and COCO), and from ``cmaes``'s in ``x0="center"``: without knowledge
+    of where the success region lies, the box centre is the start with the smallest expected (and
+    worst-case) distance to it (``x0="random"`` is ``cmaes``'s uniform start, drawn from the same
+    stream), and ``evaluate_x0=True``: that start is the first trial, as in Nevergrad's CMA. The
+    region phase restarts CMA-ES at the best success on the scale of its clearance
+    (``region_sigma_factor=0.5``) and lets the success share grow or shrink that step
+    (``success_step_rate=0.1``): measured in docs/measurements.md, this falls less and ends better
+    on the toy landscapes and COCO than continuing the search's CMA-ES (``region_sigma_factor=0,
+    success_step_rate=0``), and on the compliant robot it falls a little more often with the same
+    median best gait. The vigilance's anti-windup (``screen_go_floor=0.5``; 0 is the previous
+    version's region phase) cut the robot's falls from 83 to 54 by median over five seeds and raised
+    its median best gait. ``restart_without_success=False`` hands off on any stop, as the report
+    does (QARL has no success region to work in yet otherwise). ``search_candidates=4``: the search
+    phase pre-selects its samples by a surrogate of the told trials' ranks
+    (``hybrid.optimizers.preselection``), one sample per draw left as pycma drew it; measured in
+    docs/measurements.md, it finds the first success far sooner and falls far less on COCO and the
+    toy landscapes, whose failure reward grows towards the region (``search_candidates=1``: pycma's
+    samples as drawn, the report's search). The robot study ``studies.atlas`` sets 1: on the
+    compliant robot, whose failure reward (survival time) is highest for gaits that stand,
+    pre-selection fell more often.
     """
 
     Options = HybridConfig

@@ -28,10 +28,10 @@ Departures from the strictly sequential loop of the paper, all documented choice
   success region instead, for a point that survives perturbations: ``"medoid"``, the most
   central success (the smallest summed unit-box distance to all other successes), and
   ``"deepest"``, the success farthest from every told failure, among the successes with another
-  success closer to them than that failure (an isolated lucky success is not a region), ties to
-  the higher reward. ``"deepest"`` falls back to ``"best"`` without any failure. Both keep the
-  told points in the learner (and its state). How often each survives the perturbation set on
-  the flagship is measured in docs/measurements.md ("Long walks and robustness"). ``recommendations(k)``
+  success closer to them than that failure (an isolated lucky success is not a region), ties to the
+  higher reward. ``"deepest"`` falls back to ``"best"`` without any failure. Both keep the told
+  points in the learner (and its state). How often each survives the perturbation set on the
+  flagship is measured in docs/measurements.md ("Long walks and robustness"). ``recommendations(k)``
   gives up to k candidates for a caller that tests them before trusting one (the flagship's
   ``--validate``): the medoid, then the most central success of each other part of a k-means
   partition of the successes; the k deepest successes; the Sec. II-F neuron alone.

@@ -182,6 +182,26 @@ def read_log(out_dir) -> list[dict]:
     return read_log_lines(Path(out_dir) / LOG)[0]
 
 
+_ABSENT = object()
+
+
+def identity_differences(stored, current, path: str = "") -> list[tuple[str, object, object]]:
+    """(dotted path, stored value, current value) of every leaf where two identities differ,
+    so a refusal names the option that changed (``_ABSENT``: the key is missing on that side,
+    e.g. an option added after the folder was written)."""
+    if isinstance(stored, dict) and isinstance(current, dict):
+        out = []
+        for key in sorted(set(stored) | set(current)):
+            sub = f"{path}.{key}" if path else str(key)
+            out += identity_differences(stored.get(key, _ABSENT), current.get(key, _ABSENT), sub)
+        return out
+    return [] if stored == current else [(path, stored, current)]
+
+
+def _shown(value) -> str:
+    return "(absent)" if value is _ABSENT else repr(value)
+
+
 @dataclass
 class RunStore:
     """The files of one run directory."""
@@ -238,13 +258,11 @@ class RunStore:
             raise RunDirectoryError(
                 f"{self.manifest_path}: format {stored.get('format')!r}, expected {FORMAT}"
             )
-        theirs = stored.get("identity", {})
-        differing = sorted(
-            k for k in set(theirs) | set(identity) if theirs.get(k) != identity.get(k)
-        )
+        differing = identity_differences(stored.get("identity", {}), identity)
         if differing:
             details = "; ".join(
-                f"{k}: stored {theirs.get(k)!r}, this run {identity.get(k)!r}" for k in differing
+                f"{path}: stored {_shown(theirs)}, this run {_shown(ours)}"
+                for path, theirs, ours in differing
             )
             raise RunDirectoryError(
                 f"{self.out_dir} holds another configuration, refusing to resume it ({details})"

@@ -170,8 +170,8 @@ def test_resume_into_an_empty_directory_starts_the_run(tmp_path):
         ({"budget": 24}, "budget"),
         ({"batch_size": 5}, "batch_size"),
         ({"timeout_s": 3.0}, "timeout_s"),
-        ({"describe": {"script": "other"}}, "describe"),
-        ({"optimizer_seed": 4}, "optimizer"),
+        ({"describe": {"script": "other"}}, "describe.script"),
+        ({"optimizer_seed": 4}, "optimizer.seed"),
         ({"trial": h.slow_trial}, "trial"),
     ],
 )
@@ -186,6 +186,20 @@ def test_a_directory_of_another_configuration_is_refused(tmp_path, change, field
     with pytest.raises(RunDirectoryError, match=f"holds another configuration.*{field}: stored"):
         run(optimizer, trial, h.config_for(out, **overrides), resume=True, progress=False)
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+
+
+def test_a_refusal_names_an_option_the_folder_was_written_without(tmp_path):
+    out = tmp_path / "run"
+    run(h.make_optimizer(3), h.pendulum_trial, h.config_for(out, budget=8), progress=False)
+    manifest = json.loads((out / "manifest.json").read_text())
+    del manifest["identity"]["optimizer"]["options"][
+        "stop_after"
+    ]  # as if written before it existed
+    (out / "manifest.json").write_text(json.dumps(manifest))
+    with pytest.raises(
+        RunDirectoryError, match=r"optimizer\.options\.stop_after: stored \(absent\), this run None"
+    ):
+        run(h.make_optimizer(3), h.pendulum_trial, h.config_for(out, budget=8), resume=True)
 
 
 def test_n_jobs_and_backend_may_change_between_sessions(tmp_path):

@@ -150,8 +150,9 @@ def build_parser():
         metavar="K",
         help="test the recommendation before trusting it: up to K candidates "
         "(recommendations(K) of the optimizer: for the medoid, the most central "
-        "success, then the most central of each other part of a k-means partition "
-        "of the successes into K parts) re-run "
+        "success, then in turn the successes farthest from every failure and the "
+        "most central success of each other part of a k-means partition of the "
+        "successes) re-run "
         "under the perturbation set with other random draws than the final check's; "
         "the first that holds every run is recommended, else the one that held most "
         "(0: the optimizer's recommend(); costs up to 10 K simulations)",

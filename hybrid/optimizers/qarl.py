@@ -33,8 +33,9 @@ Departures from the strictly sequential loop of the paper, all documented choice
   points in the learner (and its state). How often each survives the perturbation set on the
   flagship is measured in docs/measurements.md ("Long walks and robustness"). ``recommendations(k)``
   gives up to k candidates for a caller that tests them before trusting one (the flagship's
-  ``--validate``): the medoid, then the most central success of each other part of a k-means
-  partition of the successes; the k deepest successes; the Sec. II-F neuron alone.
+  ``--validate``): for ``"medoid"`` the medoid, then alternately the deepest successes and the
+  most central success of each other part of a k-means partition of the successes; for
+  ``"deepest"`` the k deepest successes; for ``"best"`` the Sec. II-F neuron alone.
 * Sampling. ``sampling="uniform"`` is the paper. ``"near_success"`` (an improvement for higher
   dimensions, not in the seeds) draws a share ``near_success_share`` of the candidates from a
   Gaussian of width ``near_success_sigma`` around success-map neurons once a success exists.
@@ -44,6 +45,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from itertools import zip_longest
 from typing import Mapping
 
 import numpy as np
@@ -365,14 +367,15 @@ class SuccessFailureLearner:
 
     def recommend_units(self, k: int) -> np.ndarray:
         """Up to k candidate recommendations (unit rows), the rule's choice first: "medoid"
-        the most central told success and those of the parts of the successes
-        (``medoid_successes``), "deepest" the told successes by clearance from the told
+        the most central told success, then the deepest successes and the most central ones of
+        the parts of the successes in turn (``medoid_and_deepest``), "deepest" the told
+        successes by clearance from the told
         failures (the supported ones first); "best" the Sec. II-F neuron alone (and
         "deepest" without any failure)."""
         if self.best_unit is None:
             return np.empty((0, self.dim))
         if self.config.recommendation == "medoid":
-            return self.medoid_successes(k)
+            return self.medoid_and_deepest(k)
         if self.config.recommendation == "deepest":
             deepest = self.deepest_successes(k)
             if len(deepest):
@@ -405,6 +408,20 @@ class SuccessFailureLearner:
         groups = [np.flatnonzero(labels == c) for c in range(parts) if c != own]
         groups = sorted((g for g in groups if len(g)), key=len, reverse=True)
         return np.array([first, *(_medoid(S[g]) for g in groups)])
+
+    def medoid_and_deepest(self, k: int) -> np.ndarray:
+        """Up to k candidates, alternately from ``medoid_successes`` (the region's centre and
+        its parts) and ``deepest_successes``, the medoid first, each point once. The two rules
+        fail in different seeds: the successes gather where the optimizer sampled, often near
+        the fast boundary, so the medoid can sit close to the falls, while the deepest success
+        keeps its clearance from them but can be slow or alone (docs/measurements.md)."""
+        half = (k + 1) // 2
+        rows: list[np.ndarray] = []
+        for pair in zip_longest(self.medoid_successes(half), self.deepest_successes(k - half)):
+            for row in pair:
+                if row is not None and not any(np.array_equal(row, r) for r in rows):
+                    rows.append(row)
+        return np.array(rows[:k]).reshape(-1, self.dim)
 
     def deepest_successes(self, k: int) -> np.ndarray:
         """The k told successes farthest from every told failure, those with another success

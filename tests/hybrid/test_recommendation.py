@@ -146,6 +146,26 @@ def test_medoid_candidates_start_at_the_recommendation_and_cover_both_regions():
     assert (twin.ask(3) == opt.ask(3)).all()  # asking for candidates moved no random stream
 
 
+def test_medoid_candidates_alternate_the_regions_parts_with_the_deepest_successes():
+    opt, X, outcomes = _told_discs("qarl", "medoid", 400, 3)
+    learner = opt.learner
+    rows = learner.recommend_units(6)
+    parts, deepest = learner.medoid_successes(3), learner.deepest_successes(3)
+    assert len(rows) == 6 and len({tuple(r) for r in rows}) == 6
+    assert np.allclose(rows[0::2], parts) and np.allclose(rows[1::2], deepest)
+    assert np.allclose(learner.recommend_units(1), parts[:1])  # recommend() is still the medoid
+    lonely = learner.recommend_units(3)  # odd k: the extra candidate is the parts'
+    assert np.allclose(lonely[[0, 2]], learner.medoid_successes(2))
+
+
+def test_a_deepest_success_that_is_also_a_part_is_a_candidate_once():
+    opt = hybrid.make("qarl", bounds=BOUNDS, seed=0, recommendation="medoid")
+    X = np.array([[0.4, 0.6], [0.45, 0.6], [0.9, 0.9]])
+    opt.tell(X, [Outcome(True, 1.0), Outcome(True, 1.0), Outcome(False, 0.0)])
+    rows = opt.learner.recommend_units(4)
+    assert len({tuple(r) for r in rows}) == len(rows) == 2  # two successes, each once
+
+
 def test_deepest_candidates_are_ordered_by_their_clearance_from_the_failures():
     opt, X, outcomes = _told_discs("qarl", "deepest", 300, 4)
     rows = opt.recommendations(5)

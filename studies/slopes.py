@@ -689,6 +689,16 @@ def _spread(result) -> float | None:
     return pr.map_spread(success_maps(result.optimizer)[0])
 
 
+def fall_stats(records) -> dict:
+    """How a run's trials end: the share that fell and the median survival time (s)."""
+    fell = [bool((r.get("metrics") or {}).get("fell")) for r in records]
+    survival = [float((r.get("metrics") or {}).get("survival_s") or 0.0) for r in records]
+    return {
+        "fall_share": float(np.mean(fell)) if records else None,
+        "median_survival_s": float(np.median(survival)) if records else None,
+    }
+
+
 def _fall_count(runs: list[dict]) -> dict:
     return {
         "runs": len(runs),
@@ -743,6 +753,7 @@ def table_rows(summary: dict) -> list[dict]:
             "(a seed without a map on either slope is left out)",
         },
     ]
+    rows += fall_rows(per)
     box = summary.get("box")
     if box:
         rows.append(
@@ -755,6 +766,28 @@ def table_rows(summary: dict) -> list[dict]:
             }
         )
     return rows + switching_rows(summary)
+
+
+def fall_rows(per: dict) -> list[dict]:
+    """Cause rows of "downhill wider than uphill": how often each slope's adaptive run falls
+    (a map can only spread over the successes its slope allows). Absent in a summary written
+    before these fields existed."""
+    runs = [per[seed]["runs"] for seed in per]
+    if not runs or any("fall_share" not in r["up10_adaptive"] for r in runs):
+        return []
+    rows = []
+    for terrain, label in (("down10", "downhill"), ("up10", "uphill")):
+        name = f"{terrain}_adaptive"
+        survival = [r[name]["median_survival_s"] for r in runs]
+        rows.append(
+            {
+                "quantity": f"cause: share of trials that fall, 10° {label} (adaptive)",
+                "values": [r[name]["fall_share"] for r in runs],
+                "paper": "-",
+                "note": "median survival per seed (s): " + ", ".join(f"{v:.1f}" for v in survival),
+            }
+        )
+    return rows
 
 
 def switching_rows(summary: dict) -> list[dict]:
@@ -899,6 +932,7 @@ def seed_summary(all_results: dict, seed: int) -> dict:
                 "simulations": robustness.simulations(all_results[seed, name].records),
                 "final_vigilance": all_results[seed, name].optimizer.status().get("vigilance"),
                 **pr.saturation_causes(all_results[seed, name].records),
+                **fall_stats(all_results[seed, name].records),
             }
             for name in RUNS
         },

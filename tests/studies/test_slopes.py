@@ -65,6 +65,25 @@ def test_quick_run_writes_the_summary_the_table_and_the_figures(quick_out, quick
         assert (quick_out / name).stat().st_size > 1000
 
 
+def test_the_fall_rows_count_each_slopes_falls_from_its_trials(quick_out, quick_summary):
+    for seed in SEEDS:
+        for name, run in quick_summary["seeds"][str(seed)]["runs"].items():
+            lines = (quick_out / f"seed{seed}" / name / "trials.jsonl").read_text().splitlines()
+            metrics = [json.loads(line)["metrics"] for line in lines]
+            assert run["fall_share"] == pytest.approx(np.mean([m["fell"] for m in metrics]))
+            survival = np.median([m["survival_s"] for m in metrics])
+            assert run["median_survival_s"] == pytest.approx(survival)
+    rows = {r["quantity"]: r for r in quick_summary["table"]}
+    down = rows["cause: share of trials that fall, 10° downhill (adaptive)"]
+    runs = [quick_summary["seeds"][str(s)]["runs"]["down10_adaptive"] for s in SEEDS]
+    assert down["values"] == [r["fall_share"] for r in runs]
+
+
+def test_a_summary_without_fall_fields_has_no_fall_rows():
+    old = {"0": {"runs": {"up10_adaptive": {"successes": 1}, "down10_adaptive": {}}}}
+    assert slopes.fall_rows(old) == []
+
+
 def test_slope_runs_learn_on_their_terrain_with_its_posture(quick_out):
     for name, (terrain, _) in slopes.RUNS.items():
         first = json.loads(

@@ -74,6 +74,12 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="PNG",
         help="write the stride times and lengths against time (matplotlib)",
     )
+    p.add_argument(
+        "--gait",
+        default=None,
+        help="the NAO's robot-side gait table, one of robots.nao.NAO_GAITS (default: "
+        'default; stepping = the weight-shift reflex, README "NAO, 120 s")',
+    )
     p.add_argument("--seed", type=int, default=0)
     p.add_argument(
         "--friction", type=float, default=None, help="ground friction (default: terrain's)"
@@ -120,6 +126,20 @@ def _check_render_path(path: str | None, option: str = "--render") -> None:
         raise UsageError(f"{option} {path}: cannot write into {folder}; choose another path")
 
 
+def _robot(args):
+    """The robot model --gait asks for, or None (the registered robot as it is)."""
+    if args.gait is None:
+        return None
+    if args.robot != "nao":
+        raise UsageError(f"--gait applies to the NAO only, not to --robot {args.robot}")
+    from robots.nao import NAO, NAOSettings
+
+    try:
+        return NAO(NAOSettings(gait=args.gait))
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+
+
 def _main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -149,7 +169,8 @@ def _main(argv: list[str] | None = None) -> int:
     _check_render_path(args.animate, "--animate")
     from robots.trial import run_trial
 
-    res = run_trial(spec)
+    robot = _robot(args)
+    res = run_trial(spec) if robot is None else run_trial(spec, robot)
     if args.stride_plot:
         from robots.strides import plot_strides
 

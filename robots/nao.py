@@ -49,14 +49,15 @@ the paper's NAO receives joint commands every 10 ms): 8.3 ms at dt 1/240, 10 ms 
 While walking, the copper-loss power is 20-35 W, most of it in the ankle pitch motors, which
 oscillate under the inertial (torso pitch -> ankle) feedback; lower gains cut it to ~15 W but
 lost the walkers.  Gait: ``NAO_GAIT`` (stance, amplitudes, sensory gains) and the
-flat-foot reflex (:meth:`NAO.reflexes`) are robot-side settings found by search, see there.
+flat-foot reflex (:meth:`NAO.reflexes`) are robot-side settings found by search, see there;
+``NAOSettings(gait="stepping")`` swaps in ``NAO_STEPPING_GAIT`` and its weight-shift reflex.
 """
 
 from __future__ import annotations
 
 import functools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -185,6 +186,42 @@ NAO_GAIT = {
     "target_torso_pitch": 0.05,
 }
 
+# A stepping gait (NAOSettings(gait="stepping"); a departure from the model above, off by default).
+# NAO_GAIT walks by the inertial ankle loop's limit cycle: its ankle pitch command swings ±0.3 rad
+# (ankle_offset_max) at 4 Hz while the CPG's hip pitch moves 0.03 rad, and the feet are off the
+# ground 40 % of the time; with ankle_pitch_kp 1.5 or less its walker stands still.  Its hip roll
+# moves at most ±0.04 rad anywhere in the paper box, while unloading one foot takes about 0.2 rad
+# (measured: both hip rolls shifted by 0.2 rad put the CoM over one sole), and the CPG's ankle roll
+# lags its hip roll by about 70°, tilting the soles.  This gait adds the weight-shift reflex
+# (weight_shift_gain, NAO.reflexes): both hip rolls shift the pelvis over the stance leg by
+# weight_shift_gain × half the difference of the knees' CPG flexions, and each ankle roll mirrors
+# its hip roll (soles flat in roll).  Hip and ankle pitch read the RG at pitch_pf_phase_deg
+# (cpg.config.CPGConfig.pf_source) and the soles resist spinning (foot_spinning_friction, PyBullet's
+# spinningFriction).  The numbers are one CMA-ES search's point (18 settings with the paper's 3
+# parameters, 30 s trials on flat ground; the README's "NAO, 120 s").
+NAO_STEPPING_GAIT = {
+    "stance_hip_pitch": -0.49273313184398626,
+    "stance_knee": 1.0668760489818805,
+    "stance_lean": -0.04999826362439158,
+    "amplitude": {
+        "hip_roll": 0.0008640329409191601,
+        "hip_pitch": 0.13811314549064593,
+        "knee": 0.30119670649399694,
+        "ankle_pitch": 0.058455708044806244,
+        "ankle_roll": 0.0,
+        "shoulder_pitch": 0.0,
+    },
+    "fall_ankle_gain": 0.9809979958992536,
+    "lateral_fall_gain": 1.6137315219189736,
+    "ankle_pitch_kp": 0.007224178726137545,
+    "ankle_pitch_ki": 0.34336109067978,
+    "target_torso_pitch": -0.03571458391262224,
+    "weight_shift_gain": 2.1748467551714725,
+    "pitch_pf_phase_deg": 77.67233152732099,
+    "foot_spinning_friction": 0.015543809782936626,
+}
+NAO_GAITS = {"default": NAO_GAIT, "stepping": NAO_STEPPING_GAIT}
+
 
 def _stance(gait: dict) -> dict[str, float]:
     """Crouch with the soles parallel to the torso's transverse plane, leaned by stance_lean."""
@@ -199,9 +236,6 @@ def _stance(gait: dict) -> dict[str, float]:
     stance = {f"{side}_{k}": v for side in "lr" for k, v in legs.items()}
     stance.update(l_shoulder_pitch=1.40, r_shoulder_pitch=1.40)  # arms hanging, slightly forward
     return {n: stance[n] for n in JOINT_ORDER}
-
-
-NAO_STANCE: dict[str, float] = _stance(NAO_GAIT)
 
 
 def _head_radius() -> float:
@@ -321,6 +355,8 @@ class NAOSettings:
     # forces = τ_stall, no speed limit; for comparison only)
     self_collision: bool = True  # between the legs (arms never collide with legs)
     foot_flat: bool = True  # the flat-foot reflex (NAO.reflexes)
+    gait: str = "default"  # robot-side gait table: "default" (NAO_GAIT) | "stepping"
+    # (NAO_STEPPING_GAIT: the weight-shift reflex, flat soles in roll, sole spin friction)
     foot_friction: float = 1.0  # multiplied by the ground friction in PyBullet
     torso_fall_height_m: float = 0.22  # torso CoM above the ground (standing ≈ 0.395)
     max_tilt_rad: float = 0.8
@@ -336,6 +372,8 @@ class NAOSettings:
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ValueError(f"NAOSettings.{name} must be a finite number > 0, got {v!r}")
+        if self.gait not in NAO_GAITS:
+            raise ValueError(f"NAOSettings.gait {self.gait!r} unknown; valid: {list(NAO_GAITS)}")
         if self.servo not in SERVOS:
             raise ValueError(f"NAOSettings.servo {self.servo!r} unknown; valid: {list(SERVOS)}")
         if not 0.0 < self.dt <= 0.02:
@@ -357,7 +395,8 @@ class NAO(RobotModel):
         self.height_m = NAO_TABLE["height_m"]
         self.dt = self.settings.dt
         self.joints = NAO_JOINTS
-        self.stance = dict(NAO_STANCE)
+        self.gait = NAO_GAITS[self.settings.gait]
+        self.stance = _stance(self.gait)
         self.torso_fall_height_m = self.settings.torso_fall_height_m
         self.max_tilt_rad = self.settings.max_tilt_rad
         self._stall = np.array([j.effort for j in self.joints])
@@ -368,11 +407,11 @@ class NAO(RobotModel):
         self._hip_idx = np.array([names.index("l_hip_pitch"), names.index("r_hip_pitch")])
         self._knee_idx = np.array([names.index("l_knee"), names.index("r_knee")])
         self._ankle_idx = np.array([names.index("l_ankle_pitch"), names.index("r_ankle_pitch")])
+        self._hip_roll_idx = np.array([names.index("l_hip_roll"), names.index("r_hip_roll")])
+        self._ankle_roll_idx = np.array([names.index("l_ankle_roll"), names.index("r_ankle_roll")])
         self.validate()
 
     def with_dt(self, dt: float) -> "NAO":
-        from dataclasses import replace
-
         return NAO(replace(self.settings, dt=dt))
 
     def urdf(self) -> str:
@@ -393,6 +432,10 @@ class NAO(RobotModel):
         for link in names.values():
             client.changeDynamics(body, link, lateralFriction=self.settings.foot_friction)
         client.changeDynamics(body, -1, lateralFriction=self.settings.foot_friction)
+        spin = self.gait.get("foot_spinning_friction")
+        if spin:
+            for foot in self.foot_links:
+                client.changeDynamics(body, names[foot], spinningFriction=spin)
         if self.settings.self_collision:  # legs collide with each other, never with the arms
             legs = [i for n, i in names.items() if not n.endswith("_arm")]
             for arm in (names["l_arm"], names["r_arm"]):
@@ -406,18 +449,33 @@ class NAO(RobotModel):
     def cpg_config(self):
         import cpg
 
-        return nao_cpg_config(cpg, self.stance)
+        return nao_cpg_config(cpg, self.stance, self.gait)
 
     def reflexes(self, sensors, q_target: np.ndarray) -> np.ndarray:
         """Flat-foot reflex: each ankle pitch also cancels its hip and knee deviation from the
         stance, so the sole stays parallel to the torso's transverse plane (which the CPG's
         inertial adjustment keeps near level); the CPG's own ankle term (its inertial offset and
-        any ankle rhythm) is kept on top.  Off with NAOSettings(foot_flat=False)."""
-        if not self.settings.foot_flat:
-            return q_target
+        any ankle rhythm) is kept on top.  Off with NAOSettings(foot_flat=False).  The stepping
+        gait adds the weight-shift reflex (:meth:`shift_weight`)."""
+        out = self._flat_foot(q_target) if self.settings.foot_flat else q_target
+        gain = self.gait.get("weight_shift_gain")
+        return self.shift_weight(out, q_target, gain) if gain else out
+
+    def _flat_foot(self, q_target: np.ndarray) -> np.ndarray:
         out = np.array(q_target, dtype=float)
         dev = out - self._stance_vec
         out[self._ankle_idx] -= dev[self._hip_idx] + dev[self._knee_idx]
+        return out
+
+    def shift_weight(self, out: np.ndarray, q_cpg: np.ndarray, gain: float) -> np.ndarray:
+        """Weight-shift reflex: both hip rolls move the pelvis over the stance leg by gain × half
+        the difference of the knees' CPG flexions (left knee lifted -> pelvis to the right), and
+        each ankle roll mirrors its hip roll, so the soles stay flat in roll."""
+        out = np.array(out, dtype=float)
+        knee = np.subtract(q_cpg, self._stance_vec)[self._knee_idx]
+        out[self._hip_roll_idx] += gain * (knee[0] - knee[1]) / 2
+        hip_roll = out[self._hip_roll_idx] - self._stance_vec[self._hip_roll_idx]
+        out[self._ankle_roll_idx] = self._stance_vec[self._ankle_roll_idx] - hip_roll
         return out
 
     def motor_voltage(self, q_target: np.ndarray, q: np.ndarray) -> np.ndarray:
@@ -486,7 +544,7 @@ def nao_cpg_config(cpg_module, stance: dict[str, float], gait: dict | None = Non
     joints = cpg_module.JOINTS
     from cpg.config import CPGConfig
 
-    return CPGConfig(
+    config = CPGConfig(
         stance=tuple(stance[n] for n in joints),
         flexion_sign=tuple(NAO_FLEXION_SIGN[n] for n in joints),
         amplitude=tuple(gait["amplitude"][n[2:]] for n in joints),
@@ -496,3 +554,9 @@ def nao_cpg_config(cpg_module, stance: dict[str, float], gait: dict | None = Non
         ankle_pitch_ki=gait["ankle_pitch_ki"],
         target_torso_pitch=gait["target_torso_pitch"],
     )
+    phase = gait.get("pitch_pf_phase_deg")
+    if phase is None:
+        return config
+    pitches = ("hip_pitch", "ankle_pitch")
+    source = tuple(phase if n[2:] in pitches else s for n, s in zip(joints, config.pf_source))
+    return replace(config, pf_source=source)

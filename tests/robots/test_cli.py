@@ -24,6 +24,12 @@ def test_cli_prints_one_json_object(capsys):
         (["--params", "0.5,0.3,0.8", "--robot", "asimo"], "valid robots"),
         (["--params", "0.5,0.3,0.8", "--terrain", "moon"], "valid"),
         (["--params", "0.5,0.3,0.8", "--space", "bogus"], "valid spaces"),
+        (["--params", "0.5,0.3,0.8", "--gait", "magic"], "NAOSettings.gait 'magic' unknown"),
+        (
+            ["--robot", "compliant", "--space", "report", "--params", "0.1,0.1,0.1,0"]
+            + ["--gait", "stepping"],
+            "--gait applies to the NAO only",
+        ),
         (
             ["--params", "0.5,0.3,0.8", "--settle", "-1"],
             "settle_s=-1.0: expected a finite number in [0, 3600]",

@@ -193,3 +193,49 @@ def test_stance_keeps_the_soles_parallel_to_the_torso_up_to_the_lean():
     for side in "lr":
         total = s[f"{side}_hip_pitch"] + s[f"{side}_knee"] + s[f"{side}_ankle_pitch"]
         assert total == pytest.approx(NAO_GAIT["stance_lean"])
+
+
+def test_the_default_gait_is_the_documented_model():
+    from robots.nao import NAO_GAIT, _stance
+
+    robot = NAO()
+    assert NAOSettings().gait == "default" and robot.gait is NAO_GAIT
+    assert robot.stance == _stance(NAO_GAIT)
+    assert robot.cpg_config().pf_source == cpg.CPGConfig().pf_source
+    with pytest.raises(ValueError, match="NAOSettings.gait 'magic' unknown"):
+        NAOSettings(gait="magic")
+
+
+def test_weight_shift_reflex_moves_the_pelvis_over_the_stance_leg_with_flat_soles():
+    from robots.nao import NAO_STEPPING_GAIT
+
+    robot = NAO(NAOSettings(gait="stepping"))
+    names = list(cpg.JOINTS)
+    stance = robot.stance_vector()
+    target = stance.copy()
+    target[names.index("l_knee")] += 0.2  # the CPG lifts the left leg
+    target[names.index("r_knee")] -= 0.1
+    out = robot.reflexes(None, target)
+    shift = NAO_STEPPING_GAIT["weight_shift_gain"] * 0.15  # half the knees' difference
+    for side in "lr":  # + on both hip rolls: the pelvis moves right, over the right foot
+        hip, ankle = names.index(f"{side}_hip_roll"), names.index(f"{side}_ankle_roll")
+        assert out[hip] == pytest.approx(stance[hip] + shift)
+        assert out[ankle] == pytest.approx(stance[ankle] - shift)
+    default = NAO().reflexes(None, target)  # the default model leaves the rolls to the CPG
+    rolls = [names.index(n) for n in ("l_hip_roll", "r_hip_roll", "l_ankle_roll", "r_ankle_roll")]
+    np.testing.assert_array_equal(default[rolls], target[rolls])
+
+
+def test_stepping_gait_sets_its_pitch_phase_and_sole_spin_friction(client):
+    from robots.nao import NAO_STEPPING_GAIT
+
+    robot = NAO(NAOSettings(gait="stepping"))
+    sources = robot.cpg_config().per_joint("pf_source")
+    phase = NAO_STEPPING_GAIT["pitch_pf_phase_deg"]
+    assert sources["l_hip_pitch"] == sources["r_ankle_pitch"] == phase
+    assert sources["l_knee"] == "V"
+    world = build_world(client, robot, make_terrain("flat"), None, robot.stance_vector())
+    spin = [client.getDynamicsInfo(world.body, f)[7] for f in world.foot_ids]
+    assert spin == pytest.approx([NAO_STEPPING_GAIT["foot_spinning_friction"]] * 2)
+    default = build_world(client, NAO(), make_terrain("flat"), None, NAO().stance_vector())
+    assert client.getDynamicsInfo(default.body, default.foot_ids[0])[7] == 0.0

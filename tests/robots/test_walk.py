@@ -23,3 +23,19 @@ def test_the_walk_holds_half_of_the_default_perturbations():
     # dt 1/1000 s and the 3x walk (60 s, falls at 26.7 s) fail.
     assert res.success and res.robust_total == 1 + Perturbations().count()
     assert res.robust_passed >= 5, res.robust_runs
+
+
+STEPPING_WALKER = (0.014801299800051536, 0.9838578079034339, 0.10436957623681176)
+
+
+@pytest.mark.slow
+def test_the_stepping_gait_walks_120_s_in_its_lane_with_regular_short_steps():
+    from robots.nao import NAO, NAOSettings
+
+    spec = TrialSpec(params=STEPPING_WALKER, duration_s=120.0, settle_s=120.0, stop_at_target=False)
+    res = run_trial(spec, NAO(NAOSettings(gait="stepping")))
+    # Measured (README "NAO, 120 s"): up and in the lane for 120 s, 2.74 m, 196 strides of
+    # 1.095 s (CV 0.043) but 2.4 cm (CV 0.18): not steady, the strides are shorter than 5 cm.
+    assert res.success and res.survival_s == pytest.approx(120.0)
+    assert res.max_lateral_m < 0.5 and res.distance_m > 2.5
+    assert res.stride_time_cv < 0.1 and not res.steady

@@ -198,7 +198,8 @@ NAO_GAIT = {
 # its hip roll (soles flat in roll).  Hip and ankle pitch read the RG at pitch_pf_phase_deg
 # (cpg.config.CPGConfig.pf_source) and the soles resist spinning (foot_spinning_friction, PyBullet's
 # spinningFriction).  The numbers are one CMA-ES search's point (18 settings with the paper's 3
-# parameters, 30 s trials on flat ground; the README's "NAO, 120 s").
+# parameters, 30 s trials on flat ground; the README's "NAO, 120 s"); STEPPING_PROVENANCE names
+# the repository's search around them (python -m studies.nao_gait).
 NAO_STEPPING_GAIT = {
     "stance_hip_pitch": -0.49273313184398626,
     "stance_knee": 1.0668760489818805,
@@ -219,6 +220,21 @@ NAO_STEPPING_GAIT = {
     "weight_shift_gain": 2.1748467551714725,
     "pitch_pf_phase_deg": 77.67233152732099,
     "foot_spinning_friction": 0.015543809782936626,
+}
+# the stepping gait's walker: the paper's 3 parameters (unit box of robots.spec's "paper" space)
+NAO_STEPPING_WALKER = (0.014801299800051536, 0.9838578079034339, 0.10436957623681176)
+# Where NAO_STEPPING_GAIT and its walker come from, and the repository's search around them.  The
+# numbers are a scratch search's point (not reproducible from the repository); the study below is
+# the reproducible search of the box around them for steady strides of 5 cm or more (the
+# robots.strides rule).  It found none and they were kept (adopted: False); its best gait (trial
+# 204: regular 2.2 cm strides in its 30 s walks) walked 120 s up and in the lane but not steadily
+# (last 10 strides: CVs 1.38 / 1.25), nor does this walker (2.4 cm strides, CVs 0.043 / 0.18).
+STEPPING_PROVENANCE = {
+    "found_by": "scratch CMA-ES (18 settings with the 3 parameters, 400 trials of 30 s, survival)",
+    "command": "python -m studies.nao_gait --budget 360 --seed 1 --n-jobs 1",
+    "seed": 1,
+    "adopted": False,
+    "result": "no steady 120 s walk: 305 of 360 gaits held both 30 s walks, none steady",
 }
 NAO_GAITS = {"default": NAO_GAIT, "stepping": NAO_STEPPING_GAIT}
 
@@ -389,13 +405,16 @@ class NAO(RobotModel):
     applied_torque_readback = True
     control_period_s = 0.01  # paper §IV: joint commands are sent to NAO's motor boards every 10 ms
 
-    def __init__(self, settings: NAOSettings | None = None) -> None:
+    def __init__(self, settings: NAOSettings | None = None, gait: dict | None = None) -> None:
+        """``gait``: a robot-side gait table to run instead of ``NAO_GAITS[settings.gait]`` (the
+        same keys; ``studies.nao_gait`` searches the stepping gait's this way)."""
         self.settings = settings or NAOSettings()
+        self._gait_table = gait
         self.mass_kg = nao_robot_description().total_mass()
         self.height_m = NAO_TABLE["height_m"]
         self.dt = self.settings.dt
         self.joints = NAO_JOINTS
-        self.gait = NAO_GAITS[self.settings.gait]
+        self.gait = NAO_GAITS[self.settings.gait] if gait is None else gait
         self.stance = _stance(self.gait)
         self.torso_fall_height_m = self.settings.torso_fall_height_m
         self.max_tilt_rad = self.settings.max_tilt_rad
@@ -412,7 +431,7 @@ class NAO(RobotModel):
         self.validate()
 
     def with_dt(self, dt: float) -> "NAO":
-        return NAO(replace(self.settings, dt=dt))
+        return NAO(replace(self.settings, dt=dt), self._gait_table)
 
     def urdf(self) -> str:
         return nao_urdf()

@@ -6,7 +6,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-RUNNABLE_STUDIES = {"atlas", "nao", "slopes", "bench", "design"}
+RUNNABLE_STUDIES = {"atlas", "nao", "slopes", "bench", "design", "nao_gait"}
 
 
 def imported_modules(package: str) -> dict[str, set[str]]:

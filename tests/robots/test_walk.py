@@ -25,14 +25,22 @@ def test_the_walk_holds_half_of_the_default_perturbations():
     assert res.robust_passed >= 5, res.robust_runs
 
 
-STEPPING_WALKER = (0.014801299800051536, 0.9838578079034339, 0.10436957623681176)
+def test_the_stepping_gaits_stored_walker_steps_for_a_few_seconds_without_falling():
+    from robots.nao import NAO, NAO_STEPPING_WALKER, NAOSettings
+
+    spec = TrialSpec(params=NAO_STEPPING_WALKER, duration_s=6.0, settle_s=6.0, stop_at_target=False)
+    res = run_trial(spec, NAO(NAOSettings(gait="stepping")))
+    assert not res.fell and res.failure_reason == "short" and res.survival_s == pytest.approx(6.0)
+    assert res.n_strides >= 5 and res.distance_m > 0.05  # it steps forward (measured 50 in 30 s)
 
 
 @pytest.mark.slow
 def test_the_stepping_gait_walks_120_s_in_its_lane_with_regular_short_steps():
-    from robots.nao import NAO, NAOSettings
+    from robots.nao import NAO, NAO_STEPPING_WALKER, NAOSettings
 
-    spec = TrialSpec(params=STEPPING_WALKER, duration_s=120.0, settle_s=120.0, stop_at_target=False)
+    spec = TrialSpec(
+        params=NAO_STEPPING_WALKER, duration_s=120.0, settle_s=120.0, stop_at_target=False
+    )
     res = run_trial(spec, NAO(NAOSettings(gait="stepping")))
     # Measured (README "NAO, 120 s"): up and in the lane for 120 s, 2.74 m, 196 strides of
     # 1.095 s (CV 0.043) but 2.4 cm (CV 0.18): not steady, the strides are shorter than 5 cm.

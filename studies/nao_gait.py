@@ -1,0 +1,423 @@
+"""python -m studies.nao_gait — the NAO stepping gait's search for steady strides, reproducible.
+
+The NAO's stepping gait (``robots.nao.NAO_STEPPING_GAIT``, ``NAOSettings(gait="stepping")``: the
+weight-shift reflex) walks from 15 robot-side settings (``SETTINGS``: stance, CPG amplitudes,
+sensory gains, the weight-shift gain, the pitch PF phase, sole spin friction) and the paper's 3
+parameters (MN gain in pitch, in roll, sigma_s; ``robots.spec`` space "paper"). This study
+searches all 18 with the project's ``cmaes`` (``hybrid.make``) through the project's runner
+(``hybrid.runner.run``): every gait is one runner trial, logged in ``trials.jsonl`` with its
+settings.
+
+The box: each setting in [c - h, c + h] (``SETTINGS``' half-width h, clipped to ``LIMITS``) around
+the stepping gait's current value c, and each paper parameter in [p - 0.15, p + 0.15] (clipped to
+[0, 1]) around the gait's walker ``WALKER`` (``robots.nao.NAO_STEPPING_WALKER``), so the current
+gait is the box centre and CMA-ES starts there (``x0="center"``). ``--span`` scales every h.
+
+OBJECTIVE (one gait = ``WALKS`` walks on flat ground, no stop at the target; every simulation is
+counted): the gait's paper parameters as they are, and jittered once by N(0, ``JITTER``) per
+parameter (the perturbation set's jitter, drawn from the runner's trial seed), so a gait whose
+walk breaks at a small change of its parameters scores low. A walk *holds* when it neither falls
+nor leaves the ±0.5 m lane for its whole ``--duration``. A holding walk is scored on every
+window of 10 consecutive strides (``robots.strides.STEADY_STRIDES``) ending after ``SKIP_S`` (the
+walk's regime, not its start): what the stride verdict would be if the walk ended there. A
+window's soft score is
+
+    min(1, L / 0.06) + min(1, 0.08 / cv_T) + min(1, 0.12 / cv_L)   (in [0, 3])
+
+(L: its mean stride length in m, cv_T / cv_L: the coefficients of variation of its stride times
+and lengths; the ``robots.strides`` rule asks for L >= 0.05, cv_T <= 0.10, cv_L <= 0.15, the
+terms saturate a margin inside it), and the walk's score is the median window's soft score plus
+2 × the share of its windows that pass the rule (in [0, 5]: a walk whose verdict is steady
+wherever it ends scores 5). A gait succeeds when all its walks hold; its reward is its walks' mean
+score. A failed gait's reward is its walks' mean survival share in [0, 1]; ``cmaes`` ranks every
+success above every failure.
+
+At the end the best gait (the best success, else the longest survivor) is walked once more for
+the full ``--check-duration`` (120 s by default) at its parameters, and ``nao_gait.json`` holds the
+objective, the command, the best trial, its gait table and parameters, that walk's stride report
+(``steady`` by ``robots.strides``) and the box centre's score. ``--quick`` is a smoke run (2 gaits
+of 2 s walks, a 2 s check).
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import sys
+from dataclasses import dataclass
+
+import numpy as np
+
+from hybrid import Outcome
+from robots.nao import NAO, NAO_STEPPING_GAIT, NAO_STEPPING_WALKER, NAOSettings
+from robots.spec import TrialSpec
+from robots.strides import MIN_STRIDE_M, STEADY_LENGTH_CV, STEADY_STRIDES, STEADY_TIME_CV
+from robots.trial import run_trial
+from studies.lib import common
+from studies.lib.learning import LearningRun, execute
+
+# (setting, half-width of its box): "amplitude.X" is the CPG amplitude of joint X.
+SETTINGS: tuple[tuple[str, float], ...] = (
+    ("stance_hip_pitch", 0.1),
+    ("stance_knee", 0.15),
+    ("stance_lean", 0.05),
+    ("amplitude.hip_roll", 0.02),
+    ("amplitude.hip_pitch", 0.15),
+    ("amplitude.knee", 0.15),
+    ("amplitude.ankle_pitch", 0.05),
+    ("fall_ankle_gain", 0.4),
+    ("lateral_fall_gain", 0.6),
+    ("ankle_pitch_kp", 0.2),
+    ("ankle_pitch_ki", 0.2),
+    ("target_torso_pitch", 0.05),
+    ("weight_shift_gain", 0.8),
+    ("pitch_pf_phase_deg", 45.0),
+    ("foot_spinning_friction", 0.01),
+)
+# hard limits of a setting (amplitudes, gains and friction are >= 0; the phase is in degrees)
+LIMITS = {
+    "amplitude.hip_roll": (0.0, 3.0),
+    "amplitude.hip_pitch": (0.0, 3.0),
+    "amplitude.knee": (0.0, 3.0),
+    "amplitude.ankle_pitch": (0.0, 3.0),
+    "fall_ankle_gain": (0.0, math.inf),
+    "lateral_fall_gain": (0.0, math.inf),
+    "ankle_pitch_kp": (0.0, math.inf),
+    "ankle_pitch_ki": (0.0, math.inf),
+    "weight_shift_gain": (0.0, math.inf),
+    "pitch_pf_phase_deg": (-180.0, 180.0),
+    "foot_spinning_friction": (0.0, math.inf),
+}
+PARAM_HALF_WIDTH = 0.15  # of each paper parameter's box (unit scale)
+DIM = len(SETTINGS) + 3
+JITTER = 0.005  # robots.spec.Perturbations' parameter jitter
+WALKS = 2  # the parameters as they are, and jittered once
+SKIP_S = 10.0
+LENGTH_GOAL_M, TIME_CV_GOAL, LENGTH_CV_GOAL = 0.06, 0.08, 0.12
+STEADY_WEIGHT = 2.0
+
+
+def _get(gait: dict, key: str) -> float:
+    group, _, name = key.rpartition(".")
+    return float((gait[group] if group else gait)[name])
+
+
+def gait_of(unit, span: float = 1.0, base: dict | None = None) -> tuple[dict, tuple[float, ...]]:
+    """The gait table and paper parameters of a unit-box point (0.5 = the current gait)."""
+    unit = np.asarray(unit, dtype=float)
+    if unit.shape != (DIM,) or not np.all((unit >= 0) & (unit <= 1)):
+        raise ValueError(f"a gait is {DIM} numbers in [0, 1], got {unit.tolist()!r}")
+    base = NAO_STEPPING_GAIT if base is None else base
+    gait = copy.deepcopy(base)
+    for (key, half), u in zip(SETTINGS, unit):
+        lo, hi = LIMITS.get(key, (-math.inf, math.inf))
+        value = min(hi, max(lo, _get(base, key) + (2.0 * u - 1.0) * span * half))
+        group, _, name = key.rpartition(".")
+        (gait[group] if group else gait)[name] = value
+    params = tuple(
+        float(min(1.0, max(0.0, p + (2.0 * u - 1.0) * span * PARAM_HALF_WIDTH)))
+        for p, u in zip(NAO_STEPPING_WALKER, unit[len(SETTINGS) :])
+    )
+    return gait, params
+
+
+def stride_windows(result, skip_s: float = SKIP_S) -> list[dict]:
+    """Every window of ``robots.strides.STEADY_STRIDES`` consecutive strides ending after
+    ``skip_s``: its mean stride length (m), the CVs of its stride times and lengths (None when
+    undefined) and ``steady``, the ``robots.strides`` rule on it (what the verdict would be if
+    the walk ended there)."""
+    n = STEADY_STRIDES
+    ends = np.asarray(result.stride_end_s, dtype=float)
+    times = np.asarray(result.stride_times_s, dtype=float)
+    lengths = np.asarray(result.stride_lengths_m, dtype=float)
+    out = []
+    for k in range(n, len(times) + 1):
+        if ends[k - 1] <= skip_s:
+            continue
+        t, length = times[k - n : k], lengths[k - n : k]
+        mean_l = float(np.mean(length))
+        time_cv = float(np.std(t) / np.mean(t)) if np.mean(t) > 0 else None
+        length_cv = float(np.std(length) / mean_l) if mean_l > 0 else None
+        steady = bool(
+            time_cv is not None
+            and length_cv is not None
+            and time_cv <= STEADY_TIME_CV
+            and length_cv <= STEADY_LENGTH_CV
+            and mean_l >= MIN_STRIDE_M
+        )
+        out.append(
+            {"length_m": mean_l, "time_cv": time_cv, "length_cv": length_cv, "steady": steady}
+        )
+    return out
+
+
+def window_score(window: dict) -> float:
+    """min(1, L / 0.06) + min(1, 0.08 / cv_T) + min(1, 0.12 / cv_L), in [0, 3]."""
+    score = min(1.0, max(0.0, window["length_m"]) / LENGTH_GOAL_M)
+    if window["time_cv"] is not None:
+        score += min(1.0, TIME_CV_GOAL / max(window["time_cv"], 1e-9))
+    if window["length_cv"] is not None:
+        score += min(1.0, LENGTH_CV_GOAL / max(window["length_cv"], 1e-9))
+    return float(score)
+
+
+def walk_score(windows: list[dict]) -> float:
+    """The objective's score of one holding walk, in [0, 5] (module docstring)."""
+    if not windows:
+        return 0.0
+    median = float(np.median([window_score(w) for w in windows]))
+    return median + STEADY_WEIGHT * float(np.mean([w["steady"] for w in windows]))
+
+
+def _median(windows: list[dict], key: str) -> float | None:
+    values = [w[key] for w in windows if w[key] is not None]
+    return float(np.median(values)) if values else None
+
+
+def _holds(result) -> bool:
+    return not result.fell and result.failure_reason in ("", "short")
+
+
+def walk_spec(params, duration_s: float, seed: int) -> TrialSpec:
+    """The NAO's task walked for the whole ``duration_s`` (as ``python -m robots --whole``)."""
+    return TrialSpec(
+        robot="nao",
+        params=tuple(float(p) for p in params),
+        duration_s=duration_s,
+        target_m=1.5,
+        lane_m=0.5,
+        settle_s=duration_s,
+        stop_at_target=False,
+        seed=int(seed),
+    )
+
+
+def walk(gait: dict, params, duration_s: float, seed: int = 0):
+    """One walk of the stepping gait with the gait table ``gait``."""
+    return run_trial(walk_spec(params, duration_s, seed), NAO(NAOSettings(gait="stepping"), gait))
+
+
+@dataclass(frozen=True)
+class GaitTrial:
+    """The runner's trial over the gait box: ``trial(unit, seed) -> Outcome`` (picklable)."""
+
+    span: float = 1.0
+    duration_s: float = 30.0
+    jitter: float = JITTER
+
+    def __post_init__(self):
+        for name in ("span", "duration_s", "jitter"):
+            v = getattr(self, name)
+            ok = isinstance(v, (int, float)) and math.isfinite(v)
+            if not ok or v < 0 or (v == 0 and name != "jitter"):
+                raise ValueError(f"{name} must be a finite number > 0, got {v!r}")
+
+    def physical(self, unit) -> dict:
+        gait, params = gait_of(unit, self.span)
+        out = {key: _get(gait, key) for key, _ in SETTINGS}
+        out.update(zip(("mn_gain_pitch_unit", "mn_gain_roll_unit", "sigma_s_unit"), params))
+        return out
+
+    def __call__(self, unit, seed: int) -> Outcome:
+        gait, params = gait_of(unit, self.span)
+        rng = np.random.default_rng(int(seed))
+        jittered = np.clip(np.add(params, rng.normal(0.0, self.jitter, 3)), 0.0, 1.0)
+        walks = [walk(gait, p, self.duration_s, seed) for p in (params, jittered)]
+        windows = [stride_windows(r) for r in walks]
+        scores = [walk_score(w) for w in windows]
+        metrics = {
+            "survival_s": [r.survival_s for r in walks],
+            "failure": [r.failure_reason for r in walks],
+            "distance_m": [r.distance_m for r in walks],
+            "n_strides": [r.n_strides for r in walks],
+            "steady_windows": [
+                float(np.mean([x["steady"] for x in w])) if w else 0.0 for w in windows
+            ],
+            "median_window_length_m": [_median(w, "length_m") for w in windows],
+            "median_window_time_cv": [_median(w, "time_cv") for w in windows],
+            "median_window_length_cv": [_median(w, "length_cv") for w in windows],
+            "walk_scores": scores,
+            "steady": [r.steady for r in walks],
+            "simulations": len(walks),
+        }
+        if not all(_holds(r) for r in walks):
+            share = np.mean([r.survival_s / self.duration_s for r in walks])
+            return Outcome(success=False, reward=float(share), metrics=metrics)
+        return Outcome(success=True, reward=float(np.mean(scores)), metrics=metrics)
+
+
+def build_parser():
+    parser = common.study_parser("python -m studies.nao_gait", __doc__.splitlines()[0], budget=240)
+    parser.add_argument(
+        "--span",
+        type=common.finite_float,
+        default=1.0,
+        help="scale of every setting's box half-width (SETTINGS), > 0",
+    )
+    parser.add_argument(
+        "--duration",
+        type=common.finite_float,
+        default=30.0,
+        help="length of each walk of a trial (s), > 0",
+    )
+    parser.add_argument(
+        "--check-duration",
+        type=common.finite_float,
+        default=120.0,
+        help="length of the best gait's final walk (s), > 0",
+    )
+    common.add_batch_size_option(parser, 12, "gaits per CMA-ES batch")
+    return parser
+
+
+def settings(args) -> dict:
+    budget, duration, check, batch = (
+        args.budget,
+        args.duration,
+        args.check_duration,
+        args.batch_size,
+    )
+    if args.quick:  # min: a bad --duration is still refused
+        budget, batch = min(budget, 2), min(batch, 2)
+        duration, check = min(duration, 2.0), min(check, 2.0)
+    return {
+        "study": "nao_gait",
+        "budget": budget,
+        "seed": args.seed,
+        "span": args.span,
+        "duration_s": duration,
+        "check_duration_s": check,
+        "batch_size": batch,
+        "quick": bool(args.quick),
+        "optimizer": "cmaes",
+        "optimizer_options": {"x0": "center"},
+    }
+
+
+def make_trial(cfg: dict) -> GaitTrial:
+    if not (math.isfinite(cfg["check_duration_s"]) and cfg["check_duration_s"] > 0):
+        raise ValueError(f"check-duration must be a number > 0, got {cfg['check_duration_s']!r}")
+    return GaitTrial(span=cfg["span"], duration_s=cfg["duration_s"])
+
+
+def plan_of(cfg: dict) -> LearningRun:
+    return LearningRun(
+        optimizer=cfg["optimizer"],
+        dim=DIM,
+        budget=cfg["budget"],
+        seed=cfg["seed"],
+        batch_size=cfg["batch_size"],
+        options=cfg["optimizer_options"],
+        timeout_s=1200.0,
+    )
+
+
+def check_settings(cfg: dict) -> None:
+    make_trial(cfg)
+    plan_of(cfg).make_optimizer()
+
+
+def long_walk(gait: dict, params, duration_s: float) -> dict:
+    """The stride report of one walk of ``duration_s`` (the ``python -m robots --whole`` walk)."""
+    r = walk(gait, params, duration_s)
+    return {
+        "survival_s": r.survival_s,
+        "failure": r.failure_reason,
+        "distance_m": r.distance_m,
+        "max_lateral_m": r.max_lateral_m,
+        "n_strides": r.n_strides,
+        "stride_time_mean_s": r.stride_time_mean_s,
+        "stride_length_mean_m": r.stride_length_mean_m,
+        "stride_time_cv": r.stride_time_cv,
+        "stride_length_cv": r.stride_length_cv,
+        "steady": r.steady,
+    }
+
+
+def summarise(cfg: dict, result, trial: GaitTrial, command: str) -> dict:
+    records = result.records
+    successes = [r for r in records if r["success"]]
+    best = max(successes or records, key=lambda r: (r["success"], r["reward"]))
+    gait, params = gait_of(best["unit"], trial.span)
+    check = long_walk(gait, params, cfg["check_duration_s"])
+    centre = trial(np.full(DIM, 0.5), cfg["seed"])
+    simulations = sum(int(r["metrics"].get("simulations", 1)) for r in records)
+    return {
+        "objective": OBJECTIVE,
+        "command": command,
+        "seed": cfg["seed"],
+        "span": cfg["span"],
+        "trials": len(records),
+        "successes": len(successes),
+        "simulations": simulations + 1 + int(centre.metrics["simulations"]),
+        "best_trial": int(best["index"]),
+        "best_reward": float(best["reward"]),
+        "best_gait": gait,
+        "best_params": list(params),
+        "check": check,
+        "centre": {"success": centre.success, "reward": centre.reward},
+    }
+
+
+OBJECTIVE = (
+    "success = the gait's walks (its paper parameters, and jittered once by N(0, 0.005)) "
+    "neither fall nor leave the ±0.5 m lane for the whole walk; reward = the walks' mean score: "
+    "over the 10-stride windows ending after 10 s, the median of min(1, L/0.06) + "
+    "min(1, 0.08/cv_T) + min(1, 0.12/cv_L) plus 2 × the share of windows steady by the "
+    "robots.strides rule; a failure's reward is its walks' mean survival share"
+)
+
+
+def _main(argv=None) -> int:
+    args, out, cfg, resume, watch = common.begin_study(
+        build_parser(), argv, "nao_gait", settings, check=check_settings
+    )
+    trial = make_trial(cfg)
+    command = " ".join(["python -m studies.nao_gait", *(sys.argv[1:] if argv is None else argv)])
+    common.say(
+        f"NAO gait study: {DIM} settings (stepping gait and paper parameters), cmaes, "
+        f"budget {cfg['budget']}, seed {cfg['seed']}, {cfg['duration_s']:g} s walks -> {out}"
+    )
+    result = execute(
+        plan_of(cfg), trial, out, args, describe=cfg, resume=resume, physical=trial.physical
+    )
+    summary = summarise(cfg, result, trial, command)
+    summary["wall_s"] = watch.elapsed
+    common.write_json(out / "nao_gait.json", summary)
+    common.say(report(summary))
+    return 0
+
+
+def report(summary: dict) -> str:
+    c = summary["check"]
+    rows = [
+        (
+            f"best (trial {summary['best_trial']})",
+            summary["best_reward"],
+            c["survival_s"],
+            c["distance_m"],
+            c["stride_length_mean_m"],
+            c["stride_time_cv"],
+            c["stride_length_cv"],
+            c["steady"],
+        )
+    ]
+    table = common.format_table(
+        ("gait", "reward", "walked s", "distance m", "stride m", "time CV", "length CV", "steady"),
+        rows,
+    )
+    return (
+        f"{table}\n{summary['successes']} of {summary['trials']} gaits held both walks, "
+        f"{summary['simulations']} simulations; params {summary['best_params']}"
+    )
+
+
+def main(argv=None) -> int:
+    return common.run_study(_main, argv, "python -m studies.nao_gait")
+
+
+if __name__ == "__main__":
+    # run the imported module, so the trial class in the run's identity is studies.nao_gait.*
+    from studies import nao_gait as _study  # noqa: PLW0406
+
+    sys.exit(_study.main())

@@ -1,0 +1,83 @@
+import json
+
+import numpy as np
+import pytest
+
+from robots.nao import NAO_STEPPING_GAIT, NAO_STEPPING_WALKER
+from studies import nao_gait
+
+STUDY = nao_gait
+QUICK_ARGS = ["--n-jobs", "1"]
+
+
+def test_the_box_centre_is_the_stepping_gait_and_its_walker():
+    gait, params = nao_gait.gait_of(np.full(nao_gait.DIM, 0.5))
+    assert gait == NAO_STEPPING_GAIT and params == pytest.approx(NAO_STEPPING_WALKER)
+    assert nao_gait.DIM == 18
+
+
+def test_the_box_edges_move_each_setting_by_its_half_width_within_its_limits():
+    low, _ = nao_gait.gait_of(np.zeros(nao_gait.DIM))
+    high, params = nao_gait.gait_of(np.ones(nao_gait.DIM), span=0.5)
+    knee = NAO_STEPPING_GAIT["stance_knee"]
+    assert low["stance_knee"] == pytest.approx(knee - 0.15)
+    assert high["stance_knee"] == pytest.approx(knee + 0.075)
+    assert low["amplitude"]["hip_roll"] == 0.0  # an amplitude stays >= 0
+    assert all(0.0 <= p <= 1.0 for p in params)
+
+
+@pytest.mark.parametrize("unit", [np.full(3, 0.5), np.full(18, 1.5), np.full(18, np.nan)])
+def test_a_bad_gait_vector_is_refused(unit):
+    with pytest.raises(ValueError, match="a gait is 18 numbers in"):
+        nao_gait.gait_of(unit)
+
+
+def test_the_score_saturates_inside_the_stride_rule():
+    steady = {"length_m": 0.07, "time_cv": 0.05, "length_cv": 0.1, "steady": True}
+    assert nao_gait.window_score(steady) == 3.0
+    short = {"length_m": 0.03, "time_cv": 0.16, "length_cv": 0.24, "steady": False}
+    assert nao_gait.window_score(short) == pytest.approx(1.5)
+    # median soft score + 2 x the share of steady windows
+    assert nao_gait.walk_score([steady, steady, short]) == pytest.approx(3.0 + 2 * 2 / 3)
+    assert nao_gait.walk_score([]) == 0.0
+
+
+def test_the_windows_judge_every_10_strides_after_the_start_by_the_stride_rule():
+    class Walk:
+        stride_end_s = [float(t) for t in range(1, 31)]
+        stride_times_s = [1.0] * 30
+        stride_lengths_m = [0.06] * 20 + [0.02] * 10
+
+    windows = nao_gait.stride_windows(Walk(), skip_s=10.0)
+    assert len(windows) == 20  # the windows ending at 11 s .. 30 s (after 10 s)
+    assert [w["steady"] for w in windows[:10]] == [True] * 10
+    assert not any(w["steady"] for w in windows[10:])
+    assert windows[0]["time_cv"] == 0.0 and windows[-1]["length_m"] == pytest.approx(0.02)
+
+
+def test_a_bad_duration_is_refused_in_one_line(tmp_path, capsys):
+    assert nao_gait.main(["--quick", "--duration", "-1", "--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "duration_s must be a finite number > 0, got -1.0" in err[0], err
+
+
+def test_quick_run_writes_the_gait_it_found_and_how(quick_out):
+    found = json.loads((quick_out / "nao_gait.json").read_text())
+    assert found["command"].startswith("python -m studies.nao_gait --quick")
+    assert found["seed"] == 0 and "jittered" in found["objective"]
+    assert set(found["best_gait"]) == set(NAO_STEPPING_GAIT)
+    lines = [json.loads(line) for line in (quick_out / "trials.jsonl").read_text().splitlines()]
+    assert len(lines) == found["trials"] == 2
+    assert set(lines[found["best_trial"]]["physical"]) >= {k for k, _ in nao_gait.SETTINGS}
+    # every simulation is counted: 2 walks per gait, the check walk and the centre's 2 walks
+    assert found["simulations"] == 2 * 2 + 1 + 2
+    assert found["check"]["survival_s"] == pytest.approx(2.0)
+
+
+def test_the_stepping_gaits_constants_name_the_run_that_found_them():
+    from robots.nao import STEPPING_PROVENANCE
+
+    command = STEPPING_PROVENANCE["command"]
+    assert command.startswith("python -m studies.nao_gait")
+    args = nao_gait.build_parser().parse_args(command.split()[3:])
+    assert args.seed == STEPPING_PROVENANCE["seed"] and args.budget >= 1

@@ -77,8 +77,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--gait",
         default=None,
-        help="the NAO's robot-side gait table, one of robots.nao.NAO_GAITS (default: "
-        'default; stepping = the weight-shift reflex, README "NAO, 120 s")',
+        help="the NAO's robot-side gait table: default (the paper box's gait) or stepping "
+        '(the weight-shift reflex, docs/measurements.md "NAO, 120 s"); default: default',
     )
     p.add_argument("--seed", type=int, default=0)
     p.add_argument(

@@ -198,7 +198,7 @@ NAO_GAIT = {
 # its hip roll (soles flat in roll).  Hip and ankle pitch read the RG at pitch_pf_phase_deg
 # (cpg.config.CPGConfig.pf_source) and the soles resist spinning (foot_spinning_friction, PyBullet's
 # spinningFriction).  The numbers are one CMA-ES search's point (18 settings with the paper's 3
-# parameters, 30 s trials on flat ground; the README's "NAO, 120 s"); STEPPING_PROVENANCE names
+# parameters, 30 s trials on flat ground; docs/measurements.md, "NAO, 120 s"); STEPPING_PROVENANCE names
 # the repository's search around them (python -m studies.nao_gait).
 NAO_STEPPING_GAIT = {
     "stance_hip_pitch": -0.49273313184398626,

@@ -42,7 +42,7 @@ def test_the_stepping_gait_walks_120_s_in_its_lane_with_regular_short_steps():
         params=NAO_STEPPING_WALKER, duration_s=120.0, settle_s=120.0, stop_at_target=False
     )
     res = run_trial(spec, NAO(NAOSettings(gait="stepping")))
-    # Measured (README "NAO, 120 s"): up and in the lane for 120 s, 2.74 m, 196 strides of
+    # Measured (docs/measurements.md, "NAO, 120 s"): up and in the lane for 120 s, 2.74 m, 196 strides of
     # 1.095 s (CV 0.043) but 2.4 cm (CV 0.18): not steady, the strides are shorter than 5 cm.
     assert res.success and res.survival_s == pytest.approx(120.0)
     assert res.max_lateral_m < 0.5 and res.distance_m > 2.5

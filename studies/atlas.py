@@ -486,7 +486,9 @@ def _main(argv=None) -> int:
     if len(cfg["seeds"]) > 1:
         summary["seeds"] = over_seeds(cfg, trial, out, args, resume, summary)
 
-    summary["validation"] = validate_recommendation(trial, result.optimizer, cfg, summary)
+    summary["validation"] = validate_recommendation(
+        trial, result.optimizer, cfg, summary, result.records
+    )
     summary["robustness"] = check_robustness(trial, summary)
     summary["simulations_total"] = total_simulations(summary)
     summary["wall_s"] = watch.elapsed
@@ -499,16 +501,24 @@ def _main(argv=None) -> int:
     return 0
 
 
-def validate_recommendation(trial: RobotTrial, optimizer, cfg: dict, summary: dict):
+def validate_recommendation(
+    trial: RobotTrial, optimizer, cfg: dict, summary: dict, records: list | None = None
+):
     """``--validate K``: the recommendation chosen among the optimizer's K candidates by the
     perturbation set (``robustness.validate``); it replaces ``summary["recommendation"]``.
-    None (nothing run) with K = 0 or fewer than two candidates."""
+    With the run's ``records`` each candidate also gets its ``clearance``, its unit-box distance
+    to the nearest failed trial (the deepest successes have the most). None (nothing run) with
+    K = 0 or fewer than two candidates."""
     k = cfg.get("validate", 0)  # a study stored before --validate existed did not validate
     candidates = optimizer.recommendations(k) if k and summary["recommendation"] else []
     if len(candidates) < 2:
         return None
     common.say(f"validating the recommendation: up to {len(candidates)} candidates")
     validation = robustness.validate(trial, candidates)
+    failed = [r["unit"] for r in records or [] if not r.get("success")]
+    for c in validation["candidates"] if failed else []:
+        unit = optimizer.to_unit(np.asarray([c["params"]], dtype=float))[0]
+        c["clearance"] = float(np.min(np.linalg.norm(np.asarray(failed) - unit, axis=1)))
     summary["recommendation"] = validation["candidates"][validation["chosen"]]["params"]
     return validation
 
@@ -659,12 +669,13 @@ def report(summary: dict) -> str:
     if validation:
         text += "\n\nvalidation of the recommendation (other random draws than the check's)\n"
         text += common.format_table(
-            ("candidate", "held", "failed runs", "chosen"),
+            ("candidate", "held", "failed runs", "clearance", "chosen"),
             [
                 (
                     i,
                     c["held"],
                     ", ".join(c["failed"]) or "-",
+                    common._cell(c.get("clearance")),
                     "yes" if i == validation["chosen"] else "",
                 )
                 for i, c in enumerate(validation["candidates"])

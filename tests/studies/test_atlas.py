@@ -194,6 +194,29 @@ class _Candidates:
     def recommendations(self, k):
         return np.array(self.rows[:k], dtype=float)
 
+    def to_unit(self, X):
+        return np.asarray(X, dtype=float)
+
+
+def test_each_validated_candidate_gets_its_clearance_from_the_failed_trials(
+    scripted_trial, quick_summary
+):
+    trial = scripted_trial({0.0: 8, 1.0: 8})
+    records = [
+        {"unit": [-1.0], "success": False},
+        {"unit": [0.0], "success": True},
+        {"unit": [3.0], "success": False},
+    ]
+    out = atlas.validate_recommendation(
+        trial, _Candidates([[0.0], [1.0]]), {"validate": 4}, {"recommendation": [0.0]}, records
+    )
+    assert [c["clearance"] for c in out["candidates"]] == [1.0, 2.0]
+    lines = atlas.report({**quick_summary, "validation": out}).splitlines()
+    header = next(i for i, line in enumerate(lines) if line.startswith("candidate"))
+    assert "clearance" in lines[header]
+    assert lines[header + 2].split()[-2:] == ["1", "yes"]  # the first, on a tie of held runs
+    assert lines[header + 3].split()[-1] == "2"
+
 
 def test_validate_replaces_the_recommendation_by_the_candidate_that_held_all(scripted_trial):
     summary = {"recommendation": [0.0]}

@@ -82,23 +82,29 @@ def judge(strides: list, walked_through: bool) -> dict:
     }
     if len(strides) < STEADY_STRIDES:
         return report
-    last_t, last_l = times[-STEADY_STRIDES:], lengths[-STEADY_STRIDES:]
-    time_cv, length_cv = _cv(last_t), _cv(last_l)
-    report.update(
-        stride_time_cv=time_cv,
-        stride_length_cv=length_cv,
-        stride_time_mean_s=float(np.mean(last_t)),
-        stride_length_mean_m=float(np.mean(last_l)),
-    )
-    report["steady"] = bool(
-        walked_through
-        and time_cv is not None
-        and length_cv is not None
-        and time_cv <= STEADY_TIME_CV
-        and length_cv <= STEADY_LENGTH_CV
-        and float(np.mean(last_l)) >= MIN_STRIDE_M
-    )
+    report.update(judge_window(times[-STEADY_STRIDES:], lengths[-STEADY_STRIDES:]))
+    report["steady"] = bool(walked_through and report["steady"])
     return report
+
+
+def judge_window(times, lengths) -> dict:
+    """The rule on one window of strides (module docstring), apart from the walk's own
+    condition (up to its end): the window's CVs and means and ``steady``."""
+    time_cv, length_cv = _cv(times), _cv(lengths)
+    mean_length = float(np.mean(lengths))
+    return {
+        "stride_time_cv": time_cv,
+        "stride_length_cv": length_cv,
+        "stride_time_mean_s": float(np.mean(times)),
+        "stride_length_mean_m": mean_length,
+        "steady": bool(
+            time_cv is not None
+            and length_cv is not None
+            and time_cv <= STEADY_TIME_CV
+            and length_cv <= STEADY_LENGTH_CV
+            and mean_length >= MIN_STRIDE_M
+        ),
+    }
 
 
 def plot_strides(result, path: str, title: str = "") -> str:

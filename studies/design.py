@@ -51,8 +51,8 @@ from robots.compliant import CompliantHumanoid, ImpedanceConfig
 from robots.compliant.gait import GaitConstants, ReflexConfig
 from robots.spec import Perturbations, TrialSpec
 from robots.trial import run_trial
-from studies.lib import common
-from studies.lib.learning import LearningRun, execute
+from studies.lib import common, robustness
+from studies.lib.learning import LearningRun, best_record, execute
 
 # (group, field) of every design constant; group is the dataclass holding it on the robot.
 DESIGN: tuple[tuple[str, str], ...] = (
@@ -260,10 +260,10 @@ def scored(trial: DesignTrial, unit, seed: int) -> dict:
 def summarise(cfg: dict, result, trial: DesignTrial, command: str) -> dict:
     records = result.records
     successes = [r for r in records if r["success"]]
-    best = max(successes or records, key=lambda r: (r["success"], r["reward"]))
+    best = best_record(records)
     baseline = scored(trial, np.full(len(DESIGN), 0.5), cfg["seed"])
     best_score = scored(trial, best["unit"], cfg["seed"])
-    simulations = sum(int(r["metrics"].get("simulations", 1)) for r in records)
+    simulations = robustness.simulations(records)
     simulations += int(baseline["metrics"]["simulations"]) + int(
         best_score["metrics"]["simulations"]
     )
@@ -296,7 +296,7 @@ def _main(argv=None) -> int:
         build_parser(), argv, "design", settings, check=check_settings
     )
     trial = make_trial(cfg)
-    command = " ".join(["python -m studies.design", *(sys.argv[1:] if argv is None else argv)])
+    command = common.command_line("python -m studies.design", argv)
     common.say(
         f"design study: {len(DESIGN)} constants, ±{cfg['span']:g} around the current "
         f"ones, cmaes, budget {cfg['budget']}, seed {cfg['seed']} -> {out}"

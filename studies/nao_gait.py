@@ -51,10 +51,10 @@ import numpy as np
 from hybrid import Outcome
 from robots.nao import NAO, NAO_STEPPING_GAIT, NAO_STEPPING_WALKER, NAOSettings
 from robots.spec import TrialSpec
-from robots.strides import MIN_STRIDE_M, STEADY_LENGTH_CV, STEADY_STRIDES, STEADY_TIME_CV
+from robots.strides import STEADY_STRIDES, judge_window
 from robots.trial import run_trial
-from studies.lib import common
-from studies.lib.learning import LearningRun, execute
+from studies.lib import common, robustness
+from studies.lib.learning import LearningRun, best_record, execute
 
 # (setting, half-width of its box): "amplitude.X" is the CPG amplitude of joint X.
 SETTINGS: tuple[tuple[str, float], ...] = (
@@ -134,19 +134,14 @@ def stride_windows(result, skip_s: float = SKIP_S) -> list[dict]:
     for k in range(n, len(times) + 1):
         if ends[k - 1] <= skip_s:
             continue
-        t, length = times[k - n : k], lengths[k - n : k]
-        mean_l = float(np.mean(length))
-        time_cv = float(np.std(t) / np.mean(t)) if np.mean(t) > 0 else None
-        length_cv = float(np.std(length) / mean_l) if mean_l > 0 else None
-        steady = bool(
-            time_cv is not None
-            and length_cv is not None
-            and time_cv <= STEADY_TIME_CV
-            and length_cv <= STEADY_LENGTH_CV
-            and mean_l >= MIN_STRIDE_M
-        )
+        w = judge_window(times[k - n : k], lengths[k - n : k])
         out.append(
-            {"length_m": mean_l, "time_cv": time_cv, "length_cv": length_cv, "steady": steady}
+            {
+                "length_m": w["stride_length_mean_m"],
+                "time_cv": w["stride_time_cv"],
+                "length_cv": w["stride_length_cv"],
+                "steady": w["steady"],
+            }
         )
     return out
 
@@ -337,11 +332,11 @@ def long_walk(gait: dict, params, duration_s: float) -> dict:
 def summarise(cfg: dict, result, trial: GaitTrial, command: str) -> dict:
     records = result.records
     successes = [r for r in records if r["success"]]
-    best = max(successes or records, key=lambda r: (r["success"], r["reward"]))
+    best = best_record(records)
     gait, params = gait_of(best["unit"], trial.span)
     check = long_walk(gait, params, cfg["check_duration_s"])
     centre = trial(np.full(DIM, 0.5), cfg["seed"])
-    simulations = sum(int(r["metrics"].get("simulations", 1)) for r in records)
+    simulations = robustness.simulations(records)
     return {
         "objective": OBJECTIVE,
         "command": command,
@@ -373,7 +368,7 @@ def _main(argv=None) -> int:
         build_parser(), argv, "nao_gait", settings, check=check_settings
     )
     trial = make_trial(cfg)
-    command = " ".join(["python -m studies.nao_gait", *(sys.argv[1:] if argv is None else argv)])
+    command = common.command_line("python -m studies.nao_gait", argv)
     common.say(
         f"NAO gait study: {DIM} settings (stepping gait and paper parameters), cmaes, "
         f"budget {cfg['budget']}, seed {cfg['seed']}, {cfg['duration_s']:g} s walks -> {out}"

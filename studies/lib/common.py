@@ -405,6 +405,11 @@ def begin_study(
     return args, out, cfg, resume, Stopwatch()
 
 
+def command_line(prog: str, argv=None) -> str:
+    """The command a study was run with (its arguments: ``argv``, else the process's)."""
+    return " ".join([prog, *(sys.argv[1:] if argv is None else argv)])
+
+
 def run_study(main: Callable[[list[str] | None], int], argv, prog: str) -> int:
     """A study's ``main``: expected errors as one line and exit code 2 (``hybrid.errors``), the
     study folder's lock released at the end."""

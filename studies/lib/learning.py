@@ -157,6 +157,11 @@ def best_success(records: Sequence[Mapping]) -> Mapping | None:
     return max(successes, key=lambda r: r["reward"]) if successes else None
 
 
+def best_record(records: Sequence[Mapping]) -> Mapping:
+    """The best success, else the failure with the highest reward (e.g. the longest survivor)."""
+    return max(records, key=lambda r: (bool(r["success"]), r["reward"]))
+
+
 def handoff_trial(records: Sequence[Mapping]) -> int | None:
     """Index of the first trial asked after the CMA-ES phase of a hybrid run (its QARL or
     screened region phase), or None."""

@@ -77,8 +77,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--gait",
         default=None,
-        help="the NAO's robot-side gait table: default (the paper box's gait) or stepping "
-        '(the weight-shift reflex, docs/measurements.md "NAO, 120 s"); default: default',
+        help="the NAO's robot-side gait table: default (the paper box's gait), stepping "
+        '(the weight-shift reflex, docs/measurements.md "NAO, 120 s") or balanced (the balance '
+        'reflexes: foot placement, docs/measurements.md "NAO, balanced gait"); default: default',
     )
     p.add_argument("--seed", type=int, default=0)
     p.add_argument(

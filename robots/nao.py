@@ -236,7 +236,66 @@ STEPPING_PROVENANCE = {
     "adopted": False,
     "result": "no steady 120 s walk: 305 of 360 gaits held both 30 s walks, none steady",
 }
-NAO_GAITS = {"default": NAO_GAIT, "stepping": NAO_STEPPING_GAIT}
+# A balanced gait (NAOSettings(gait="balanced"); a departure from the model above, off by
+# default): NAO_GAIT's CPG with the compliant robot's balance reflexes (robots.compliant.gait's
+# BalanceReflexes: SIMBICON-style sagittal and lateral foot placement from the CoM's offset and
+# speed, torso pitch and roll -> hips, a load-gated knee, sole levelling and steering) acting on
+# its joint targets before the flat-foot reflex, and the CPG's hip-roll rhythm entrained to the
+# lateral CoM sway (CPGConfig.sway_entrainment_gain).  Why: the default gait's README walker
+# holds 5 of 20 walks of 20 s from 0.01 rad of initial joint noise (this gait's walker: 20 of 20),
+# because nothing in it places a foot where the CoM is going; foot placement is what keeps a
+# perturbed biped up.  Its strides are a quick shuffle (0.25 s, 3.7 cm: not steady), and 57 of 60
+# uniform draws of the paper box succeed with it, so the paper studies keep the default gait.
+# "reflex" holds ReflexConfig's fields.  The numbers are one CMA-ES search's point
+# (BALANCED_PROVENANCE; docs/measurements.md, "NAO, balanced gait").
+NAO_BALANCED_GAIT = {
+    "stance_hip_pitch": -0.5,
+    "stance_knee": 1.1239771838784973,
+    "stance_lean": 0.02176360766305553,
+    "amplitude": {
+        "hip_roll": 0.0,
+        "hip_pitch": 0.02360325659149783,
+        "knee": 0.05227381808273865,
+        "ankle_pitch": 0.0,
+        "ankle_roll": 0.0,
+        "shoulder_pitch": 0.0,
+    },
+    "fall_ankle_gain": 1.5,
+    "lateral_fall_gain": 1.0179931113831586,
+    "ankle_pitch_kp": 3.3718435959772304,
+    "ankle_pitch_ki": 2.0,
+    "target_torso_pitch": -0.00871817654839123,
+    "reflex": {
+        "torso_hip_gain": 0.06399847254741786,
+        "target_torso_pitch": -0.00871817654839123,
+        "torso_roll_gain": 0.0,
+        "placement_pos_gain": 0.4792918126515678,
+        "placement_vel_gain": 0.16178252114238784,
+        "lateral_pos_gain": 0.07094756053860266,
+        "lateral_vel_gain": 2.0,
+        "target_speed": 0.08496800614825331,
+        "heading_gain": 0.5169052823255579,
+        "lane_gain": 0.3,
+        "speed_filter_s": 0.05,
+        "modulation_ramp_s": 0.0,
+        "knee_gate_share": 0.9705249519330407,
+        "foot_half_spacing_m": 0.05,
+        "sole_levelling": True,
+    },
+    "sway_entrainment_gain": -2.4723581318277468,
+}
+# the balanced gait's walker: the paper's 3 parameters (unit box of robots.spec's "paper" space)
+NAO_BALANCED_WALKER = (0.138556161033036, 0.5460859450915826, 0.8350067293626768)
+BALANCED_PROVENANCE = {
+    "found_by": "scratch CMA-ES (pycma, 25 numbers: 12 NAO_GAIT settings, 9 reflex gains, the "
+    "sway gain and the 3 parameters; 31 generations of 14 gaits scored by three 20 s walks, "
+    "then 11 generations of 12 scored by six walks with 0.01 rad initial joint noise; this "
+    "table is the last CMA-ES mean)",
+    "adopted": False,
+    "why_not": "the paper studies' numbers are measured on the default gait; the balanced gait "
+    'is an opt-in model (docs/measurements.md, "NAO, balanced gait")',
+}
+NAO_GAITS = {"default": NAO_GAIT, "stepping": NAO_STEPPING_GAIT, "balanced": NAO_BALANCED_GAIT}
 
 
 def _stance(gait: dict) -> dict[str, float]:
@@ -372,7 +431,8 @@ class NAOSettings:
     self_collision: bool = True  # between the legs (arms never collide with legs)
     foot_flat: bool = True  # the flat-foot reflex (NAO.reflexes)
     gait: str = "default"  # robot-side gait table: "default" (NAO_GAIT) | "stepping"
-    # (NAO_STEPPING_GAIT: the weight-shift reflex, flat soles in roll, sole spin friction)
+    # (NAO_STEPPING_GAIT: the weight-shift reflex, flat soles in roll, sole spin friction) |
+    # "balanced" (NAO_BALANCED_GAIT: the balance reflexes, foot placement, sway entrainment)
     foot_friction: float = 1.0  # multiplied by the ground friction in PyBullet
     torso_fall_height_m: float = 0.22  # torso CoM above the ground (standing ≈ 0.395)
     max_tilt_rad: float = 0.8
@@ -428,7 +488,18 @@ class NAO(RobotModel):
         self._ankle_idx = np.array([names.index("l_ankle_pitch"), names.index("r_ankle_pitch")])
         self._hip_roll_idx = np.array([names.index("l_hip_roll"), names.index("r_hip_roll")])
         self._ankle_roll_idx = np.array([names.index("l_ankle_roll"), names.index("r_ankle_roll")])
+        self._balance = self._balance_reflexes()
         self.validate()
+
+    def _balance_reflexes(self):
+        """The balance reflexes of a gait table with a "reflex" entry (the balanced gait)."""
+        reflex = self.gait.get("reflex")
+        if reflex is None:
+            return None
+        from robots.compliant.gait import BalanceReflexes, ReflexConfig
+
+        control_dt = max(1, round(self.control_period_s / self.dt)) * self.dt
+        return BalanceReflexes(ReflexConfig(**reflex), control_dt, self._stance_vec)
 
     def with_dt(self, dt: float) -> "NAO":
         return NAO(replace(self.settings, dt=dt), self._gait_table)
@@ -462,8 +533,9 @@ class NAO(RobotModel):
                     client.setCollisionFilterPair(body, body, arm, leg, 0)
 
     def prepare(self, client, body, joint_ids) -> None:
-        # the trial resets joints to the stance; nothing else to set for velocity servos
-        return None
+        # the trial resets joints to the stance; velocity servos need nothing else
+        if self._balance is not None:
+            self._balance.reset()
 
     def cpg_config(self):
         import cpg
@@ -475,7 +547,11 @@ class NAO(RobotModel):
         stance, so the sole stays parallel to the torso's transverse plane (which the CPG's
         inertial adjustment keeps near level); the CPG's own ankle term (its inertial offset and
         any ankle rhythm) is kept on top.  Off with NAOSettings(foot_flat=False).  The stepping
-        gait adds the weight-shift reflex (:meth:`shift_weight`)."""
+        gait adds the weight-shift reflex (:meth:`shift_weight`); the balanced gait's balance
+        reflexes (robots.compliant.gait.BalanceReflexes) act first, so the flat-foot reflex also
+        levels a sole placed by them."""
+        if self._balance is not None:
+            q_target = self._balance(sensors, q_target)
         out = self._flat_foot(q_target) if self.settings.foot_flat else q_target
         gain = self.gait.get("weight_shift_gain")
         return self.shift_weight(out, q_target, gain) if gain else out
@@ -573,6 +649,10 @@ def nao_cpg_config(cpg_module, stance: dict[str, float], gait: dict | None = Non
         ankle_pitch_ki=gait["ankle_pitch_ki"],
         target_torso_pitch=gait["target_torso_pitch"],
     )
+    sway = gait.get("sway_entrainment_gain")
+    if sway:  # the hip-roll rhythm locked to the lateral CoM sway (the balanced gait)
+        spacing = gait["reflex"]["foot_half_spacing_m"]
+        config = replace(config, sway_entrainment_gain=sway, sway_half_spacing_m=spacing)
     phase = gait.get("pitch_pf_phase_deg")
     if phase is None:
         return config

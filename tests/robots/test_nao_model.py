@@ -239,3 +239,30 @@ def test_stepping_gait_sets_its_pitch_phase_and_sole_spin_friction(client):
     assert spin == pytest.approx([NAO_STEPPING_GAIT["foot_spinning_friction"]] * 2)
     default = build_world(client, NAO(), make_terrain("flat"), None, NAO().stance_vector())
     assert client.getDynamicsInfo(default.body, default.foot_ids[0])[7] == 0.0
+
+
+def test_balanced_gait_runs_the_balance_reflexes_and_the_sway_entrainment():
+    from robots.compliant.gait import BalanceReflexes, ReflexConfig
+    from robots.nao import NAO_BALANCED_GAIT
+
+    robot = NAO(NAOSettings(gait="balanced"))
+    config = robot.cpg_config()
+    assert config.sway_entrainment_gain == NAO_BALANCED_GAIT["sway_entrainment_gain"]
+    assert config.sway_half_spacing_m == NAO_BALANCED_GAIT["reflex"]["foot_half_spacing_m"]
+    assert NAO().cpg_config().sway_entrainment_gain == 0.0
+    names = list(cpg.JOINTS)
+    stance = robot.stance_vector()
+    target = stance.copy()
+    target[names.index("l_knee")] += 0.1
+    # the right foot alone carries the weight and the CoM drifts left: the left (swing) hip rolls
+    sensors = cpg.Sensors(com_x=0.0, com_y=0.02, right_contact=10.0, left_contact=0.0)
+    reflex = BalanceReflexes(
+        ReflexConfig(**NAO_BALANCED_GAIT["reflex"]), robot.dt * 2, stance
+    )  # 2 physics steps per 10 ms command at dt 1/240
+    expected = robot._flat_foot(reflex(sensors, target))
+    robot.prepare(None, None, None)
+    np.testing.assert_allclose(robot.reflexes(sensors, target), expected)
+    hip = names.index("l_hip_roll")
+    assert robot.reflexes(sensors, target)[hip] != pytest.approx(target[hip])
+    # the default model has no balance reflexes: only the flat-foot reflex touches the targets
+    np.testing.assert_allclose(NAO().reflexes(sensors, target), NAO()._flat_foot(target))

@@ -47,3 +47,30 @@ def test_the_stepping_gait_walks_120_s_in_its_lane_with_regular_short_steps():
     assert res.success and res.survival_s == pytest.approx(120.0)
     assert res.max_lateral_m < 0.5 and res.distance_m > 2.5
     assert res.stride_time_cv < 0.1 and not res.steady
+
+
+def test_the_balanced_gaits_walker_walks_from_a_noisy_start():
+    from robots.nao import NAO, NAO_BALANCED_WALKER, NAOSettings
+
+    spec = TrialSpec(
+        params=NAO_BALANCED_WALKER,
+        duration_s=8.0,
+        settle_s=8.0,
+        stop_at_target=False,
+        init_noise_rad=0.01,
+        seed=100,
+    )
+    res = run_trial(spec, NAO(NAOSettings(gait="balanced")))
+    # measured: 20 of 20 noisy 20 s walks (seeds 100-119) hold, 1.73-2.80 m (docs/measurements.md)
+    assert not res.fell and res.survival_s == pytest.approx(8.0) and res.distance_m > 0.5
+
+
+@pytest.mark.slow
+def test_the_balanced_gaits_walker_holds_the_perturbation_set_but_the_finer_physics_step():
+    from robots.nao import NAO, NAO_BALANCED_WALKER, NAOSettings
+
+    spec = TrialSpec(params=NAO_BALANCED_WALKER, duration_s=20.0, robust=Perturbations())
+    res = run_trial(spec, NAO(NAOSettings(gait="balanced")))
+    # measured, trial seeds 0-2: 9/10 each; only dt 1/1000 s falls short (docs/measurements.md)
+    failed = [r["variant"] for r in res.robust_runs if not r["success"]]
+    assert res.success and res.robust_passed >= 9 and failed in ([], ["dt=0.001"]), failed

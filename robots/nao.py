@@ -50,7 +50,9 @@ While walking, the copper-loss power is 20-35 W, most of it in the ankle pitch m
 oscillate under the inertial (torso pitch -> ankle) feedback; lower gains cut it to ~15 W but
 lost the walkers.  Gait: ``NAO_GAIT`` (stance, amplitudes, sensory gains) and the
 flat-foot reflex (:meth:`NAO.reflexes`) are robot-side settings found by search, see there;
-``NAOSettings(gait="stepping")`` swaps in ``NAO_STEPPING_GAIT`` and its weight-shift reflex.
+``NAOSettings(gait="stepping")`` swaps in ``NAO_STEPPING_GAIT`` and its weight-shift reflex,
+``NAOSettings(gait="balanced")`` ``NAO_BALANCED_GAIT`` and the compliant robot's balance
+reflexes (foot placement).
 """
 
 from __future__ import annotations
@@ -244,18 +246,20 @@ STEPPING_PROVENANCE = {
 # lateral CoM sway (CPGConfig.sway_entrainment_gain).  Why: the default gait's README walker
 # holds 5 of 20 walks of 20 s from 0.01 rad of initial joint noise (this gait's walker: 20 of 20),
 # because nothing in it places a foot where the CoM is going; foot placement is what keeps a
-# perturbed biped up.  Its strides are a quick shuffle (0.25 s, 3.7 cm: not steady), and 57 of 60
-# uniform draws of the paper box succeed with it, so the paper studies keep the default gait.
-# "reflex" holds ReflexConfig's fields.  The numbers are one CMA-ES search's point
-# (BALANCED_PROVENANCE; docs/measurements.md, "NAO, balanced gait").
+# perturbed biped up.  "reflex" holds ReflexConfig's fields.  The numbers are one CMA-ES search's
+# point (BALANCED_PROVENANCE) with its hip-pitch and knee amplitudes multiplied by 6: at the
+# search's amplitudes 57 of 60 uniform draws of the paper box succeed (the reflexes, not the
+# parameters, carry the walk; x3: 29 of 60), at 6x 11 of 60, a narrow region to learn whose
+# successes hold 46 of 55 noisy walks.  Its strides are a quick shuffle (about 0.25 s, 4 cm: not
+# steady by robots.strides).  docs/measurements.md, "NAO, balanced gait".
 NAO_BALANCED_GAIT = {
     "stance_hip_pitch": -0.5,
     "stance_knee": 1.1239771838784973,
     "stance_lean": 0.02176360766305553,
     "amplitude": {
         "hip_roll": 0.0,
-        "hip_pitch": 0.02360325659149783,
-        "knee": 0.05227381808273865,
+        "hip_pitch": 0.14161953954898698,  # 6 x the search's, see above
+        "knee": 0.3136429084964319,  # 6 x the search's
         "ankle_pitch": 0.0,
         "ankle_roll": 0.0,
         "shoulder_pitch": 0.0,
@@ -285,12 +289,14 @@ NAO_BALANCED_GAIT = {
     "sway_entrainment_gain": -2.4723581318277468,
 }
 # the balanced gait's walker: the paper's 3 parameters (unit box of robots.spec's "paper" space)
-NAO_BALANCED_WALKER = (0.138556161033036, 0.5460859450915826, 0.8350067293626768)
+NAO_BALANCED_WALKER = (0.01453628036381327, 0.9332239002254337, 0.08582579108682997)
 BALANCED_PROVENANCE = {
     "found_by": "scratch CMA-ES (pycma, 25 numbers: 12 NAO_GAIT settings, 9 reflex gains, the "
     "sway gain and the 3 parameters; 31 generations of 14 gaits scored by three 20 s walks, "
     "then 11 generations of 12 scored by six walks with 0.01 rad initial joint noise; this "
-    "table is the last CMA-ES mean)",
+    "table is the last CMA-ES mean, then hip pitch and knee amplitudes x 6)",
+    "walker": "the first of the 11 successes of 60 uniform draws (numpy default_rng(5)) that "
+    "held the perturbation set 10/10",
     "adopted": False,
     "why_not": "the paper studies' numbers are measured on the default gait; the balanced gait "
     'is an opt-in model (docs/measurements.md, "NAO, balanced gait")',

@@ -37,7 +37,7 @@ from studies.lib.learning import (
     physical_of,
     success_maps,
 )
-from studies.lib.trials import RobotTrial
+from studies.lib.trials import RobotTrial, paper_trial
 
 DESCRIPTION = __doc__.split("\n\n")[0] + (
     " Writes one sub-folder per variant, summary.json and PNG figures to --out, prints a table."
@@ -76,6 +76,7 @@ def build_parser():
         "uses it)",
     )
     robustness.add_option(parser)
+    pr.add_gait_option(parser)
     return parser
 
 
@@ -101,7 +102,8 @@ def check_settings(cfg: dict) -> None:
 
 
 def make_trial(cfg: dict) -> RobotTrial:
-    return RobotTrial(spec=pr.paper_spec(cfg, cfg["terrain"]), quality="efficiency")
+    spec = pr.paper_spec(cfg, cfg["terrain"])
+    return paper_trial(spec, cfg.get("gait", "default"), quality="efficiency")
 
 
 BOX = "box_uniform"  # the run of --box-trials uniform draws (optimizer "random")
@@ -446,7 +448,7 @@ def _main(argv=None) -> int:
     common.say(
         f"nao study (QARL paper §IV): 4 variants x {cfg['budget']} trials x "
         f"{len(cfg['seeds'])} seeds on flat ground, target {cfg['target_m']} m in "
-        f"{cfg['duration_s']} s -> {out}"
+        f"{cfg['duration_s']} s, the {cfg.get('gait', 'default')} gait -> {out}"
     )
     results = run_all(cfg, trial, out, args, resume)
     neurons = neuron_study(cfg, trial, results, out, args)

@@ -54,6 +54,20 @@ def add_paper_trial_options(parser, box_terrain: str) -> None:
     )
 
 
+def add_gait_option(parser) -> None:
+    """--gait: the NAO's robot-side gait table (``robots.nao.NAO_GAITS``)."""
+    from robots.nao import NAO_GAITS
+
+    parser.add_argument(
+        "--gait",
+        choices=list(NAO_GAITS),
+        default="default",
+        help="the NAO's robot-side gait table: default (the paper box's gait, the README's "
+        "figures), stepping or balanced (robots.nao; the balanced gait's foot-placement "
+        'reflexes, docs/measurements.md "NAO, balanced gait"); default: default',
+    )
+
+
 def qarl_options(*, adaptive_reward: bool, adaptive_vigilance: bool) -> dict:
     """Options of the registered "qarl" optimizer for one of the paper's variants.
 
@@ -521,4 +535,6 @@ def paper_settings(
         "quality": "efficiency",
         "quick": bool(args.quick),
         "robust": bool(args.robust),
+        # only another gait is stored, so a folder written before --gait existed still resumes
+        **({"gait": args.gait} if getattr(args, "gait", "default") != "default" else {}),
     }

@@ -168,3 +168,35 @@ class RobotTrial:
 
     def __call__(self, x, seed: int) -> Outcome:
         return self.outcome(self.result(x, seed))
+
+
+@dataclass(frozen=True)
+class NAOGaitTrial(RobotTrial):
+    """A ``RobotTrial`` of the NAO walking with another robot-side gait table
+    (``robots.nao.NAO_GAITS``, e.g. "balanced"); a separate class so that the identity of a
+    study with the default gait (a plain ``RobotTrial``) is the one its folder stored."""
+
+    gait: str = "balanced"
+
+    def __post_init__(self):
+        super().__post_init__()
+        from robots.nao import NAO_GAITS
+
+        if self.spec.robot != "nao":
+            raise ValueError(f"a gait table is the NAO's, not robot {self.spec.robot!r}'s")
+        if self.gait not in NAO_GAITS:
+            raise ValueError(f"unknown NAO gait {self.gait!r}; valid: {', '.join(NAO_GAITS)}")
+
+    def result(self, x, seed: int, **changes) -> TrialResult:
+        from robots.nao import NAO, NAOSettings
+
+        params = tuple(float(v) for v in np.asarray(x, dtype=float))
+        spec = replace(self.spec, params=params, seed=int(seed), **changes)
+        return run_trial(spec, NAO(NAOSettings(gait=self.gait)))
+
+
+def paper_trial(spec: TrialSpec, gait: str = "default", **options) -> RobotTrial:
+    """The trial of a NAO study: a ``RobotTrial``, or a ``NAOGaitTrial`` for another gait."""
+    if gait == "default":
+        return RobotTrial(spec=spec, **options)
+    return NAOGaitTrial(spec=spec, gait=gait, **options)

@@ -107,6 +107,26 @@ def test_bad_options_are_refused(capsys):
     assert not __import__("pathlib").Path("unused").exists()
 
 
+def test_gait_option_runs_the_nao_with_that_gait_table_and_the_default_stores_none():
+    from robots.nao import NAO_BALANCED_WALKER
+    from studies.lib.trials import NAOGaitTrial, RobotTrial
+
+    default = nao.settings(nao.build_parser().parse_args([]))
+    assert "gait" not in default  # folders written before --gait keep their identity
+    assert type(nao.make_trial(default)) is RobotTrial
+    cfg = nao.settings(nao.build_parser().parse_args(["--gait", "balanced"]))
+    trial = nao.make_trial(cfg)
+    assert cfg["gait"] == "balanced" and isinstance(trial, NAOGaitTrial)
+    # the study's 20 s trial: the balanced gait's walker reaches the target; the default gait
+    # walks the same point differently
+    balanced = trial(NAO_BALANCED_WALKER, 0)
+    assert balanced.success
+    walked = nao.make_trial(default)(NAO_BALANCED_WALKER, 0).metrics["distance_m"]
+    assert walked != pytest.approx(balanced.metrics["distance_m"])
+    with pytest.raises(SystemExit):
+        nao.build_parser().parse_args(["--gait", "magic"])
+
+
 # ------------------------------------------------------------- the statistics, synthetic
 def _records(successes, etas=None):
     etas = etas or [0.0] * len(successes)

@@ -299,7 +299,8 @@ BALANCED_PROVENANCE = {
     "held the perturbation set 10/10",
     "adopted": False,
     "why_not": "the paper studies' numbers are measured on the default gait; the balanced gait "
-    'is an opt-in model (docs/measurements.md, "NAO, balanced gait")',
+    "is an opt-in model (python -m studies.nao / studies.slopes --gait balanced; "
+    'docs/measurements.md, "NAO, balanced gait")',
 }
 NAO_GAITS = {"default": NAO_GAIT, "stepping": NAO_STEPPING_GAIT, "balanced": NAO_BALANCED_GAIT}
 

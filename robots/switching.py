@@ -195,8 +195,17 @@ class SwitchingSpec:
     detector: DetectorConfig = field(default_factory=DetectorConfig)
     switch_ramp_s: float = 1.0
     blend_steps: int = 50  # increments of the linear blend over switch_ramp_s
+    gait: str | None = None  # the NAO's gait table (robots.nao.NAO_GAITS); None: the registered
 
     def __post_init__(self):
+        if self.gait is not None:
+            from robots.nao import NAO_GAITS
+
+            if self.gait not in NAO_GAITS or self.trial.robot != "nao":
+                raise ValueError(
+                    f"gait {self.gait!r}: expected one of {list(NAO_GAITS)} for robot 'nao', "
+                    f"got robot {self.trial.robot!r}"
+                )
         if not isinstance(self.trial, TrialSpec):
             raise ValueError(f"trial must be a TrialSpec, got {type(self.trial).__name__}")
         if self.trial.robust is not None:
@@ -318,12 +327,18 @@ class SwitchingController:
 
 
 # ------------------------------------------------------------------------------------ trial
+def _nao_with_gait(gait: str):
+    from robots.nao import NAO, NAOSettings
+
+    return NAO(NAOSettings(gait=gait))
+
+
 def run_switching_trial(spec: SwitchingSpec) -> SwitchingResult:
     """Run ``spec`` with robots.trial's loop and return what happened, with the switch trace."""
     if not isinstance(spec, SwitchingSpec):
         raise ValueError(f"run_switching_trial needs a SwitchingSpec, got {type(spec).__name__}")
     base = replace(spec.trial, params=spec.before.params)
-    robot = make_robot(base.robot)
+    robot = make_robot(base.robot) if spec.gait is None else _nao_with_gait(spec.gait)
     if base.dt is not None:
         robot = robot.with_dt(base.dt)
     robot = with_ankle_offset(robot, spec.before.ankle_offset_rad)

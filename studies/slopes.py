@@ -125,7 +125,22 @@ class PatternTrial(RobotTrial):
 
     def _single(self, spec: TrialSpec) -> TrialResult:
         pattern = Pattern(spec.params, self.ankle_offset_rad)
-        return run_switching_trial(SwitchingSpec(replace(spec, robust=None), pattern)).result
+        switching = SwitchingSpec(replace(spec, robust=None), pattern, gait=self.gait_table())
+        return run_switching_trial(switching).result
+
+    def gait_table(self) -> str | None:
+        return None  # the registered NAO
+
+
+@dataclass(frozen=True)
+class GaitPatternTrial(PatternTrial):
+    """A PatternTrial of the NAO with another gait table (--gait); a separate class so that a
+    default-gait study's identity is the one its folder stored."""
+
+    gait: str = "balanced"
+
+    def gait_table(self) -> str | None:
+        return self.gait
 
 
 # The detector's and the switching walks' number options: (flag, type, default, help) rows.
@@ -224,6 +239,7 @@ def build_parser():
     )
     common.add_options(parser, PATTERN_AND_WALK_OPTIONS)
     robustness.add_option(parser)
+    pr.add_gait_option(parser)
     return parser
 
 
@@ -237,9 +253,10 @@ def settings(args) -> dict:
     return pr.paper_settings("slopes", args, budget=budget, duration=duration, seeds=seeds, box=box)
 
 
-def switching_settings(args, quick: bool) -> dict:
-    """The switching experiment's settings: on --resume they come from the command line, and
-    the cached switching runs are reused only if these match theirs."""
+def switching_settings(args, quick: bool, gait: str | None = None) -> dict:
+    """The switching experiment's settings: on --resume they come from the command line (the
+    ``gait``, from the learning runs' stored settings), and the cached switching runs are reused
+    only if these match theirs."""
     repeats, duration = args.repeats, args.switch_duration
     if quick:
         repeats, duration = min(repeats, 2), min(duration, 3.0)
@@ -282,6 +299,9 @@ def switching_settings(args, quick: bool) -> dict:
         "pattern": args.pattern,
         "pattern_candidates": candidates,
         "pattern_checks": checks,
+        # the learning runs' gait (stored only when not the default, so switching runs cached
+        # before --gait are still reused)
+        **({"gait": gait} if gait is not None else {}),
     }
 
 
@@ -293,11 +313,14 @@ def check_settings(cfg: dict) -> None:
 
 
 def make_trial(cfg: dict, terrain: str) -> PatternTrial:
-    return PatternTrial(
-        spec=pr.paper_spec(cfg, terrain),
-        quality="efficiency",
-        ankle_offset_rad=slope_ankle_offset(SLOPES[terrain]),
-    )
+    options = {
+        "spec": pr.paper_spec(cfg, terrain),
+        "quality": "efficiency",
+        "ankle_offset_rad": slope_ankle_offset(SLOPES[terrain]),
+    }
+    if "gait" in cfg:
+        return GaitPatternTrial(**options, gait=cfg["gait"])
+    return PatternTrial(**options)
 
 
 BOX = "box_uniform"  # the run of --box-trials uniform draws on BOX_TERRAIN
@@ -394,6 +417,7 @@ def check_walk_specs(sw: dict, terrain: str, params, detector: dict) -> list[Swi
             ),
             pattern,
             detector=cfg,
+            gait=sw.get("gait"),
         )
         for i in range(sw["pattern_checks"])
     ]
@@ -564,9 +588,8 @@ def switching_spec(
     after = Pattern(tuple(b["params"]), b["ankle_offset_rad"]) if switch else None
     fields = ("threshold_rad", "direction", "filter_s", "hold_s", "arm_after_s", "signal")
     detector = DetectorConfig(**{k: sw["calibrated"][transition][k] for k in fields})
-    return SwitchingSpec(
-        trial, Pattern(tuple(a["params"]), a["ankle_offset_rad"]), after, detector, sw["ramp_s"]
-    )
+    before = Pattern(tuple(a["params"]), a["ankle_offset_rad"])
+    return SwitchingSpec(trial, before, after, detector, sw["ramp_s"], gait=sw.get("gait"))
 
 
 def _switch_run(spec: SwitchingSpec) -> dict:
@@ -889,12 +912,13 @@ def _main(argv=None) -> int:
     switching_settings(args, cfg["quick"])  # a resume's switching options, checked first
     common.say(
         f"slopes study (QARL paper §V-VI): {len(RUNS)} learning runs x {cfg['budget']} "
-        f"trials x {len(cfg['seeds'])} seeds, then switching walks -> {out}"
+        f"trials x {len(cfg['seeds'])} seeds, the {cfg.get('gait', 'default')} gait, then "
+        f"switching walks -> {out}"
     )
     all_results = run_all(cfg, out, args, resume)
     first = cfg["seeds"][0]
     results = {name: all_results[first, name] for name in RUNS}  # the switching maps
-    sw = switching_settings(args, cfg["quick"])
+    sw = switching_settings(args, cfg["quick"], cfg.get("gait"))
     patterns = choose_patterns(sw, results, out, args)
     sw["calibrated"] = calibrate_detectors(sw, patterns)
     summary = {

@@ -153,6 +153,22 @@ def test_pattern_and_spec_validation():
         SwitchingSpec(TrialSpec(), Pattern(A), Pattern(B), blend_steps=0)
 
 
+def test_a_switching_trial_walks_the_nao_gait_it_names():
+    from robots.nao import NAO_BALANCED_WALKER
+
+    with pytest.raises(ValueError, match="gait 'magic'"):
+        SwitchingSpec(TrialSpec(), Pattern(A), gait="magic")
+    with pytest.raises(ValueError, match="robot 'compliant'"):
+        SwitchingSpec(TrialSpec(robot="compliant"), Pattern(A), gait="balanced")
+    trial = TrialSpec(duration_s=3.0, settle_s=3.0, stop_at_target=False)
+    walks = {
+        gait: run_switching_trial(SwitchingSpec(trial, Pattern(NAO_BALANCED_WALKER), gait=gait))
+        for gait in (None, "default", "balanced")
+    }
+    distance = {gait: w.result.distance_m for gait, w in walks.items()}
+    assert distance[None] == distance["default"] != pytest.approx(distance["balanced"])
+
+
 # ---------------------------------------------------------------- controller, no physics
 def test_controller_blends_the_cpg_parameters_and_keeps_the_rhythm():
     robot = NAO()

@@ -116,6 +116,23 @@ def test_pattern_trial_is_picklable_and_uses_the_terrain_posture():
     assert outcome.reward > 0 and "survival_s" in outcome.metrics
 
 
+def test_gait_option_runs_the_learning_and_the_switching_walks_with_that_gait():
+    default_args = slopes.build_parser().parse_args(["--quick"])
+    default = slopes.settings(default_args)
+    assert "gait" not in default and type(slopes.make_trial(default, "up10")) is slopes.PatternTrial
+    assert "gait" not in slopes.switching_settings(default_args, True)
+    args = slopes.build_parser().parse_args(["--quick", "--gait", "balanced"])
+    cfg = slopes.settings(args)
+    trial = slopes.make_trial(cfg, "up10")
+    assert cfg["gait"] == "balanced" and isinstance(trial, slopes.GaitPatternTrial)
+    assert trial.gait_table() == "balanced" and pickle.loads(pickle.dumps(trial)) == trial
+    sw = slopes.switching_settings(default_args, True, cfg["gait"])  # a resume without --gait
+    assert sw["gait"] == "balanced"
+    detector = sw["detectors"]["down10_to_flat"]
+    walks = slopes.check_walk_specs(sw, "up10", (0.5, 0.5, 0.5), detector)
+    assert walks and all(w.gait == "balanced" for w in walks)
+
+
 def test_bad_detector_options_are_refused(capsys):
     with pytest.raises(SystemExit):
         slopes.main(["--threshold-flat-to-up10", "steep"])

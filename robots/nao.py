@@ -242,15 +242,15 @@ STEPPING_PROVENANCE = {
 # default): NAO_GAIT's CPG with the compliant robot's balance reflexes (robots.compliant.gait's
 # BalanceReflexes: SIMBICON-style sagittal and lateral foot placement from the CoM's offset and
 # speed, torso pitch and roll -> hips, a load-gated knee, sole levelling and steering) acting on
-# its joint targets before the flat-foot reflex, and the CPG's hip-roll rhythm entrained to the
-# lateral CoM sway (CPGConfig.sway_entrainment_gain).  Why: the default gait's README walker
+# its joint targets before the flat-foot reflex (the search drove the hip-roll amplitude to 0:
+# the reflexes' lateral foot placement does the weight shift).  Why: the default gait's README walker
 # holds 5 of 20 walks of 20 s from 0.01 rad of initial joint noise (this gait's walker: 20 of 20),
 # because nothing in it places a foot where the CoM is going; foot placement is what keeps a
 # perturbed biped up.  "reflex" holds ReflexConfig's fields.  The numbers are one CMA-ES search's
 # point (BALANCED_PROVENANCE) with its hip-pitch and knee amplitudes multiplied by 6: at the
 # search's amplitudes 57 of 60 uniform draws of the paper box succeed (the reflexes, not the
 # parameters, carry the walk; x3: 29 of 60), at 6x 11 of 60, a narrow region to learn whose
-# successes hold 46 of 55 noisy walks.  Its strides are a quick shuffle (about 0.25 s, 4 cm: not
+# successes hold 46 of 55 noisy walks.  Its strides are a quick shuffle (about 0.3 s, 3-4 cm: not
 # steady by robots.strides).  docs/measurements.md, "NAO, balanced gait".
 NAO_BALANCED_GAIT = {
     "stance_hip_pitch": -0.5,
@@ -286,7 +286,6 @@ NAO_BALANCED_GAIT = {
         "foot_half_spacing_m": 0.05,
         "sole_levelling": True,
     },
-    "sway_entrainment_gain": -2.4723581318277468,
 }
 # the balanced gait's walker: the paper's 3 parameters (unit box of robots.spec's "paper" space)
 NAO_BALANCED_WALKER = (0.01453628036381327, 0.9332239002254337, 0.08582579108682997)
@@ -294,7 +293,9 @@ BALANCED_PROVENANCE = {
     "found_by": "scratch CMA-ES (pycma, 25 numbers: 12 NAO_GAIT settings, 9 reflex gains, the "
     "sway gain and the 3 parameters; 31 generations of 14 gaits scored by three 20 s walks, "
     "then 11 generations of 12 scored by six walks with 0.01 rad initial joint noise; this "
-    "table is the last CMA-ES mean, then hip pitch and knee amplitudes x 6)",
+    "table is the last CMA-ES mean, then hip pitch and knee amplitudes x 6; the mean's sway "
+    "gain (-2.47) was dropped: with a hip-roll amplitude of 0 it moves no joint, and the "
+    "walker's 20 s walk is the same without it)",
     "walker": "the first of the 11 successes of 60 uniform draws (numpy default_rng(5)) that "
     "held the perturbation set 10/10",
     "adopted": False,
@@ -439,7 +440,7 @@ class NAOSettings:
     foot_flat: bool = True  # the flat-foot reflex (NAO.reflexes)
     gait: str = "default"  # robot-side gait table: "default" (NAO_GAIT) | "stepping"
     # (NAO_STEPPING_GAIT: the weight-shift reflex, flat soles in roll, sole spin friction) |
-    # "balanced" (NAO_BALANCED_GAIT: the balance reflexes, foot placement, sway entrainment)
+    # "balanced" (NAO_BALANCED_GAIT: the balance reflexes: foot placement, torso feedback)
     foot_friction: float = 1.0  # multiplied by the ground friction in PyBullet
     torso_fall_height_m: float = 0.22  # torso CoM above the ground (standing ≈ 0.395)
     max_tilt_rad: float = 0.8
@@ -656,10 +657,6 @@ def nao_cpg_config(cpg_module, stance: dict[str, float], gait: dict | None = Non
         ankle_pitch_ki=gait["ankle_pitch_ki"],
         target_torso_pitch=gait["target_torso_pitch"],
     )
-    sway = gait.get("sway_entrainment_gain")
-    if sway:  # the hip-roll rhythm locked to the lateral CoM sway (the balanced gait)
-        spacing = gait["reflex"]["foot_half_spacing_m"]
-        config = replace(config, sway_entrainment_gain=sway, sway_half_spacing_m=spacing)
     phase = gait.get("pitch_pf_phase_deg")
     if phase is None:
         return config

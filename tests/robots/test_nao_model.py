@@ -241,15 +241,11 @@ def test_stepping_gait_sets_its_pitch_phase_and_sole_spin_friction(client):
     assert client.getDynamicsInfo(default.body, default.foot_ids[0])[7] == 0.0
 
 
-def test_balanced_gait_runs_the_balance_reflexes_and_the_sway_entrainment():
+def test_balanced_gait_runs_the_balance_reflexes():
     from robots.compliant.gait import BalanceReflexes, ReflexConfig
     from robots.nao import NAO_BALANCED_GAIT
 
     robot = NAO(NAOSettings(gait="balanced"))
-    config = robot.cpg_config()
-    assert config.sway_entrainment_gain == NAO_BALANCED_GAIT["sway_entrainment_gain"]
-    assert config.sway_half_spacing_m == NAO_BALANCED_GAIT["reflex"]["foot_half_spacing_m"]
-    assert NAO().cpg_config().sway_entrainment_gain == 0.0
     names = list(cpg.JOINTS)
     stance = robot.stance_vector()
     target = stance.copy()

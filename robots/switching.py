@@ -198,6 +198,8 @@ class SwitchingSpec:
     gait: str | None = None  # the NAO's gait table (robots.nao.NAO_GAITS); None: the registered
 
     def __post_init__(self):
+        if not isinstance(self.trial, TrialSpec):
+            raise ValueError(f"trial must be a TrialSpec, got {type(self.trial).__name__}")
         if self.gait is not None:
             from robots.nao import NAO_GAITS
 
@@ -206,8 +208,6 @@ class SwitchingSpec:
                     f"gait {self.gait!r}: expected one of {list(NAO_GAITS)} for robot 'nao', "
                     f"got robot {self.trial.robot!r}"
                 )
-        if not isinstance(self.trial, TrialSpec):
-            raise ValueError(f"trial must be a TrialSpec, got {type(self.trial).__name__}")
         if self.trial.robust is not None:
             raise ValueError("a switching trial has no robust re-runs: set trial.robust=None")
         dim = SPACE_DIMS[self.trial.space]

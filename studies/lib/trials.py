@@ -147,9 +147,14 @@ class RobotTrial:
         """The robot's mass, read once per process (a frozen dataclass caches it in __dict__)."""
         return make_robot(self.spec.robot).mass_kg
 
+    def robot_model(self):
+        """The robot model to run; None: the robot registered as ``spec.robot``."""
+        return None
+
     def result(self, x, seed: int, **changes) -> TrialResult:
         params = tuple(float(v) for v in np.asarray(x, dtype=float))
-        return run_trial(replace(self.spec, params=params, seed=int(seed), **changes))
+        spec = replace(self.spec, params=params, seed=int(seed), **changes)
+        return run_trial(spec, self.robot_model())
 
     def outcome(self, res: TrialResult) -> Outcome:
         success = bool(res.robust_success if res.robust_success is not None else res.success)
@@ -187,12 +192,10 @@ class NAOGaitTrial(RobotTrial):
         if self.gait not in NAO_GAITS:
             raise ValueError(f"unknown NAO gait {self.gait!r}; valid: {', '.join(NAO_GAITS)}")
 
-    def result(self, x, seed: int, **changes) -> TrialResult:
+    def robot_model(self):
         from robots.nao import NAO, NAOSettings
 
-        params = tuple(float(v) for v in np.asarray(x, dtype=float))
-        spec = replace(self.spec, params=params, seed=int(seed), **changes)
-        return run_trial(spec, NAO(NAOSettings(gait=self.gait)))
+        return NAO(NAOSettings(gait=self.gait))
 
 
 def paper_trial(spec: TrialSpec, gait: str = "default", **options) -> RobotTrial:

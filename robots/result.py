@@ -62,6 +62,7 @@ def trial_result(
         stride_length_cv=gait["stride_length_cv"],
         stride_time_mean_s=gait["stride_time_mean_s"],
         stride_length_mean_m=gait["stride_length_mean_m"],
+        stride_alternation=gait["stride_alternation"],
         steady=gait["steady"],
     )
 

@@ -225,6 +225,7 @@ class TrialResult:
     stride_length_cv: float | None = None
     stride_time_mean_s: float | None = None
     stride_length_mean_m: float | None = None
+    stride_alternation: float | None = None  # share of those strides the other foot split
     steady: bool = False
     simulations: int = 1  # simulations run for this result (1 + robust re-runs)
 

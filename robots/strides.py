@@ -10,7 +10,10 @@ The rule for ``steady`` (``judge``): the walk did not fall, leave the lane or tu
 holds at least ``STEADY_STRIDES`` strides, and over its last ``STEADY_STRIDES`` strides the
 coefficient of variation (std / mean) of the stride times is at most ``STEADY_TIME_CV`` and that
 of the stride lengths at most ``STEADY_LENGTH_CV``, with a mean stride length of at least
-``MIN_STRIDE_M`` (stepping in place is not a walk).
+``MIN_STRIDE_M`` (stepping in place is not a walk), and the feet alternate: in at least
+``MIN_ALTERNATION`` of those strides the other foot touched down exactly once, in the stride's
+middle half (``ALTERNATION_BAND`` of its duration; a walk's is near 0.5).  Two feet that lift and
+land together (a hop or a shuffle) have an alternation near 0 and are not a steady walk.
 """
 
 from __future__ import annotations
@@ -24,6 +27,8 @@ STEADY_STRIDES = 10  # the last strides judged (5 per foot)
 STEADY_TIME_CV = 0.10
 STEADY_LENGTH_CV = 0.15
 MIN_STRIDE_M = 0.05
+ALTERNATION_BAND = (0.25, 0.75)  # where the other foot's touch-down falls in a stride (share)
+MIN_ALTERNATION = 0.8
 
 
 class StrideLog:
@@ -65,44 +70,72 @@ def _cv(values: np.ndarray) -> float | None:
 
 def judge(strides: list, walked_through: bool) -> dict:
     """The stride report: ``stride_times_s``, ``stride_lengths_m``, their CVs over the last
-    ``STEADY_STRIDES`` strides, the mean stride over those, and ``steady`` (module docstring)."""
-    times = np.array([s[2] for s in strides], dtype=float)
-    lengths = np.array([s[3] for s in strides], dtype=float)
+    ``STEADY_STRIDES`` strides, the mean stride and the feet's alternation over those, and
+    ``steady`` (module docstring)."""
     report = {
         "n_strides": len(strides),
-        "stride_times_s": [round(float(v), 4) for v in times],
-        "stride_lengths_m": [round(float(v), 4) for v in lengths],
+        "stride_times_s": [round(float(s[2]), 4) for s in strides],
+        "stride_lengths_m": [round(float(s[3]), 4) for s in strides],
         "stride_feet": [int(s[0]) for s in strides],
         "stride_end_s": [round(float(s[1]), 4) for s in strides],
         "stride_time_cv": None,
         "stride_length_cv": None,
         "stride_time_mean_s": None,
         "stride_length_mean_m": None,
+        "stride_alternation": None,
         "steady": False,
     }
     if len(strides) < STEADY_STRIDES:
         return report
-    report.update(judge_window(times[-STEADY_STRIDES:], lengths[-STEADY_STRIDES:]))
+    report.update(judge_window(strides[-STEADY_STRIDES:], touchdown_times(strides)))
     report["steady"] = bool(walked_through and report["steady"])
     return report
 
 
-def judge_window(times, lengths) -> dict:
-    """The rule on one window of strides (module docstring), apart from the walk's own
-    condition (up to its end): the window's CVs and means and ``steady``."""
+def touchdown_times(strides: list) -> tuple[np.ndarray, np.ndarray]:
+    """Each foot's touch-down times (sorted), from its strides' starts and ends."""
+    times: tuple[set, set] = (set(), set())
+    for foot, end, duration, _ in strides:
+        times[int(foot)].update((round(float(end) - float(duration), 9), round(float(end), 9)))
+    return tuple(np.array(sorted(t), dtype=float) for t in times)
+
+
+def alternation(window: list, touchdowns: tuple) -> float:
+    """The share of the window's strides (foot, end, duration, length) in which the other foot
+    touched down exactly once, inside the stride's ``ALTERNATION_BAND``."""
+    lo, hi = ALTERNATION_BAND
+    hits = 0
+    for foot, end, duration, _ in window:
+        start = end - duration
+        other = touchdowns[1 - int(foot)]
+        inside = other[(other > start + 1e-9) & (other < end - 1e-9)]
+        if len(inside) == 1 and lo <= (inside[0] - start) / duration <= hi:
+            hits += 1
+    return hits / len(window)
+
+
+def judge_window(window: list, touchdowns: tuple) -> dict:
+    """The rule on one window of strides (foot, end, duration, length) (module docstring), apart
+    from the walk's own condition (up to its end): the window's CVs, means, alternation and
+    ``steady``; ``touchdowns``: both feet's touch-down times (``touchdown_times``)."""
+    times = np.array([s[2] for s in window], dtype=float)
+    lengths = np.array([s[3] for s in window], dtype=float)
     time_cv, length_cv = _cv(times), _cv(lengths)
     mean_length = float(np.mean(lengths))
+    alternating = alternation(window, touchdowns)
     return {
         "stride_time_cv": time_cv,
         "stride_length_cv": length_cv,
         "stride_time_mean_s": float(np.mean(times)),
         "stride_length_mean_m": mean_length,
+        "stride_alternation": alternating,
         "steady": bool(
             time_cv is not None
             and length_cv is not None
             and time_cv <= STEADY_TIME_CV
             and length_cv <= STEADY_LENGTH_CV
             and mean_length >= MIN_STRIDE_M
+            and alternating >= MIN_ALTERNATION
         ),
     }
 
@@ -133,7 +166,7 @@ def plot_strides(result, path: str, title: str = "") -> str:
     ax_t.legend(fontsize=8)
     cv = (
         f"CV of the last {STEADY_STRIDES}: time {_fmt(result.stride_time_cv)}, "
-        f"length {_fmt(result.stride_length_cv)}"
+        f"length {_fmt(result.stride_length_cv)}, alternation {_fmt(result.stride_alternation)}"
     )
     verdict = "steady" if result.steady else "not steady"
     fall = f", fell at {result.survival_s:.1f} s" if result.fell else ""

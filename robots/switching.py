@@ -5,7 +5,11 @@ in the trial's space) and the ankle-pitch posture it was learnt with.  The paper
 "only the ankle pitch joint ... from stance position" on a slope; here a pattern's
 ``ankle_offset_rad`` is added to both ankle pitch joints of the robot's stance (negative = toes
 up, the posture for an uphill slope; ``slope_ankle_offset(deg)`` gives the offset that keeps the
-soles parallel to a slope with the legs and the torso as in the flat stance).
+soles parallel to a slope with the legs and the torso as in the flat stance).  A pattern's
+``torso_lean_rad`` (a departure, off by default: 0) is added to the torso pitch the CPG's inertial
+ankle controller holds (``CPGConfig.target_torso_pitch``), + forward: ``slope_torso_lean(deg,
+share)`` leans the torso into a slope by ``share`` of its angle, forward on an uphill and back on
+a downhill, as a walker leans into a hill.
 
 The trial walks with pattern A until the detector fires (``PitchDetector``: a signal, low-pass
 filtered, beyond a threshold for a hold time), then blends linearly to pattern B
@@ -45,6 +49,7 @@ DIRECTIONS = ("below", "above")
 SIGNALS = ("torso_pitch", "ankle_correction")
 ANKLE_PITCH = ("l_ankle_pitch", "r_ankle_pitch")
 MAX_ANKLE_OFFSET_RAD = 0.6
+MAX_TORSO_LEAN_RAD = 0.5
 
 
 def slope_ankle_offset(slope_deg: float) -> float:
@@ -60,6 +65,14 @@ def slope_ankle_offset(slope_deg: float) -> float:
     ):
         raise ValueError(f"slope_deg must be a finite number in (-45, 45), got {slope_deg!r}")
     return -math.radians(slope_deg)
+
+
+def slope_torso_lean(slope_deg: float, share: float) -> float:
+    """Torso lean (rad, + forward) into a slope of ``slope_deg``: ``share`` (in [0, 1]) of its
+    angle, forward on an uphill (+), back on a downhill (-); 0 on flat ground."""
+    slope_ankle_offset(slope_deg)  # validates the slope
+    checks.number("share", share, 0.0, 1.0)
+    return float(share) * math.radians(slope_deg)
 
 
 # ---------------------------------------------------------------------------------- detector
@@ -171,16 +184,21 @@ def blend(a, b, w: float) -> np.ndarray:
 # ------------------------------------------------------------------------------------- spec
 @dataclass(frozen=True)
 class Pattern:
-    """A walking pattern: normalised CPG parameters and the ankle-pitch posture offset (rad)."""
+    """A walking pattern: normalised CPG parameters, the ankle-pitch posture offset (rad) and the
+    torso lean added to the ankle controller's torso-pitch target (rad, + forward)."""
 
     params: tuple[float, ...]
     ankle_offset_rad: float = 0.0
+    torso_lean_rad: float = 0.0
 
     def __post_init__(self):
         object.__setattr__(self, "params", tuple(float(v) for v in self.params))
         validate_params(self.params, len(self.params))
         checks.number(
             "ankle_offset_rad", self.ankle_offset_rad, -MAX_ANKLE_OFFSET_RAD, MAX_ANKLE_OFFSET_RAD
+        )
+        checks.number(
+            "torso_lean_rad", self.torso_lean_rad, -MAX_TORSO_LEAN_RAD, MAX_TORSO_LEAN_RAD
         )
 
 
@@ -279,6 +297,7 @@ class SwitchingController:
         self._network_class, self._space = CPGNetwork, get_space(space)
         self._base = robot.cpg_config()  # the robot with pattern A's ankle posture
         self._base_ankle = np.array([robot.stance[n] for n in ANKLE_PITCH])
+        self._base_target = float(self._base.target_torso_pitch)
         self.before, self.after, self.switch_ramp_s = spec.before, spec.after, spec.switch_ramp_s
         self.blend_steps = spec.blend_steps
         self.detector = PitchDetector(spec.detector)
@@ -302,6 +321,11 @@ class SwitchingController:
             shift = w * (self.after.ankle_offset_rad - self.before.ankle_offset_rad)
             ankles = self._base_ankle + shift
             config = config.with_joint_values("stance", **dict(zip(ANKLE_PITCH, ankles.tolist())))
+        lean = self.before.torso_lean_rad
+        if self.after is not None:
+            lean += w * (self.after.torso_lean_rad - self.before.torso_lean_rad)
+        if lean:
+            config = replace(config, target_torso_pitch=self._base_target + lean)
         return self._network_class(config)
 
     def step(self, dt: float, sensors) -> np.ndarray:

@@ -1,4 +1,4 @@
-"""python -m studies.nao_gait — the NAO stepping gait's search for steady strides, reproducible.
+"""python -m studies.nao_gait — a NAO gait's search for steady strides, reproducible.
 
 The NAO's stepping gait (``robots.nao.NAO_STEPPING_GAIT``, ``NAOSettings(gait="stepping")``: the
 weight-shift reflex) walks from 15 robot-side settings (``SETTINGS``: stance, CPG amplitudes,
@@ -6,12 +6,15 @@ sensory gains, the weight-shift gain, the pitch PF phase, sole spin friction) an
 parameters (MN gain in pitch, in roll, sigma_s; ``robots.spec`` space "paper"). This study
 searches all 18 with the project's ``cmaes`` (``hybrid.make``) through the project's runner
 (``hybrid.runner.run``): every gait is one runner trial, logged in ``trials.jsonl`` with its
-settings.
+settings. ``--gait balanced`` searches the balanced gait's box instead (``NAO_BALANCED_GAIT``: 20
+settings, ``BALANCED_SETTINGS``: its CPG and ankle-loop settings, the balance reflexes' gains and
+the stepping gait's weight-shift reflex, absent (0) at the centre; 23 numbers with the paper's 3).
 
-The box: each setting in [c - h, c + h] (``SETTINGS``' half-width h, clipped to ``LIMITS``) around
-the stepping gait's current value c, and each paper parameter in [p - 0.15, p + 0.15] (clipped to
-[0, 1]) around the gait's walker ``WALKER`` (``robots.nao.NAO_STEPPING_WALKER``), so the current
-gait is the box centre and CMA-ES starts there (``x0="center"``). ``--span`` scales every h.
+The box (``BOXES``): each setting in [c - h, c + h] (its half-width h, clipped to ``LIMITS``)
+around the gait's current value c, and each paper parameter in [p - 0.15, p + 0.15] (clipped to
+[0, 1]) around the gait's walker (``robots.nao.NAO_STEPPING_WALKER``, ``NAO_BALANCED_WALKER``), so
+the current gait is the box centre and CMA-ES starts there (``x0="center"``). ``--span`` scales
+every h.
 
 OBJECTIVE (one gait = ``WALKS`` walks on flat ground, no stop at the target; every simulation is
 counted): the gait's paper parameters as they are, and jittered once by N(0, ``JITTER``) per
@@ -22,15 +25,16 @@ window of 10 consecutive strides (``robots.strides.STEADY_STRIDES``) ending afte
 walk's regime, not its start): what the stride verdict would be if the walk ended there. A
 window's soft score is
 
-    min(1, L / 0.06) + min(1, 0.08 / cv_T) + min(1, 0.12 / cv_L)   (in [0, 3])
+    min(1, L / 0.06) + min(1, 0.08 / cv_T) + min(1, 0.12 / cv_L) + min(1, a / 0.9)   (in [0, 4])
 
 (L: its mean stride length in m, cv_T / cv_L: the coefficients of variation of its stride times
-and lengths; the ``robots.strides`` rule asks for L >= 0.05, cv_T <= 0.10, cv_L <= 0.15, the
-terms saturate a margin inside it), and the walk's score is the median window's soft score plus
-2 × the share of its windows that pass the rule (in [0, 5]: a walk whose verdict is steady
-wherever it ends scores 5). A gait succeeds when all its walks hold; its reward is its walks' mean
-score. A failed gait's reward is its walks' mean survival share in [0, 1]; ``cmaes`` ranks every
-success above every failure.
+and lengths, a: the share of its strides the other foot's touch-down splits,
+``robots.strides.alternation``; the ``robots.strides`` rule asks for L >= 0.05, cv_T <= 0.10,
+cv_L <= 0.15, a >= 0.8, the terms saturate a margin inside it), and the walk's score is the
+median window's soft score plus 2 × the share of its windows that pass the rule (in [0, 6]: a
+walk whose verdict is steady wherever it ends scores 6). A gait succeeds when all its walks hold;
+its reward is its walks' mean score. A failed gait's reward is its walks' mean survival share in
+[0, 1]; ``cmaes`` ranks every success above every failure.
 
 At the end the best gait (the best success, else the longest survivor) is walked once more for
 the full ``--check-duration`` (120 s by default) at its parameters, and ``nao_gait.json`` holds the
@@ -45,13 +49,21 @@ import copy
 import math
 import sys
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
 from hybrid import Outcome
-from robots.nao import NAO, NAO_STEPPING_GAIT, NAO_STEPPING_WALKER, NAOSettings
+from robots.nao import (
+    NAO,
+    NAO_BALANCED_GAIT,
+    NAO_BALANCED_WALKER,
+    NAO_STEPPING_GAIT,
+    NAO_STEPPING_WALKER,
+    NAOSettings,
+)
 from robots.spec import TrialSpec
-from robots.strides import STEADY_STRIDES, judge_window
+from robots.strides import STEADY_STRIDES, judge_window, touchdown_times
 from robots.trial import run_trial
 from studies.lib import common, robustness
 from studies.lib.learning import LearningRun, best_record, execute
@@ -74,6 +86,31 @@ SETTINGS: tuple[tuple[str, float], ...] = (
     ("pitch_pf_phase_deg", 45.0),
     ("foot_spinning_friction", 0.01),
 )
+# the balanced gait's box (--gait balanced): its CPG settings, the inertial ankle loop whose limit
+# cycle bounces both feet at about 4 Hz, the balance reflexes' gains, and the stepping gait's
+# weight-shift reflex (weight_shift_gain), which the balanced table leaves out (0 at the centre)
+BALANCED_SETTINGS: tuple[tuple[str, float], ...] = (
+    ("stance_hip_pitch", 0.1),
+    ("stance_knee", 0.15),
+    ("stance_lean", 0.05),
+    ("amplitude.hip_roll", 0.04),
+    ("amplitude.hip_pitch", 0.1),
+    ("amplitude.knee", 0.2),
+    ("fall_ankle_gain", 0.5),
+    ("lateral_fall_gain", 0.6),
+    ("ankle_pitch_kp", 2.0),
+    ("ankle_pitch_ki", 1.5),
+    ("target_torso_pitch", 0.05),
+    ("weight_shift_gain", 2.0),
+    ("reflex.torso_hip_gain", 0.05),
+    ("reflex.placement_pos_gain", 0.3),
+    ("reflex.placement_vel_gain", 0.15),
+    ("reflex.lateral_pos_gain", 0.07),
+    ("reflex.lateral_vel_gain", 1.0),
+    ("reflex.target_speed", 0.05),
+    ("reflex.heading_gain", 0.5),
+    ("reflex.knee_gate_share", 0.3),
+)
 # hard limits of a setting (amplitudes, gains and friction are >= 0; the phase is in degrees)
 LIMITS = {
     "amplitude.hip_roll": (0.0, 3.0),
@@ -87,13 +124,47 @@ LIMITS = {
     "weight_shift_gain": (0.0, math.inf),
     "pitch_pf_phase_deg": (-180.0, 180.0),
     "foot_spinning_friction": (0.0, math.inf),
+    "reflex.torso_hip_gain": (0.0, math.inf),
+    "reflex.placement_pos_gain": (0.0, math.inf),
+    "reflex.placement_vel_gain": (0.0, math.inf),
+    "reflex.lateral_pos_gain": (0.0, math.inf),
+    "reflex.lateral_vel_gain": (0.0, math.inf),
+    "reflex.target_speed": (0.0, math.inf),
+    "reflex.heading_gain": (0.0, math.inf),
+    "reflex.knee_gate_share": (0.0, 1.0),
 }
 PARAM_HALF_WIDTH = 0.15  # of each paper parameter's box (unit scale)
-DIM = len(SETTINGS) + 3
+
+
+@dataclass(frozen=True)
+class GaitBox:
+    """One NAO gait's search box: the ``NAOSettings.gait`` it walks with, the table at its centre
+    (``base``), the walker at its centre and the (setting, half-width) pairs searched."""
+
+    gait: str
+    base: dict
+    walker: tuple[float, ...]
+    settings: tuple[tuple[str, float], ...]
+
+    @property
+    def dim(self) -> int:
+        return len(self.settings) + 3
+
+
+BOXES = {
+    "stepping": GaitBox("stepping", NAO_STEPPING_GAIT, NAO_STEPPING_WALKER, SETTINGS),
+    "balanced": GaitBox(
+        "balanced",
+        {**NAO_BALANCED_GAIT, "weight_shift_gain": 0.0},
+        NAO_BALANCED_WALKER,
+        BALANCED_SETTINGS,
+    ),
+}
+DIM = BOXES["stepping"].dim
 JITTER = 0.005  # robots.spec.Perturbations' parameter jitter
 WALKS = 2  # the parameters as they are, and jittered once
 SKIP_S = 10.0
-LENGTH_GOAL_M, TIME_CV_GOAL, LENGTH_CV_GOAL = 0.06, 0.08, 0.12
+LENGTH_GOAL_M, TIME_CV_GOAL, LENGTH_CV_GOAL, ALTERNATION_GOAL = 0.06, 0.08, 0.12, 0.9
 STEADY_WEIGHT = 2.0
 
 
@@ -102,21 +173,23 @@ def _get(gait: dict, key: str) -> float:
     return float((gait[group] if group else gait)[name])
 
 
-def gait_of(unit, span: float = 1.0, base: dict | None = None) -> tuple[dict, tuple[float, ...]]:
-    """The gait table and paper parameters of a unit-box point (0.5 = the current gait)."""
+def gait_of(
+    unit, span: float = 1.0, box: GaitBox = BOXES["stepping"]
+) -> tuple[dict, tuple[float, ...]]:
+    """The gait table and paper parameters of a unit-box point (0.5 = the box's centre)."""
     unit = np.asarray(unit, dtype=float)
-    if unit.shape != (DIM,) or not np.all((unit >= 0) & (unit <= 1)):
-        raise ValueError(f"a gait is {DIM} numbers in [0, 1], got {unit.tolist()!r}")
-    base = NAO_STEPPING_GAIT if base is None else base
+    if unit.shape != (box.dim,) or not np.all((unit >= 0) & (unit <= 1)):
+        raise ValueError(f"a gait is {box.dim} numbers in [0, 1], got {unit.tolist()!r}")
+    base = box.base
     gait = copy.deepcopy(base)
-    for (key, half), u in zip(SETTINGS, unit):
+    for (key, half), u in zip(box.settings, unit):
         lo, hi = LIMITS.get(key, (-math.inf, math.inf))
         value = min(hi, max(lo, _get(base, key) + (2.0 * u - 1.0) * span * half))
         group, _, name = key.rpartition(".")
         (gait[group] if group else gait)[name] = value
     params = tuple(
         float(min(1.0, max(0.0, p + (2.0 * u - 1.0) * span * PARAM_HALF_WIDTH)))
-        for p, u in zip(NAO_STEPPING_WALKER, unit[len(SETTINGS) :])
+        for p, u in zip(box.walker, unit[len(box.settings) :])
     )
     return gait, params
 
@@ -127,19 +200,21 @@ def stride_windows(result, skip_s: float = SKIP_S) -> list[dict]:
     undefined) and ``steady``, the ``robots.strides`` rule on it (what the verdict would be if
     the walk ended there)."""
     n = STEADY_STRIDES
-    ends = np.asarray(result.stride_end_s, dtype=float)
-    times = np.asarray(result.stride_times_s, dtype=float)
-    lengths = np.asarray(result.stride_lengths_m, dtype=float)
+    strides = list(
+        zip(result.stride_feet, result.stride_end_s, result.stride_times_s, result.stride_lengths_m)
+    )
+    touchdowns = touchdown_times(strides)
     out = []
-    for k in range(n, len(times) + 1):
-        if ends[k - 1] <= skip_s:
+    for k in range(n, len(strides) + 1):
+        if strides[k - 1][1] <= skip_s:
             continue
-        w = judge_window(times[k - n : k], lengths[k - n : k])
+        w = judge_window(strides[k - n : k], touchdowns)
         out.append(
             {
                 "length_m": w["stride_length_mean_m"],
                 "time_cv": w["stride_time_cv"],
                 "length_cv": w["stride_length_cv"],
+                "alternation": w["stride_alternation"],
                 "steady": w["steady"],
             }
         )
@@ -147,8 +222,10 @@ def stride_windows(result, skip_s: float = SKIP_S) -> list[dict]:
 
 
 def window_score(window: dict) -> float:
-    """min(1, L / 0.06) + min(1, 0.08 / cv_T) + min(1, 0.12 / cv_L), in [0, 3]."""
+    """min(1, L / 0.06) + min(1, 0.08 / cv_T) + min(1, 0.12 / cv_L) + min(1, a / 0.9), in
+    [0, 4]."""
     score = min(1.0, max(0.0, window["length_m"]) / LENGTH_GOAL_M)
+    score += min(1.0, window["alternation"] / ALTERNATION_GOAL)
     if window["time_cv"] is not None:
         score += min(1.0, TIME_CV_GOAL / max(window["time_cv"], 1e-9))
     if window["length_cv"] is not None:
@@ -157,7 +234,7 @@ def window_score(window: dict) -> float:
 
 
 def walk_score(windows: list[dict]) -> float:
-    """The objective's score of one holding walk, in [0, 5] (module docstring)."""
+    """The objective's score of one holding walk, in [0, 6] (module docstring)."""
     if not windows:
         return 0.0
     median = float(np.median([window_score(w) for w in windows]))
@@ -187,9 +264,9 @@ def walk_spec(params, duration_s: float, seed: int) -> TrialSpec:
     )
 
 
-def walk(gait: dict, params, duration_s: float, seed: int = 0):
-    """One walk of the stepping gait with the gait table ``gait``."""
-    return run_trial(walk_spec(params, duration_s, seed), NAO(NAOSettings(gait="stepping"), gait))
+def walk(gait: dict, params, duration_s: float, seed: int = 0, name: str = "stepping"):
+    """One walk of the NAO with the gait table ``gait`` (``name``: its NAOSettings.gait)."""
+    return run_trial(walk_spec(params, duration_s, seed), NAO(NAOSettings(gait=name), gait))
 
 
 @dataclass(frozen=True)
@@ -199,6 +276,12 @@ class GaitTrial:
     span: float = 1.0
     duration_s: float = 30.0
     jitter: float = JITTER
+    gait: ClassVar[str] = "stepping"  # the box searched (BOXES); a class per box keeps the
+    # stepping study's stored identity unchanged
+
+    @property
+    def box(self) -> GaitBox:
+        return BOXES[self.gait]
 
     def __post_init__(self):
         for name in ("span", "duration_s", "jitter"):
@@ -208,16 +291,16 @@ class GaitTrial:
                 raise ValueError(f"{name} must be a finite number > 0, got {v!r}")
 
     def physical(self, unit) -> dict:
-        gait, params = gait_of(unit, self.span)
-        out = {key: _get(gait, key) for key, _ in SETTINGS}
+        gait, params = gait_of(unit, self.span, self.box)
+        out = {key: _get(gait, key) for key, _ in self.box.settings}
         out.update(zip(("mn_gain_pitch_unit", "mn_gain_roll_unit", "sigma_s_unit"), params))
         return out
 
     def __call__(self, unit, seed: int) -> Outcome:
-        gait, params = gait_of(unit, self.span)
+        gait, params = gait_of(unit, self.span, self.box)
         rng = np.random.default_rng(int(seed))
         jittered = np.clip(np.add(params, rng.normal(0.0, self.jitter, 3)), 0.0, 1.0)
-        walks = [walk(gait, p, self.duration_s, seed) for p in (params, jittered)]
+        walks = [walk(gait, p, self.duration_s, seed, self.gait) for p in (params, jittered)]
         windows = [stride_windows(r) for r in walks]
         scores = [walk_score(w) for w in windows]
         metrics = {
@@ -231,6 +314,7 @@ class GaitTrial:
             "median_window_length_m": [_median(w, "length_m") for w in windows],
             "median_window_time_cv": [_median(w, "time_cv") for w in windows],
             "median_window_length_cv": [_median(w, "length_cv") for w in windows],
+            "median_window_alternation": [_median(w, "alternation") for w in windows],
             "walk_scores": scores,
             "steady": [r.steady for r in walks],
             "simulations": len(walks),
@@ -241,6 +325,16 @@ class GaitTrial:
         return Outcome(success=True, reward=float(np.mean(scores)), metrics=metrics)
 
 
+@dataclass(frozen=True)
+class BalancedGaitTrial(GaitTrial):
+    """The runner's trial over the balanced gait's box (``--gait balanced``)."""
+
+    gait: ClassVar[str] = "balanced"
+
+
+TRIALS = {"stepping": GaitTrial, "balanced": BalancedGaitTrial}
+
+
 def build_parser():
     parser = common.study_parser("python -m studies.nao_gait", __doc__.splitlines()[0], budget=240)
     parser.add_argument(
@@ -248,6 +342,13 @@ def build_parser():
         type=common.finite_float,
         default=1.0,
         help="scale of every setting's box half-width (SETTINGS), > 0",
+    )
+    parser.add_argument(
+        "--gait",
+        choices=tuple(BOXES),
+        default="stepping",
+        help="the NAO gait whose box is searched: its table and walker at the centre, its "
+        "settings (SETTINGS, BALANCED_SETTINGS) around them",
     )
     parser.add_argument(
         "--duration",
@@ -275,8 +376,10 @@ def settings(args) -> dict:
     if args.quick:  # min: a bad --duration is still refused
         budget, batch = min(budget, 2), min(batch, 2)
         duration, check = min(duration, 2.0), min(check, 2.0)
+    gait = {} if args.gait == "stepping" else {"gait": args.gait}  # older folders resume
     return {
         "study": "nao_gait",
+        **gait,
         "budget": budget,
         "seed": args.seed,
         "span": args.span,
@@ -292,13 +395,13 @@ def settings(args) -> dict:
 def make_trial(cfg: dict) -> GaitTrial:
     if not (math.isfinite(cfg["check_duration_s"]) and cfg["check_duration_s"] > 0):
         raise ValueError(f"check-duration must be a number > 0, got {cfg['check_duration_s']!r}")
-    return GaitTrial(span=cfg["span"], duration_s=cfg["duration_s"])
+    return TRIALS[cfg.get("gait", "stepping")](span=cfg["span"], duration_s=cfg["duration_s"])
 
 
 def plan_of(cfg: dict) -> LearningRun:
     return LearningRun(
         optimizer=cfg["optimizer"],
-        dim=DIM,
+        dim=BOXES[cfg.get("gait", "stepping")].dim,
         budget=cfg["budget"],
         seed=cfg["seed"],
         batch_size=cfg["batch_size"],
@@ -312,9 +415,9 @@ def check_settings(cfg: dict) -> None:
     plan_of(cfg).make_optimizer()
 
 
-def long_walk(gait: dict, params, duration_s: float) -> dict:
+def long_walk(gait: dict, params, duration_s: float, name: str = "stepping") -> dict:
     """The stride report of one walk of ``duration_s`` (the ``python -m robots --whole`` walk)."""
-    r = walk(gait, params, duration_s)
+    r = walk(gait, params, duration_s, name=name)
     return {
         "survival_s": r.survival_s,
         "failure": r.failure_reason,
@@ -325,6 +428,7 @@ def long_walk(gait: dict, params, duration_s: float) -> dict:
         "stride_length_mean_m": r.stride_length_mean_m,
         "stride_time_cv": r.stride_time_cv,
         "stride_length_cv": r.stride_length_cv,
+        "stride_alternation": r.stride_alternation,
         "steady": r.steady,
     }
 
@@ -333,14 +437,15 @@ def summarise(cfg: dict, result, trial: GaitTrial, command: str) -> dict:
     records = result.records
     successes = [r for r in records if r["success"]]
     best = best_record(records)
-    gait, params = gait_of(best["unit"], trial.span)
-    check = long_walk(gait, params, cfg["check_duration_s"])
-    centre = trial(np.full(DIM, 0.5), cfg["seed"])
+    gait, params = gait_of(best["unit"], trial.span, trial.box)
+    check = long_walk(gait, params, cfg["check_duration_s"], trial.gait)
+    centre = trial(np.full(trial.box.dim, 0.5), cfg["seed"])
     simulations = robustness.simulations(records)
     return {
         "objective": OBJECTIVE,
         "command": command,
         "seed": cfg["seed"],
+        "gait": trial.gait,
         "span": cfg["span"],
         "trials": len(records),
         "successes": len(successes),
@@ -358,7 +463,8 @@ OBJECTIVE = (
     "success = the gait's walks (its paper parameters, and jittered once by N(0, 0.005)) "
     "neither fall nor leave the ±0.5 m lane for the whole walk; reward = the walks' mean score: "
     "over the 10-stride windows ending after 10 s, the median of min(1, L/0.06) + "
-    "min(1, 0.08/cv_T) + min(1, 0.12/cv_L) plus 2 × the share of windows steady by the "
+    "min(1, 0.08/cv_T) + min(1, 0.12/cv_L) + min(1, alternation/0.9) plus 2 × the share of "
+    "windows steady by the "
     "robots.strides rule; a failure's reward is its walks' mean survival share"
 )
 
@@ -370,7 +476,7 @@ def _main(argv=None) -> int:
     trial = make_trial(cfg)
     command = common.command_line("python -m studies.nao_gait", argv)
     common.say(
-        f"NAO gait study: {DIM} settings (stepping gait and paper parameters), cmaes, "
+        f"NAO gait study: {trial.box.dim} settings ({trial.gait} gait and paper parameters), cmaes, "
         f"budget {cfg['budget']}, seed {cfg['seed']}, {cfg['duration_s']:g} s walks -> {out}"
     )
     result = execute(
@@ -394,11 +500,22 @@ def report(summary: dict) -> str:
             c["stride_length_mean_m"],
             c["stride_time_cv"],
             c["stride_length_cv"],
+            c["stride_alternation"],
             c["steady"],
         )
     ]
     table = common.format_table(
-        ("gait", "reward", "walked s", "distance m", "stride m", "time CV", "length CV", "steady"),
+        (
+            "gait",
+            "reward",
+            "walked s",
+            "distance m",
+            "stride m",
+            "time CV",
+            "length CV",
+            "alternation",
+            "steady",
+        ),
         rows,
     )
     return (

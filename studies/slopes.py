@@ -54,6 +54,7 @@ from pathlib import Path
 import numpy as np
 
 from hybrid.errors import UsageError
+from hybrid.runner import added_field
 from robots.spec import TrialResult, TrialSpec
 from robots.switching import (
     SIGNALS,
@@ -63,6 +64,7 @@ from robots.switching import (
     filtered_extreme,
     run_switching_trial,
     slope_ankle_offset,
+    slope_torso_lean,
 )
 from robots.trial import run_robust
 from studies.lib import common, figures, robustness
@@ -114,9 +116,11 @@ PAPER = {
 
 @dataclass(frozen=True)
 class PatternTrial(RobotTrial):
-    """RobotTrial on a terrain with the ankle posture of that terrain (robots.switching)."""
+    """RobotTrial on a terrain with the ankle posture and torso lean of that terrain
+    (robots.switching)."""
 
     ankle_offset_rad: float = 0.0
+    torso_lean_rad: float = added_field(0.0)  # --slope-lean; older folders resume without it
 
     def result(self, x, seed: int, **changes) -> TrialResult:
         params = tuple(float(v) for v in np.asarray(x, dtype=float))
@@ -124,7 +128,7 @@ class PatternTrial(RobotTrial):
         return run_robust(spec, self._single)  # with spec.robust: the perturbation set too
 
     def _single(self, spec: TrialSpec) -> TrialResult:
-        pattern = Pattern(spec.params, self.ankle_offset_rad)
+        pattern = Pattern(spec.params, self.ankle_offset_rad, self.torso_lean_rad)
         switching = SwitchingSpec(replace(spec, robust=None), pattern, gait=self.gait_table())
         return run_switching_trial(switching).result
 
@@ -240,6 +244,16 @@ def build_parser():
     common.add_options(parser, PATTERN_AND_WALK_OPTIONS)
     robustness.add_option(parser)
     pr.add_gait_option(parser)
+    parser.add_argument(
+        "--slope-lean",
+        type=common.finite_float,
+        default=0.0,
+        help="torso lean into a slope, as a share in [0, 1] of its angle (a departure, "
+        "robots.switching.slope_torso_lean): the ankle controller's torso-pitch target rises "
+        "by share x the slope on the uphill and falls by it on the downhill, in the slope's "
+        "learning runs, pattern checks and switching walks; default 0 (the gait's own target "
+        "on every terrain)",
+    )
     return parser
 
 
@@ -250,13 +264,18 @@ def settings(args) -> dict:
         budget, duration = min(budget, 4), min(duration, 3.0)
         seeds, box = seeds[:2], min(box, 2)
     switching_settings(args, bool(args.quick))  # validates the switching options too
-    return pr.paper_settings("slopes", args, budget=budget, duration=duration, seeds=seeds, box=box)
+    if not 0.0 <= args.slope_lean <= 1.0:
+        raise UsageError(f"--slope-lean {args.slope_lean}: expected a share of the slope in [0, 1]")
+    cfg = pr.paper_settings("slopes", args, budget=budget, duration=duration, seeds=seeds, box=box)
+    if args.slope_lean:  # stored only when set, so a folder written before --slope-lean resumes
+        cfg["slope_lean"] = args.slope_lean
+    return cfg
 
 
-def switching_settings(args, quick: bool, gait: str | None = None) -> dict:
+def switching_settings(args, quick: bool, learning: dict | None = None) -> dict:
     """The switching experiment's settings: on --resume they come from the command line (the
-    ``gait``, from the learning runs' stored settings), and the cached switching runs are reused
-    only if these match theirs."""
+    gait and the slope lean, from the learning runs' stored settings ``learning``), and the
+    cached switching runs are reused only if these match theirs."""
     repeats, duration = args.repeats, args.switch_duration
     if quick:
         repeats, duration = min(repeats, 2), min(duration, 3.0)
@@ -299,9 +318,9 @@ def switching_settings(args, quick: bool, gait: str | None = None) -> dict:
         "pattern": args.pattern,
         "pattern_candidates": candidates,
         "pattern_checks": checks,
-        # the learning runs' gait (stored only when not the default, so switching runs cached
-        # before --gait are still reused)
-        **({"gait": gait} if gait is not None else {}),
+        # the learning runs' gait and slope lean (stored only when not the default, so
+        # switching runs cached before --gait and --slope-lean are still reused)
+        **{k: learning[k] for k in ("gait", "slope_lean") if k in (learning or {})},
     }
 
 
@@ -317,6 +336,7 @@ def make_trial(cfg: dict, terrain: str) -> PatternTrial:
         "spec": pr.paper_spec(cfg, terrain),
         "quality": "efficiency",
         "ankle_offset_rad": slope_ankle_offset(SLOPES[terrain]),
+        "torso_lean_rad": slope_torso_lean(SLOPES[terrain], cfg.get("slope_lean", 0.0)),
     }
     if "gait" in cfg:
         return GaitPatternTrial(**options, gait=cfg["gait"])
@@ -360,7 +380,7 @@ def run_all(cfg: dict, out: Path, args, resume: bool) -> dict:
     return dict(zip(runs, results))
 
 
-def terrain_pattern(terrain: str, result) -> dict:
+def terrain_pattern(terrain: str, result, lean_share: float = 0.0) -> dict:
     """The pattern a terrain's success map gives: its best neuron (§II-F) and posture."""
     rec = result.optimizer.recommend()
     source = "success_map"
@@ -371,6 +391,7 @@ def terrain_pattern(terrain: str, result) -> dict:
         "params": [float(v) for v in rec],
         "source": source,
         "ankle_offset_rad": slope_ankle_offset(SLOPES[terrain]),
+        "torso_lean_rad": slope_torso_lean(SLOPES[terrain], lean_share),
     }
 
 
@@ -396,7 +417,10 @@ def candidate_params(result, best: list[float], limit: int) -> list[list[float]]
 def check_walk_specs(sw: dict, terrain: str, params, detector: dict) -> list[SwitchingSpec]:
     """``pattern_checks`` noisy walks of a pattern on its own terrain (the switching walks'
     target, duration and noise, seeds CHECK_SEED0...), no switching."""
-    pattern = Pattern(tuple(params), slope_ankle_offset(SLOPES[terrain]))
+    deg = SLOPES[terrain]
+    pattern = Pattern(
+        tuple(params), slope_ankle_offset(deg), slope_torso_lean(deg, sw.get("slope_lean", 0.0))
+    )
     cfg = DetectorConfig(
         **{k: detector[k] for k in ("filter_s", "hold_s", "arm_after_s", "signal")},
         threshold_rad=0.0,
@@ -446,7 +470,7 @@ def _check_walk(spec: SwitchingSpec) -> dict:
 
 def pattern_candidates(sw: dict, terrain: str, result) -> tuple[dict, list]:
     """The paper's neuron (``terrain_pattern``) and the candidates 'reliable' checks."""
-    best = terrain_pattern(terrain, result)
+    best = terrain_pattern(terrain, result, sw.get("slope_lean", 0.0))
     if sw["pattern"] == "best" or best["source"] != "success_map":
         return best, [best["params"]]
     return best, candidate_params(result, best["params"], sw["pattern_candidates"])
@@ -476,6 +500,7 @@ def choose_pattern(sw: dict, terrain: str, best: dict, candidates: list, walks: 
         "params": tried[chosen]["params"],
         "source": source,
         "ankle_offset_rad": best["ankle_offset_rad"],
+        "torso_lean_rad": best["torso_lean_rad"],
         "check": tried[chosen],
         "candidates": [{k: c[k] for k in ("params", "successes", "falls")} for c in tried],
     }
@@ -492,8 +517,9 @@ def choose_patterns(sw: dict, results: dict, out: Path, args) -> dict:
         "target_m",
         "duration_s",
         "init_noise_rad",
+        "slope_lean",  # only when set (patterns cached before --slope-lean are reused)
     )
-    key = {k: sw[k] for k in keys} | {
+    key = {k: sw[k] for k in keys if k in sw} | {
         "filters": {
             t: {k: d[k] for k in ("filter_s", "arm_after_s", "signal")}
             for t, d in sw["detectors"].items()
@@ -585,11 +611,18 @@ def switching_spec(
         record=record,
         init_noise_rad=sw["init_noise_rad"],
     )
-    after = Pattern(tuple(b["params"]), b["ankle_offset_rad"]) if switch else None
+    after = Pattern(*_posed(b)) if switch else None
     fields = ("threshold_rad", "direction", "filter_s", "hold_s", "arm_after_s", "signal")
     detector = DetectorConfig(**{k: sw["calibrated"][transition][k] for k in fields})
-    before = Pattern(tuple(a["params"]), a["ankle_offset_rad"])
+    before = Pattern(*_posed(a))
     return SwitchingSpec(trial, before, after, detector, sw["ramp_s"], gait=sw.get("gait"))
+
+
+def _posed(pattern: dict) -> tuple:
+    """A stored pattern's (params, ankle offset, torso lean); patterns cached before the lean
+    existed have none."""
+    lean = pattern.get("torso_lean_rad", 0.0)
+    return tuple(pattern["params"]), pattern["ankle_offset_rad"], lean
 
 
 def _switch_run(spec: SwitchingSpec) -> dict:
@@ -918,7 +951,7 @@ def _main(argv=None) -> int:
     all_results = run_all(cfg, out, args, resume)
     first = cfg["seeds"][0]
     results = {name: all_results[first, name] for name in RUNS}  # the switching maps
-    sw = switching_settings(args, cfg["quick"], cfg.get("gait"))
+    sw = switching_settings(args, cfg["quick"], cfg)
     patterns = choose_patterns(sw, results, out, args)
     sw["calibrated"] = calibrate_detectors(sw, patterns)
     summary = {

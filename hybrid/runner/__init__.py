@@ -115,6 +115,7 @@ __all__ = [
     "trial_seed",
     "read_log",
     "record_outcome",
+    "added_field",
     "BACKENDS",
     "STATUSES",
 ]
@@ -293,6 +294,28 @@ def _json_or_type(value):
         return f"<{type(value).__module__}.{type(value).__qualname__}>"
 
 
+ADDED_LATER = "hybrid.runner.added_later"  # dataclass field metadata key, see added_field
+
+
+def added_field(default):
+    """A trial dataclass field added after run folders were written: while it holds its
+    ``default`` it is left out of the run's identity (``describe_callable``), so those folders
+    still resume; any other value is part of the identity like every other field."""
+    return field(default=default, metadata={ADDED_LATER: True})
+
+
+def _drop_unchanged_additions(obj, fields: dict) -> dict:
+    """``fields`` (``dataclasses.asdict(obj)``) without ``added_field`` fields at their default,
+    at any depth of nested dataclasses."""
+    for f in dataclasses.fields(obj):
+        value = getattr(obj, f.name)
+        if f.metadata.get(ADDED_LATER) and value == f.default:
+            fields.pop(f.name, None)
+        elif dataclasses.is_dataclass(value) and not isinstance(value, type):
+            _drop_unchanged_additions(value, fields[f.name])
+    return fields
+
+
 def describe_callable(fn) -> Any:
     """A stable JSON description of a trial callable (never a memory address)."""
     if fn is None:
@@ -307,7 +330,8 @@ def describe_callable(fn) -> Any:
         return f"{fn.__module__}.{fn.__qualname__}"
     kind = f"{type(fn).__module__}.{type(fn).__qualname__}"
     if dataclasses.is_dataclass(fn):
-        return {"object": kind, "fields": _json_or_type(dataclasses.asdict(fn))}
+        fields = _drop_unchanged_additions(fn, dataclasses.asdict(fn))
+        return {"object": kind, "fields": _json_or_type(fields)}
     return kind
 
 

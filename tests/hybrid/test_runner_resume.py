@@ -7,11 +7,12 @@ import signal
 import subprocess
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
 
-from hybrid.runner import RunDirectoryError, read_log, run
+from hybrid.runner import RunDirectoryError, added_field, describe_callable, read_log, run
 from hybrid.runner.store import RunStore
 from tests.hybrid import runner_helpers as h
 from tests.hybrid.test_runner import comparable
@@ -266,3 +267,49 @@ def test_resume_is_exact_with_the_built_in_optimizers(tmp_path, monkeypatch, nam
     )
     reference = run(optimizer, h.pendulum_trial, config(tmp_path / "ref"), progress=False)
     assert_complete_and_identical(resumed.records, reference.records, 16)
+
+
+@dataclass(frozen=True)
+class Inner:
+    width: float = 1.0
+    later: float = added_field(0.0)
+
+
+@dataclass(frozen=True)
+class PendulumTrial:
+    """A dataclass trial with a field added later (``added_field``), at the top and nested."""
+
+    steps: int = 400
+    inner: Inner = Inner()
+    drive: float = added_field(0.0)
+
+    def __call__(self, x, seed: int):
+        return h.pendulum_trial(x, seed, self.steps + int(10 * self.drive))
+
+
+def test_a_field_added_later_keeps_older_folders_resumable_until_it_changes(tmp_path):
+    assert describe_callable(PendulumTrial())["fields"] == {"steps": 400, "inner": {"width": 1.0}}
+    changed = describe_callable(PendulumTrial(inner=Inner(later=0.5), drive=2.0))["fields"]
+    assert changed == {"steps": 400, "inner": {"width": 1.0, "later": 0.5}, "drive": 2.0}
+    out = tmp_path / "run"
+    run(h.make_optimizer(3), PendulumTrial(), h.config_for(out, budget=8), progress=False)
+    stored = json.loads((out / "manifest.json").read_text())["identity"]["trial"]["fields"]
+    assert "drive" not in stored and "later" not in stored["inner"]  # as a folder written before
+    resumed = run(
+        h.make_optimizer(3),
+        PendulumTrial(),
+        h.config_for(out, budget=8),
+        progress=False,
+        resume=True,
+    )
+    assert len(resumed.records) == 8
+    with pytest.raises(
+        RunDirectoryError, match=r"trial\.fields\.drive: stored \(absent\), this run 2"
+    ):
+        run(
+            h.make_optimizer(3),
+            PendulumTrial(drive=2.0),
+            h.config_for(out, budget=8),
+            resume=True,
+            progress=False,
+        )

@@ -4,7 +4,14 @@ import pytest
 
 from robots import TrialSpec, run_trial
 from robots.__main__ import main
-from robots.strides import MIN_SWING_S, STEADY_STRIDES, StrideLog, judge, plot_strides
+from robots.strides import (
+    MIN_ALTERNATION,
+    MIN_SWING_S,
+    STEADY_STRIDES,
+    StrideLog,
+    judge,
+    plot_strides,
+)
 from tests.robots.trial_helpers import compliant_spec
 
 WALKER = (0.16817794095601424, 0.09467207905932151, 0.26307656905915433, 0.17081585541086208)
@@ -30,6 +37,7 @@ def test_a_regular_walk_gives_regular_strides_and_is_steady():
     assert all(s[3] == pytest.approx(0.12, abs=0.003) for s in strides)
     report = judge(strides, walked_through=True)
     assert report["steady"] and report["stride_time_cv"] < 0.02
+    assert report["stride_alternation"] == 1.0
     assert not judge(strides, walked_through=False)["steady"]  # a fall is never steady
 
 
@@ -52,10 +60,36 @@ def test_irregular_or_too_few_strides_are_not_steady():
     assert not judge(in_place, walked_through=True)["steady"]
 
 
+def test_feet_that_land_together_are_a_hop_not_a_steady_walk():
+    both = StrideLog()
+    for k in range(600):  # both feet off for 0.1 s of every 0.3 s, regular 6 cm strides
+        t = 0.01 * k
+        up = 10 <= k % 30 < 20
+        both.update(t, (not up, not up), lambda i, t=t: t / 0.3 * 0.06)
+    hop = both.strides()
+    assert len(hop) >= STEADY_STRIDES
+    report = judge(hop, walked_through=True)
+    assert report["stride_time_cv"] < 0.1 and report["stride_length_mean_m"] > 0.05
+    assert report["stride_alternation"] == 0.0 and not report["steady"]
+
+
+def test_a_walk_whose_feet_alternate_only_sometimes_is_not_steady():
+    strides = _alternating_log().strides()
+    late = len(strides) - STEADY_STRIDES
+    # the right foot's touch-downs in the judged window moved next to the left's
+    shifted = [
+        (f, e - 0.29 if (f == 1 and k >= late) else e, d, length)
+        for k, (f, e, d, length) in enumerate(strides)
+    ]
+    report = judge(shifted, walked_through=True)
+    assert report["stride_alternation"] < MIN_ALTERNATION and not report["steady"]
+
+
 def test_the_compliant_walker_walks_with_a_steady_rhythm(tmp_path):
     res = run_trial(compliant_spec(params=WALKER, duration_s=8.0, settle_s=8.0))
     assert not res.fell and res.n_strides >= STEADY_STRIDES and res.steady
     assert 0.4 < res.stride_time_mean_s < 0.8 and 0.05 < res.stride_length_mean_m < 0.2
+    assert res.stride_alternation >= MIN_ALTERNATION
     assert len(res.stride_times_s) == res.n_strides == len(res.stride_feet)
     path = plot_strides(res, str(tmp_path / "strides.png"))
     assert (tmp_path / "strides.png").stat().st_size > 1000 and path

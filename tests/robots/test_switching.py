@@ -17,6 +17,7 @@ from robots.switching import (
     filtered_extreme,
     run_switching_trial,
     slope_ankle_offset,
+    slope_torso_lean,
     with_ankle_offset,
 )
 
@@ -129,6 +130,46 @@ def test_slope_offset_raises_the_toes_uphill():
     assert slope_ankle_offset(-10.0) > 0 and slope_ankle_offset(0.0) == 0.0
     with pytest.raises(ValueError, match="slope_deg"):
         slope_ankle_offset(60.0)
+
+
+def test_slope_lean_leans_into_the_slope_by_its_share_of_the_angle():
+    assert slope_torso_lean(10.0, 1 / 3) == pytest.approx(math.radians(10.0) / 3)
+    assert slope_torso_lean(-10.0, 0.5) == pytest.approx(-math.radians(5.0))
+    assert slope_torso_lean(0.0, 1.0) == 0.0 and slope_torso_lean(10.0, 0.0) == 0.0
+    with pytest.raises(ValueError, match="share=1.5: expected a finite number in"):
+        slope_torso_lean(10.0, 1.5)
+    with pytest.raises(ValueError, match="slope_deg"):
+        slope_torso_lean(50.0, 0.1)
+
+
+def test_a_patterns_lean_moves_the_ankle_controllers_target_and_blends_at_the_switch():
+    robot = NAO()
+    target = robot.cpg_config().target_torso_pitch
+    leaning = SwitchingSpec(TrialSpec(), Pattern(A, torso_lean_rad=0.06))
+    assert SwitchingController(robot, "paper", leaning).network.config.target_torso_pitch == (
+        pytest.approx(target + 0.06)
+    )
+    spec = SwitchingSpec(
+        TrialSpec(),
+        Pattern(A, torso_lean_rad=-0.02),
+        Pattern(B, torso_lean_rad=0.06),
+        instant_detector(-0.1),
+        switch_ramp_s=0.1,
+    )
+    ctl = SwitchingController(robot, "paper", spec)
+    assert ctl.network.config.target_torso_pitch == pytest.approx(target - 0.02)
+    ctl.step(0.01, Sensors(torso_pitch=-0.2))  # fires
+    for _ in range(5):
+        ctl.step(0.01, Sensors(torso_pitch=-0.2))
+    w = ctl.weight
+    assert 0 < w < 1
+    middle = target - 0.02 + w * 0.08
+    assert ctl.network.config.target_torso_pitch == pytest.approx(middle)
+    for _ in range(20):
+        ctl.step(0.01, Sensors(torso_pitch=-0.2))
+    assert ctl.network.config.target_torso_pitch == pytest.approx(target + 0.06)
+    with pytest.raises(ValueError, match="torso_lean_rad"):
+        Pattern(A, torso_lean_rad=0.9)
 
 
 def test_with_ankle_offset_changes_only_the_ankle_pitches():

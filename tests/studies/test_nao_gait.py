@@ -3,7 +3,12 @@ import json
 import numpy as np
 import pytest
 
-from robots.nao import NAO_STEPPING_GAIT, NAO_STEPPING_WALKER
+from robots.nao import (
+    NAO_BALANCED_GAIT,
+    NAO_BALANCED_WALKER,
+    NAO_STEPPING_GAIT,
+    NAO_STEPPING_WALKER,
+)
 from studies import nao_gait
 
 STUDY = nao_gait
@@ -14,6 +19,19 @@ def test_the_box_centre_is_the_stepping_gait_and_its_walker():
     gait, params = nao_gait.gait_of(np.full(nao_gait.DIM, 0.5))
     assert gait == NAO_STEPPING_GAIT and params == pytest.approx(NAO_STEPPING_WALKER)
     assert nao_gait.DIM == 18
+
+
+def test_the_balanced_box_centre_is_the_balanced_gait_without_a_weight_shift():
+    box = nao_gait.BOXES["balanced"]
+    gait, params = nao_gait.gait_of(np.full(box.dim, 0.5), box=box)
+    assert box.dim == 23 and params == pytest.approx(NAO_BALANCED_WALKER)
+    assert gait == {**NAO_BALANCED_GAIT, "weight_shift_gain": 0.0}
+    high, _ = nao_gait.gait_of(np.ones(box.dim), box=box)
+    assert high["reflex"]["knee_gate_share"] == 1.0  # a share stays <= 1
+    assert high["weight_shift_gain"] == pytest.approx(2.0)
+    assert NAO_BALANCED_GAIT["reflex"]["knee_gate_share"] < 1.0 and "weight_shift_gain" not in (
+        NAO_BALANCED_GAIT
+    )  # the box copies the table; the table itself is untouched
 
 
 def test_the_box_edges_move_each_setting_by_its_half_width_within_its_limits():
@@ -33,26 +51,32 @@ def test_a_bad_gait_vector_is_refused(unit):
 
 
 def test_the_score_saturates_inside_the_stride_rule():
-    steady = {"length_m": 0.07, "time_cv": 0.05, "length_cv": 0.1, "steady": True}
-    assert nao_gait.window_score(steady) == 3.0
-    short = {"length_m": 0.03, "time_cv": 0.16, "length_cv": 0.24, "steady": False}
-    assert nao_gait.window_score(short) == pytest.approx(1.5)
+    steady = {"length_m": 0.07, "time_cv": 0.05, "length_cv": 0.1, "alternation": 1.0}
+    steady["steady"] = True
+    assert nao_gait.window_score(steady) == 4.0
+    short = {"length_m": 0.03, "time_cv": 0.16, "length_cv": 0.24, "alternation": 0.45}
+    short["steady"] = False
+    assert nao_gait.window_score(short) == pytest.approx(2.0)
     # median soft score + 2 x the share of steady windows
-    assert nao_gait.walk_score([steady, steady, short]) == pytest.approx(3.0 + 2 * 2 / 3)
+    assert nao_gait.walk_score([steady, steady, short]) == pytest.approx(4.0 + 2 * 2 / 3)
     assert nao_gait.walk_score([]) == 0.0
 
 
 def test_the_windows_judge_every_10_strides_after_the_start_by_the_stride_rule():
-    class Walk:
-        stride_end_s = [float(t) for t in range(1, 31)]
-        stride_times_s = [1.0] * 30
+    class Walk:  # the feet alternate: each one's 2 s stride ends 1 s after the other's
+        stride_feet = [t % 2 for t in range(2, 32)]
+        stride_end_s = [float(t) for t in range(2, 32)]
+        stride_times_s = [2.0] * 30
         stride_lengths_m = [0.06] * 20 + [0.02] * 10
 
-    windows = nao_gait.stride_windows(Walk(), skip_s=10.0)
-    assert len(windows) == 20  # the windows ending at 11 s .. 30 s (after 10 s)
+    windows = nao_gait.stride_windows(Walk(), skip_s=11.0)
+    assert len(windows) == 20  # the windows ending at 12 s .. 31 s (after 11 s)
     assert [w["steady"] for w in windows[:10]] == [True] * 10
     assert not any(w["steady"] for w in windows[10:])
     assert windows[0]["time_cv"] == 0.0 and windows[-1]["length_m"] == pytest.approx(0.02)
+    assert all(w["alternation"] == 1.0 for w in windows)
+    Walk.stride_end_s = [float(t // 2 * 2) for t in range(2, 32)]  # both feet land together
+    assert not any(w["steady"] or w["alternation"] for w in nao_gait.stride_windows(Walk(), 11.0))
 
 
 def test_a_bad_duration_is_refused_in_one_line(tmp_path, capsys):

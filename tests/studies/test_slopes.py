@@ -126,11 +126,45 @@ def test_gait_option_runs_the_learning_and_the_switching_walks_with_that_gait():
     trial = slopes.make_trial(cfg, "up10")
     assert cfg["gait"] == "balanced" and isinstance(trial, slopes.GaitPatternTrial)
     assert trial.gait_table() == "balanced" and pickle.loads(pickle.dumps(trial)) == trial
-    sw = slopes.switching_settings(default_args, True, cfg["gait"])  # a resume without --gait
+    sw = slopes.switching_settings(default_args, True, cfg)  # a resume without --gait
     assert sw["gait"] == "balanced"
     detector = sw["detectors"]["down10_to_flat"]
     walks = slopes.check_walk_specs(sw, "up10", (0.5, 0.5, 0.5), detector)
     assert walks and all(w.gait == "balanced" for w in walks)
+
+
+def test_slope_lean_leans_every_slope_pattern_into_its_slope_and_is_stored_only_when_set():
+    from hybrid.runner import describe_callable
+    from robots.switching import slope_torso_lean
+
+    parser = slopes.build_parser()
+    default = slopes.settings(parser.parse_args(["--quick"]))
+    assert "slope_lean" not in default
+    plain = slopes.make_trial(default, "up10")
+    assert plain.torso_lean_rad == 0.0
+    assert "torso_lean_rad" not in describe_callable(plain)["fields"]  # older folders resume
+    args = parser.parse_args(["--quick", "--slope-lean", "0.34"])
+    cfg = slopes.settings(args)
+    assert cfg["slope_lean"] == 0.34
+    for terrain, deg in slopes.SLOPES.items():
+        lean = slopes.make_trial(cfg, terrain).torso_lean_rad
+        assert lean == pytest.approx(slope_torso_lean(deg, 0.34))
+    assert (
+        slopes.make_trial(cfg, "up10").torso_lean_rad
+        > 0
+        > slopes.make_trial(cfg, "down10").torso_lean_rad
+    )
+    sw = slopes.switching_settings(parser.parse_args(["--quick"]), True, cfg)  # a resume
+    assert sw["slope_lean"] == 0.34
+    detector = sw["detectors"]["flat_to_up10"]
+    walks = slopes.check_walk_specs(sw, "down10", (0.5, 0.5, 0.5), detector)
+    assert all(w.before.torso_lean_rad == pytest.approx(slope_torso_lean(-10, 0.34)) for w in walks)
+    stored = {"params": [0.5, 0.5, 0.5], "ankle_offset_rad": -0.17, "torso_lean_rad": 0.06}
+    assert slopes._posed(stored) == ((0.5, 0.5, 0.5), -0.17, 0.06)
+    del stored["torso_lean_rad"]  # a pattern cached before --slope-lean
+    assert slopes._posed(stored)[2] == 0.0
+    with pytest.raises(UsageError, match="--slope-lean 1.5: expected a share of the slope"):
+        slopes.settings(parser.parse_args(["--quick", "--slope-lean", "1.5"]))
 
 
 def test_bad_detector_options_are_refused(capsys):

@@ -57,7 +57,7 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="walk the whole --duration: no stop at the target, and a success must "
         "stay up to the end (settle = duration); the stride report (n_strides, "
-        "stride_time_cv, stride_length_cv, steady) then judges the long walk",
+        "stride_time_cv, stride_length_cv, stride_alternation, steady) then judges the long walk",
     )
     p.add_argument(
         "--push",

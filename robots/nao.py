@@ -250,8 +250,10 @@ STEPPING_PROVENANCE = {
 # point (BALANCED_PROVENANCE) with its hip-pitch and knee amplitudes multiplied by 6: at the
 # search's amplitudes 57 of 60 uniform draws of the paper box succeed (the reflexes, not the
 # parameters, carry the walk; x3: 29 of 60), at 6x 11 of 60, a narrow region to learn whose
-# successes hold 46 of 55 noisy walks.  Its strides are a quick shuffle (about 0.3 s, 3-4 cm: not
-# steady by robots.strides).  docs/measurements.md, "NAO, balanced gait".
+# successes hold 46 of 55 noisy walks.  It does not step: both feet lift and land together about
+# every 0.26 s (the ankle loop's bounce; robots.strides' alternation 0), so no walk of it is
+# steady, nor one of 240 gaits around it (python -m studies.nao_gait --gait balanced).
+# docs/measurements.md, "NAO, balanced gait".
 NAO_BALANCED_GAIT = {
     "stance_hip_pitch": -0.5,
     "stance_knee": 1.1239771838784973,

@@ -45,7 +45,8 @@ from robots.registry import make_robot
 from robots.spec import SPACE_DIMS, TrialResult, TrialSpec, validate_params
 from robots.trial import simulate
 
-DIRECTIONS = ("below", "above")
+DIRECTIONS = ("below", "above")  # of one threshold; a detector may also fire "outside" a band
+DETECTOR_DIRECTIONS = DIRECTIONS + ("outside",)
 SIGNALS = ("torso_pitch", "ankle_correction")
 ANKLE_PITCH = ("l_ankle_pitch", "r_ankle_pitch")
 MAX_ANKLE_OFFSET_RAD = 0.6
@@ -83,7 +84,10 @@ class DetectorConfig:
 
     Fires once the low-pass filtered signal (first order, time constant ``filter_s``) has
     stayed ``direction`` the ``threshold_rad`` for ``hold_s``; samples before ``arm_after_s``
-    (the start-up transient) are ignored.
+    (the start-up transient) are ignored.  ``direction="outside"`` fires when the filtered
+    signal has stayed outside the band [``lower_rad``, ``threshold_rad``] for ``hold_s``, either
+    way: the pattern's walk has left the regime it knows, whichever way the new terrain moves
+    the signal (``lower_rad`` is used only then).
     """
 
     threshold_rad: float = -0.12
@@ -92,12 +96,20 @@ class DetectorConfig:
     hold_s: float = 0.2
     arm_after_s: float = 1.5
     signal: str = "torso_pitch"
+    lower_rad: float | None = None
 
     def __post_init__(self):
         checks.number("threshold_rad", self.threshold_rad, -math.pi / 2, math.pi / 2)
-        if self.direction not in DIRECTIONS:
+        if self.direction not in DETECTOR_DIRECTIONS:
             raise ValueError(
-                f"direction={self.direction!r} is not valid; expected one of {list(DIRECTIONS)}"
+                f"direction={self.direction!r} is not valid; expected one of "
+                f"{list(DETECTOR_DIRECTIONS)}"
+            )
+        if self.direction == "outside":
+            checks.number("lower_rad", self.lower_rad, -math.pi / 2, self.threshold_rad)
+        elif self.lower_rad is not None:
+            raise ValueError(
+                f"lower_rad={self.lower_rad!r}: expected None unless direction='outside'"
             )
         checks.choice("signal", self.signal, SIGNALS)
         checks.number("filter_s", self.filter_s, 0.0, 10.0)
@@ -119,6 +131,8 @@ class PitchDetector:
 
     def _beyond(self, value: float) -> bool:
         c = self.config
+        if c.direction == "outside":
+            return value < c.lower_rad or value > c.threshold_rad
         return value < c.threshold_rad if c.direction == "below" else value > c.threshold_rad
 
     def update(self, t: float, pitch: float) -> bool:

@@ -41,6 +41,14 @@ default, a departure) detects the terrain change on the inertial ankle controlle
 (``robots.switching.ankle_correction``) instead of the torso pitch the controller holds level
 (--detector-signal torso_pitch, the paper's cue); its directions are measured
 (``SIGNAL_DIRECTIONS``).
+
+--slope-lean SHARE (a departure, off by default): each slope's pattern also leans the torso into
+the slope by SHARE of its angle (``robots.switching.slope_torso_lean``: the inertial ankle
+controller's torso-pitch target, forward on the uphill, back on the downhill), in the learning
+runs, the pattern checks and the switching walks, and switching blends the lean with the rest
+of the pattern. Why (measured on the balanced gait, docs/measurements.md): with the gait's own
+target its flat walker creeps up the 10° uphill (0.4-1.4 m in 30 s) and no learning run found an
+uphill success; leant forward by 0.06 rad it reaches 1.5 m in 19-25 s in 4 of 4 walks.
 """
 
 from __future__ import annotations
@@ -230,6 +238,15 @@ def build_parser():
         default=0.01,
         help="initial joint noise (rad) of the repeated switching runs",
     )
+    parser.add_argument(
+        "--detector-direction",
+        choices=("measured", "outside"),
+        default="measured",
+        help="which way the detector fires: 'measured' (default) = past one threshold in the "
+        "direction measured on the default gait (SIGNAL_DIRECTIONS); 'outside' = outside the "
+        "band of the first pattern's own-terrain check walks (their filtered signal's min and "
+        "max, widened by --threshold-margin), whichever way the new terrain moves the signal",
+    )
     add_detector_options(parser)
     parser.add_argument(
         "--pattern",
@@ -286,15 +303,22 @@ def switching_settings(args, quick: bool, learning: dict | None = None) -> dict:
     if not 0 <= args.threshold_margin <= 30:
         raise UsageError(f"--threshold-margin {args.threshold_margin}: expected deg in [0, 30]")
     detectors = {}
+    outside = args.detector_direction == "outside"
     for transition in TRANSITIONS:
         deg = getattr(args, f"threshold_{transition}")
+        if outside and deg is not None:
+            raise UsageError(
+                f"--threshold-{transition.replace('_', '-')} {deg}: a given threshold needs "
+                "--detector-direction measured (the band of 'outside' is measured)"
+            )
         d = DetectorConfig(
             threshold_rad=0.0 if deg is None else float(np.radians(deg)),
-            direction=SIGNAL_DIRECTIONS[args.detector_signal][transition],
+            direction="outside" if outside else SIGNAL_DIRECTIONS[args.detector_signal][transition],
             filter_s=args.filter,
             hold_s=args.hold,
             arm_after_s=args.arm_after,
             signal=args.detector_signal,
+            lower_rad=0.0 if outside else None,
         )
         detectors[transition] = {
             "threshold_deg": deg,
@@ -425,6 +449,7 @@ def check_walk_specs(sw: dict, terrain: str, params, detector: dict) -> list[Swi
         **{k: detector[k] for k in ("filter_s", "hold_s", "arm_after_s", "signal")},
         threshold_rad=0.0,
         direction=detector["direction"],
+        lower_rad=0.0 if detector["direction"] == "outside" else None,
     )
     return [
         SwitchingSpec(
@@ -572,6 +597,9 @@ def calibrate_detectors(sw: dict, patterns: dict) -> dict:
     detectors = {}
     for transition, (first, _) in TRANSITIONS.items():
         d = sw["detectors"][transition]
+        if d["direction"] == "outside":
+            detectors[transition] = _band_detector(d, patterns[first]["check"]["walks"], margin)
+            continue
         key = "pitch_min_rad" if d["direction"] == "below" else "pitch_max_rad"
         seen = [w[key] for w in patterns[first]["check"]["walks"] if w[key] is not None]
         extreme = None if not seen else (min(seen) if d["direction"] == "below" else max(seen))
@@ -590,6 +618,24 @@ def calibrate_detectors(sw: dict, patterns: dict) -> dict:
             "own_terrain_extreme_rad": extreme,
         }
     return detectors
+
+
+def _band_detector(d: dict, walks: list, margin: float) -> dict:
+    """An "outside" detector's fields: the band of the own-terrain check walks' filtered
+    signal (its min and max after arming), widened by ``margin`` each way (no armed sample:
+    zero +- margin)."""
+    lows = [w["pitch_min_rad"] for w in walks if w["pitch_min_rad"] is not None]
+    highs = [w["pitch_max_rad"] for w in walks if w["pitch_max_rad"] is not None]
+    low, high = (min(lows), max(highs)) if lows and highs else (0.0, 0.0)
+    fields = {k: d[k] for k in ("direction", "filter_s", "hold_s", "arm_after_s", "signal")}
+    DetectorConfig(threshold_rad=high + margin, lower_rad=low - margin, **fields)  # validates
+    return {
+        "threshold_rad": high + margin,
+        "lower_rad": low - margin,
+        **fields,
+        "threshold_source": "measured band" if lows else "unmeasured: upright +- margin",
+        "own_terrain_extreme_rad": [low, high] if lows else None,
+    }
 
 
 def switching_spec(
@@ -613,7 +659,10 @@ def switching_spec(
     )
     after = Pattern(*_posed(b)) if switch else None
     fields = ("threshold_rad", "direction", "filter_s", "hold_s", "arm_after_s", "signal")
-    detector = DetectorConfig(**{k: sw["calibrated"][transition][k] for k in fields})
+    calibrated = sw["calibrated"][transition]
+    detector = DetectorConfig(
+        **{k: calibrated[k] for k in fields}, lower_rad=calibrated.get("lower_rad")
+    )
     before = Pattern(*_posed(a))
     return SwitchingSpec(trial, before, after, detector, sw["ramp_s"], gait=sw.get("gait"))
 
@@ -723,7 +772,7 @@ def _transition_summary(sw: dict, transition: str, runs: list[dict], out: Path):
         },
         out / f"fig13_{transition}.png",
         ylabel=SIGNAL_LABELS[signal],
-        threshold=sw["calibrated"][transition]["threshold_rad"],
+        threshold=_band_or_threshold(sw["calibrated"][transition]),
         title=f"{transition}, seed {shown}: what the detector reads, with and without "
         "switching (paper Fig. 13)",
     )
@@ -731,6 +780,13 @@ def _transition_summary(sw: dict, transition: str, runs: list[dict], out: Path):
         if i % sw["repeats"] != shown:
             r["trace"] = None
     return summary, path
+
+
+def _band_or_threshold(calibrated: dict):
+    """What Fig. 13 draws of the detector: its threshold, or both ends of its band."""
+    if calibrated.get("lower_rad") is None:
+        return calibrated["threshold_rad"]
+    return (calibrated["lower_rad"], calibrated["threshold_rad"])
 
 
 def figure_seed(with_runs: list[dict]) -> int:
@@ -849,9 +905,13 @@ def fall_rows(per: dict) -> list[dict]:
 def switching_rows(summary: dict) -> list[dict]:
     """Falls and arrivals over the switching walks, with and without switching."""
     sw, rows = summary["switching"], []
-    signal = summary["switching_settings"]["calibrated"]["flat_to_up10"]["signal"]
+    calibrated = summary["switching_settings"]["calibrated"]
     for transition, paper_without in (("flat_to_up10", "falls"), ("down10_to_flat", "-")):
         s = sw[transition]
+        detector = calibrated[transition]
+        signal = detector["signal"] + (
+            ", outside its band" if detector["direction"] == "outside" else ""
+        )
         rows.append(
             {
                 "quantity": f"{transition}: falls without / with switching",
@@ -926,6 +986,7 @@ SWITCHING_OPTIONS = (
     "switch_target",
     "switch_duration",
     "detector_signal",
+    "detector_direction",
 )
 
 

@@ -32,7 +32,9 @@ logged after the checkpoint (the runner was killed between the two writes) is re
 point by point against the log and told the logged outcomes without running it again, and an
 incomplete batch or a torn last line is cut off and run again. A resume whose identity
 (budget, batch size, seed, timeout, optimizer name/bounds/seed/options, trial and ``physical``
-names, ``describe``) differs from the stored one is refused with ``RunDirectoryError``; a new run
+names, a dataclass trial's fields, ``describe``) differs from the stored one is refused with
+``RunDirectoryError`` (a trial field declared with ``added_field`` is left out of the identity
+while it holds its default, so folders written before it existed resume); a new run
 into a directory that holds a run is refused too. Nothing is ever overwritten. ``n_jobs``,
 ``backend`` and ``scheduler`` may differ between sessions of the same run. ``resume=True`` on an
 empty or missing directory starts the run. The run holds the directory's lock from start to end

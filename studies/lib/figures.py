@@ -293,13 +293,14 @@ def switching_pitch(
     path: Path,
     *,
     title="",
-    threshold: float | None = None,
+    threshold: float | Sequence[float] | None = None,
     ylabel: str = "torso pitch (deg, + forward)",
 ) -> Path:
     """The paper's Fig. 13 (a, c): torso pitch over time with and without switching.
 
     ``runs``: label -> {"t": [...], "pitch": [...] (rad), "switch_t": float | None,
-    "fell_t": float | None}.
+    "fell_t": float | None}; ``threshold``: the detector's threshold (rad), or both ends of
+    its band.
     """
     fig, ax = plt.subplots(figsize=(8, 3.6))
     for label, run in runs.items():
@@ -326,8 +327,10 @@ def switching_pitch(
                 color=line.get_color(),
                 zorder=3,
             )
-    if threshold is not None:
-        ax.axhline(np.degrees(threshold), c="grey", lw=0.8, ls=":", label="detector threshold")
+    lines = [] if threshold is None else np.atleast_1d(np.asarray(threshold, dtype=float))
+    for i, value in enumerate(lines):
+        label = "detector threshold" if i == 0 else None
+        ax.axhline(np.degrees(value), c="grey", lw=0.8, ls=":", label=label)
     ax.set_xlabel("time (s)")
     ax.set_ylabel(ylabel)
     ax.legend(fontsize=8)

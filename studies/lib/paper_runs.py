@@ -468,6 +468,13 @@ def departures(cfg: Mapping) -> list[str]:
         notes.append("--quick: a few short trials, a smoke run; the numbers mean nothing")
     if cfg.get("batch_size", 1) != 1:
         notes.append(f"batches of {cfg['batch_size']} trials (the paper learns after every trial)")
+    if cfg.get("gait", "default") != "default":
+        notes.append(f"the NAO's {cfg['gait']} gait (robots.nao), not the default gait's model")
+    if cfg.get("slope_lean"):
+        notes.append(
+            f"torso leant into each slope by {cfg['slope_lean']:g} of its angle "
+            "(robots.switching.slope_torso_lean)"
+        )
     return notes
 
 

@@ -82,10 +82,23 @@ def test_detector_direction_above():
     assert det.fired_at == pytest.approx(0.02)
 
 
+def test_detector_outside_a_band_fires_whichever_way_the_signal_leaves_it():
+    cfg = instant_detector(0.2, direction="outside", lower_rad=-0.1)
+    up, down = PitchDetector(cfg), PitchDetector(cfg)
+    assert feed(up, [0.0, 0.01, 0.02], [0.1, 0.19, 0.25]) == [False, False, True]
+    assert feed(down, [0.0, 0.01, 0.02], [0.0, -0.05, -0.15]) == [False, False, True]
+    with pytest.raises(ValueError, match="lower_rad=None: expected a finite number"):
+        DetectorConfig(direction="outside", threshold_rad=0.1)
+    with pytest.raises(ValueError, match="lower_rad=0.3: expected a finite number in"):
+        DetectorConfig(direction="outside", threshold_rad=0.1, lower_rad=0.3)
+    with pytest.raises(ValueError, match="lower_rad=0.0: expected None unless"):
+        DetectorConfig(direction="above", lower_rad=0.0)
+
+
 @pytest.mark.parametrize(
     "field, value, match",
     [
-        ("direction", "sideways", "below"),
+        ("direction", "sideways", "outside"),
         ("threshold_rad", math.nan, "threshold_rad"),
         ("hold_s", -1.0, "hold_s"),
         ("filter_s", "0.1", "filter_s"),

@@ -269,3 +269,13 @@ def test_evaluate_points_runs_every_point_and_reuses_its_cache(tmp_path):
     stats = pr.neuron_efficiency(evals)
     assert (stats["best"], stats["worst_succeeding"], stats["failing"]) == (0.4, 0.2, 1)
     assert pr.evaluate_points(None, points, 0, 1, "sequential", cache=cache) == evals
+
+
+def test_departures_name_every_setting_that_is_not_the_papers():
+    paper = {"target_m": 1.5, "batch_size": 1}
+    assert pr.departures(paper) == []
+    notes = pr.departures({**paper, "gait": "balanced", "slope_lean": 0.333, "batch_size": 4})
+    assert any("batches of 4" in n for n in notes)
+    assert any("balanced gait" in n for n in notes)
+    assert any("leant into each slope by 0.333" in n for n in notes)
+    assert pr.departures({**paper, "gait": "default", "slope_lean": 0.0}) == []

@@ -254,6 +254,36 @@ def test_measured_thresholds_lie_beyond_the_own_terrain_extreme_by_the_margin():
     assert cal3["down10_to_flat"]["threshold_rad"] == pytest.approx(0.0 - margin)
 
 
+def test_an_outside_detector_fires_beyond_the_own_terrain_band_either_way():
+    parser = slopes.build_parser()
+    args = parser.parse_args(["--threshold-margin", "1", "--detector-direction", "outside"])
+    sw = slopes.switching_settings(args, quick=False)
+    assert {d["direction"] for d in sw["detectors"].values()} == {"outside"}
+    patterns = {
+        "flat": _walks([0.02, -0.01, None], [0.09, 0.12, None]),
+        "down10": _walks([0.0, 0.01], [0.08, 0.11]),
+    }
+    cal = slopes.calibrate_detectors(sw, patterns)
+    margin = np.radians(1.0)
+    down = cal["down10_to_flat"]
+    assert down["lower_rad"] == pytest.approx(0.0 - margin)
+    assert down["threshold_rad"] == pytest.approx(0.11 + margin)
+    assert down["threshold_source"] == "measured band"
+    assert slopes._band_or_threshold(down) == (down["lower_rad"], down["threshold_rad"])
+    spec = slopes.switching_spec(
+        {**sw, "calibrated": cal},
+        "down10_to_flat",
+        {t: {"params": [0.5] * 3, "ankle_offset_rad": 0.0} for t in ("down10", "flat")},
+        seed=0,
+        switch=True,
+        record=False,
+    )
+    assert spec.detector.direction == "outside" and spec.detector.lower_rad == down["lower_rad"]
+    given = ["--detector-direction", "outside", "--threshold-flat-to-up10", "3"]
+    with pytest.raises(UsageError, match="--threshold-flat-to-up10 3.0: a given threshold needs"):
+        slopes.switching_settings(parser.parse_args(given), quick=False)
+
+
 def test_bad_switching_options_are_refused():
     parser = slopes.build_parser()
     with pytest.raises(UsageError, match="threshold-margin"):

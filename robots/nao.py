@@ -237,6 +237,7 @@ STEPPING_PROVENANCE = {
     "seed": 1,
     "adopted": False,
     "result": "no steady 120 s walk: 305 of 360 gaits held both 30 s walks, none steady",
+    "version": "0.3.2: its objective had no alternation term (the study scores it since 0.3.4)",
 }
 # A balanced gait (NAOSettings(gait="balanced"); a departure from the model above, off by
 # default): NAO_GAIT's CPG with the compliant robot's balance reflexes (robots.compliant.gait's

@@ -27,8 +27,20 @@ STEADY_STRIDES = 10  # the last strides judged (5 per foot)
 STEADY_TIME_CV = 0.10
 STEADY_LENGTH_CV = 0.15
 MIN_STRIDE_M = 0.05
+# which rule ``steady`` is: a study whose reward reads it stores this, so a folder scored by an
+# older rule is refused on --resume instead of mixing two rules in one search
+RULE = "0.3.4: CVs, mean stride and alternating feet"
 ALTERNATION_BAND = (0.25, 0.75)  # where the other foot's touch-down falls in a stride (share)
 MIN_ALTERNATION = 0.8
+
+
+def check_rule(stored) -> None:
+    """Refuse a study's stored ``stride_rule`` that is not this ``RULE`` (one line)."""
+    if stored != RULE:
+        raise ValueError(
+            f"stride_rule {stored!r}: the folder's rewards were scored by another stride rule; "
+            f"expected {RULE!r} (start the study in a new folder)"
+        )
 
 
 class StrideLog:
@@ -93,11 +105,15 @@ def judge(strides: list, walked_through: bool) -> dict:
 
 
 def touchdown_times(strides: list) -> tuple[np.ndarray, np.ndarray]:
-    """Each foot's touch-down times (sorted), from its strides' starts and ends."""
-    times: tuple[set, set] = (set(), set())
-    for foot, end, duration, _ in strides:
-        times[int(foot)].update((round(float(end) - float(duration), 9), round(float(end), 9)))
-    return tuple(np.array(sorted(t), dtype=float) for t in times)
+    """Each foot's touch-down times (sorted): its first stride's start, then every stride's end.
+    (Only the first start is used: a later start is the previous stride's end, and computing it
+    as end - duration from rounded report fields would count it twice, a hair apart.)"""
+    out = []
+    for foot in (0, 1):
+        own = sorted((float(s[1]), float(s[2])) for s in strides if int(s[0]) == foot)
+        times = [own[0][0] - own[0][1]] + [end for end, _ in own] if own else []
+        out.append(np.array(times, dtype=float))
+    return tuple(out)
 
 
 def alternation(window: list, touchdowns: tuple) -> float:

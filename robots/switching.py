@@ -73,7 +73,13 @@ def slope_torso_lean(slope_deg: float, share: float) -> float:
     angle, forward on an uphill (+), back on a downhill (-); 0 on flat ground."""
     slope_ankle_offset(slope_deg)  # validates the slope
     checks.number("share", share, 0.0, 1.0)
-    return float(share) * math.radians(slope_deg)
+    lean = float(share) * math.radians(slope_deg)
+    if abs(lean) > MAX_TORSO_LEAN_RAD:
+        raise ValueError(
+            f"share={share!r} of a {slope_deg!r} deg slope leans {lean:.3f} rad: expected at "
+            f"most {MAX_TORSO_LEAN_RAD} rad"
+        )
+    return lean
 
 
 # ---------------------------------------------------------------------------------- detector

@@ -50,6 +50,7 @@ from hybrid import Outcome
 from robots.compliant import CompliantHumanoid, ImpedanceConfig
 from robots.compliant.gait import GaitConstants, ReflexConfig
 from robots.spec import Perturbations, TrialSpec
+from robots.strides import RULE, check_rule
 from robots.trial import run_trial
 from studies.lib import common, robustness
 from studies.lib.learning import LearningRun, best_record, execute
@@ -217,6 +218,7 @@ def settings(args) -> dict:
         "quick": bool(args.quick),
         "optimizer": "cmaes",
         "optimizer_options": {"x0": "center"},
+        "stride_rule": RULE,  # the reward reads steady: older rules' folders are refused
     }
 
 
@@ -242,6 +244,7 @@ def plan_of(cfg: dict) -> LearningRun:
 
 
 def check_settings(cfg: dict) -> None:
+    check_rule(cfg.get("stride_rule"))
     make_trial(cfg)
     plan_of(cfg).make_optimizer()
 

@@ -63,7 +63,13 @@ from robots.nao import (
     NAOSettings,
 )
 from robots.spec import TrialSpec
-from robots.strides import STEADY_STRIDES, judge_window, touchdown_times
+from robots.strides import (
+    RULE,
+    STEADY_STRIDES,
+    check_rule,
+    judge_window,
+    touchdown_times,
+)
 from robots.trial import run_trial
 from studies.lib import common, robustness
 from studies.lib.learning import LearningRun, best_record, execute
@@ -341,7 +347,7 @@ def build_parser():
         "--span",
         type=common.finite_float,
         default=1.0,
-        help="scale of every setting's box half-width (SETTINGS), > 0",
+        help="scale of every setting's box half-width (SETTINGS, BALANCED_SETTINGS), > 0",
     )
     parser.add_argument(
         "--gait",
@@ -389,6 +395,7 @@ def settings(args) -> dict:
         "quick": bool(args.quick),
         "optimizer": "cmaes",
         "optimizer_options": {"x0": "center"},
+        "stride_rule": RULE,  # the reward reads steady: older rules' folders are refused
     }
 
 
@@ -411,6 +418,7 @@ def plan_of(cfg: dict) -> LearningRun:
 
 
 def check_settings(cfg: dict) -> None:
+    check_rule(cfg.get("stride_rule"))
     make_trial(cfg)
     plan_of(cfg).make_optimizer()
 

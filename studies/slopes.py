@@ -20,7 +20,9 @@ target on its own terrain in --pattern-checks noisy walks (--pattern best: the p
 still checked). The detector direction is the measured one (``DIRECTIONS``: onto the uphill
 the torso tips back, "below"; off the downhill it tips forward, "above"), and by default its
 threshold is measured: the extreme of the filtered torso pitch towards that direction over the
-first pattern's own-terrain check walks, plus --threshold-margin. On --resume the switching
+first pattern's own-terrain check walks, plus --threshold-margin. --detector-direction outside
+fires instead when the filtered signal leaves the band of those walks (their min and max, each
+widened by --threshold-margin), either way. On --resume the switching
 options come from the command line: the learnt maps are reused, the pattern checks
 (patterns.json) and the switching runs are redone only if their settings changed.
 The filmstrips of Fig. 13 (b, d) are not drawn.
@@ -47,7 +49,7 @@ the slope by SHARE of its angle (``robots.switching.slope_torso_lean``: the iner
 controller's torso-pitch target, forward on the uphill, back on the downhill), in the learning
 runs, the pattern checks and the switching walks, and switching blends the lean with the rest
 of the pattern. Why (measured on the balanced gait, docs/measurements.md): with the gait's own
-target its flat walker creeps up the 10° uphill (0.4-1.4 m in 30 s) and no learning run found an
+target its flat walker creeps up the 10° uphill (0.2-1.4 m in 30 s) and no learning run found an
 uphill success; leant forward by 0.06 rad it reaches 1.5 m in 19-25 s in 4 of 4 walks.
 """
 
@@ -577,8 +579,9 @@ def choose_patterns(sw: dict, results: dict, out: Path, args) -> dict:
 
 
 def calibrate_detectors(sw: dict, patterns: dict) -> dict:
-    """Each transition's DetectorConfig fields. The direction is ``DIRECTIONS``'; the
-    threshold is the command line's, else measured: the extreme, towards that direction, of the
+    """Each transition's DetectorConfig fields. With --detector-direction outside, the band of
+    the first pattern's own-terrain check walks (``_band_detector``). Otherwise the direction
+    is ``DIRECTIONS``' and the threshold is the command line's, else measured: the extreme, towards that direction, of the
     filtered torso pitch in the first pattern's own-terrain check walks, plus the margin.
 
     Why (measured on the seed-0 maps, issue #8): the former fixed thresholds (+8 deg "above" on

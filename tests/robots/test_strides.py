@@ -1,5 +1,6 @@
 """Strides from foot touch-downs and the steadiness rule (robots/strides.py)."""
 
+import numpy as np
 import pytest
 
 from robots import TrialSpec, run_trial
@@ -10,7 +11,9 @@ from robots.strides import (
     STEADY_STRIDES,
     StrideLog,
     judge,
+    judge_window,
     plot_strides,
+    touchdown_times,
 )
 from tests.robots.trial_helpers import compliant_spec
 
@@ -71,6 +74,30 @@ def test_feet_that_land_together_are_a_hop_not_a_steady_walk():
     report = judge(hop, walked_through=True)
     assert report["stride_time_cv"] < 0.1 and report["stride_length_mean_m"] > 0.05
     assert report["stride_alternation"] == 0.0 and not report["steady"]
+
+
+def test_alternation_survives_the_reports_rounding_on_a_control_grid():
+    log = StrideLog()
+    period, dt = 1.09, 1.0 / 120.0  # the NAO's stepping rhythm on its control grid
+    for k in range(int(30 / dt)):
+        t = k * dt
+        phase = (t % period) / period
+        left, right = phase >= 0.3, not 0.5 <= phase < 0.8
+        log.update(t, (left, right), lambda i, t=t: t / period * 0.06)
+    report = judge(log.strides(), walked_through=True)
+    assert report["stride_alternation"] == 1.0 and report["steady"]
+    rounded = list(  # the fields a TrialResult keeps, rounded to 4 decimals
+        zip(
+            report["stride_feet"],
+            report["stride_end_s"],
+            report["stride_times_s"],
+            report["stride_lengths_m"],
+        )
+    )
+    touchdowns = touchdown_times(rounded)
+    assert all(np.all(np.diff(t) > 0.5) for t in touchdowns)  # no touch-down counted twice
+    window = judge_window(rounded[-STEADY_STRIDES:], touchdowns)
+    assert window["stride_alternation"] == 1.0 and window["steady"]
 
 
 def test_a_walk_whose_feet_alternate_only_sometimes_is_not_steady():

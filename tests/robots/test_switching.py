@@ -153,6 +153,8 @@ def test_slope_lean_leans_into_the_slope_by_its_share_of_the_angle():
         slope_torso_lean(10.0, 1.5)
     with pytest.raises(ValueError, match="slope_deg"):
         slope_torso_lean(50.0, 0.1)
+    with pytest.raises(ValueError, match="leans 0.698 rad: expected at most 0.5 rad"):
+        slope_torso_lean(40.0, 1.0)
 
 
 def test_a_patterns_lean_moves_the_ankle_controllers_target_and_blends_at_the_switch():

@@ -1,4 +1,5 @@
 import json
+import shutil
 
 import numpy as np
 import pytest
@@ -9,7 +10,8 @@ from robots.nao import (
     NAO_STEPPING_GAIT,
     NAO_STEPPING_WALKER,
 )
-from studies import nao_gait
+from robots.strides import RULE
+from studies import design, nao_gait
 
 STUDY = nao_gait
 QUICK_ARGS = ["--n-jobs", "1"]
@@ -105,3 +107,28 @@ def test_the_stepping_gaits_constants_name_the_run_that_found_them():
     assert command.startswith("python -m studies.nao_gait")
     args = nao_gait.build_parser().parse_args(command.split()[3:])
     assert args.seed == STEPPING_PROVENANCE["seed"] and args.budget >= 1
+
+
+@pytest.mark.parametrize("study", [nao_gait, design])
+def test_a_folder_scored_by_an_older_stride_rule_is_refused_on_resume(study, tmp_path, capsys):
+    cfg = study.settings(study.build_parser().parse_args(["--quick"]))
+    assert cfg["stride_rule"] == RULE
+    study.check_settings(cfg)
+    old = {k: v for k, v in cfg.items() if k != "stride_rule"}  # as written before 0.3.4
+    with pytest.raises(ValueError, match="stride_rule None: the folder's rewards were scored"):
+        study.check_settings(old)
+
+
+def test_resuming_a_folder_without_the_stride_rule_is_refused_in_one_line(
+    quick_out, tmp_path, capsys
+):
+    old = tmp_path / "old"
+    shutil.copytree(quick_out, old)
+    stored = json.loads((old / "study.json").read_text())
+    del stored["stride_rule"]
+    (old / "study.json").write_text(json.dumps(stored))
+    before = (old / "trials.jsonl").read_bytes()
+    assert nao_gait.main(["--resume", str(old), "--n-jobs", "1"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "stride_rule None" in err[0], err
+    assert (old / "trials.jsonl").read_bytes() == before

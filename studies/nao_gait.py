@@ -23,16 +23,19 @@ walk breaks at a small change of its parameters scores low. A walk *holds* when 
 nor leaves the ±0.5 m lane for its whole ``--duration``. A holding walk is scored on every
 window of 10 consecutive strides (``robots.strides.STEADY_STRIDES``) ending after ``SKIP_S`` (the
 walk's regime, not its start): what the stride verdict would be if the walk ended there. A
-window's soft score is
+window's soft score is the product
 
-    min(1, L / 0.06) + min(1, 0.08 / cv_T) + min(1, 0.12 / cv_L) + min(1, a / 0.9)   (in [0, 4])
+    min(1, L / 0.06) × min(1, 0.08 / cv_T) × min(1, 0.12 / cv_L) × min(1, a / 0.9)   (in [0, 1])
 
 (L: its mean stride length in m, cv_T / cv_L: the coefficients of variation of its stride times
 and lengths, a: the share of its strides the other foot's touch-down splits,
 ``robots.strides.alternation``; the ``robots.strides`` rule asks for L >= 0.05, cv_T <= 0.10,
 cv_L <= 0.15, a >= 0.8, the terms saturate a margin inside it), and the walk's score is the
-median window's soft score plus 2 × the share of its windows that pass the rule (in [0, 6]: a
-walk whose verdict is steady wherever it ends scores 6). A gait succeeds when all its walks hold;
+median window's soft score plus the share of its windows that pass the rule (in [0, 2]: a walk
+whose verdict is steady wherever it ends scores 2). A product, not a sum (the objective before
+version 0.3.5, ``OBJECTIVE_VERSION``): a sum let regular stepping in place score 3 of 4 with
+strides of 5 mm, and the searches drifted there (measured: the placed box's best gaits after 48
+trials); in a product no term can stand in for another. A gait succeeds when all its walks hold;
 its reward is its walks' mean score. A failed gait's reward is its walks' mean survival share in
 [0, 1]; ``cmaes`` ranks every success above every failure.
 
@@ -117,6 +120,44 @@ BALANCED_SETTINGS: tuple[tuple[str, float], ...] = (
     ("reflex.heading_gain", 0.5),
     ("reflex.knee_gate_share", 0.3),
 )
+# the placed gait's box (--gait placed): the stepping gait with the balance reflexes' sagittal
+# foot placement (robots.compliant.gait.BalanceReflexes: a swing hip flexes further when the CoM is
+# ahead of the support centre or faster than target_speed) and its hip-pitch amplitude x 1.5; every
+# other reflex is off at the centre (steering and torso feedback are searched from 0).  Why: in
+# scratch walks of 30 s that gait alternated regularly (1.09 s, 3.5 cm strides, CVs 0.05 / 0.19)
+# where the stepping gait's own 2.2-2.4 cm steps are the shortest of any NAO gait that steps.
+SAGITTAL_REFLEX = {
+    "torso_hip_gain": 0.0,
+    "target_torso_pitch": NAO_STEPPING_GAIT["target_torso_pitch"],
+    "torso_roll_gain": 0.0,
+    "placement_pos_gain": 0.3,
+    "placement_vel_gain": 0.0,
+    "lateral_pos_gain": 0.0,
+    "lateral_vel_gain": 0.0,
+    "target_speed": 0.05,
+    "heading_gain": 0.0,
+    "lane_gain": 0.3,
+    "speed_filter_s": 0.05,
+    "modulation_ramp_s": 0.0,
+    "knee_gate_share": 1.0,
+    "foot_half_spacing_m": 0.05,
+    "sole_levelling": False,
+}
+PLACED_BASE = {
+    **NAO_STEPPING_GAIT,
+    "amplitude": {
+        **NAO_STEPPING_GAIT["amplitude"],
+        "hip_pitch": 1.5 * NAO_STEPPING_GAIT["amplitude"]["hip_pitch"],
+    },
+    "reflex": SAGITTAL_REFLEX,
+}
+PLACED_SETTINGS: tuple[tuple[str, float], ...] = SETTINGS + (
+    ("reflex.placement_pos_gain", 0.3),
+    ("reflex.placement_vel_gain", 0.3),
+    ("reflex.target_speed", 0.05),
+    ("reflex.torso_hip_gain", 0.1),
+    ("reflex.heading_gain", 0.5),
+)
 # hard limits of a setting (amplitudes, gains and friction are >= 0; the phase is in degrees)
 LIMITS = {
     "amplitude.hip_roll": (0.0, 3.0),
@@ -165,13 +206,16 @@ BOXES = {
         NAO_BALANCED_WALKER,
         BALANCED_SETTINGS,
     ),
+    "placed": GaitBox("stepping", PLACED_BASE, NAO_STEPPING_WALKER, PLACED_SETTINGS),
 }
 DIM = BOXES["stepping"].dim
 JITTER = 0.005  # robots.spec.Perturbations' parameter jitter
 WALKS = 2  # the parameters as they are, and jittered once
 SKIP_S = 10.0
 LENGTH_GOAL_M, TIME_CV_GOAL, LENGTH_CV_GOAL, ALTERNATION_GOAL = 0.06, 0.08, 0.12, 0.9
-STEADY_WEIGHT = 2.0
+STEADY_WEIGHT = 1.0
+# which objective scored a folder's gaits: a resume of a folder scored by another is refused
+OBJECTIVE_VERSION = "0.3.5: the product of the window terms"
 
 
 def _get(gait: dict, key: str) -> float:
@@ -228,19 +272,18 @@ def stride_windows(result, skip_s: float = SKIP_S) -> list[dict]:
 
 
 def window_score(window: dict) -> float:
-    """min(1, L / 0.06) + min(1, 0.08 / cv_T) + min(1, 0.12 / cv_L) + min(1, a / 0.9), in
-    [0, 4]."""
+    """min(1, L / 0.06) × min(1, 0.08 / cv_T) × min(1, 0.12 / cv_L) × min(1, a / 0.9), in
+    [0, 1] (an undefined CV scores 0)."""
     score = min(1.0, max(0.0, window["length_m"]) / LENGTH_GOAL_M)
-    score += min(1.0, window["alternation"] / ALTERNATION_GOAL)
-    if window["time_cv"] is not None:
-        score += min(1.0, TIME_CV_GOAL / max(window["time_cv"], 1e-9))
-    if window["length_cv"] is not None:
-        score += min(1.0, LENGTH_CV_GOAL / max(window["length_cv"], 1e-9))
+    score *= min(1.0, window["alternation"] / ALTERNATION_GOAL)
+    for key, goal in (("time_cv", TIME_CV_GOAL), ("length_cv", LENGTH_CV_GOAL)):
+        cv = window[key]
+        score *= 0.0 if cv is None else min(1.0, goal / max(cv, 1e-9))
     return float(score)
 
 
 def walk_score(windows: list[dict]) -> float:
-    """The objective's score of one holding walk, in [0, 6] (module docstring)."""
+    """The objective's score of one holding walk, in [0, 2] (module docstring)."""
     if not windows:
         return 0.0
     median = float(np.median([window_score(w) for w in windows]))
@@ -306,7 +349,7 @@ class GaitTrial:
         gait, params = gait_of(unit, self.span, self.box)
         rng = np.random.default_rng(int(seed))
         jittered = np.clip(np.add(params, rng.normal(0.0, self.jitter, 3)), 0.0, 1.0)
-        walks = [walk(gait, p, self.duration_s, seed, self.gait) for p in (params, jittered)]
+        walks = [walk(gait, p, self.duration_s, seed, self.box.gait) for p in (params, jittered)]
         windows = [stride_windows(r) for r in walks]
         scores = [walk_score(w) for w in windows]
         metrics = {
@@ -338,7 +381,14 @@ class BalancedGaitTrial(GaitTrial):
     gait: ClassVar[str] = "balanced"
 
 
-TRIALS = {"stepping": GaitTrial, "balanced": BalancedGaitTrial}
+@dataclass(frozen=True)
+class PlacedGaitTrial(GaitTrial):
+    """The runner's trial over the placed gait's box (``--gait placed``)."""
+
+    gait: ClassVar[str] = "placed"
+
+
+TRIALS = {"stepping": GaitTrial, "balanced": BalancedGaitTrial, "placed": PlacedGaitTrial}
 
 
 def build_parser():
@@ -396,6 +446,7 @@ def settings(args) -> dict:
         "optimizer": "cmaes",
         "optimizer_options": {"x0": "center"},
         "stride_rule": RULE,  # the reward reads steady: older rules' folders are refused
+        "objective_version": OBJECTIVE_VERSION,
     }
 
 
@@ -419,6 +470,11 @@ def plan_of(cfg: dict) -> LearningRun:
 
 def check_settings(cfg: dict) -> None:
     check_rule(cfg.get("stride_rule"))
+    if cfg.get("objective_version") != OBJECTIVE_VERSION:
+        raise ValueError(
+            f"objective_version {cfg.get('objective_version')!r}: the folder's gaits were scored "
+            f"by another objective; expected {OBJECTIVE_VERSION!r} (start the study in a new folder)"
+        )
     make_trial(cfg)
     plan_of(cfg).make_optimizer()
 
@@ -446,7 +502,7 @@ def summarise(cfg: dict, result, trial: GaitTrial, command: str) -> dict:
     successes = [r for r in records if r["success"]]
     best = best_record(records)
     gait, params = gait_of(best["unit"], trial.span, trial.box)
-    check = long_walk(gait, params, cfg["check_duration_s"], trial.gait)
+    check = long_walk(gait, params, cfg["check_duration_s"], trial.box.gait)
     centre = trial(np.full(trial.box.dim, 0.5), cfg["seed"])
     simulations = robustness.simulations(records)
     return {
@@ -470,10 +526,10 @@ def summarise(cfg: dict, result, trial: GaitTrial, command: str) -> dict:
 OBJECTIVE = (
     "success = the gait's walks (its paper parameters, and jittered once by N(0, 0.005)) "
     "neither fall nor leave the ±0.5 m lane for the whole walk; reward = the walks' mean score: "
-    "over the 10-stride windows ending after 10 s, the median of min(1, L/0.06) + "
-    "min(1, 0.08/cv_T) + min(1, 0.12/cv_L) + min(1, alternation/0.9) plus 2 × the share of "
-    "windows steady by the "
-    "robots.strides rule; a failure's reward is its walks' mean survival share"
+    "over the 10-stride windows ending after 10 s, the median of min(1, L/0.06) × "
+    "min(1, 0.08/cv_T) × min(1, 0.12/cv_L) × min(1, alternation/0.9) plus the share of "
+    "windows steady by the robots.strides rule; a failure's reward is its walks' mean survival "
+    "share"
 )
 
 

@@ -51,6 +51,11 @@ runs, the pattern checks and the switching walks, and switching blends the lean 
 of the pattern. Why (measured on the balanced gait, docs/measurements.md): with the gait's own
 target its flat walker creeps up the 10° uphill (0.2-1.4 m in 30 s) and no learning run found an
 uphill success; leant forward by 0.06 rad it reaches 1.5 m in 19-25 s in 4 of 4 walks.
+
+--switch-when no-go (a departure, off by default): a detected terrain change switches only when
+the new terrain's maps say no-go for the pattern walking (eq. (3) at the paper's fixed vigilance,
+``switch_decisions``), so a pattern the new terrain's success map already covers keeps walking
+instead of being blended into another; the paper (and 'detected') switches on every detection.
 """
 
 from __future__ import annotations
@@ -111,6 +116,10 @@ SIGNAL_DIRECTIONS = {
     "torso_pitch": DIRECTIONS,
     "ankle_correction": {"flat_to_up10": "above", "down10_to_flat": "below"},
 }
+# when a detected terrain change switches patterns (--switch-when); "no-go" asks the new terrain's
+# maps at the paper's fixed vigilance (NO_GO_VIGILANCE)
+SWITCH_WHEN = ("detected", "no-go")
+NO_GO_VIGILANCE = -0.15
 BOX_TERRAIN = "up10"  # where --box-trials measure the success share of Omega
 PATTERN_CHOICES = ("reliable", "best")
 CHECKED = "down10_adaptive"  # the run whose best trial and recommendation are re-run
@@ -264,6 +273,15 @@ def build_parser():
     robustness.add_option(parser)
     pr.add_gait_option(parser)
     parser.add_argument(
+        "--switch-when",
+        choices=SWITCH_WHEN,
+        default="detected",
+        help="'detected' (default, the paper): every detected terrain change switches to the "
+        "new terrain's pattern; 'no-go' (a departure): only when eq. (3) on the new terrain's "
+        "maps, at the paper's fixed vigilance, says no-go for the pattern walking "
+        "(switch_decisions)",
+    )
+    parser.add_argument(
         "--slope-lean",
         type=common.finite_float,
         default=0.0,
@@ -344,6 +362,8 @@ def switching_settings(args, quick: bool, learning: dict | None = None) -> dict:
         "pattern": args.pattern,
         "pattern_candidates": candidates,
         "pattern_checks": checks,
+        # stored only when not the paper's, so switching runs cached before it are reused
+        **({"switch_when": args.switch_when} if args.switch_when != "detected" else {}),
         # the learning runs' gait and slope lean (stored only when not the default, so
         # switching runs cached before --gait and --slope-lean are still reused)
         **{k: learning[k] for k in ("gait", "slope_lean") if k in (learning or {})},
@@ -641,6 +661,33 @@ def _band_detector(d: dict, walks: list, margin: float) -> dict:
     }
 
 
+def switch_decisions(patterns: dict, results: dict) -> dict:
+    """--switch-when no-go: per transition, whether a detected change switches. The pattern
+    walking (the first terrain's) is judged by the second terrain's adaptive run's maps: eq. (3)
+    at the paper's fixed vigilance, go when d_f - d_s > NO_GO_VIGILANCE. Go keeps it walking
+    (those maps place it in the new terrain's success region); no-go switches. A run without a
+    success has no success map to vouch for a pattern, so its terrain always switches.
+
+    Why (measured on the balanced gait's maps, docs/measurements.md): the downhill pattern walks
+    on onto the flat (2 of 60 noisy walks fall) and a switch there adds falls (9 of 60), while
+    the flat pattern on the uphill falls (44 of 60) and a switch cuts that; the maps tell the two
+    apart: the downhill pattern's margin on the flat maps is positive, the flat pattern's on the
+    uphill maps below -0.15, in all three seeds."""
+    decisions = {}
+    for transition, (first, second) in TRANSITIONS.items():
+        optimizer = results[f"{second}_adaptive"].optimizer
+        unit = optimizer.to_unit(np.asarray([patterns[first]["params"]], dtype=float))
+        margin = float(optimizer.margin(unit)[0])
+        successes = int(optimizer.status()["n_success"])
+        decisions[transition] = {
+            "margin": margin,
+            "vigilance": NO_GO_VIGILANCE,
+            "maps_successes": successes,
+            "switch": successes == 0 or margin <= NO_GO_VIGILANCE,
+        }
+    return decisions
+
+
 def switching_spec(
     sw: dict, transition: str, patterns: dict, seed: int, switch: bool, record: bool
 ) -> SwitchingSpec:
@@ -660,7 +707,8 @@ def switching_spec(
         record=record,
         init_noise_rad=sw["init_noise_rad"],
     )
-    after = Pattern(*_posed(b)) if switch else None
+    decided = sw.get("decisions", {}).get(transition, {}).get("switch", True)
+    after = Pattern(*_posed(b)) if switch and decided else None
     fields = ("threshold_rad", "direction", "filter_s", "hold_s", "arm_after_s", "signal")
     calibrated = sw["calibrated"][transition]
     detector = DetectorConfig(
@@ -909,6 +957,7 @@ def switching_rows(summary: dict) -> list[dict]:
     """Falls and arrivals over the switching walks, with and without switching."""
     sw, rows = summary["switching"], []
     calibrated = summary["switching_settings"]["calibrated"]
+    decisions = summary["switching_settings"].get("decisions", {})
     for transition, paper_without in (("flat_to_up10", "falls"), ("down10_to_flat", "-")):
         s = sw[transition]
         detector = calibrated[transition]
@@ -923,10 +972,19 @@ def switching_rows(summary: dict) -> list[dict]:
                 "paper": f"{paper_without} / no fall",
                 "note": f"reach the target {s['without']['successes']} / "
                 f"{s['with']['successes']}; switched {s['switched']}/"
-                f"{s['with']['runs']}; detector on {signal}",
+                f"{s['with']['runs']}; detector on {signal}{_decision_note(decisions, transition)}",
             }
         )
     return rows
+
+
+def _decision_note(decisions: dict, transition: str) -> str:
+    """--switch-when no-go: what the new terrain's maps said of the walking pattern."""
+    d = decisions.get(transition)
+    if d is None:
+        return ""
+    verdict = "switch" if d["switch"] else "keep walking"
+    return f"; no-go rule: margin {d['margin']:.3g} on the new maps, {verdict}"
 
 
 def _pair(a, b) -> str:
@@ -990,6 +1048,7 @@ SWITCHING_OPTIONS = (
     "switch_duration",
     "detector_signal",
     "detector_direction",
+    "switch_when",
 )
 
 
@@ -1018,6 +1077,8 @@ def _main(argv=None) -> int:
     sw = switching_settings(args, cfg["quick"], cfg)
     patterns = choose_patterns(sw, results, out, args)
     sw["calibrated"] = calibrate_detectors(sw, patterns)
+    if sw.get("switch_when") == "no-go":
+        sw["decisions"] = switch_decisions(patterns, results)
     summary = {
         "study": "slopes",
         "settings": cfg,

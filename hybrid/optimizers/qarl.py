@@ -530,6 +530,11 @@ class SuccessFailureMaps:
         """Eq. (3)'s go decision for each unit-box row of U at the current vigilance."""
         return self.learner.go(U)
 
+    def margin(self, U: np.ndarray) -> np.ndarray:
+        """d_f - d_s (eqs. (1)-(2)) for each unit-box row of U: eq. (3) says go at a vigilance
+        below it."""
+        return self.learner.margin(np.asarray(U, dtype=float))
+
     def recommendations(self, k: int) -> np.ndarray:
         """``recommend()`` first, then the rule's further candidates (``medoid`` /
         ``deepest``: told successes; ``best``: ``recommend()`` alone)."""

@@ -173,3 +173,15 @@ def test_the_maps_are_public_and_the_others_have_none(name):
     assert np.array_equal(opt.nearest_success_neuron(unit), unit)
     assert opt.go(np.random.default_rng(0).random((5, 3))).shape == (5,)
     assert hybrid.make("cmaes", bounds=[(0, 1)] * 3).map_weights() is None
+
+
+@pytest.mark.parametrize("name", ["qarl", "hybrid"])
+def test_the_public_margin_is_what_the_go_decision_compares_with_the_vigilance(name):
+    opt = hybrid.make(name, bounds=[(0, 1)] * 3, seed=0)
+    for _ in range(3):
+        X = opt.ask(4)
+        opt.tell(X, [hybrid.Outcome(bool(x[0] > 0.5), float(x[0])) for x in X])
+    U = np.random.default_rng(1).random((50, 3))
+    margin = opt.margin(U)
+    assert margin.shape == (50,) and np.ptp(margin) > 0
+    assert np.array_equal(opt.go(U), margin > opt.learner.vigilance)

@@ -52,15 +52,19 @@ def test_a_bad_gait_vector_is_refused(unit):
         nao_gait.gait_of(unit)
 
 
-def test_the_score_saturates_inside_the_stride_rule():
+def test_the_score_saturates_inside_the_stride_rule_and_no_term_stands_in_for_another():
     steady = {"length_m": 0.07, "time_cv": 0.05, "length_cv": 0.1, "alternation": 1.0}
     steady["steady"] = True
-    assert nao_gait.window_score(steady) == 4.0
+    assert nao_gait.window_score(steady) == 1.0
     short = {"length_m": 0.03, "time_cv": 0.16, "length_cv": 0.24, "alternation": 0.45}
     short["steady"] = False
-    assert nao_gait.window_score(short) == pytest.approx(2.0)
-    # median soft score + 2 x the share of steady windows
-    assert nao_gait.walk_score([steady, steady, short]) == pytest.approx(4.0 + 2 * 2 / 3)
+    assert nao_gait.window_score(short) == pytest.approx(0.5**4)
+    # regular stepping in place: every term saturated but the stride length
+    in_place = {**steady, "length_m": 0.003, "steady": False}
+    assert nao_gait.window_score(in_place) == pytest.approx(0.05)
+    assert nao_gait.window_score({**steady, "time_cv": None}) == 0.0
+    # median soft score + the share of steady windows
+    assert nao_gait.walk_score([steady, steady, short]) == pytest.approx(1.0 + 2 / 3)
     assert nao_gait.walk_score([]) == 0.0
 
 
@@ -79,6 +83,28 @@ def test_the_windows_judge_every_10_strides_after_the_start_by_the_stride_rule()
     assert all(w["alternation"] == 1.0 for w in windows)
     Walk.stride_end_s = [float(t // 2 * 2) for t in range(2, 32)]  # both feet land together
     assert not any(w["steady"] or w["alternation"] for w in nao_gait.stride_windows(Walk(), 11.0))
+
+
+def test_the_placed_box_centre_is_the_stepping_gait_with_sagittal_placement():
+    box = nao_gait.BOXES["placed"]
+    gait, params = nao_gait.gait_of(np.full(box.dim, 0.5), box=box)
+    assert box.gait == "stepping" and box.dim == 23 and params == pytest.approx(NAO_STEPPING_WALKER)
+    hip = NAO_STEPPING_GAIT["amplitude"]["hip_pitch"]
+    assert gait["amplitude"]["hip_pitch"] == pytest.approx(1.5 * hip)
+    assert gait["reflex"] == nao_gait.SAGITTAL_REFLEX
+    assert gait["reflex"]["knee_gate_share"] == 1.0 and not gait["reflex"]["sole_levelling"]
+    low, _ = nao_gait.gait_of(np.zeros(box.dim), box=box)
+    assert low["reflex"]["heading_gain"] == 0.0 and low["reflex"]["placement_vel_gain"] == 0.0
+    assert "reflex" not in NAO_STEPPING_GAIT  # the box copies the table
+    assert nao_gait.TRIALS["placed"]().box is box
+
+
+def test_a_folder_scored_by_an_older_objective_is_refused():
+    cfg = nao_gait.settings(nao_gait.build_parser().parse_args(["--quick"]))
+    assert cfg["objective_version"] == nao_gait.OBJECTIVE_VERSION
+    old = {k: v for k, v in cfg.items() if k != "objective_version"}  # before 0.3.5
+    with pytest.raises(ValueError, match="objective_version None: the folder's gaits were scored"):
+        nao_gait.check_settings(old)
 
 
 def test_a_bad_duration_is_refused_in_one_line(tmp_path, capsys):

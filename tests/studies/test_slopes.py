@@ -284,6 +284,56 @@ def test_an_outside_detector_fires_beyond_the_own_terrain_band_either_way():
         slopes.switching_settings(parser.parse_args(given), quick=False)
 
 
+class _Maps:
+    """An optimizer's public maps view, as switch_decisions reads it."""
+
+    def __init__(self, margin: float, successes: int):
+        self.given, self.successes = margin, successes
+
+    def to_unit(self, X):
+        return np.asarray(X, dtype=float)
+
+    def margin(self, U):
+        return np.full(len(U), self.given)
+
+    def status(self):
+        return {"n_success": self.successes}
+
+
+class _Result:
+    def __init__(self, optimizer):
+        self.optimizer = optimizer
+
+
+def test_no_go_switches_only_where_the_new_terrains_maps_refuse_the_walking_pattern():
+    parser = slopes.build_parser()
+    assert "switch_when" not in slopes.switching_settings(parser.parse_args([]), False)
+    sw = slopes.switching_settings(parser.parse_args(["--switch-when", "no-go"]), False)
+    assert sw["switch_when"] == "no-go"
+    patterns = {t: {"params": [0.5] * 3, "ankle_offset_rad": 0.0} for t in slopes.SLOPES}
+    maps = {"up10_adaptive": _Maps(-0.3, 5), "flat_adaptive": _Maps(0.1, 5)}
+    decided = slopes.switch_decisions(patterns, {k: _Result(v) for k, v in maps.items()})
+    assert decided["flat_to_up10"]["switch"] and not decided["down10_to_flat"]["switch"]
+    assert decided["down10_to_flat"]["margin"] == pytest.approx(0.1)
+    at_vigilance = {"up10_adaptive": _Maps(-0.15, 5), "flat_adaptive": _Maps(-0.149, 5)}
+    decided = slopes.switch_decisions(patterns, {k: _Result(v) for k, v in at_vigilance.items()})
+    assert decided["flat_to_up10"]["switch"] and not decided["down10_to_flat"]["switch"]
+    no_success = {"up10_adaptive": _Maps(0.9, 0), "flat_adaptive": _Maps(0.9, 0)}
+    decided = slopes.switch_decisions(patterns, {k: _Result(v) for k, v in no_success.items()})
+    assert all(d["switch"] for d in decided.values())  # no success map to vouch for a pattern
+    cal = {t: {**sw["detectors"][t], "threshold_rad": 0.1} for t in slopes.TRANSITIONS}
+    sw = {
+        **sw,
+        "calibrated": cal,
+        "decisions": slopes.switch_decisions(patterns, {k: _Result(v) for k, v in maps.items()}),
+    }
+    kept = slopes.switching_spec(sw, "down10_to_flat", patterns, 0, switch=True, record=False)
+    switched = slopes.switching_spec(sw, "flat_to_up10", patterns, 0, switch=True, record=False)
+    assert kept.after is None and switched.after is not None
+    assert "keep walking" in slopes._decision_note(sw["decisions"], "down10_to_flat")
+    assert slopes._decision_note({}, "down10_to_flat") == ""
+
+
 def test_bad_switching_options_are_refused():
     parser = slopes.build_parser()
     with pytest.raises(UsageError, match="threshold-margin"):

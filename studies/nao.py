@@ -218,6 +218,7 @@ def _neuron_gains(cfg: dict, evals: dict) -> dict:
         "maps": stats,
         "best_gain": pr.relative_change(on["best"], off["best"]),
         "worst_gain": pr.relative_change(on["worst_succeeding"], off["worst_succeeding"]),
+        "p10_gain": pr.relative_change(on.get("p10_succeeding"), off.get("p10_succeeding")),
     }
 
 
@@ -254,6 +255,8 @@ def seed_values(per_seed: dict) -> dict:
     return {
         "best_gain": pr.percent(n["best_gain"]),
         "worst_gain": pr.percent(n["worst_gain"]),
+        "p10_gain": pr.percent(n.get("p10_gain")),
+        "succeeding": tuple(n["maps"][name]["succeeding"] for name in NEURON_PAIR),
         "ratio_adaptive": adaptive["mean_ratio_late"],
         "ratio_fixed": v["qarl_fixed"]["mean_ratio_late"],
         "ratio_fixed_noqarl": v["noqarl_fixed"]["mean_ratio_late"],
@@ -340,6 +343,20 @@ def cause_rows(summary: dict, values) -> list[dict]:
             "values": values("headroom"),
             "paper": "-",
             "note": "the most the best-neuron row can reach on our walks (it needs 60)",
+        },
+        {
+            "quantity": "cause: succeeding neurons, QARL map minus no-QARL map",
+            "values": [a - b for a, b in values("succeeding")],
+            "paper": "-",
+            "note": "fixed vigilance, per seed: "
+            + ", ".join(f"{a} vs {b}" for a, b in values("succeeding"))
+            + "; the worst row is a minimum over them",
+        },
+        {
+            "quantity": "cause: 10th-percentile succeeding neuron's efficiency, QARL vs not (%)",
+            "values": values("p10_gain"),
+            "paper": "-",
+            "note": "the worst-neuron row with a low quantile instead of the minimum",
         },
         {
             "quantity": "cause: efficiency range of the successful walks (max/min)",

@@ -363,6 +363,8 @@ def neuron_efficiency(evals: Sequence[Mapping]) -> dict:
     Definition: a neuron whose trial fails has efficiency 0 (it does not walk 1.5 m); "best" is
     the maximum over all neurons, "worst" the minimum over the neurons that succeed (a minimum
     over all would be 0 for any map with one failing neuron); the failing ones are counted apart.
+    "p10_succeeding" is the 10th percentile over the neurons that succeed: a minimum over more
+    succeeding neurons reaches further into the region's edge, a low quantile much less.
     """
     effs = np.array([e["efficiency"] for e in evals], dtype=float)
     ok = np.array([e["success"] for e in evals], dtype=bool)
@@ -372,6 +374,8 @@ def neuron_efficiency(evals: Sequence[Mapping]) -> dict:
         "failing": int((~ok).sum()),
         "best": float(effs.max()) if len(effs) else None,
         "worst_succeeding": float(effs[ok].min()) if ok.any() else None,
+        # a low quantile instead of the minimum (the worst-neuron row's cause rows)
+        "p10_succeeding": float(np.percentile(effs[ok], 10)) if ok.any() else None,
         "mean": float(effs.mean()) if len(effs) else None,
     }
 

@@ -44,6 +44,11 @@ def test_quick_run_writes_the_summary_the_table_and_the_figures(quick_out, quick
     assert "change in successes with QARL, fixed vigilance (%)" in rows
     ratio = rows["N_s/N_f, fixed s_vig = -0.15 (mean from trial 3)"]
     assert len(ratio["values"]) == len(SEEDS)
+    counted = rows["cause: succeeding neurons, QARL map minus no-QARL map"]
+    maps = [summary["seeds"][str(s)]["neurons"]["maps"] for s in SEEDS]
+    on, off = nao.NEURON_PAIR
+    assert counted["values"] == [m[on]["succeeding"] - m[off]["succeeding"] for m in maps]
+    assert "cause: 10th-percentile succeeding neuron's efficiency, QARL vs not (%)" in rows
     for name in FIGURES:
         assert (quick_out / name).stat().st_size > 1000
 
@@ -166,6 +171,7 @@ def test_neuron_efficiency_failing_neurons_count_zero_for_best_and_apart_for_wor
         "failing": 1,
         "best": 0.05,
         "worst_succeeding": 0.02,
+        "p10_succeeding": pytest.approx(0.023),  # 10th percentile of the succeeding 0.02, 0.05
         "mean": pytest.approx(0.07 / 3),
     }
     assert pr.relative_change(0.08, 0.05) == pytest.approx(0.6)

@@ -218,7 +218,7 @@ def _neuron_gains(cfg: dict, evals: dict) -> dict:
         "maps": stats,
         "best_gain": pr.relative_change(on["best"], off["best"]),
         "worst_gain": pr.relative_change(on["worst_succeeding"], off["worst_succeeding"]),
-        "p10_gain": pr.relative_change(on.get("p10_succeeding"), off.get("p10_succeeding")),
+        "p10_gain": pr.relative_change(on["p10_succeeding"], off["p10_succeeding"]),
     }
 
 
@@ -255,8 +255,8 @@ def seed_values(per_seed: dict) -> dict:
     return {
         "best_gain": pr.percent(n["best_gain"]),
         "worst_gain": pr.percent(n["worst_gain"]),
-        "p10_gain": pr.percent(n.get("p10_gain")),
-        "succeeding": tuple(n["maps"][name]["succeeding"] for name in NEURON_PAIR),
+        "p10_gain": pr.percent(n["p10_gain"]),
+        "succeeding": tuple(_succeeding(n["maps"][name]) for name in NEURON_PAIR),
         "ratio_adaptive": adaptive["mean_ratio_late"],
         "ratio_fixed": v["qarl_fixed"]["mean_ratio_late"],
         "ratio_fixed_noqarl": v["noqarl_fixed"]["mean_ratio_late"],
@@ -344,14 +344,7 @@ def cause_rows(summary: dict, values) -> list[dict]:
             "paper": "-",
             "note": "the most the best-neuron row can reach on our walks (it needs 60)",
         },
-        {
-            "quantity": "cause: succeeding neurons, QARL map minus no-QARL map",
-            "values": [a - b for a, b in values("succeeding")],
-            "paper": "-",
-            "note": "fixed vigilance, per seed: "
-            + ", ".join(f"{a} vs {b}" for a, b in values("succeeding"))
-            + "; the worst row is a minimum over them",
-        },
+        *_succeeding_rows(summary, values),
         {
             "quantity": "cause: 10th-percentile succeeding neuron's efficiency, QARL vs not (%)",
             "values": values("p10_gain"),
@@ -391,6 +384,29 @@ def cause_rows(summary: dict, values) -> list[dict]:
             }
         )
     return rows
+
+
+def _succeeding(stats: dict) -> int | None:
+    """A map's succeeding neurons (None for a map that learnt no success)."""
+    return None if "skipped" in stats else stats["succeeding"]
+
+
+def _succeeding_rows(summary: dict, values) -> list[dict]:
+    """Succeeding neurons, QARL map minus no-QARL map: only for neurons run as trials (the
+    nearest-success proxy calls every neuron of a map with a success succeeding)."""
+    if summary["settings"]["neuron_eval"] != "trial":
+        return []
+    pairs = values("succeeding")
+    return [
+        {
+            "quantity": "cause: succeeding neurons, QARL map minus no-QARL map",
+            "values": [None if None in p else p[0] - p[1] for p in pairs],
+            "paper": "-",
+            "note": "fixed vigilance, per seed: "
+            + ", ".join(" vs ".join("no map" if v is None else str(v) for v in p) for p in pairs)
+            + "; the worst row is a minimum over them",
+        }
+    ]
 
 
 def _median_text(values) -> str:

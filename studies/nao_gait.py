@@ -9,6 +9,9 @@ searches all 18 with the project's ``cmaes`` (``hybrid.make``) through the proje
 settings. ``--gait balanced`` searches the balanced gait's box instead (``NAO_BALANCED_GAIT``: 20
 settings, ``BALANCED_SETTINGS``: its CPG and ankle-loop settings, the balance reflexes' gains and
 the stepping gait's weight-shift reflex, absent (0) at the centre; 23 numbers with the paper's 3).
+``--gait placed`` searches the stepping gait with the balance reflexes' sagittal foot placement
+(``PLACED_BASE``: 20 settings, ``PLACED_SETTINGS``: the stepping gait's 15, the placement gains,
+the target speed, torso feedback and steering; 23 numbers with the paper's 3).
 
 The box (``BOXES``): each setting in [c - h, c + h] (its half-width h, clipped to ``LIMITS``)
 around the gait's current value c, and each paper parameter in [p - 0.15, p + 0.15] (clipped to
@@ -28,7 +31,8 @@ window's soft score is the product
     min(1, L / 0.06) × min(1, 0.08 / cv_T) × min(1, 0.12 / cv_L) × min(1, a / 0.9)   (in [0, 1])
 
 (L: its mean stride length in m, cv_T / cv_L: the coefficients of variation of its stride times
-and lengths, a: the share of its strides the other foot's touch-down splits,
+and lengths, an undefined one scoring 0, a: the share of its strides the other foot's touch-down
+splits,
 ``robots.strides.alternation``; the ``robots.strides`` rule asks for L >= 0.05, cv_T <= 0.10,
 cv_L <= 0.15, a >= 0.8, the terms saturate a margin inside it), and the walk's score is the
 median window's soft score plus the share of its windows that pass the rule (in [0, 2]: a walk
@@ -123,7 +127,9 @@ BALANCED_SETTINGS: tuple[tuple[str, float], ...] = (
 # the placed gait's box (--gait placed): the stepping gait with the balance reflexes' sagittal
 # foot placement (robots.compliant.gait.BalanceReflexes: a swing hip flexes further when the CoM is
 # ahead of the support centre or faster than target_speed) and its hip-pitch amplitude x 1.5; every
-# other reflex is off at the centre (steering and torso feedback are searched from 0).  Why: in
+# other reflex is off at the centre (steering and torso feedback are searched from 0).  The
+# reflexes' torso-pitch target stays at the stepping gait's, while the box moves the ankle loop's
+# (target_torso_pitch): torso_hip_gain then aims at a slightly different pitch than the ankles.  Why: in
 # scratch walks of 30 s that gait alternated regularly (1.09 s, 3.5 cm strides, CVs 0.05 / 0.19)
 # where the stepping gait's own 2.2-2.4 cm steps are the shortest of any NAO gait that steps.
 SAGITTAL_REFLEX = {
@@ -397,14 +403,15 @@ def build_parser():
         "--span",
         type=common.finite_float,
         default=1.0,
-        help="scale of every setting's box half-width (SETTINGS, BALANCED_SETTINGS), > 0",
+        help="scale of every setting's box half-width (SETTINGS, BALANCED_SETTINGS, "
+        "PLACED_SETTINGS), > 0",
     )
     parser.add_argument(
         "--gait",
         choices=tuple(BOXES),
         default="stepping",
         help="the NAO gait whose box is searched: its table and walker at the centre, its "
-        "settings (SETTINGS, BALANCED_SETTINGS) around them",
+        "settings (SETTINGS, BALANCED_SETTINGS, PLACED_SETTINGS) around them",
     )
     parser.add_argument(
         "--duration",

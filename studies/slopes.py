@@ -54,12 +54,14 @@ uphill success; leant forward by 0.06 rad it reaches 1.5 m in 19-25 s in 4 of 4 
 
 --switch-when no-go (a departure, off by default): a detected terrain change switches only when
 the new terrain's maps say no-go for the pattern walking (eq. (3) at the paper's fixed vigilance,
-``switch_decisions``), so a pattern the new terrain's success map already covers keeps walking
-instead of being blended into another; the paper (and 'detected') switches on every detection.
+``switch_decisions``) or that terrain's run found no success, so a pattern the new terrain's
+success map already covers keeps walking instead of being blended into another (its walks "with
+switching" are then its walks without); the paper (and 'detected') switches on every detection.
 """
 
 from __future__ import annotations
 
+import copy
 import functools
 import json
 import sys
@@ -116,10 +118,9 @@ SIGNAL_DIRECTIONS = {
     "torso_pitch": DIRECTIONS,
     "ankle_correction": {"flat_to_up10": "above", "down10_to_flat": "below"},
 }
-# when a detected terrain change switches patterns (--switch-when); "no-go" asks the new terrain's
-# maps at the paper's fixed vigilance (NO_GO_VIGILANCE)
+# when a detected terrain change switches patterns (--switch-when, the paper's first); "no-go"
+# asks the new terrain's maps at the paper's fixed vigilance (switch_decisions)
 SWITCH_WHEN = ("detected", "no-go")
-NO_GO_VIGILANCE = -0.15
 BOX_TERRAIN = "up10"  # where --box-trials measure the success share of Omega
 PATTERN_CHOICES = ("reliable", "best")
 CHECKED = "down10_adaptive"  # the run whose best trial and recommendation are re-run
@@ -275,11 +276,11 @@ def build_parser():
     parser.add_argument(
         "--switch-when",
         choices=SWITCH_WHEN,
-        default="detected",
+        default=SWITCH_WHEN[0],
         help="'detected' (default, the paper): every detected terrain change switches to the "
         "new terrain's pattern; 'no-go' (a departure): only when eq. (3) on the new terrain's "
-        "maps, at the paper's fixed vigilance, says no-go for the pattern walking "
-        "(switch_decisions)",
+        "maps, at the paper's fixed vigilance, says no-go for the pattern walking, or when the "
+        "new terrain's run found no success (switch_decisions)",
     )
     parser.add_argument(
         "--slope-lean",
@@ -363,7 +364,7 @@ def switching_settings(args, quick: bool, learning: dict | None = None) -> dict:
         "pattern_candidates": candidates,
         "pattern_checks": checks,
         # stored only when not the paper's, so switching runs cached before it are reused
-        **({"switch_when": args.switch_when} if args.switch_when != "detected" else {}),
+        **({"switch_when": args.switch_when} if args.switch_when != SWITCH_WHEN[0] else {}),
         # the learning runs' gait and slope lean (stored only when not the default, so
         # switching runs cached before --gait and --slope-lean are still reused)
         **{k: learning[k] for k in ("gait", "slope_lean") if k in (learning or {})},
@@ -664,9 +665,10 @@ def _band_detector(d: dict, walks: list, margin: float) -> dict:
 def switch_decisions(patterns: dict, results: dict) -> dict:
     """--switch-when no-go: per transition, whether a detected change switches. The pattern
     walking (the first terrain's) is judged by the second terrain's adaptive run's maps: eq. (3)
-    at the paper's fixed vigilance, go when d_f - d_s > NO_GO_VIGILANCE. Go keeps it walking
-    (those maps place it in the new terrain's success region); no-go switches. A run without a
-    success has no success map to vouch for a pattern, so its terrain always switches.
+    at the paper's fixed vigilance (``paper_runs.PAPER_FIXED_VIGILANCE``), go when d_f - d_s is
+    above it. Go keeps it walking (those maps place it in the new terrain's success region);
+    no-go switches. A run without a success has no success map to vouch for a pattern, so its
+    terrain always switches.
 
     Why (measured on the balanced gait's maps, docs/measurements.md): the downhill pattern walks
     on onto the flat (2 of 60 noisy walks fall) and a switch there adds falls (9 of 60), while
@@ -681,9 +683,9 @@ def switch_decisions(patterns: dict, results: dict) -> dict:
         successes = int(optimizer.status()["n_success"])
         decisions[transition] = {
             "margin": margin,
-            "vigilance": NO_GO_VIGILANCE,
+            "vigilance": pr.PAPER_FIXED_VIGILANCE,
             "maps_successes": successes,
-            "switch": successes == 0 or margin <= NO_GO_VIGILANCE,
+            "switch": successes == 0 or margin <= pr.PAPER_FIXED_VIGILANCE,
         }
     return decisions
 
@@ -707,8 +709,7 @@ def switching_spec(
         record=record,
         init_noise_rad=sw["init_noise_rad"],
     )
-    decided = sw.get("decisions", {}).get(transition, {}).get("switch", True)
-    after = Pattern(*_posed(b)) if switch and decided else None
+    after = Pattern(*_posed(b)) if switch and not _kept(sw, transition) else None
     fields = ("threshold_rad", "direction", "filter_s", "hold_s", "arm_after_s", "signal")
     calibrated = sw["calibrated"][transition]
     detector = DetectorConfig(
@@ -723,6 +724,11 @@ def _posed(pattern: dict) -> tuple:
     existed have none."""
     lean = pattern.get("torso_lean_rad", 0.0)
     return tuple(pattern["params"]), pattern["ankle_offset_rad"], lean
+
+
+def _kept(sw: dict, transition: str) -> bool:
+    """--switch-when no-go said go: a detected change on ``transition`` keeps the pattern."""
+    return not sw.get("decisions", {}).get(transition, {}).get("switch", True)
 
 
 def _switch_run(spec: SwitchingSpec) -> dict:
@@ -760,24 +766,29 @@ def switching_study(sw: dict, patterns: dict, out: Path, args) -> tuple[dict, li
         ):  # finished before: not repeated
             runs_of[transition] = stored["without"] + stored["with"]
         else:
+            conditions = (False,) if _kept(sw, transition) else (False, True)
             pending += [
                 (
                     transition,
                     switching_spec(sw, transition, patterns, seed, switch, record=(seed == 0)),
                 )
-                for switch in (False, True)
+                for switch in conditions
                 for seed in range(sw["repeats"])
             ]
     if pending:
         common.say(
             f"[slopes] switching: {len(pending)} walks "
-            f"({sw['repeats']} per transition with and without switching)"
+            f"({sw['repeats']} per transition and condition)"
         )
         done = pr.run_calls(
             [functools.partial(_switch_run, spec) for _, spec in pending], args.n_jobs, args.backend
         )
         for transition in TRANSITIONS:
             mine = [r for (t, _), r in zip(pending, done) if t == transition]
+            if mine and _kept(sw, transition):
+                # the maps said go: the walks "with switching" never switch, so they are the
+                # walks without switching (the same specs), not simulated twice
+                mine = mine + copy.deepcopy(mine)
             if mine:
                 runs_of[transition] = mine
     summary, paths = {}, []
@@ -983,8 +994,11 @@ def _decision_note(decisions: dict, transition: str) -> str:
     d = decisions.get(transition)
     if d is None:
         return ""
-    verdict = "switch" if d["switch"] else "keep walking"
-    return f"; no-go rule: margin {d['margin']:.3g} on the new maps, {verdict}"
+    verdict = "switch" if d["switch"] else "keep walking (with = without)"
+    return (
+        f"; no-go rule: margin {d['margin']:.3g} on the new maps against "
+        f"{d['vigilance']:g}, {verdict}"
+    )
 
 
 def _pair(a, b) -> str:

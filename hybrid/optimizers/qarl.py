@@ -514,7 +514,8 @@ def pairwise(A: np.ndarray, B: np.ndarray, reduce) -> np.ndarray:
 
 class SuccessFailureMaps:
     """The public view of an optimizer's success and failure maps (``self.learner``), for
-    studies and benchmarks: map weights, the winning success neuron, the go/no-go decision."""
+    studies and benchmarks: map weights, the winning success neuron, the go/no-go decision and
+    its margin."""
 
     learner: SuccessFailureLearner
 

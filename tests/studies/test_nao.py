@@ -44,10 +44,8 @@ def test_quick_run_writes_the_summary_the_table_and_the_figures(quick_out, quick
     assert "change in successes with QARL, fixed vigilance (%)" in rows
     ratio = rows["N_s/N_f, fixed s_vig = -0.15 (mean from trial 3)"]
     assert len(ratio["values"]) == len(SEEDS)
-    counted = rows["cause: succeeding neurons, QARL map minus no-QARL map"]
-    maps = [summary["seeds"][str(s)]["neurons"]["maps"] for s in SEEDS]
-    on, off = nao.NEURON_PAIR
-    assert counted["values"] == [m[on]["succeeding"] - m[off]["succeeding"] for m in maps]
+    # the quick run's proxy calls every neuron succeeding: no count row
+    assert "cause: succeeding neurons, QARL map minus no-QARL map" not in rows
     assert "cause: 10th-percentile succeeding neuron's efficiency, QARL vs not (%)" in rows
     for name in FIGURES:
         assert (quick_out / name).stat().st_size > 1000
@@ -176,6 +174,25 @@ def test_neuron_efficiency_failing_neurons_count_zero_for_best_and_apart_for_wor
     }
     assert pr.relative_change(0.08, 0.05) == pytest.approx(0.6)
     assert pr.relative_change(None, 0.05) is None
+
+
+def test_the_succeeding_neuron_row_counts_neurons_run_as_trials_and_names_a_map_without_one():
+    def evals(effs):  # 0 = a neuron whose trial failed
+        return [{"success": e > 0, "efficiency": e} for e in effs]
+
+    cfg = {"neuron_eval": "trial"}
+    on, off = nao.NEURON_PAIR
+    gains = nao._neuron_gains(cfg, {on: evals([0.1, 0.2, 0.3, 0.0]), off: evals([0.1, 0.0])})
+    assert gains["p10_gain"] == pytest.approx(0.12 / 0.1 - 1)  # p10 of 0.1..0.3 is 0.12
+    skipped = nao._neuron_gains(cfg, {on: evals([0.2]), off: None})
+    seeds = {"0": {"neurons": gains}, "1": {"neurons": skipped}}
+    values = {
+        k: [nao._succeeding(s["neurons"]["maps"][n]) for n in (on, off)] for k, s in seeds.items()
+    }
+    rows = nao._succeeding_rows({"settings": cfg}, lambda key: [tuple(values[k]) for k in seeds])
+    assert rows[0]["values"] == [2, None]
+    assert "3 vs 1" in rows[0]["note"] and "1 vs no map" in rows[0]["note"]
+    assert nao._succeeding_rows({"settings": {"neuron_eval": "nearest"}}, None) == []
 
 
 def test_nearest_success_proxy_takes_the_closest_successful_trial():

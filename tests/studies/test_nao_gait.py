@@ -99,6 +99,27 @@ def test_the_placed_box_centre_is_the_stepping_gait_with_sagittal_placement():
     assert nao_gait.TRIALS["placed"]().box is box
 
 
+def test_the_placed_box_walks_the_nao_with_the_stepping_gaits_settings(monkeypatch):
+    from types import SimpleNamespace
+
+    walked = []
+
+    def walk(gait, params, duration_s, seed=0, name="stepping"):
+        walked.append((name, gait["reflex"]["placement_pos_gain"]))
+        return SimpleNamespace(
+            survival_s=duration_s / 2, fell=True, failure_reason="fell", distance_m=0.0,
+            n_strides=0, steady=False, stride_feet=[], stride_end_s=[], stride_times_s=[],
+            stride_lengths_m=[],
+        )  # fmt: skip
+
+    monkeypatch.setattr(nao_gait, "walk", walk)
+    trial = nao_gait.TRIALS["placed"](duration_s=1.0)
+    outcome = trial(np.full(trial.box.dim, 0.5), seed=0)
+    # NAOSettings.gait "stepping" (not the box's key "placed"), with the box's reflexes
+    assert walked == [("stepping", 0.3), ("stepping", 0.3)]
+    assert not outcome.success and outcome.reward == pytest.approx(0.5)
+
+
 def test_a_folder_scored_by_an_older_objective_is_refused():
     cfg = nao_gait.settings(nao_gait.build_parser().parse_args(["--quick"]))
     assert cfg["objective_version"] == nao_gait.OBJECTIVE_VERSION

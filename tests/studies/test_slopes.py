@@ -285,16 +285,17 @@ def test_an_outside_detector_fires_beyond_the_own_terrain_band_either_way():
 
 
 class _Maps:
-    """An optimizer's public maps view, as switch_decisions reads it."""
+    """An optimizer's public maps view, as switch_decisions reads it: the margin of a point is
+    its first coordinate minus 0.5 (so a test sees which terrain's pattern was judged)."""
 
-    def __init__(self, margin: float, successes: int):
-        self.given, self.successes = margin, successes
+    def __init__(self, successes: int = 5):
+        self.successes = successes
 
     def to_unit(self, X):
         return np.asarray(X, dtype=float)
 
     def margin(self, U):
-        return np.full(len(U), self.given)
+        return np.asarray(U, dtype=float)[:, 0] - 0.5
 
     def status(self):
         return {"n_success": self.successes}
@@ -305,33 +306,76 @@ class _Result:
         self.optimizer = optimizer
 
 
+def _no_go_case(flat_first: float, down_first: float, successes: int = 5):
+    """Patterns the other terrain's maps give the margins ``flat_first``, ``down_first``."""
+    patterns = {
+        "flat": {"params": [flat_first + 0.5, 0.5, 0.5], "ankle_offset_rad": 0.0},
+        "down10": {"params": [down_first + 0.5, 0.5, 0.5], "ankle_offset_rad": 0.0},
+        "up10": {"params": [0.9, 0.9, 0.9], "ankle_offset_rad": 0.0},  # never judged
+    }
+    results = {f"{t}_adaptive": _Result(_Maps(successes)) for t in slopes.SLOPES}
+    return patterns, slopes.switch_decisions(patterns, results)
+
+
 def test_no_go_switches_only_where_the_new_terrains_maps_refuse_the_walking_pattern():
     parser = slopes.build_parser()
     assert "switch_when" not in slopes.switching_settings(parser.parse_args([]), False)
     sw = slopes.switching_settings(parser.parse_args(["--switch-when", "no-go"]), False)
     assert sw["switch_when"] == "no-go"
-    patterns = {t: {"params": [0.5] * 3, "ankle_offset_rad": 0.0} for t in slopes.SLOPES}
-    maps = {"up10_adaptive": _Maps(-0.3, 5), "flat_adaptive": _Maps(0.1, 5)}
-    decided = slopes.switch_decisions(patterns, {k: _Result(v) for k, v in maps.items()})
-    assert decided["flat_to_up10"]["switch"] and not decided["down10_to_flat"]["switch"]
-    assert decided["down10_to_flat"]["margin"] == pytest.approx(0.1)
-    at_vigilance = {"up10_adaptive": _Maps(-0.15, 5), "flat_adaptive": _Maps(-0.149, 5)}
-    decided = slopes.switch_decisions(patterns, {k: _Result(v) for k, v in at_vigilance.items()})
-    assert decided["flat_to_up10"]["switch"] and not decided["down10_to_flat"]["switch"]
-    no_success = {"up10_adaptive": _Maps(0.9, 0), "flat_adaptive": _Maps(0.9, 0)}
-    decided = slopes.switch_decisions(patterns, {k: _Result(v) for k, v in no_success.items()})
-    assert all(d["switch"] for d in decided.values())  # no success map to vouch for a pattern
+    # flat's pattern judged on the uphill maps, the downhill's on the flat maps
+    patterns, first = _no_go_case(flat_first=-0.3, down_first=0.1)
+    assert first["flat_to_up10"]["switch"] and not first["down10_to_flat"]["switch"]
+    assert first["flat_to_up10"]["margin"] == pytest.approx(-0.3)
+    assert first["down10_to_flat"]["margin"] == pytest.approx(0.1)
+    _, swapped = _no_go_case(flat_first=0.1, down_first=-0.3)
+    assert not swapped["flat_to_up10"]["switch"] and swapped["down10_to_flat"]["switch"]
+    _, at_vigilance = _no_go_case(flat_first=-0.15, down_first=-0.149)
+    assert at_vigilance["flat_to_up10"]["switch"] and not at_vigilance["down10_to_flat"]["switch"]
+    _, no_success = _no_go_case(flat_first=0.9, down_first=0.9, successes=0)
+    assert all(d["switch"] for d in no_success.values())  # no success map to vouch
     cal = {t: {**sw["detectors"][t], "threshold_rad": 0.1} for t in slopes.TRANSITIONS}
-    sw = {
-        **sw,
-        "calibrated": cal,
-        "decisions": slopes.switch_decisions(patterns, {k: _Result(v) for k, v in maps.items()}),
-    }
+    sw = {**sw, "calibrated": cal, "decisions": first}
     kept = slopes.switching_spec(sw, "down10_to_flat", patterns, 0, switch=True, record=False)
     switched = slopes.switching_spec(sw, "flat_to_up10", patterns, 0, switch=True, record=False)
     assert kept.after is None and switched.after is not None
     assert "keep walking" in slopes._decision_note(sw["decisions"], "down10_to_flat")
     assert slopes._decision_note({}, "down10_to_flat") == ""
+
+
+def test_a_kept_transitions_walks_with_switching_are_its_walks_without(tmp_path, monkeypatch):
+    parser = slopes.build_parser()
+    args = parser.parse_args(["--switch-when", "no-go", "--repeats", "3"])
+    sw = slopes.switching_settings(args, False)
+    patterns, decided = _no_go_case(flat_first=-0.3, down_first=0.1)
+    cal = {t: {**sw["detectors"][t], "threshold_rad": 0.1} for t in slopes.TRANSITIONS}
+    sw = {**sw, "calibrated": cal, "decisions": decided}
+    simulated = []
+
+    def run_calls(calls, n_jobs, backend):
+        simulated.extend(c.args[0] for c in calls)
+        return [
+            {
+                "seed": c.args[0].trial.seed,
+                "success": True,
+                "fell": False,
+                "failure_reason": "",
+                "survival_s": 1.0,
+                "distance_m": 2.0,
+                "switch_time_s": None if c.args[0].after is None else 0.5,
+                "trace": None,
+            }
+            for c in calls
+        ]
+
+    monkeypatch.setattr(slopes.pr, "run_calls", run_calls)
+    monkeypatch.setattr(slopes.figures, "switching_pitch", lambda *a, **k: tmp_path / "f.png")
+    summary, _ = slopes.switching_study(sw, patterns, tmp_path, args)
+    per = {t: sum(s.trial.terrain == t for s in simulated) for t in slopes.TRANSITIONS}
+    assert per == {"flat_to_up10": 6, "down10_to_flat": 3}  # kept: no second set of walks
+    assert summary["down10_to_flat"]["with"] == summary["down10_to_flat"]["without"]
+    assert summary["down10_to_flat"]["switched"] == 0 and summary["flat_to_up10"]["switched"] == 3
+    stored = json.loads((tmp_path / "switching_down10_to_flat.json").read_text())
+    assert stored["with"] == stored["without"] and len(stored["with"]) == 3
 
 
 def test_bad_switching_options_are_refused():

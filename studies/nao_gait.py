@@ -32,9 +32,8 @@ window's soft score is the product
 
 (L: its mean stride length in m, cv_T / cv_L: the coefficients of variation of its stride times
 and lengths, an undefined one scoring 0, a: the share of its strides the other foot's touch-down
-splits,
-``robots.strides.alternation``; the ``robots.strides`` rule asks for L >= 0.05, cv_T <= 0.10,
-cv_L <= 0.15, a >= 0.8, the terms saturate a margin inside it), and the walk's score is the
+splits, ``robots.strides.alternation``; the ``robots.strides`` rule asks for L >= 0.05, cv_T <=
+0.10, cv_L <= 0.15, a >= 0.8, the terms saturate a margin inside it), and the walk's score is the
 median window's soft score plus the share of its windows that pass the rule (in [0, 2]: a walk
 whose verdict is steady wherever it ends scores 2). A product, not a sum (the objective before
 version 0.3.5, ``OBJECTIVE_VERSION``): a sum let regular stepping in place score 3 of 4 with

@@ -378,12 +378,21 @@ def check_settings(cfg: dict) -> None:
     pr.check_paper_runs(cfg, [(True, adaptive) for _, adaptive in RUNS.values()])
 
 
+def terrain_posture(terrain: str, lean_share: float = 0.0) -> dict:
+    """A terrain's pattern posture: the ankle offset that keeps the soles on its slope and the
+    torso lean into it (``--slope-lean``; 0 by default)."""
+    deg = SLOPES[terrain]
+    return {
+        "ankle_offset_rad": slope_ankle_offset(deg),
+        "torso_lean_rad": slope_torso_lean(deg, lean_share),
+    }
+
+
 def make_trial(cfg: dict, terrain: str) -> PatternTrial:
     options = {
         "spec": pr.paper_spec(cfg, terrain),
         "quality": "efficiency",
-        "ankle_offset_rad": slope_ankle_offset(SLOPES[terrain]),
-        "torso_lean_rad": slope_torso_lean(SLOPES[terrain], cfg.get("slope_lean", 0.0)),
+        **terrain_posture(terrain, cfg.get("slope_lean", 0.0)),
     }
     if "gait" in cfg:
         return GaitPatternTrial(**options, gait=cfg["gait"])
@@ -437,8 +446,7 @@ def terrain_pattern(terrain: str, result, lean_share: float = 0.0) -> dict:
     return {
         "params": [float(v) for v in rec],
         "source": source,
-        "ankle_offset_rad": slope_ankle_offset(SLOPES[terrain]),
-        "torso_lean_rad": slope_torso_lean(SLOPES[terrain], lean_share),
+        **terrain_posture(terrain, lean_share),
     }
 
 
@@ -464,10 +472,7 @@ def candidate_params(result, best: list[float], limit: int) -> list[list[float]]
 def check_walk_specs(sw: dict, terrain: str, params, detector: dict) -> list[SwitchingSpec]:
     """``pattern_checks`` noisy walks of a pattern on its own terrain (the switching walks'
     target, duration and noise, seeds CHECK_SEED0...), no switching."""
-    deg = SLOPES[terrain]
-    pattern = Pattern(
-        tuple(params), slope_ankle_offset(deg), slope_torso_lean(deg, sw.get("slope_lean", 0.0))
-    )
+    pattern = Pattern(tuple(params), **terrain_posture(terrain, sw.get("slope_lean", 0.0)))
     cfg = DetectorConfig(
         **{k: detector[k] for k in ("filter_s", "hold_s", "arm_after_s", "signal")},
         threshold_rad=0.0,

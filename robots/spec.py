@@ -29,6 +29,7 @@ class Perturbations:
       0.1 m/s over 0.1 s (a force of mass x 1 m/s^2), at ``push_at`` (0.25) of the trial duration;
     - ``dts``: other physics steps (1/1000 s: half the compliant robot's 1/500, a quarter of the
       NAO's 1/240);
+    - ``slopes_deg`` (none by default): the ground tilted by each angle (``Terrain.tilted``);
     - ``walk_factor`` (3): a walk of 3x the trial duration that must not stop at the target and
       must stay up, in the lane, to its end (``settle_s`` = its duration).
 
@@ -45,6 +46,7 @@ class Perturbations:
     n_init_noise: int = 2
     push_mps: float = 0.1
     push_at: float = 0.25
+    slopes_deg: tuple[float, ...] = ()
     walk_factor: float | None = 3.0
     stop_at_failure: bool = False
 
@@ -57,6 +59,9 @@ class Perturbations:
                 raise ValueError(f"{name} must be an int >= 0, got {value!r}")
         object.__setattr__(self, "dts", tuple(self.dts))
         object.__setattr__(self, "friction_scales", tuple(self.friction_scales))
+        object.__setattr__(self, "slopes_deg", tuple(self.slopes_deg))
+        for deg in self.slopes_deg:
+            checks.number("Perturbations.slopes_deg[i]", deg, -20.0, 20.0)
         for dt in self.dts:
             checks.positive("Perturbations.dts[i]", dt, 0.02)
         for s in self.friction_scales:
@@ -86,6 +91,7 @@ class Perturbations:
             + (self.n_init_noise if self.init_noise_rad > 0 else 0)
             + (1 if self.push_mps else 0)
             + len(self.dts)
+            + len(self.slopes_deg)
             + (1 if self.walk_factor else 0)
         )
 

@@ -15,7 +15,7 @@ from __future__ import annotations
 import bisect
 import math
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import cached_property
 
 import numpy as np
@@ -48,6 +48,16 @@ class Terrain:
             0.0,
             self.segments[0][0],
             high_open=True,
+        )
+
+    def tilted(self, deg: float) -> "Terrain":
+        """This terrain with every segment's slope raised by ``deg`` (+ = steeper uphill): a
+        robustness variant of the ground."""
+        checks.number("tilt (deg)", deg, -45.0, 45.0, low_open=True, high_open=True)
+        return replace(
+            self,
+            name=f"{self.name}{deg:+g}deg",
+            segments=tuple((length, slope + deg) for length, slope in self.segments),
         )
 
     # -- profile ---------------------------------------------------------------------------------

@@ -133,6 +133,13 @@ def _summary(label: str, res: TrialResult) -> dict:
     }
 
 
+def _size(p: Perturbations, name: str, unit: str) -> str:
+    """A variant label's size suffix, only where the size is not the default set's (so the
+    default set's labels stay "jitter0", "noise1")."""
+    value = getattr(p, name)
+    return "" if value == getattr(Perturbations(), name) else f" ({value:g}{unit})"
+
+
 def perturbed_specs(spec: TrialSpec, p: Perturbations):
     """(label, spec) of every perturbed run of ``spec``, in the order of ``Perturbations``."""
     base = replace(spec, robust=None, record=False, render=None, animate=None)
@@ -144,11 +151,14 @@ def perturbed_specs(spec: TrialSpec, p: Perturbations):
         jittered = np.clip(
             np.array(spec.params) + rng.normal(0.0, p.jitter_sigma, len(spec.params)), 0, 1
         )
-        yield f"jitter{k}", replace(base, params=tuple(float(v) for v in jittered))
+        yield (
+            f"jitter{k}{_size(p, 'jitter_sigma', '')}",
+            replace(base, params=tuple(float(v) for v in jittered)),
+        )
     if p.init_noise_rad > 0:
         for k in range(p.n_init_noise):
             yield (
-                f"noise{k}",
+                f"noise{k}{_size(p, 'init_noise_rad', ' rad')}",
                 replace(base, init_noise_rad=p.init_noise_rad, seed=int(rng.integers(0, 2**31))),
             )
     if p.push_mps:
@@ -158,6 +168,8 @@ def perturbed_specs(spec: TrialSpec, p: Perturbations):
         )
     for dt in p.dts:
         yield f"dt={dt:.6g}", replace(base, dt=dt)
+    for deg in p.slopes_deg:
+        yield f"slope {deg:+g} deg", replace(base, terrain=spec.resolved_terrain().tilted(deg))
     if p.walk_factor:
         long = spec.duration_s * p.walk_factor
         yield (

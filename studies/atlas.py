@@ -524,16 +524,20 @@ def validate_recommendation(
 
 
 def check_robustness(trial: RobotTrial, summary: dict) -> dict:
-    """The best trial and the recommendation re-run under the whole perturbation set."""
+    """The best trial and the recommendation re-run under the whole perturbation set, then under
+    the held-out set (``robustness.HELDOUT_SET``)."""
     best = summary["best"]["params"] if summary["best"] else None
-    common.say("re-running the best trial and the recommendation under the perturbation set")
+    common.say(
+        "re-running the best trial and the recommendation under the perturbation set "
+        "and the held-out set"
+    )
     return robustness.check(trial, {"best": best, "recommendation": summary["recommendation"]})
 
 
 def total_simulations(summary: dict) -> int:
     """Every simulation the study ran: learning trials (with their robust re-runs), the random
     probe, the compared optimizers, the further seeds, the best-gait re-run, the validation of
-    the recommendation and the robustness check."""
+    the recommendation and the robustness check (both sets)."""
     total = summary["simulations"] + summary["robustness"]["simulations"]
     total += (summary.get("validation") or {}).get("simulations", 0)
     total += 1 if "best_gait" in summary else 0
@@ -657,14 +661,7 @@ def report(summary: dict) -> str:
     text = common.format_table(("quantity", "value"), rows)
     rob = summary.get("robustness")
     if rob and rob["runs"]:
-        text += (
-            "\n\nrobustness: best "
-            + str(rob["best"])
-            + ", recommendation "
-            + str(rob["recommendation"])
-            + "\n"
-            + common.format_table(robustness.headers(rob), robustness.table(rob))
-        )
+        text += "\n\n" + robustness.report(rob)
     validation = summary.get("validation")
     if validation:
         text += "\n\nvalidation of the recommendation (other random draws than the check's)\n"

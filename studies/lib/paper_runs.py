@@ -513,11 +513,7 @@ def finish(
     if rob and rob.get("runs"):
         from studies.lib import robustness
 
-        common.say(
-            f"\nrobustness of {rob.get('run', 'the run')}: best {rob['best']}, "
-            f"recommendation {rob['recommendation']}"
-        )
-        common.say(common.format_table(robustness.headers(rob), robustness.table(rob)))
+        common.say("\n" + robustness.report(rob, f"robustness of {rob.get('run', 'the run')}"))
     for note in summary["departures"]:
         common.say(f"NOTE: {note}")
     common.say(

@@ -8,7 +8,10 @@ length) succeed. The re-runs stop at the first failing run, so a failure costs l
 simulation is counted (``simulations``) and the study summary reports trials *and* simulations.
 
 ``check``: the best trial and the recommendation re-run under the whole perturbation set (no
-early stop), as ``{"best": "k/n", "recommendation": "k/n", "variants": {...}}``.
+early stop), as ``{"best": "k/n", "recommendation": "k/n", "variants": {...}}``, and under the
+held-out set (``HELDOUT_SET``, its ``"heldout"`` entry of the same form): perturbations of other
+kinds and sizes than the set's, which neither a robust study nor the validation below ever runs,
+so a recommendation chosen for the set is also measured on a world it was not chosen for.
 
 ``validate``: a recommendation tested before it is trusted. Candidates (the optimizer's
 ``recommendations(k)``, its own choice first) re-run under the whole set one after another; the
@@ -23,12 +26,27 @@ from __future__ import annotations
 from typing import Mapping, Sequence
 
 from robots.spec import Perturbations
+from studies.lib.common import format_table
 from studies.lib.learning import best_success
 
 STUDY_SET = Perturbations(stop_at_failure=True)  # --robust: stop at the first failing run
 CHECK_SET = Perturbations()  # the final check: every run, for the table
 CHECK_SEED = 0  # the final check's random draws (jitter, noise)
 VALIDATION_SEED = 1  # the validation's: other draws than the check's
+# The held-out check: friction x0.6 and x1.5, 2 jitters of std 0.01, 2 starts with 0.02 rad of
+# joint noise, the push from the other side (-y) at half the trial, a physics step of 1/750 s
+# and the ground tilted by +2 and -2 degrees (no long walk: the set's 3x walk covers it).
+HELDOUT_SET = Perturbations(
+    friction_scales=(0.6, 1.5),
+    jitter_sigma=0.01,
+    init_noise_rad=0.02,
+    push_mps=-0.1,
+    push_at=0.5,
+    dts=(1.0 / 750.0,),
+    slopes_deg=(2.0, -2.0),
+    walk_factor=None,
+)
+HELDOUT_SEED = 2  # its random draws: neither the check's nor the validation's
 
 
 def add_option(parser) -> None:
@@ -54,18 +72,30 @@ def simulations(records: Sequence[Mapping]) -> int:
 
 
 def check(trial, points: Mapping[str, Sequence[float] | None], seed: int = CHECK_SEED) -> dict:
-    """Re-run each named point (e.g. best, recommendation) under the whole perturbation set.
+    """Re-run each named point (e.g. best, recommendation) under the whole perturbation set, then
+    under the held-out set.
 
     ``trial`` is a ``studies.lib.trials.RobotTrial``; a None point is skipped (reported as None).
     Returns {name: "k/n", ..., "variants": {variant: {name: passed}}, "runs": {name: [...]},
-    "simulations": n}.
+    "heldout": {the same for HELDOUT_SET}, "simulations": n (both sets), "points": {name: the
+    unit-box parameters re-run, or None}}.
     """
+    out = run_set(trial, points, CHECK_SET, seed)
+    out["points"] = {n: None if x is None else [float(v) for v in x] for n, x in points.items()}
+    out["heldout"] = run_set(trial, points, HELDOUT_SET, HELDOUT_SEED)
+    out["simulations"] += out["heldout"]["simulations"]
+    return out
+
+
+def run_set(trial, points: Mapping[str, Sequence[float] | None], pset: Perturbations, seed: int):
+    """Each named point re-run under ``pset`` (every run, no early stop), as ``check`` reports
+    one set."""
     out: dict = {"variants": {}, "runs": {}, "simulations": 0}
     for name, x in points.items():
         if x is None:
             out[name] = None
             continue
-        res = trial.result(x, seed=seed, robust=CHECK_SET)
+        res = trial.result(x, seed=seed, robust=pset)
         out[name] = f"{res.robust_passed}/{res.robust_total}"
         out["runs"][name] = [dict(r) for r in res.robust_runs]
         out["simulations"] += res.simulations
@@ -123,12 +153,31 @@ def headers(robustness: Mapping) -> tuple:
     return ("variant", *robustness["runs"])
 
 
+def report(robustness: Mapping, title: str = "robustness") -> str:
+    """The printed check: a line of each point's k/n, the per-variant table, and the same for
+    the held-out set (a check stored before it existed has no ``"heldout"`` entry)."""
+
+    def one(rob: Mapping, label: str) -> str:
+        names = list(rob["runs"])
+        held = ", ".join(f"{n} {rob[n]}" for n in names)
+        return f"{label}: {held}\n" + format_table(headers(rob), table(rob))
+
+    text = one(robustness, title)
+    heldout = robustness.get("heldout")
+    if heldout and heldout.get("runs"):
+        text += "\n\n" + one(heldout, "held-out perturbations (not the set validated on)")
+    return text
+
+
 def check_run(trial, result, name: str, say=print) -> dict:
     """``check`` of one learning run's best success and its optimizer's recommendation, as
     ``{"run": name, ...}`` (a paper study's summary field ``robustness``)."""
     best = best_success(result.records)
     rec = result.optimizer.recommend()
-    say(f"re-running the best trial and the recommendation of {name} under the perturbation set")
+    say(
+        f"re-running the best trial and the recommendation of {name} under the perturbation set "
+        "and the held-out set"
+    )
     return {
         "run": name,
         **check(

@@ -41,6 +41,22 @@ def test_transitions_have_no_step_and_start_level_with_the_robot(client, name):
     assert _surface_z(client, 0.0) == pytest.approx(0.0, abs=1e-9)
 
 
+def test_a_tilted_terrain_raises_every_segment_and_keeps_its_friction(client):
+    base = transition(-10.0, 0.0, friction=0.7)
+    up = base.tilted(2.0)
+    assert [s for _, s in up.segments] == [-8.0, 2.0] and up.friction == 0.7
+    assert [length for length, _ in up.segments] == [length for length, _ in base.segments]
+    assert up.name == "down10_to_flat+2deg" and base.tilted(-2.0).name == "down10_to_flat-2deg"
+    flat_up = make_terrain("flat").tilted(2.0)
+    flat_up.build(client)
+    z0, z1 = _surface_z(client, 0.5), _surface_z(client, 2.5)
+    assert math.degrees(math.atan2(z1 - z0, 2.0)) == pytest.approx(2.0, abs=1e-3)
+    with pytest.raises(ValueError, match="tilt.*50"):
+        base.tilted(50.0)
+    with pytest.raises(ValueError, match="slope"):
+        slope(40.0).tilted(10.0)
+
+
 def test_arc_length_is_along_the_surface():
     t = slope(10.0)
     assert t.arc_length(0.0, 1.0) == pytest.approx(1.0 / math.cos(math.radians(10)))

@@ -88,6 +88,9 @@ def test_perturbations_are_validated_and_counted():
         Perturbations(walk_factor=-3.0)
     with pytest.raises(ValueError, match="stop_at_failure"):
         Perturbations(stop_at_failure="yes")
+    assert Perturbations(slopes_deg=(2.0, -2.0)).count() == Perturbations().count() + 2
+    with pytest.raises(ValueError, match=r"slopes_deg\[i\].*30"):
+        Perturbations(slopes_deg=(30.0,))
 
 
 # ----------------------------------------------------------------------------------- results
@@ -260,6 +263,9 @@ def test_the_perturbed_runs_are_the_documented_set():
     assert walk.duration_s == walk.settle_s == 60.0 and not walk.stop_at_target
     again = dict(perturbed_specs(spec, Perturbations()))
     assert again == runs  # seeded by the trial seed
+    tilted = dict(perturbed_specs(spec, Perturbations(slopes_deg=(2.0,))))["slope +2 deg"]
+    assert [s for _, s in tilted.resolved_terrain().segments] == [2.0]
+    assert "slope +2 deg" not in runs
 
 
 def test_render_writes_a_filmstrip(tmp_path):

@@ -21,11 +21,41 @@ def test_the_check_reruns_each_point_under_the_whole_set():
     out = robustness.check(_easy_trial(), {"best": WALKER, "recommendation": None})
     n = 1 + Perturbations().count()
     assert out["recommendation"] is None and out["best"].endswith(f"/{n}")
-    assert out["simulations"] == n == len(out["runs"]["best"]) == len(out["variants"])
+    assert n == len(out["runs"]["best"]) == len(out["variants"])
     passed = sum(r["success"] for r in out["runs"]["best"])
     assert out["best"] == f"{passed}/{n}" and passed >= n - 2
     rows = robustness.table(out)
     assert rows[-1] == ("held", out["best"]) and robustness.headers(out) == ("variant", "best")
+    # then the held-out set: other kinds and sizes, its own seed, counted in the simulations
+    held = out["heldout"]
+    h = 1 + robustness.HELDOUT_SET.count()
+    assert held["recommendation"] is None and held["best"].endswith(f"/{h}")
+    assert out["simulations"] == n + h == n + held["simulations"]
+    assert not set(held["variants"]) - {"nominal"} & set(out["variants"])
+    assert {"slope +2 deg", "slope -2 deg", "push -0.1 m/s"} <= set(held["variants"])
+    text = robustness.report(out)
+    assert text.startswith(f"robustness: best {out['best']}") and "held-out" in text
+    assert f"best {held['best']}" in text.split("held-out")[1]
+    assert out["points"] == {"best": list(WALKER), "recommendation": None}
+
+
+def test_the_held_out_set_shares_no_perturbation_with_the_validated_set():
+    from robots.trial import perturbed_specs
+
+    spec = _easy_trial().spec
+    validated = dict(perturbed_specs(spec, robustness.CHECK_SET))
+    held = dict(perturbed_specs(spec, robustness.HELDOUT_SET))
+    for label, run in held.items():
+        assert label not in validated
+        assert all(run != other for other in validated.values())
+    seeds = {robustness.CHECK_SEED, robustness.VALIDATION_SEED, robustness.HELDOUT_SEED}
+    assert len(seeds) == 3
+
+
+def test_a_check_stored_before_the_held_out_set_still_prints():
+    old = {"best": "1/1", "runs": {"best": [{"variant": "nominal", "success": True}]}}
+    old["variants"] = {"nominal": {"best": True}}
+    assert "held-out" not in robustness.report(old)
 
 
 def test_a_robust_trial_counts_its_simulations_and_stops_at_the_first_failure():

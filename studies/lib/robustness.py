@@ -165,7 +165,7 @@ def report(robustness: Mapping, title: str = "robustness") -> str:
     text = one(robustness, title)
     heldout = robustness.get("heldout")
     if heldout and heldout.get("runs"):
-        text += "\n\n" + one(heldout, "held-out perturbations (not the set validated on)")
+        text += "\n\n" + one(heldout, "held-out set (other perturbations than the set above)")
     return text
 
 

@@ -69,6 +69,15 @@ def positive(name: str, value, high: float = INF, *, none: bool = False) -> floa
     return number(name, value, 0.0, high, low_open=True, none=none)
 
 
+def numbers_tuple(name: str, value, low: float = -INF, high: float = INF, **span) -> tuple:
+    """A tuple (or list) of finite numbers each in [low, high] (``number``'s span options), as a
+    tuple of floats; a string, a single number or None is refused, naming the value."""
+    if isinstance(value, (str, bytes)) or not isinstance(value, (tuple, list)):
+        bounds = _span(low, high, span.get("low_open", False), span.get("high_open", False))
+        _fail(name, value, "a tuple of numbers" + bounds, False)
+    return tuple(number(f"{name}[{i}]", v, low, high, **span) for i, v in enumerate(value))
+
+
 def integer(
     name: str, value, low: float = -INF, high: float = INF, *, none: bool = False
 ) -> int | None:

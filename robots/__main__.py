@@ -25,7 +25,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--params", type=_params, required=True, help="normalised CPG parameters, e.g. 0.5,0.3,0.8"
     )
-    p.add_argument("--space", default="paper", help=f"one of {list(SPACES)}")
+    p.add_argument(
+        "--space",
+        default=None,
+        help=f"one of {list(SPACES)} (default: the robot's own: paper for nao, report for "
+        "compliant)",
+    )
     p.add_argument(
         "--terrain",
         default="flat",
@@ -65,7 +70,8 @@ def build_parser() -> argparse.ArgumentParser:
         default=0.0,
         metavar="MPS",
         help="lateral push on the torso at --push-at s: a +y velocity change of the "
-        "whole robot in m/s, applied over 0.1 s (0 = none)",
+        "whole robot in m/s, applied over 0.1 s (0 = none); the trial runs on past the "
+        "target until 5 s after the push and succeeds only if up until then",
     )
     p.add_argument("--push-at", type=float, default=5.0, metavar="S", help="time of --push (s)")
     p.add_argument(
@@ -150,7 +156,7 @@ def _main(argv: list[str] | None = None) -> int:
         robot=args.robot,
         terrain=args.terrain,
         params=args.params,
-        space=args.space,
+        space=task.space if args.space is None else args.space,
         duration_s=args.duration,
         target_m=target if args.target is None else args.target,
         lane_m=lane if args.lane is None else args.lane,

@@ -26,7 +26,8 @@ class Perturbations:
     - ``n_init_noise`` (2) starts with Gaussian joint noise of std ``init_noise_rad`` (0.01 rad)
       on the initial posture;
     - ``push_mps`` (0.1): a lateral (+y) push on the torso that changes the whole robot's speed by
-      0.1 m/s over 0.1 s (a force of mass x 1 m/s^2), at ``push_at`` (0.25) of the trial duration;
+      0.1 m/s over 0.1 s (a force of mass x 1 m/s^2), at ``push_at`` (0.25) of the trial duration
+      (a pushed run goes on past the target until 5 s after the push: ``TrialSpec.push_mps``);
     - ``dts``: other physics steps (1/1000 s: half the compliant robot's 1/500, a quarter of the
       NAO's 1/240);
     - ``slopes_deg`` (none by default): the ground tilted by each angle (``Terrain.tilted``);
@@ -57,15 +58,15 @@ class Perturbations:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 0:
                 raise ValueError(f"{name} must be an int >= 0, got {value!r}")
-        object.__setattr__(self, "dts", tuple(self.dts))
-        object.__setattr__(self, "friction_scales", tuple(self.friction_scales))
-        object.__setattr__(self, "slopes_deg", tuple(self.slopes_deg))
-        for deg in self.slopes_deg:
-            checks.number("Perturbations.slopes_deg[i]", deg, -20.0, 20.0)
-        for dt in self.dts:
-            checks.positive("Perturbations.dts[i]", dt, 0.02)
-        for s in self.friction_scales:
-            checks.positive("Perturbations.friction_scales[i]", s, 10.0)
+        for name, low, high in (
+            ("dts", 0.0, 0.02),
+            ("friction_scales", 0.0, 10.0),
+            ("slopes_deg", -20.0, 20.0),
+        ):
+            values = checks.numbers_tuple(
+                f"Perturbations.{name}", getattr(self, name), low, high, low_open=low == 0.0
+            )
+            object.__setattr__(self, name, values)
         if not (isinstance(self.init_noise_rad, (int, float)) and 0 <= self.init_noise_rad <= 0.2):
             raise ValueError(f"init_noise_rad must be in [0, 0.2], got {self.init_noise_rad!r}")
         if (
@@ -133,7 +134,9 @@ class TrialSpec:
     startup_ramp_s: float = 1.0  # the CPG's swing is blended in from the stance over this time
     settle_s: float = 1.0  # still standing this long after the finish line
     push_mps: float = 0.0  # lateral (+y) push on the torso: velocity change of the whole
-    push_at_s: float = 5.0  # robot's mass, applied over 0.1 s from push_at_s (0 = none)
+    push_at_s: float = 5.0  # robot's mass, applied over 0.1 s from push_at_s (0 = none); a
+    # pushed trial runs on past the target until robots.trial.PUSH_RECOVERY_S (5 s) after the
+    # push and succeeds only if up and in the lane until then (or to duration_s)
 
     def __post_init__(self) -> None:
         from robots.registry import ROBOTS

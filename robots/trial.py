@@ -50,6 +50,9 @@ from robots.world import World, build_world, bullet_client, initial_posture
 RENDER_PERIOD_S = 0.25  # filmstrip frame interval (at least)
 MAX_FRAMES = 24  # longer trials space their frames out to this many
 PUSH_S = 0.1  # a lateral push (spec.push_mps) lasts this long
+# A pushed trial does not end at the target before this long after its push, and succeeds only if
+# up and in the lane until then (or to its end): a run over before the push tests nothing.
+PUSH_RECOVERY_S = 5.0
 
 
 # ------------------------------------------------------------------------------------- world
@@ -162,10 +165,9 @@ def perturbed_specs(spec: TrialSpec, p: Perturbations):
                 replace(base, init_noise_rad=p.init_noise_rad, seed=int(rng.integers(0, 2**31))),
             )
     if p.push_mps:
-        yield (
-            f"push {p.push_mps:g} m/s",
-            replace(base, push_mps=p.push_mps, push_at_s=p.push_at * spec.duration_s),
-        )
+        at = p.push_at * spec.duration_s
+        when = "" if p.push_at == Perturbations().push_at else f" at {at:g} s"
+        yield f"push {p.push_mps:g} m/s{when}", replace(base, push_mps=p.push_mps, push_at_s=at)
     for dt in p.dts:
         yield f"dt={dt:.6g}", replace(base, dt=dt)
     for deg in p.slopes_deg:
@@ -265,6 +267,7 @@ def _simulate(
     push_force = (0.0, world.total_mass * spec.push_mps / PUSH_S, 0.0)  # +y, Δv = push_mps
     settle_steps = int(round(spec.settle_s / dt))
     settle_end = n_steps + 1  # the step by which a success has settled
+    hold_end = min(n_steps, push_to + int(round(PUSH_RECOVERY_S / dt))) if spec.push_mps else 0
     power = 0.0  # copper power of the commanded torques
     x, y = start_x, start_y
     while step < n_steps:
@@ -296,7 +299,7 @@ def _simulate(
         if tally.time_to_target is None and terrain.surface_position(x) - start_s >= spec.target_m:
             tally.time_to_target, tally.energy_at_target = step * dt, tally.energy
             settle_end = step + settle_steps
-        if spec.stop_at_target and step >= settle_end:
+        if spec.stop_at_target and step >= settle_end and step >= hold_end:
             break
         if trace is not None:
             _record(trace, c, step * dt, pos, quat)
@@ -341,7 +344,9 @@ def _simulate(
         x, y = c.getBasePositionAndOrientation(body)[0][:2]
     end_quat = c.getBasePositionAndOrientation(body)[1]
     heading = _heading(c, end_quat, start_yaw)
-    settled = tally.time_to_target is not None and (not failure or step >= settle_end)
+    settled = tally.time_to_target is not None and (
+        not failure or step >= max(settle_end, hold_end)
+    )
     return {
         "steps": step,
         "fall_reason": fall_reason,

@@ -73,3 +73,5 @@ def test_cli_target_and_lane_default_per_robot(monkeypatch, capsys, robot, param
     space = "report" if robot == "compliant" else "paper"
     assert main(["--robot", robot, "--space", space, "--params", params, "--settle", "2"]) == 0
     assert (seen[0].target_m, seen[0].lane_m, seen[0].settle_s) == (target, lane, 2.0)
+    assert main(["--robot", robot, "--params", params]) == 0  # the robot's own space by default
+    assert seen[1].space == space

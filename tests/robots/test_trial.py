@@ -89,8 +89,14 @@ def test_perturbations_are_validated_and_counted():
     with pytest.raises(ValueError, match="stop_at_failure"):
         Perturbations(stop_at_failure="yes")
     assert Perturbations(slopes_deg=(2.0, -2.0)).count() == Perturbations().count() + 2
-    with pytest.raises(ValueError, match=r"slopes_deg\[i\].*30"):
+    with pytest.raises(ValueError, match=r"slopes_deg\[0\]=30"):
         Perturbations(slopes_deg=(30.0,))
+    for bad in ("2", 2.0, None, b"2"):  # one line naming the field, not a tuple of characters
+        with pytest.raises(ValueError, match=r"Perturbations.slopes_deg=.*expected a tuple"):
+            Perturbations(slopes_deg=bad)
+    with pytest.raises(ValueError, match=r"Perturbations.dts=.*expected a tuple"):
+        Perturbations(dts=0.001)
+    assert Perturbations(friction_scales=[0.9]).friction_scales == (0.9,)
 
 
 # ----------------------------------------------------------------------------------- results
@@ -263,9 +269,24 @@ def test_the_perturbed_runs_are_the_documented_set():
     assert walk.duration_s == walk.settle_s == 60.0 and not walk.stop_at_target
     again = dict(perturbed_specs(spec, Perturbations()))
     assert again == runs  # seeded by the trial seed
+    later = dict(perturbed_specs(spec, Perturbations(push_mps=-0.1, push_at=0.5)))
+    assert later["push -0.1 m/s at 10 s"].push_at_s == 10.0
     tilted = dict(perturbed_specs(spec, Perturbations(slopes_deg=(2.0,))))["slope +2 deg"]
     assert [s for _, s in tilted.resolved_terrain().segments] == [2.0]
     assert "slope +2 deg" not in runs
+
+
+def test_a_pushed_trial_runs_past_the_target_until_it_has_recovered_from_the_push():
+    from robots.trial import PUSH_RECOVERY_S, PUSH_S
+
+    walker = dict(params=(0.0287, 0.1479, 0.9282), target_m=0.02, settle_s=0.2)
+    plain = run_trial(TrialSpec(duration_s=3.0, **walker))
+    assert plain.success and plain.survival_s < 1.0  # 2 cm, then 0.2 s: over in under 1 s
+    pushed = run_trial(TrialSpec(duration_s=3.0, push_mps=0.02, push_at_s=1.0, **walker))
+    assert pushed.success and pushed.survival_s == pytest.approx(3.0)  # capped by the trial
+    longer = run_trial(TrialSpec(duration_s=20.0, push_mps=0.02, push_at_s=1.0, **walker))
+    end = 1.0 + PUSH_S + PUSH_RECOVERY_S
+    assert longer.success and longer.survival_s == pytest.approx(end, abs=0.01)
 
 
 def test_render_writes_a_filmstrip(tmp_path):

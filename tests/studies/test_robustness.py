@@ -32,7 +32,9 @@ def test_the_check_reruns_each_point_under_the_whole_set():
     assert held["recommendation"] is None and held["best"].endswith(f"/{h}")
     assert out["simulations"] == n + h == n + held["simulations"]
     assert not set(held["variants"]) - {"nominal"} & set(out["variants"])
-    assert {"slope +2 deg", "slope -2 deg", "push -0.1 m/s"} <= set(held["variants"])
+    assert {"slope +2 deg", "slope -2 deg", "push -0.1 m/s at 0.75 s"} <= set(held["variants"])
+    push = next(r for r in held["runs"]["best"] if r["variant"].startswith("push"))
+    assert push["survival_s"] >= 0.75 + 0.1 or push["failure_reason"]  # the push was applied
     text = robustness.report(out)
     assert text.startswith(f"robustness: best {out['best']}") and "held-out" in text
     assert f"best {held['best']}" in text.split("held-out")[1]

@@ -75,6 +75,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--push-at", type=float, default=5.0, metavar="S", help="time of --push (s)")
     p.add_argument(
+        "--torso-mass-scale",
+        type=float,
+        default=1.0,
+        metavar="K",
+        help="the torso's mass and inertia times K (a payload: K > 1; default 1)",
+    )
+    p.add_argument(
         "--stride-plot",
         default=None,
         metavar="PNG",
@@ -164,6 +171,7 @@ def _main(argv: list[str] | None = None) -> int:
         stop_at_target=not args.whole,
         push_mps=args.push,
         push_at_s=args.push_at,
+        torso_mass_scale=args.torso_mass_scale,
         seed=args.seed,
         friction=args.friction,
         dt=args.dt,

@@ -31,6 +31,8 @@ class Perturbations:
     - ``dts``: other physics steps (1/1000 s: half the compliant robot's 1/500, a quarter of the
       NAO's 1/240);
     - ``slopes_deg`` (none by default): the ground tilted by each angle (``Terrain.tilted``);
+    - ``torso_mass_scales`` (none by default): the torso's mass times each (a payload or a
+      lighter torso; ``TrialSpec.torso_mass_scale``);
     - ``walk_factor`` (3): a walk of 3x the trial duration that must not stop at the target and
       must stay up, in the lane, to its end (``settle_s`` = its duration).
 
@@ -48,6 +50,7 @@ class Perturbations:
     push_mps: float = 0.1
     push_at: float = 0.25
     slopes_deg: tuple[float, ...] = ()
+    torso_mass_scales: tuple[float, ...] = ()
     walk_factor: float | None = 3.0
     stop_at_failure: bool = False
 
@@ -62,6 +65,7 @@ class Perturbations:
             ("dts", 0.0, 0.02),
             ("friction_scales", 0.0, 10.0),
             ("slopes_deg", -20.0, 20.0),
+            ("torso_mass_scales", 0.0, 10.0),
         ):
             values = checks.numbers_tuple(
                 f"Perturbations.{name}", getattr(self, name), low, high, low_open=low == 0.0
@@ -93,6 +97,7 @@ class Perturbations:
             + (1 if self.push_mps else 0)
             + len(self.dts)
             + len(self.slopes_deg)
+            + len(self.torso_mass_scales)
             + (1 if self.walk_factor else 0)
         )
 
@@ -137,6 +142,10 @@ class TrialSpec:
     push_at_s: float = 5.0  # robot's mass, applied over 0.1 s from push_at_s (0 = none); a
     # pushed trial runs on past the target until robots.trial.PUSH_RECOVERY_S (5 s) after the
     # push and succeeds only if up and in the lane until then (or to duration_s)
+    # the torso (root link) mass and inertia times this: a payload (> 1) or a lighter torso;
+    # the energy and the efficiency still use the robot's nominal mass (a push's force is the
+    # whole robot's mass as loaded times its velocity change)
+    torso_mass_scale: float = 1.0
 
     def __post_init__(self) -> None:
         from robots.registry import ROBOTS
@@ -162,6 +171,7 @@ class TrialSpec:
         checks.number("settle_s", self.settle_s, 0.0, 3600.0)
         checks.number("push_mps", self.push_mps, -5.0, 5.0)
         checks.number("push_at_s", self.push_at_s, 0.0, 3600.0)
+        checks.positive("torso_mass_scale", self.torso_mass_scale, 10.0)
         if not (isinstance(self.init_noise_rad, (int, float)) and 0 <= self.init_noise_rad <= 0.2):
             raise ValueError(f"init_noise_rad must be in [0, 0.2], got {self.init_noise_rad!r}")
 

@@ -172,6 +172,8 @@ def perturbed_specs(spec: TrialSpec, p: Perturbations):
         yield f"dt={dt:.6g}", replace(base, dt=dt)
     for deg in p.slopes_deg:
         yield f"slope {deg:+g} deg", replace(base, terrain=spec.resolved_terrain().tilted(deg))
+    for scale in p.torso_mass_scales:
+        yield f"torso mass x{scale:g}", replace(base, torso_mass_scale=scale)
     if p.walk_factor:
         long = spec.duration_s * p.walk_factor
         yield (
@@ -204,7 +206,7 @@ def simulate(spec: TrialSpec, robot: RobotModel, controller, q0: np.ndarray) -> 
         q0 = np.clip(q0, [j.lower for j in robot.joints], [j.upper for j in robot.joints])
     client = bullet_client()
     try:
-        world = build_world(client, robot, terrain, spec.friction, q0)
+        world = build_world(client, robot, terrain, spec.friction, q0, spec.torso_mass_scale)
         frames = [] if spec.render else None
         gif = [] if spec.animate else None
         t0, cpu0 = time.perf_counter(), time.process_time()

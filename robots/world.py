@@ -67,12 +67,25 @@ def bullet_client():
 
 
 def build_world(
-    client, robot: RobotModel, terrain: Terrain, friction: float | None, q0: np.ndarray
+    client,
+    robot: RobotModel,
+    terrain: Terrain,
+    friction: float | None,
+    q0: np.ndarray,
+    torso_mass_scale: float = 1.0,
 ) -> World:
     client.setGravity(0, 0, -9.81)
     client.setTimeStep(robot.dt)
     ground = set(terrain.build(client, friction))
     body = robot.load(client, (0.0, 0.0, 1.0), (0.0, 0.0, 0.0, 1.0))
+    if torso_mass_scale != 1.0:  # a payload (> 1) or a lighter torso: mass and inertia scaled
+        mass, _, inertia = client.getDynamicsInfo(body, -1)[:3]
+        client.changeDynamics(
+            body,
+            -1,
+            mass=mass * torso_mass_scale,
+            localInertiaDiagonal=[i * torso_mass_scale for i in inertia],
+        )
     names = link_indices(client, body, JOINT_NAME)
     missing = [n for n in robot.joint_names if n not in names]
     if missing:

@@ -271,6 +271,8 @@ def test_the_perturbed_runs_are_the_documented_set():
     assert again == runs  # seeded by the trial seed
     later = dict(perturbed_specs(spec, Perturbations(push_mps=-0.1, push_at=0.5)))
     assert later["push -0.1 m/s at 10 s"].push_at_s == 10.0
+    heavier = dict(perturbed_specs(spec, Perturbations(torso_mass_scales=(1.1,))))
+    assert heavier["torso mass x1.1"].torso_mass_scale == 1.1
     tilted = dict(perturbed_specs(spec, Perturbations(slopes_deg=(2.0,))))["slope +2 deg"]
     assert [s for _, s in tilted.resolved_terrain().segments] == [2.0]
     assert "slope +2 deg" not in runs
@@ -287,6 +289,26 @@ def test_a_pushed_trial_runs_past_the_target_until_it_has_recovered_from_the_pus
     longer = run_trial(TrialSpec(duration_s=20.0, push_mps=0.02, push_at_s=1.0, **walker))
     end = 1.0 + PUSH_S + PUSH_RECOVERY_S
     assert longer.success and longer.survival_s == pytest.approx(end, abs=0.01)
+
+
+def test_a_torso_mass_scale_loads_a_heavier_torso_and_is_checked(client):
+    robot = NAO()
+    light = build_world(client, robot, make_terrain("flat"), None, robot.stance_vector())
+    torso = client.getDynamicsInfo(light.body, -1)
+    heavy = build_world(client, robot, make_terrain("flat"), None, robot.stance_vector(), 1.2)
+    scaled = client.getDynamicsInfo(heavy.body, -1)
+    assert scaled[0] == pytest.approx(1.2 * torso[0])
+    assert scaled[2] == pytest.approx([1.2 * i for i in torso[2]])
+    assert heavy.total_mass == pytest.approx(light.total_mass + 0.2 * torso[0])
+    with pytest.raises(ValueError, match="torso_mass_scale"):
+        TrialSpec(torso_mass_scale=0.0)
+    walker = dict(params=(0.0287, 0.1479, 0.9282), duration_s=0.5)
+    plain, same = (
+        run_trial(TrialSpec(**walker)),
+        run_trial(TrialSpec(torso_mass_scale=1.0, **walker)),
+    )
+    assert _stable(plain) == _stable(same)
+    assert _stable(run_trial(TrialSpec(torso_mass_scale=1.3, **walker))) != _stable(plain)
 
 
 def test_render_writes_a_filmstrip(tmp_path):

@@ -20,7 +20,17 @@ def _compliant() -> RobotModel:
     return CompliantHumanoid()
 
 
-ROBOTS: dict[str, Callable[[], RobotModel]] = {"nao": _nao, "compliant": _compliant}
+def _compliant_damped() -> RobotModel:
+    from robots.compliant import DAMPED_KD, CompliantHumanoid, ImpedanceConfig
+
+    return CompliantHumanoid(ImpedanceConfig(kd=DAMPED_KD))
+
+
+ROBOTS: dict[str, Callable[[], RobotModel]] = {
+    "nao": _nao,
+    "compliant": _compliant,
+    "compliant_damped": _compliant_damped,
+}
 
 
 def make_robot(name: str) -> RobotModel:

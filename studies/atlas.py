@@ -157,6 +157,14 @@ def build_parser():
         "the first that holds every run is recommended, else the one that held most "
         "(0: the optimizer's recommend(); costs up to 10 K simulations)",
     )
+    parser.add_argument(
+        "--check-robot",
+        default=None,
+        metavar="NAMES",
+        help="comma-separated registered robots on which the final check also re-runs the "
+        "best trial and the recommendation (both sets), e.g. compliant_damped: the "
+        "learned gaits taken to another robot; each must share --robot's parameter space",
+    )
     robustness.add_option(parser)
     return parser
 
@@ -195,15 +203,32 @@ def settings(args) -> dict:
         "robust": bool(args.robust),
         "recommendation": args.recommendation,
         "validate": args.validate,
+        "check_robots": _check_robots(args.check_robot, args.robot, space),
     }
 
 
-def _names(text: str | None) -> list[str] | None:
+def _check_robots(text: str | None, robot: str, space: str) -> list[str]:
+    """``--check-robot``: registered robots other than ``robot`` with its parameter space."""
+    names = [] if text is None else _names(text, "--check-robot")
+    for name in names:
+        if name not in ROBOTS:
+            raise ValueError(f"--check-robot {name!r}: expected one of {sorted(ROBOTS)}")
+        if name == robot:
+            raise ValueError(f"--check-robot {name!r}: the study's own robot is checked anyway")
+        if task_defaults(name).space != space:
+            raise ValueError(
+                f"--check-robot {name!r}: its parameter space is "
+                f"{task_defaults(name).space!r}, --robot {robot}'s is {space!r}"
+            )
+    return names
+
+
+def _names(text: str | None, option: str = "--compare-with") -> list[str] | None:
     if text is None:
         return None
     names = [n.strip() for n in text.split(",") if n.strip()]
     if not names:
-        raise ValueError(f"--compare-with {text!r}: expected comma-separated optimizer names")
+        raise ValueError(f"{option} {text!r}: expected comma-separated names")
     return names
 
 
@@ -490,6 +515,8 @@ def _main(argv=None) -> int:
         trial, result.optimizer, cfg, summary, result.records
     )
     summary["robustness"] = check_robustness(trial, summary)
+    for name in cfg.get("check_robots") or []:  # a study stored before 0.3.7 checked none
+        summary["robustness"].setdefault("robots", {})[name] = check_on_robot(cfg, name, summary)
     summary["simulations_total"] = total_simulations(summary)
     summary["wall_s"] = watch.elapsed
     summary["figures"] = [str(p) for p in figs]
@@ -534,11 +561,20 @@ def check_robustness(trial: RobotTrial, summary: dict) -> dict:
     return robustness.check(trial, {"best": best, "recommendation": summary["recommendation"]})
 
 
+def check_on_robot(cfg: dict, robot: str, summary: dict) -> dict:
+    """``check_robustness`` with the same points and the same draws on another robot."""
+    common.say(f"re-running them on robot {robot}")
+    best = summary["best"]["params"] if summary["best"] else None
+    trial = make_trial({**cfg, "robot": robot})
+    return robustness.check(trial, {"best": best, "recommendation": summary["recommendation"]})
+
+
 def total_simulations(summary: dict) -> int:
     """Every simulation the study ran: learning trials (with their robust re-runs), the random
     probe, the compared optimizers, the further seeds, the best-gait re-run, the validation of
     the recommendation and the robustness check (both sets)."""
     total = summary["simulations"] + summary["robustness"]["simulations"]
+    total += sum(r["simulations"] for r in summary["robustness"].get("robots", {}).values())
     total += (summary.get("validation") or {}).get("simulations", 0)
     total += 1 if "best_gait" in summary else 0
     total += (summary.get("random_probe") or {}).get("simulations", 0)
@@ -662,6 +698,8 @@ def report(summary: dict) -> str:
     rob = summary.get("robustness")
     if rob and rob["runs"]:
         text += "\n\n" + robustness.report(rob)
+        for name, other in rob.get("robots", {}).items():
+            text += "\n\n" + robustness.report(other, title=f"on robot {name}")
     validation = summary.get("validation")
     if validation:
         text += "\n\nvalidation of the recommendation (other random draws than the check's)\n"

@@ -1,7 +1,7 @@
 """python -m studies.design — the compliant humanoid's design search, reproducible.
 
-The compliant robot walks from 20 design constants (``robots.compliant.gait.GaitConstants``, the
-gains of ``ReflexConfig`` and ``ImpedanceConfig.kp``; ``DESIGN`` below). This study searches them
+The compliant robot walks from 21 design constants (``robots.compliant.gait.GaitConstants``, the
+gains of ``ReflexConfig`` and ``ImpedanceConfig.kp`` and ``kd``; ``DESIGN`` below). This study searches them
 with the project's ``cmaes`` (``hybrid.make``) through the project's runner
 (``hybrid.runner.run``): every design is one runner trial, logged in ``trials.jsonl`` with its
 constants.
@@ -74,6 +74,7 @@ DESIGN: tuple[tuple[str, str], ...] = (
         )
     ),
     ("impedance", "kp"),
+    ("impedance", "kd"),
 )
 REFERENCE_GAIT = (
     0.16817794095601424,

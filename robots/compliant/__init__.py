@@ -92,6 +92,9 @@ def _joint_specs() -> tuple[JointSpec, ...]:
     return tuple(specs)
 
 
+DAMPED_KD = 200.0  # N·m·s/rad: the joint damping of the robot registered as compliant_damped
+
+
 @dataclass(frozen=True)
 class ImpedanceConfig:
     """Joint impedance (PD) gains and the simulation settings that keep low-gain PD stable.
@@ -102,6 +105,13 @@ class ImpedanceConfig:
     patch: PyBullet's box-plane contact leaves a foot rolled onto an edge free to spin, and without
     it the 150 kg body yaws by 0.4-1 rad within a few steps (measured); 0.05 m is about a third of
     the sole's half-length, the order of a flat patch's torsional lever arm.
+
+    ``kd`` damps the swing leg lightly: about its hip (thigh, shank and foot, ≈ 5.9 kg·m² with the
+    armature) the damping ratio kd / (2 √(kp I)) is 0.32 at kd 100, a leg that rings, and 0.63 at
+    ``DAMPED_KD`` = 200; the knee (shank and foot, ≈ 1.2 kg·m²) goes from 0.69 to 1.39.  The robot
+    registered as ``compliant_damped`` is this robot with kd = ``DAMPED_KD``: the gaits learned on
+    ``compliant`` hold far more perturbations on it (robots.compliant.gait.DESIGN_PROVENANCE
+    ["damping"], which also says why 100 stays the default).
     """
 
     kp: float = 4_177.0  # N·m/rad

@@ -254,9 +254,9 @@ class BalanceReflexes:
 #   succeeds, median survival 3.3 s (measured).  The ankle-pitch amplitude stays tiny (the search
 #   drove it to 0.003 rad; larger values cost survival), so REPORT_SPACE's ankle-pitch weight
 #   has little effect on this robot: the ankles follow the inertial torso-pitch adjustment.
-# - The reproducible design search is ``python -m studies.design`` (those 18 numbers and the two
-#   steering gains, the project's cmaes and runner, its objective in studies/design.py).
-#   DESIGN_PROVENANCE names the run that validated the constants below and what it found.
+# - The reproducible design search is ``python -m studies.design`` (those 18 numbers, the two
+#   steering gains and, since version 0.3.7, the joint damping ImpedanceConfig.kd; the project's
+#   cmaes and runner, its objective in studies/design.py).  DESIGN_PROVENANCE names the run that validated the constants below and what it found.
 # - The steering gains (ReflexConfig.heading_gain, lane_gain) came later, chosen by hand from
 #   the 60 s walks of learned gaits (DESIGN_PROVENANCE["steering"]).
 # the gains GaitConstants hands on to CPGConfig as they are (cpg_config): CPGConfig's ranges
@@ -329,6 +329,27 @@ DESIGN_PROVENANCE = {
         "designs, the best wins on speed alone), while the flagship's fragility lies "
         "at its learned gaits; adopting it changes every flagship trial and was not "
         "measured over seeds",
+    },
+    "damping": {
+        "constants": "ImpedanceConfig.kd = 100 N m s/rad, set by hand and never searched before "
+        "version 0.3.7 (studies.design searches it since); the robot registered as "
+        "compliant_damped has DAMPED_KD = 200",
+        "chosen_by": "measured in version 0.3.6-0.3.7 (scratch scripts; docs/measurements.md, "
+        "'Joint damping'): the successes of a seed-0 flagship run at kd 100 re-run at kd 100, "
+        "150, 200 and 300 under perturbations outside the perturbation set; the five seeds' "
+        "best trials and recommendations re-run at 200; the flagship learning at 200 and 300",
+        "result": "every 6th of seed 0's 193 successes (33) at kd 100 / 200: ground tilted -2 "
+        "deg held 0 / 31 (kd 150: 2), a -0.1 m/s push at 10 s 1 / 33, +0.1 m/s at 12 s 7 / 31, "
+        "friction x0.6 10 / 33, a 0.02 rad start 24 / 33; seeds 0-4's best trials and "
+        "recommendations at kd 200: 10/10 of the set each, 10-11 of 11 held out. Learning at "
+        "kd 200 (seeds 0-4) found 12-14 of 100 uniform draws succeeding instead of 0, faster "
+        "gaits (best reward 0.361 against 0.274 by median) and spent the margin on speed: "
+        "its recommendations held 9, 10, 8, 9, 7 of 10 and 9, 9, 9, 9, 7 of 11. At kd 300 the "
+        "best gait fell to 0.179",
+        "adopted": False,
+        "why_not": "as the default it widens the success region the flagship is about and its "
+        "recommendations then hold the set in fewer seeds (median 9/10 against 10/10); "
+        "kept as a registered robot to deploy learned gaits on",
     },
     "steering": {
         "constants": "ReflexConfig.heading_gain = 1.0, lane_gain = 0.3 (the design search "

@@ -1,6 +1,7 @@
 """Tests of the compliant Atlas-sized humanoid (robots/compliant/__init__.py, robots/compliant/model.py)."""
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pybullet
@@ -358,3 +359,32 @@ def test_steering_keeps_a_learned_gait_walking_for_60_s(params):
     assert steered.success and abs(steered.lateral_m) < 0.5, steered.failure_reason
     unsteered = run_trial(spec, CompliantHumanoid(reflex=replace(ReflexConfig(), heading_gain=0.0)))
     assert not unsteered.success and unsteered.failure_reason in ("fell", "left_lane")
+
+
+def test_the_damped_robot_differs_from_the_default_in_its_joint_damping_only():
+    from robots.compliant import DAMPED_KD
+    from robots.registry import make_robot
+
+    default, damped = make_robot("compliant"), make_robot("compliant_damped")
+    assert damped.impedance == replace(default.impedance, kd=DAMPED_KD) != default.impedance
+    assert (damped.reflex, damped.gait, damped.task) == (default.reflex, default.gait, default.task)
+    assert damped.with_dt(1e-3).impedance.kd == DAMPED_KD
+
+
+# The validated recommendation of `python -m studies.atlas` (seed 0, version 0.3.6): on the
+# default robot it falls on ground tilted 2 deg downhill (at 7.49 s), on the damped robot it walks.
+RECOMMENDATION_0_3_6 = (
+    0.15543001631225667,
+    0.10038008692648281,
+    0.15579047343577077,
+    0.9993496846039844,
+)
+
+
+def test_the_damped_robot_walks_a_learned_gait_downhill_that_the_default_robot_falls_on():
+    downhill = make_terrain("down2")
+    spec = _spec(params=RECOMMENDATION_0_3_6, terrain=downhill, duration_s=20.0, settle_s=20.0)
+    default = run_trial(spec)
+    assert default.fell and default.survival_s < 10.0
+    damped = run_trial(replace(spec, robot="compliant_damped"))
+    assert damped.success and damped.survival_s == 20.0

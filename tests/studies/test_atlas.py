@@ -233,3 +233,40 @@ def test_validate_replaces_the_recommendation_by_the_candidate_that_held_all(scr
         kept = {"recommendation": [0.0]}  # off, a study stored before --validate, one candidate
         assert atlas.validate_recommendation(trial, _Candidates(rows), cfg, kept) is None
         assert kept["recommendation"] == [0.0]
+
+
+@pytest.mark.parametrize(
+    "value,message",
+    [
+        ("nope", "--check-robot 'nope': expected one of ['compliant', 'compliant_damped', 'nao']"),
+        ("compliant", "--check-robot 'compliant': the study's own robot is checked anyway"),
+        ("nao", "--check-robot 'nao': its parameter space is 'paper', --robot compliant's is"),
+        (",", "--check-robot ',': expected comma-separated names"),
+    ],
+)
+def test_a_bad_check_robot_gets_a_one_line_error(tmp_path, capsys, value, message):
+    code = atlas.main(["--quick", "--out", str(tmp_path / "run"), "--check-robot", value])
+    assert code == 2
+    assert message in capsys.readouterr().err.strip().splitlines()[-1]
+    assert not (tmp_path / "run").exists()
+
+
+def test_the_check_on_another_robot_runs_the_same_points_there(quick_out, monkeypatch):
+    from robots import registry
+
+    built = []
+    damped = registry.ROBOTS["compliant_damped"]
+    monkeypatch.setitem(registry.ROBOTS, "compliant_damped", lambda: built.append(1) or damped())
+    cfg = json.loads((quick_out / "study.json").read_text())
+    walker = [0.16817794095601424, 0.09467207905932151, 0.26307656905915433, 0.17081585541086208]
+    summary = {"best": None, "recommendation": walker}
+    other = atlas.check_on_robot(cfg, "compliant_damped", summary)
+    assert built and other["best"] is None
+    assert other["points"]["recommendation"] == walker
+    assert other["recommendation"].endswith("/10") and other["heldout"]["recommendation"]
+    assert other["simulations"] == 21
+    main = {**other, "robots": {"compliant_damped": other}}
+    text = atlas.report(
+        {**json.loads((quick_out / "summary.json").read_text()), "robustness": main}
+    )
+    assert f"on robot compliant_damped: recommendation {other['recommendation']}" in text

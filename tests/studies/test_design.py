@@ -17,7 +17,7 @@ def quick_run(tmp_path_factory):
 def test_the_box_centre_is_the_robots_current_design():
     centre = design.constants_of(np.full(len(design.DESIGN), 0.5), span=0.25)
     assert centre == design.current_constants()
-    assert len(design.DESIGN) == 20
+    assert len(design.DESIGN) == 21
     robot = design.robot_of(centre)
     default = CompliantHumanoid()
     assert robot.cpg_config() == default.cpg_config()
@@ -39,7 +39,7 @@ def test_the_box_edges_move_each_constant_by_the_span():
 
 @pytest.mark.parametrize("unit", [np.full(3, 0.5), np.full(20, 1.5), np.full(20, np.nan)])
 def test_a_bad_design_vector_is_refused(unit):
-    with pytest.raises(ValueError, match="a design is 20 numbers in"):
+    with pytest.raises(ValueError, match="a design is 21 numbers in"):
         design.constants_of(unit, span=0.25)
 
 

@@ -318,12 +318,12 @@ DESIGN_PROVENANCE = {
     "validated_by": {
         "command": "python -m studies.design --budget 16 --n-jobs 2",
         "seed": 0,
-        "result": "with the steering gains, 20 constants: the current constants (the box centre) "
-        "succeed: 9/9 of the perturbation set at the reference gait, the 60 s walk steady, "
-        "0.178 m/s, reward 1.678 (the same as the 18-constant run before the steering "
-        "gains); 9 of 16 designs in the ±25 % box succeed; the best (trial 9, reward "
-        "1.715) also holds 9/9 and walks steadily, and is faster (0.215 m/s); 146 "
-        "simulations, 3 min 18 s",
+        "result": "version 0.3.7, 21 constants (the joint damping kd added): the current "
+        "constants (the box centre) succeed: 9/9 of the perturbation set at the reference gait, "
+        "the 60 s walk steady, 0.178 m/s, reward 1.678 (the same as the 20- and 18-constant "
+        "runs before); 12 of 16 designs in the ±25 % box succeed; the best (trial 11, reward "
+        "1.713, kd 99.5) also holds 9/9 and walks steadily, and is faster (0.213 m/s); 176 "
+        "simulations, 3 min 0 s",
         "adopted": False,
         "why_not": "the objective at the reference gait is saturated (robustness 9/9 for most "
         "designs, the best wins on speed alone), while the flagship's fragility lies "

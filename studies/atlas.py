@@ -42,6 +42,7 @@ DESCRIPTION = __doc__.split("\n\n")[0] + (
 )
 
 RECOMMENDATIONS = ("medoid", "deepest", "best")
+RESUMABLE = ("check_robot",)  # options a --resume may give anew (the final check's robots)
 
 
 def build_parser():
@@ -208,27 +209,28 @@ def settings(args) -> dict:
 
 
 def _check_robots(text: str | None, robot: str, space: str) -> list[str]:
-    """``--check-robot``: registered robots other than ``robot`` with its parameter space."""
-    names = [] if text is None else _names(text, "--check-robot")
+    """``--check-robot``: registered robots other than ``robot`` with its parameter space (each
+    once, in the order given)."""
+    names = [] if text is None else _names(text, "--check-robot", "robot names")
+    valid = [n for n in sorted(ROBOTS) if n != robot and task_defaults(n).space == space]
     for name in names:
-        if name not in ROBOTS:
-            raise ValueError(f"--check-robot {name!r}: expected one of {sorted(ROBOTS)}")
-        if name == robot:
-            raise ValueError(f"--check-robot {name!r}: the study's own robot is checked anyway")
-        if task_defaults(name).space != space:
+        if name not in valid:
+            expected = f"one of {valid}" if valid else "nothing: no other robot has that space"
             raise ValueError(
-                f"--check-robot {name!r}: its parameter space is "
-                f"{task_defaults(name).space!r}, --robot {robot}'s is {space!r}"
+                f"--check-robot {name!r}: expected {expected} (the registered robots other "
+                f"than --robot {robot} with its parameter space {space!r})"
             )
-    return names
+    return list(dict.fromkeys(names))
 
 
-def _names(text: str | None, option: str = "--compare-with") -> list[str] | None:
+def _names(
+    text: str | None, option: str = "--compare-with", noun: str = "optimizer names"
+) -> list[str] | None:
     if text is None:
         return None
     names = [n.strip() for n in text.split(",") if n.strip()]
     if not names:
-        raise ValueError(f"{option} {text!r}: expected comma-separated names")
+        raise ValueError(f"{option} {text!r}: expected comma-separated {noun}")
     return names
 
 
@@ -309,10 +311,16 @@ def run_one(name: str, cfg: dict, trial: RobotTrial, out: Path, args, resume: bo
         batch_size=cfg.get("batch_size", 8),
         options=optimizer_options(name, cfg),
     )
-    describe = {**cfg, "run_optimizer": name}
+    describe = {**_learning_settings(cfg), "run_optimizer": name}
     return execute(
         plan, trial, out, args, describe=describe, resume=resume, physical=physical_of(cfg)
     )
+
+
+def _learning_settings(cfg: dict) -> dict:
+    """The settings that decide the trials (a run's stored description): not the final check's
+    other robots, which ``--resume`` may change."""
+    return {k: v for k, v in cfg.items() if k != "check_robots"}
 
 
 def probe_share(cfg: dict, trial: RobotTrial, out: Path, args, resume: bool):
@@ -325,7 +333,7 @@ def probe_share(cfg: dict, trial: RobotTrial, out: Path, args, resume: bool):
         trial,
         out,
         args,
-        describe={**cfg, "run_optimizer": "probe"},
+        describe={**_learning_settings(cfg), "run_optimizer": "probe"},
         resume=resume,
         physical=physical_of(cfg),
     )
@@ -482,8 +490,10 @@ def main(argv=None) -> int:
 
 def _main(argv=None) -> int:
     args, out, cfg, resume, watch = common.begin_study(
-        build_parser(), argv, "atlas", settings, check=check_settings
+        build_parser(), argv, "atlas", settings, check=check_settings, resume_may_change=RESUMABLE
     )
+    if resume and args.check_robot is not None:  # a resume may check on other robots
+        cfg["check_robots"] = _check_robots(args.check_robot, cfg["robot"], cfg["space"])
     trial = make_trial(cfg)
     space = _space(cfg)
     common.say(
@@ -563,8 +573,11 @@ def check_robustness(trial: RobotTrial, summary: dict) -> dict:
 
 def check_on_robot(cfg: dict, robot: str, summary: dict) -> dict:
     """``check_robustness`` with the same points and the same draws on another robot."""
-    common.say(f"re-running them on robot {robot}")
     best = summary["best"]["params"] if summary["best"] else None
+    if best is None and summary["recommendation"] is None:
+        common.say(f"nothing to re-run on robot {robot}: no success and no recommendation")
+    else:
+        common.say(f"re-running them on robot {robot}")
     trial = make_trial({**cfg, "robot": robot})
     return robustness.check(trial, {"best": best, "recommendation": summary["recommendation"]})
 
@@ -572,7 +585,7 @@ def check_on_robot(cfg: dict, robot: str, summary: dict) -> dict:
 def total_simulations(summary: dict) -> int:
     """Every simulation the study ran: learning trials (with their robust re-runs), the random
     probe, the compared optimizers, the further seeds, the best-gait re-run, the validation of
-    the recommendation and the robustness check (both sets)."""
+    the recommendation and the robustness check (both sets, on every checked robot)."""
     total = summary["simulations"] + summary["robustness"]["simulations"]
     total += sum(r["simulations"] for r in summary["robustness"].get("robots", {}).values())
     total += (summary.get("validation") or {}).get("simulations", 0)
@@ -698,8 +711,11 @@ def report(summary: dict) -> str:
     rob = summary.get("robustness")
     if rob and rob["runs"]:
         text += "\n\n" + robustness.report(rob)
-        for name, other in rob.get("robots", {}).items():
+    for name, other in (rob or {}).get("robots", {}).items():
+        if other["runs"]:
             text += "\n\n" + robustness.report(other, title=f"on robot {name}")
+        else:
+            text += f"\n\non robot {name}: nothing to re-run (no success, no recommendation)"
     validation = summary.get("validation")
     if validation:
         text += "\n\nvalidation of the recommendation (other random draws than the check's)\n"

@@ -342,7 +342,7 @@ DESIGN_PROVENANCE = {
         "deg held 0 / 31 (kd 150: 2), a -0.1 m/s push at 10 s 1 / 33, +0.1 m/s at 12 s 7 / 31, "
         "friction x0.6 10 / 33, a 0.02 rad start 24 / 33; seeds 0-4's best trials and "
         "recommendations at kd 200: 10/10 of the set each, 10-11 of 11 held out. Learning at "
-        "kd 200 (seeds 0-4) found 12-14 of 100 uniform draws succeeding instead of 0, faster "
+        "kd 200 (seeds 0-4) found 9-14 of 100 uniform draws succeeding instead of 0, faster "
         "gaits (best reward 0.361 against 0.274 by median) and spent the margin on speed: "
         "its recommendations held 9, 10, 8, 9, 7 of 10 and 9, 9, 9, 9, 7 of 11. At kd 300 the "
         "best gait fell to 0.179",
@@ -353,7 +353,7 @@ DESIGN_PROVENANCE = {
     },
     "steering": {
         "constants": "ReflexConfig.heading_gain = 1.0, lane_gain = 0.3 (the design search "
-        "above then validated them with the other 18)",
+        "above then validated them with the other 18, until 0.3.7)",
         "chosen_by": "hand, from 60 s walks (no stop at the target, 3 m task, ±1 m lane) of 16 "
         "region-phase successes of a seed-0 flagship run before the reflex (a scratch "
         "variant of the region phase), every 12th after trial 60",

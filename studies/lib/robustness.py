@@ -165,7 +165,8 @@ def report(robustness: Mapping, title: str = "robustness") -> str:
     text = one(robustness, title)
     heldout = robustness.get("heldout")
     if heldout and heldout.get("runs"):
-        text += "\n\n" + one(heldout, "held-out set (other perturbations than the set above)")
+        label = "held-out set (other perturbations than the set above)"
+        text += "\n\n" + one(heldout, label if title == "robustness" else f"{title}, {label}")
     return text
 
 

@@ -238,14 +238,17 @@ def test_validate_replaces_the_recommendation_by_the_candidate_that_held_all(scr
 @pytest.mark.parametrize(
     "value,message",
     [
-        ("nope", "--check-robot 'nope': expected one of ['compliant', 'compliant_damped', 'nao']"),
-        ("compliant", "--check-robot 'compliant': the study's own robot is checked anyway"),
-        ("nao", "--check-robot 'nao': its parameter space is 'paper', --robot compliant's is"),
-        (",", "--check-robot ',': expected comma-separated names"),
+        ("nope", "--check-robot 'nope': expected one of ['compliant_damped'] (the registered"),
+        ("compliant", "--check-robot 'compliant': expected one of ['compliant_damped']"),
+        ("nao", "other than --robot compliant with its parameter space 'report')"),
+        (",", "--check-robot ',': expected comma-separated robot names"),
+        ("compliant_damped --robot nao", "expected nothing: no other robot has that space"),
     ],
 )
 def test_a_bad_check_robot_gets_a_one_line_error(tmp_path, capsys, value, message):
-    code = atlas.main(["--quick", "--out", str(tmp_path / "run"), "--check-robot", value])
+    value, *rest = value.split()
+    argv = ["--quick", "--out", str(tmp_path / "run"), "--check-robot", value, *rest]
+    code = atlas.main(argv)
     assert code == 2
     assert message in capsys.readouterr().err.strip().splitlines()[-1]
     assert not (tmp_path / "run").exists()
@@ -270,3 +273,14 @@ def test_the_check_on_another_robot_runs_the_same_points_there(quick_out, monkey
         {**json.loads((quick_out / "summary.json").read_text()), "robustness": main}
     )
     assert f"on robot compliant_damped: recommendation {other['recommendation']}" in text
+
+
+def test_a_resume_may_add_robots_to_the_final_check(quick_out, capsys):
+    before = (quick_out / "trials.jsonl").read_text()
+    argv = ["--resume", str(quick_out), "--check-robot", "compliant_damped,compliant_damped"]
+    assert atlas.main([*argv, "--n-jobs", "1", "--no-progress"]) == 0
+    assert (quick_out / "trials.jsonl").read_text() == before
+    robots = json.loads((quick_out / "summary.json").read_text())["robustness"]["robots"]
+    assert list(robots) == ["compliant_damped"]  # named twice, checked once
+    out = capsys.readouterr().out
+    assert "on robot compliant_damped: nothing to re-run (no success, no recommendation)" in out

@@ -191,7 +191,7 @@ def test_resume_refuses_changed_settings_in_one_line(study, capsys):
         "--budget 48 (the study has 24)",
         "--seed 5 (the study has 0)",
         "--optimizer cmaes (the study has hybrid)",
-        "Only --n-jobs, --backend, --scheduler, --no-progress may be given",
+        "Only --n-jobs, --backend, --scheduler, --no-progress, --check-robot may be given",
     )
 
 

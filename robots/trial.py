@@ -136,11 +136,14 @@ def _summary(label: str, res: TrialResult) -> dict:
     }
 
 
+_DEFAULT_SET = Perturbations()  # a label names a size only where it is not this set's
+
+
 def _size(p: Perturbations, name: str, unit: str) -> str:
     """A variant label's size suffix, only where the size is not the default set's (so the
     default set's labels stay "jitter0", "noise1")."""
     value = getattr(p, name)
-    return "" if value == getattr(Perturbations(), name) else f" ({value:g}{unit})"
+    return "" if value == getattr(_DEFAULT_SET, name) else f" ({value:g}{unit})"
 
 
 def perturbed_specs(spec: TrialSpec, p: Perturbations):
@@ -166,7 +169,7 @@ def perturbed_specs(spec: TrialSpec, p: Perturbations):
             )
     if p.push_mps:
         at = p.push_at * spec.duration_s
-        when = "" if p.push_at == Perturbations().push_at else f" at {at:g} s"
+        when = "" if p.push_at == _DEFAULT_SET.push_at else f" at {at:g} s"
         yield f"push {p.push_mps:g} m/s{when}", replace(base, push_mps=p.push_mps, push_at_s=at)
     for dt in p.dts:
         yield f"dt={dt:.6g}", replace(base, dt=dt)

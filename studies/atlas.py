@@ -563,23 +563,27 @@ def validate_recommendation(
 def check_robustness(trial: RobotTrial, summary: dict) -> dict:
     """The best trial and the recommendation re-run under the whole perturbation set, then under
     the held-out set (``robustness.HELDOUT_SET``)."""
-    best = summary["best"]["params"] if summary["best"] else None
     common.say(
         "re-running the best trial and the recommendation under the perturbation set "
         "and the held-out set"
     )
-    return robustness.check(trial, {"best": best, "recommendation": summary["recommendation"]})
+    return robustness.check(trial, _check_points(summary))
 
 
 def check_on_robot(cfg: dict, robot: str, summary: dict) -> dict:
     """``check_robustness`` with the same points and the same draws on another robot."""
-    best = summary["best"]["params"] if summary["best"] else None
-    if best is None and summary["recommendation"] is None:
+    points = _check_points(summary)
+    if all(x is None for x in points.values()):
         common.say(f"nothing to re-run on robot {robot}: no success and no recommendation")
     else:
         common.say(f"re-running them on robot {robot}")
-    trial = make_trial({**cfg, "robot": robot})
-    return robustness.check(trial, {"best": best, "recommendation": summary["recommendation"]})
+    return robustness.check(make_trial({**cfg, "robot": robot}), points)
+
+
+def _check_points(summary: dict) -> dict:
+    """The points the final check re-runs: the best trial and the recommendation (or None)."""
+    best = summary["best"]["params"] if summary["best"] else None
+    return {"best": best, "recommendation": summary["recommendation"]}
 
 
 def total_simulations(summary: dict) -> int:
@@ -713,7 +717,9 @@ def report(summary: dict) -> str:
         text += "\n\n" + robustness.report(rob)
     for name, other in (rob or {}).get("robots", {}).items():
         if other["runs"]:
-            text += "\n\n" + robustness.report(other, title=f"on robot {name}")
+            text += "\n\n" + robustness.report(
+                other, f"on robot {name}", f"on robot {name}, {robustness.HELDOUT_TITLE}"
+            )
         else:
             text += f"\n\non robot {name}: nothing to re-run (no success, no recommendation)"
     validation = summary.get("validation")

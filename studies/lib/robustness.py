@@ -153,7 +153,12 @@ def headers(robustness: Mapping) -> tuple:
     return ("variant", *robustness["runs"])
 
 
-def report(robustness: Mapping, title: str = "robustness") -> str:
+HELDOUT_TITLE = "held-out set (other perturbations than the set above)"
+
+
+def report(
+    robustness: Mapping, title: str = "robustness", heldout_title: str = HELDOUT_TITLE
+) -> str:
     """The printed check: a line of each point's k/n, the per-variant table, and the same for
     the held-out set (a check stored before it existed has no ``"heldout"`` entry)."""
 
@@ -165,8 +170,7 @@ def report(robustness: Mapping, title: str = "robustness") -> str:
     text = one(robustness, title)
     heldout = robustness.get("heldout")
     if heldout and heldout.get("runs"):
-        label = "held-out set (other perturbations than the set above)"
-        text += "\n\n" + one(heldout, label if title == "robustness" else f"{title}, {label}")
+        text += "\n\n" + one(heldout, heldout_title)
     return text
 
 

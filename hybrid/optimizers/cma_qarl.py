@@ -90,6 +90,7 @@ SCREEN_OPTION_NAMES = {
     "memory": "screen_memory",
     "vigilance_go_floor": "screen_go_floor",
     "collapse_ratio": "screen_collapse_ratio",
+    "collapse_unscreened": "screen_collapse_unscreened",
 }
 # preset="paper": the report's hybrid (Sec. 3.5) -- CMA-ES hands off to pure QARL on the maps,
 # uniform QARL sampling, maps initialised in Omega, a stop of pycma hands off too.
@@ -150,6 +151,13 @@ class HybridConfig(QARLConfig, CMAConfig):
         "step while fewer than half of its last 20 trials succeeded, CMA-ES restarts at the "
         "best success and the success-share step rule is off for the region (0: off)",
         previous=0.0,  # version 0.3.8
+    )
+    screen_collapse_unscreened: bool = option(
+        True,
+        "after a step collapse the screened phase tries every sample (the collapse showed "
+        "that the nearest trial's outcome does not foretell a sample's; False: the screen "
+        "stays on)",
+        previous=False,  # version 0.3.9
     )
     restart_sigma: float = option(
         ScreenConfig.restart_sigma,

@@ -63,6 +63,16 @@ NAO the region phase's samples, 1e-5 apart and closer, walked or fell as if by a
 the success-share rule stays off for the region: pycma's own step control alone, as plain CMA-ES
 searches such a problem. 0 (``ScreenConfig``'s default) is the previous versions' region phase.
 
+Unscreened after a collapse. With ``collapse_unscreened`` (the hybrid's default) the screen is off
+for the region after a collapse too: every sample is tried. The collapse has shown that the
+nearest trial's outcome does not foretell a sample's, which is the premise of eq. (3); kept on,
+the screen vetoes every sample whose nearest trial fell (most of them, where 7 in 10 fall at
+random), the virtual failures it tells rank the samples nearest the known successes first, and
+pycma's step shrinks again around the first successes: on chaotic toy regions (a fixed coin of
+each point deciding, 3 in 10 walking) the region phase then stayed near where it entered and its
+best success ended at 0.70-0.92 of the best, against plain CMA-ES's 0.94-0.99
+(docs/measurements.md, "Chaotic regions"). False (``ScreenConfig``'s default) keeps the screen on.
+
 Batches. A generation holds pycma's samples; its go samples are handed out in order and, when an
 ``ask`` needs more go samples than the generation has, more are drawn from the same distribution
 (pycma accepts a tell with more solutions than its popsize). Go samples an ``ask`` did not hand
@@ -103,6 +113,7 @@ class ScreenConfig:
     success_step_rate: float = 0.0  # c of the success-share step rule (0: CMA-ES's own step)
     vigilance_go_floor: float = 0.0  # g of the anti-windup (0: s_vig rises without bound)
     collapse_ratio: float = 0.0  # the step-collapse rule's ratio (0: off)
+    collapse_unscreened: bool = False  # after a step collapse every sample is tried
 
     def __post_init__(self):
         checks.positive("target_success_ratio", self.target_success_ratio)
@@ -114,6 +125,7 @@ class ScreenConfig:
         checks.number("success_step_rate", self.success_step_rate, 0.0)
         checks.number("vigilance_go_floor", self.vigilance_go_floor, 0.0, 1.0)
         checks.number("collapse_ratio", self.collapse_ratio, 0.0, 1.0)
+        checks.flag("collapse_unscreened", self.collapse_unscreened)
 
 
 Memory = Callable[[], tuple[np.ndarray, np.ndarray]]  # () -> (points (m, dim), success (m,))
@@ -185,8 +197,16 @@ class ScreenedCMA:
             self._screen_into_generation(np.array(rest), hand_out=False)
 
     # ----- the decision ---------------------------------------------------------------------
+    @property
+    def unscreened(self) -> bool:
+        """The screen is off: a step collapse with ``collapse_unscreened``."""
+        return self.config.collapse_unscreened and self.collapses > 0
+
     def margins(self, X: np.ndarray) -> np.ndarray:
-        """d_f - d_s of eq. (3) for each row of X, in the whitened CMA-ES metric."""
+        """d_f - d_s of eq. (3) for each row of X, in the whitened CMA-ES metric (+inf, a
+        go, for every row once ``unscreened``)."""
+        if self.unscreened:
+            return np.full(len(X), math.inf)
         points, success = self.memory()
         if not success.any():
             return np.full(len(X), -math.inf)

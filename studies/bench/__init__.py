@@ -89,8 +89,8 @@ PRESET_OPTIONS = (
         "--landscapes",
         _name_list,
         "learning: comma-separated landscapes (default ball,band,ellipsoid,islands; also "
-        "edge, whose best success lies on the region's boundary, and shell, a thin curved "
-        "region; quick band)",
+        "edge, whose best success lies on the region's boundary, shell, a thin curved "
+        "region, and coins, a ball whose points walk by a fixed coin each; quick band)",
     ),
     ("--dims", _int_list, "learning: comma-separated dimensions (default 2,3,5,10; quick 2,3)"),
 )

@@ -208,14 +208,18 @@ def test_restore_after_a_handoff_taken_back_is_exact():
 
 
 def test_a_state_saved_before_the_confirmation_loads_with_the_rules_off():
-    opt, _ = _after_an_isolated_success(region_confirm_trials=0, screen_collapse_ratio=0.0)
+    opt, _ = _after_an_isolated_success(
+        region_confirm_trials=0, screen_collapse_ratio=0.0, screen_collapse_unscreened=False
+    )
     state = json.loads(json.dumps(opt.state_dict()))
     for key in ("search_state", "isolated", "handoffs_undone"):
         del state["state"][key]
     for name in ("region_confirm_trials", "screen_collapse_ratio"):  # added in 0.3.8
         del state["options"][name]
+    del state["options"]["screen_collapse_unscreened"]  # added in 0.3.9
     restored = hybrid.restore(state)
     assert restored.status()["handoffs_undone"] == 0
     assert restored.config.region_confirm_trials == 0 and restored.config.screen_collapse_ratio == 0
+    assert restored.config.screen_collapse_unscreened is False
     for _ in range(3):
         assert np.array_equal(_tell_all(opt), _tell_all(restored))

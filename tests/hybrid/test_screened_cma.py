@@ -298,6 +298,30 @@ def test_a_step_that_collapses_without_more_successes_restarts_once_without_the_
     assert collapsed["sigma"] > 20 * shrunk["sigma"]
 
 
+def _collapsed_on_coins(**options):
+    opt = hybrid.make("hybrid", bounds=[(0, 1)] * 2, seed=1, **options)
+    land = CoinWalk()
+    while opt.status().get("step_collapses", 0) == 0:
+        X = opt.ask(4)
+        opt.tell(X, land.evaluate(X))
+    return opt, land
+
+
+@pytest.mark.parametrize("unscreened", [True, False])
+def test_after_a_step_collapse_every_sample_is_tried_unless_asked_to_keep_the_screen(unscreened):
+    opt, land = _collapsed_on_coins(screen_collapse_unscreened=unscreened)
+    vetoed = opt.status()["virtual_told"]
+    for _ in range(10):
+        X = opt.ask(4)
+        opt.tell(X, land.evaluate(X))
+    assert opt.region.unscreened is unscreened
+    assert bool(np.all(np.isinf(opt.region.margins(X)))) is unscreened
+    if unscreened:  # no sample vetoed since the collapse
+        assert opt.status()["virtual_told"] == vetoed
+    else:  # the screen goes on vetoing the samples whose nearest trial fell
+        assert opt.status()["virtual_told"] > vetoed
+
+
 def test_the_step_collapse_rule_leaves_a_region_with_an_interior_alone():
     opt, land = into_region()
     for _ in range(40):
@@ -307,11 +331,7 @@ def test_the_step_collapse_rule_leaves_a_region_with_an_interior_alone():
 
 
 def test_the_state_after_a_step_collapse_round_trips():
-    opt = hybrid.make("hybrid", bounds=[(0, 1)] * 2, seed=1)
-    land = CoinWalk()
-    while opt.status().get("step_collapses", 0) == 0:
-        X = opt.ask(4)
-        opt.tell(X, land.evaluate(X))
+    opt, land = _collapsed_on_coins()
     state = json.loads(json.dumps(opt.state_dict()))
     a, b = opt, hybrid.restore(state)  # the uninterrupted optimizer and the restored one
     assert b.status()["step_collapses"] == 1

@@ -52,6 +52,7 @@ def test_a_folder_written_before_options_were_added_resumes_with_their_previous_
     assert options["region_confirm_trials"] == 40  # a default, not its previous value: stored
     for name in ("region_confirm_trials", "screen_collapse_ratio"):  # added in 0.3.8
         del options[name]
+    del options["screen_collapse_unscreened"]  # added in 0.3.9
     (old / "manifest.json").write_text(json.dumps(manifest))
     before = (old / "trials.jsonl").read_text()
     assert atlas.main(["--resume", str(old), "--n-jobs", "1", "--no-progress"]) == 0
@@ -59,6 +60,7 @@ def test_a_folder_written_before_options_were_added_resumes_with_their_previous_
     plan = LearningRun("hybrid", 3, 8, 0)
     resumed = plan.make_optimizer(stored_options=options).config
     assert resumed.region_confirm_trials == 0 and resumed.screen_collapse_ratio == 0.0
+    assert resumed.screen_collapse_unscreened is False
     assert plan.make_optimizer().config.region_confirm_trials == 40
 
 

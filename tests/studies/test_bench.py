@@ -200,7 +200,7 @@ def test_speed_config_names_the_bad_value(changes, message):
     "changes, message",
     [
         ({"optimizers": ("hybrid", "sgd")}, "unknown name 'sgd'"),
-        ({"landscapes": ("moon",)}, "valid: ball, band, edge, ellipsoid, islands"),
+        ({"landscapes": ("moon",)}, "valid: ball, band, coins, edge, ellipsoid, islands"),
         ({"dims": (1, 3)}, r"dim 1 outside \[2, 10\]"),
         ({"budget": 0}, "budget=0"),
         ({"n_jobs": 0}, r"n_jobs=0: expected -1 \(all cores\)"),

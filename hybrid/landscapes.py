@@ -2,7 +2,8 @@
 
 Each landscape is a frozen dataclass and a picklable trial ``landscape(x, seed=0) -> Outcome``
 with a known success-volume fraction (``success_fraction``, exact: the regions lie wholly inside
-the box and do not overlap; on "coins" the expected share) and a known best quality (``best_quality`` at ``best_x``).
+the box and do not overlap; on "coins" the expected share) and a known best quality
+(``best_quality`` at ``best_x``).
 
 * a failure's reward is survival-like: ``1 / (1 + distance / survival_scale)`` in (0, 1), growing
   as the point nears the success region;
@@ -11,8 +12,8 @@ the box and do not overlap; on "coins" the expected share) and a known best qual
   boundary, where a robot's fastest gait lies just short of a fall.
 
 ``make_landscape(name, dim, **options)`` builds one by name: "band", "ball", "islands",
-"ellipsoid", "edge", "shell", "coins" (the ball where each point walks by a fixed coin of its own:
-a chaotic trial).
+"ellipsoid", "edge", "shell", "coins" (the ball where each point succeeds by a fixed coin of its
+own: a chaotic trial).
 """
 
 from __future__ import annotations
@@ -461,14 +462,17 @@ class Shell(Landscape):
 
 
 _MIX = (np.uint64(0x9E3779B97F4A7C15), np.uint64(0xBF58476D1CE4E5B9), np.uint64(0x94D049BB133111EB))
+MIN_COIN_SHARE = 0.01  # "coins": the smallest success share (its best_x is then 10 000 tries)
+_COIN_FALL_TOP = 0.9  # "coins": the reward of a fall inside the ball (it survived longest)
 
 
 def _point_coins(X: np.ndarray, seed: int) -> np.ndarray:
     """A fixed uniform number in [0, 1) for each row of X: splitmix64 over the bits of its
     coordinates and the seed, so the same point gives the same number in any process, and
-    points 1e-15 apart give unrelated ones."""
-    bits = np.ascontiguousarray(X, dtype=np.float64).view(np.uint64)
-    h = np.full(len(X), np.uint64(seed) ^ np.uint64(_PLACEMENT_SALT), dtype=np.uint64)
+    points 1e-15 apart give unrelated ones (-0.0 counts as 0.0)."""
+    bits = (np.asarray(X, dtype=np.float64) + 0.0).copy(order="C").view(np.uint64)
+    start = np.uint64(seed % 2**64) ^ np.uint64(_PLACEMENT_SALT)
+    h = np.full(len(X), start, dtype=np.uint64)
     with np.errstate(over="ignore"):
         for column in bits.T:
             h = h ^ column
@@ -481,50 +485,59 @@ def _point_coins(X: np.ndarray, seed: int) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Coins(SmallBall):
-    """The ball, where a point inside walks only if a fixed coin of the point itself says so
-    (``walk_share`` of them, 3 in 10 by default), at every scale: a chaotic trial, as the NAO's
-    walks are (of its region-phase samples 1e-5 apart and closer, 16-44 % walked). The same point
-    always gives the same outcome; its neighbours tell nothing about it.
+    """The ball, where a point inside succeeds only if a fixed coin of the point itself says so
+    (``success_share`` of them, 3 in 10 by default), at every scale: a chaotic trial, as the
+    NAO's walks are (of its region-phase samples 1e-5 apart and closer, 16-44 % walked). The
+    same point always gives the same outcome; its neighbours tell nothing about it.
 
-    ``success_fraction`` is the expected share, ``walk_share`` x the ball's volume. A fall
+    ``success_fraction`` is the expected share, ``success_share`` x the ball's volume. A fall
     inside the ball has reward 0.9 (it survived longest), one outside 0.9 / (1 + distance /
-    survival_scale); ``best_x`` is the point nearest the quality's peak (within 1e-12) whose
-    coin walks.
+    survival_scale) (``survival``); ``best_x`` is the first point whose coin succeeds along
+    +x_1 from the quality's peak, in steps of 1e-12.
     """
 
-    walk_share: float = 0.3
+    success_share: float = 0.3
     name = "coins"
 
     def _place(self, fraction: float) -> None:
-        share = checks.positive("walk_share", self.walk_share, 1.0)
+        share = checks.number("success_share", self.success_share, MIN_COIN_SHARE, 1.0)
         super()._place(fraction)
-        peak_x = self.best_x
+        peak_x, step = self.best_x, np.r_[1e-12, np.zeros(self.dim - 1)]
+        tries = int(math.ceil(100.0 / share))  # misses all with probability < e^-100
         best_x = next(
-            x
-            for x in (peak_x + np.r_[k * 1e-12, np.zeros(self.dim - 1)] for k in range(1000))
-            if _point_coins(x[None, :], self.seed)[0] < share
+            (
+                x
+                for x in (peak_x + k * step for k in range(tries))
+                if _point_coins(x[None, :], self.seed)[0] < share
+            ),
+            None,
         )
+        if best_x is None:
+            raise ValueError(
+                f"success_share={share!r}: no success within {tries} points of the quality's "
+                "peak; expected a larger share"
+            )
         self._set(best_x=best_x, peak_x=peak_x, success_fraction=share * fraction)
 
     def _quality(self, X) -> np.ndarray:
         sq = np.sum((X - self.peak_x) ** 2, axis=1)
         return self.peak * np.exp(-sq / (2.0 * self.length * self.length))
 
+    def survival(self, X) -> np.ndarray:
+        return _COIN_FALL_TOP * super().survival(X)
+
     def is_success(self, X) -> np.ndarray:
         X = self._points(X)
-        return (self._distance(X) <= 0.0) & (_point_coins(X, self.seed) < self.walk_share)
+        return (self._distance(X) <= 0.0) & (_point_coins(X, self.seed) < self.success_share)
 
     def evaluate(self, X) -> list[Outcome]:
         X = self._points(X)
-        dist, quality = self._distance(X), self._quality(X)
-        walks = self.is_success(X)
+        dist, quality, fall = self._distance(X), self._quality(X), self.survival(X)
         return [
             Outcome(True, float(q), {"distance": 0.0})
-            if w
-            else Outcome(
-                False, float(0.9 / (1.0 + d / self.survival_scale)), {"distance": float(d)}
-            )
-            for d, q, w in zip(dist, quality, walks)
+            if ok
+            else Outcome(False, float(r), {"distance": float(d)})
+            for d, q, r, ok in zip(dist, quality, fall, self.is_success(X))
         ]
 
 

@@ -64,14 +64,16 @@ the success-share rule stays off for the region: pycma's own step control alone,
 searches such a problem. 0 (``ScreenConfig``'s default) is the previous versions' region phase.
 
 Unscreened after a collapse. With ``collapse_unscreened`` (the hybrid's default) the screen is off
-for the region after a collapse too: every sample is tried. The collapse has shown that the
-nearest trial's outcome does not foretell a sample's, which is the premise of eq. (3); kept on,
-the screen vetoes every sample whose nearest trial fell (most of them, where 7 in 10 fall at
-random), the virtual failures it tells rank the samples nearest the known successes first, and
-pycma's step shrinks again around the first successes: on chaotic toy regions (a fixed coin of
-each point deciding, 3 in 10 walking) the region phase then stayed near where it entered and its
-best success ended at 0.70-0.92 of the best, against plain CMA-ES's 0.94-0.99
-(docs/measurements.md, "Chaotic regions"). False (``ScreenConfig``'s default) keeps the screen on.
+after a collapse too, for as long as this sampler searches (a region the hybrid opens or returns
+to later starts screened): every sample is tried and the vigilance stays where it was. The
+collapse has shown that the nearest trial's outcome does not foretell a sample's, which is the
+premise of eq. (3); kept on, the screen vetoes every sample whose nearest trial fell (most of
+them, where 7 in 10 fall at random), the virtual failures it tells rank the samples nearest the
+known successes first, and pycma's step shrinks again around the first successes: on chaotic toy
+regions (a fixed coin of each point deciding, 3 in 10 succeeding) the region phase then stayed
+near where it entered and its best success ended at 0.66-0.94 of the best quality by median,
+plain CMA-ES's at 0.81-1.00 (docs/measurements.md, "Chaotic regions"). False
+(``ScreenConfig``'s default) keeps the screen on.
 
 Batches. A generation holds pycma's samples; its go samples are handed out in order and, when an
 ``ask`` needs more go samples than the generation has, more are drawn from the same distribution
@@ -302,6 +304,8 @@ class ScreenedCMA:
         """Algorithm 1 aiming at N_s / N_f = target_success_ratio over the region phase."""
         self.n_success += success
         self.n_failure += not success
+        if self.unscreened:
+            return  # no screen left for the vigilance to steer
         target = self.config.target_success_ratio * self.n_failure
         if self.n_success > target:
             self.vigilance -= self.config.vigilance_step

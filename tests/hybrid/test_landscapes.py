@@ -97,14 +97,14 @@ def test_coins_walk_by_a_fixed_coin_of_each_point_inside_the_ball():
     land = make_landscape("coins", 3, seed=1, fraction=0.01)
     rng = np.random.default_rng(0)
     inside = land.centre + 0.9 * land.radius * rng.uniform(-1, 1, (4000, 3)) / np.sqrt(3)
-    walks = land.is_success(inside)
-    assert abs(walks.mean() - land.walk_share) < 0.03
+    hits = land.is_success(inside)
+    assert abs(hits.mean() - land.success_share) < 0.03
     again = pickle.loads(pickle.dumps(land))
-    assert np.array_equal(again.is_success(inside), walks)  # the same point, the same outcome
+    assert np.array_equal(again.is_success(inside), hits)  # the same point, the same outcome
     # neighbours 1e-9 apart tell nothing: they agree no more often than chance
     near = land.is_success(inside + 1e-9)
-    chance = walks.mean() ** 2 + (1 - walks.mean()) ** 2
-    assert abs(np.mean(near == walks) - chance) < 0.03
+    chance = hits.mean() ** 2 + (1 - hits.mean()) ** 2
+    assert abs(np.mean(near == hits) - chance) < 0.03
     outside = land.centre + np.r_[1.5 * land.radius, 0.0, 0.0]
     assert not land.is_success(outside)[0]
     falls = [o for o in land.evaluate(inside[:200]) if not o.success]
@@ -134,7 +134,11 @@ def test_landscape_is_a_picklable_trial():
         (lambda: make_landscape("edge", 3, tilt=0.0), r"tilt=0.0: expected"),
         (lambda: make_landscape("shell", 3, radius=0.49), "would not fit"),
         (lambda: make_landscape("shell", 3, half_width=0.5), r"half_width=0.5: expected"),
-        (lambda: make_landscape("coins", 3, walk_share=0.0), r"walk_share=0.0: expected"),
+        (lambda: make_landscape("coins", 3, success_share=0.0), r"success_share=0.0: expected"),
+        (
+            lambda: make_landscape("coins", 3, success_share=1e-4),
+            r"success_share=0.0001: expected",
+        ),
         (lambda: make_landscape("ball", 3)(np.zeros(4)), r"shape \(3,\)"),
     ],
 )

@@ -301,21 +301,24 @@ def test_a_step_that_collapses_without_more_successes_restarts_once_without_the_
 def _collapsed_on_coins(**options):
     opt = hybrid.make("hybrid", bounds=[(0, 1)] * 2, seed=1, **options)
     land = CoinWalk()
-    while opt.status().get("step_collapses", 0) == 0:
+    for _ in range(500):
+        if opt.status().get("step_collapses", 0):
+            return opt, land
         X = opt.ask(4)
         opt.tell(X, land.evaluate(X))
-    return opt, land
+    raise AssertionError("no step collapse in 2 000 trials")
 
 
 @pytest.mark.parametrize("unscreened", [True, False])
 def test_after_a_step_collapse_every_sample_is_tried_unless_asked_to_keep_the_screen(unscreened):
     opt, land = _collapsed_on_coins(screen_collapse_unscreened=unscreened)
-    vetoed = opt.status()["virtual_told"]
+    vetoed, vigilance = opt.status()["virtual_told"], opt.status()["vigilance"]
     for _ in range(10):
         X = opt.ask(4)
         opt.tell(X, land.evaluate(X))
     assert opt.region.unscreened is unscreened
     assert bool(np.all(np.isinf(opt.region.margins(X)))) is unscreened
+    assert (opt.status()["vigilance"] == vigilance) is unscreened  # nothing left to steer
     if unscreened:  # no sample vetoed since the collapse
         assert opt.status()["virtual_told"] == vetoed
     else:  # the screen goes on vetoing the samples whose nearest trial fell
@@ -341,3 +344,22 @@ def test_the_state_after_a_step_collapse_round_trips():
         a.tell(A, land.evaluate(A))
         b.tell(B, land.evaluate(B))
     assert a.status() == b.status()
+
+
+@pytest.mark.parametrize("unscreened", [True, False])
+def test_after_a_collapse_with_the_screen_off_the_recommendation_is_the_best_told_success(
+    unscreened,
+):
+    opt, land = _collapsed_on_coins(screen_collapse_unscreened=unscreened)
+    for _ in range(5):
+        X = opt.ask(4)
+        opt.tell(X, land.evaluate(X))
+    rec = opt.recommend()
+    best_region = np.array(opt._region_best()[0])
+    if unscreened:  # a point that was tried and walked
+        assert np.array_equal(rec, opt.to_physical(best_region))
+        assert land.evaluate(rec[None])[0].success
+    else:  # the Sec. II-F neuron, a point never tried
+        told = np.array(opt.trial_points)
+        assert np.min(np.linalg.norm(told - opt.to_unit(rec), axis=1)) > 0
+    assert np.array_equal(opt.recommendations(3)[0], rec)

@@ -91,7 +91,16 @@ class Landscape:
         return self._distance(self._points(X))
 
     def is_success(self, X) -> np.ndarray:
-        return self.distance(X) <= 0.0
+        X = self._points(X)
+        return self._succeeds(X, self._distance(X))
+
+    def _succeeds(self, X, dist) -> np.ndarray:
+        """Which of the points X, at distances ``dist`` from the region, succeed: those in it."""
+        return dist <= 0.0
+
+    def _fall_reward(self, dist) -> np.ndarray:
+        """The reward of a fall at distance ``dist``: survival-like, in (0, 1]."""
+        return 1.0 / (1.0 + dist / self.survival_scale)
 
     def quality(self, X) -> np.ndarray:
         """The success quality (meaningful inside the region)."""
@@ -107,19 +116,17 @@ class Landscape:
         return 0
 
     def survival(self, X) -> np.ndarray:
-        return 1.0 / (1.0 + self.distance(X) / self.survival_scale)
+        return self._fall_reward(self.distance(X))
 
     def evaluate(self, X) -> list[Outcome]:
         X = self._points(X)
         dist = self._distance(X)
-        quality = self._quality(X)
+        quality, fall = self._quality(X), self._fall_reward(dist)
         return [
             Outcome(True, float(q), {"distance": 0.0})
-            if d <= 0.0
-            else Outcome(
-                False, float(1.0 / (1.0 + d / self.survival_scale)), {"distance": float(d)}
-            )
-            for d, q in zip(dist, quality)
+            if ok
+            else Outcome(False, float(r), {"distance": float(d)})
+            for d, q, r, ok in zip(dist, quality, fall, self._succeeds(X, dist))
         ]
 
     def __call__(self, x, seed: int = 0) -> Outcome:
@@ -492,8 +499,8 @@ class Coins(SmallBall):
 
     ``success_fraction`` is the expected share, ``success_share`` x the ball's volume. A fall
     inside the ball has reward 0.9 (it survived longest), one outside 0.9 / (1 + distance /
-    survival_scale) (``survival``); ``best_x`` is the first point whose coin succeeds along
-    +x_1 from the quality's peak, in steps of 1e-12.
+    survival_scale); the quality peaks at ``best_x``, the first point whose coin succeeds along
+    +x_1 from the ball's placement of it, in steps of 1e-12.
     """
 
     success_share: float = 0.3
@@ -502,12 +509,12 @@ class Coins(SmallBall):
     def _place(self, fraction: float) -> None:
         share = checks.number("success_share", self.success_share, MIN_COIN_SHARE, 1.0)
         super()._place(fraction)
-        peak_x, step = self.best_x, np.r_[1e-12, np.zeros(self.dim - 1)]
+        placed, step = self.best_x, np.r_[1e-12, np.zeros(self.dim - 1)]
         tries = int(math.ceil(100.0 / share))  # misses all with probability < e^-100
         best_x = next(
             (
                 x
-                for x in (peak_x + k * step for k in range(tries))
+                for x in (placed + k * step for k in range(tries))
                 if _point_coins(x[None, :], self.seed)[0] < share
             ),
             None,
@@ -517,28 +524,13 @@ class Coins(SmallBall):
                 f"success_share={share!r}: no success within {tries} points of the quality's "
                 "peak; expected a larger share"
             )
-        self._set(best_x=best_x, peak_x=peak_x, success_fraction=share * fraction)
+        self._set(best_x=best_x, success_fraction=share * fraction)
 
-    def _quality(self, X) -> np.ndarray:
-        sq = np.sum((X - self.peak_x) ** 2, axis=1)
-        return self.peak * np.exp(-sq / (2.0 * self.length * self.length))
+    def _succeeds(self, X, dist) -> np.ndarray:
+        return (dist <= 0.0) & (_point_coins(X, self.seed) < self.success_share)
 
-    def survival(self, X) -> np.ndarray:
-        return _COIN_FALL_TOP * super().survival(X)
-
-    def is_success(self, X) -> np.ndarray:
-        X = self._points(X)
-        return (self._distance(X) <= 0.0) & (_point_coins(X, self.seed) < self.success_share)
-
-    def evaluate(self, X) -> list[Outcome]:
-        X = self._points(X)
-        dist, quality, fall = self._distance(X), self._quality(X), self.survival(X)
-        return [
-            Outcome(True, float(q), {"distance": 0.0})
-            if ok
-            else Outcome(False, float(r), {"distance": float(d)})
-            for d, q, r, ok in zip(dist, quality, fall, self.is_success(X))
-        ]
+    def _fall_reward(self, dist) -> np.ndarray:
+        return _COIN_FALL_TOP * super()._fall_reward(dist)
 
 
 LANDSCAPES = {

@@ -352,7 +352,8 @@ class HybridCMAQARL(SuccessFailureMaps, Optimizer):
         best told success of the region itself: there a point's neighbours do not foretell
         its outcome, so a neuron, a point never tried, falls as often as any untried point
         (7 in 10 on the "coins" landscape)."""
-        if self._region_chaotic() and self.learner.config.recommendation == "best":
+        chaotic = self.region is not None and self.region.unscreened
+        if chaotic and self.learner.config.recommendation == "best":
             return self.to_physical(np.array(self._region_best()[0]))
         unit = self.learner.recommend_unit()
         best = self.learner.best_unit
@@ -360,10 +361,6 @@ class HybridCMAQARL(SuccessFailureMaps, Optimizer):
             neurons = self._success_neurons()
             unit = neurons[np.argmin(np.sum((neurons - best) ** 2, axis=1))].copy()
         return None if unit is None else self.to_physical(unit)
-
-    def _region_chaotic(self) -> bool:
-        """The region being searched has collapsed its step and tries every sample."""
-        return self.phase == "region" and self.region is not None and self.region.unscreened
 
     def _success_neurons(self) -> np.ndarray:
         """The live success map's neurons and those of the regions left."""

@@ -8,6 +8,8 @@ import pytest
 import hybrid
 from hybrid.landscapes import make_landscape
 from hybrid.optimizers.screened_cma import ScreenConfig
+from hybrid.testing import json_state
+from tests.hybrid.asks_helpers import assert_same_asks, drive
 
 
 def into_region(dim=3, seed=0, **options):
@@ -335,15 +337,14 @@ def test_the_step_collapse_rule_leaves_a_region_with_an_interior_alone():
 
 def test_the_state_after_a_step_collapse_round_trips():
     opt, land = _collapsed_on_coins()
-    state = json.loads(json.dumps(opt.state_dict()))
-    a, b = opt, hybrid.restore(state)  # the uninterrupted optimizer and the restored one
-    assert b.status()["step_collapses"] == 1
-    for _ in range(5):
-        A, B = a.ask(4), b.ask(4)
-        assert np.array_equal(A, B)
-        a.tell(A, land.evaluate(A))
-        b.tell(B, land.evaluate(B))
-    assert a.status() == b.status()
+    twin = hybrid.restore(json_state(opt))  # the restored twin of the uninterrupted optimizer
+    assert twin.status()["step_collapses"] == 1
+
+    def trial(x):
+        return land.evaluate(x)[0]
+
+    assert_same_asks(drive(opt, trial, 5, 4), drive(twin, trial, 5, 4))
+    assert opt.status() == twin.status()
 
 
 @pytest.mark.parametrize("unscreened", [True, False])

@@ -19,6 +19,7 @@ import numpy as np
 
 import cpg
 import hybrid
+from hybrid.optimizers.cmaes import X0_CHOICES
 from robots.registry import ROBOTS, task_defaults
 from robots.spec import TrialSpec
 from studies.lib import common, figures, robustness
@@ -135,6 +136,16 @@ def build_parser():
         "amount of successful trials', 3 in --optimizer-option preset=paper)",
     )
     parser.add_argument(
+        "--x0",
+        choices=X0_CHOICES,
+        default="random",
+        help="where the hybrids' search phase starts (their x0 option): random, the uniform "
+        "start plain cmaes draws from the same seed (the hybrid then asks cmaes's trials "
+        "until its first success, so the two differ by the region phase alone), or center, "
+        "the hybrid's own default, the box centre as the first trial (the study's default "
+        "before version 0.3.10)",
+    )
+    parser.add_argument(
         "--recommendation",
         choices=RECOMMENDATIONS,
         default="medoid",
@@ -200,6 +211,7 @@ def settings(args) -> dict:
         "batch_size": args.batch_size,
         "failure_reward": args.failure_reward,
         "handoff_successes": args.handoff_successes,
+        "x0": args.x0,
         "quick": bool(args.quick),
         "robust": bool(args.robust),
         "recommendation": args.recommendation,
@@ -285,8 +297,8 @@ def _space(cfg: dict):
 
 def optimizer_options(name: str, cfg: dict) -> dict:
     """``--handoff-successes`` and ``--recommendation`` for the hybrid (the recommendation for
-    qarl too), ``search_candidates=1`` for every optimizer that has the option (the hybrids),
-    then ``--optimizer-option`` for --optimizer."""
+    qarl too), ``search_candidates=1`` and ``--x0`` for every optimizer that has the option
+    (the hybrids), then ``--optimizer-option`` for --optimizer."""
     # a study stored before --recommendation existed used the paper's recommendation
     options = (
         {"recommendation": cfg.get("recommendation", "best")} if name in ("hybrid", "qarl") else {}
@@ -297,6 +309,9 @@ def optimizer_options(name: str, cfg: dict) -> dict:
         # survival time ranks the gaits that stand highest among the failures, away from the
         # walking gaits beside the falls: pre-selecting by it fell more often (docs/measurements.md)
         options["search_candidates"] = 1
+        # a study stored before --x0 existed started the hybrids at the box centre
+        start = cfg.get("x0", "center")
+        options.update(x0=start, evaluate_x0=start == "center")
     if name == cfg["optimizer"]:
         options.update(cfg.get("optimizer_options") or {})
     return options

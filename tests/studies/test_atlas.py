@@ -151,6 +151,28 @@ def test_the_robot_study_runs_the_hybrid_s_search_without_pre_selection_unless_a
     assert atlas.optimizer_options("hybrid_regions", cfg)["search_candidates"] == 1
 
 
+def test_the_robot_study_starts_the_hybrids_where_cmaes_starts_unless_asked():
+    import hybrid
+
+    cfg = {"optimizer": "hybrid", "handoff_successes": 1, "optimizer_options": {}, "x0": "random"}
+    options = atlas.optimizer_options("hybrid", cfg)
+    assert options["x0"] == "random" and options["evaluate_x0"] is False
+    # with cmaes's start the hybrid asks exactly cmaes's first points (the same stream)
+    hyb = hybrid.make("hybrid", bounds=[(0.0, 1.0)] * 3, seed=5, **options)
+    plain = hybrid.make("cmaes", bounds=[(0.0, 1.0)] * 3, seed=5)
+    assert np.array_equal(hyb.ask(6), plain.ask(6))
+    assert "x0" not in atlas.optimizer_options("cmaes", cfg)
+    assert atlas.optimizer_options("hybrid_regions", cfg)["x0"] == "random"
+    cfg["x0"] = "center"
+    options = atlas.optimizer_options("hybrid", cfg)
+    assert options["x0"] == "center" and options["evaluate_x0"] is True
+    del cfg["x0"]  # a study stored before --x0: the box centre, its first trial
+    options = atlas.optimizer_options("hybrid", cfg)
+    assert options["x0"] == "center" and options["evaluate_x0"] is True
+    cfg["optimizer_options"] = {"x0": "random"}
+    assert atlas.optimizer_options("hybrid", cfg)["x0"] == "random"
+
+
 def test_options_reach_the_optimizer_and_the_plan_reaches_it_too(tmp_path):
     pytest.importorskip("nevergrad")
     out = tmp_path / "ng"

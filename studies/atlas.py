@@ -19,7 +19,6 @@ import numpy as np
 
 import cpg
 import hybrid
-from hybrid.optimizers.cmaes import X0_CHOICES
 from robots.registry import ROBOTS, task_defaults
 from robots.spec import TrialSpec
 from studies.lib import common, figures, robustness
@@ -137,9 +136,10 @@ def build_parser():
     )
     parser.add_argument(
         "--x0",
-        choices=X0_CHOICES,
+        choices=hybrid.X0_CHOICES,
         default="random",
-        help="where the hybrids' search phase starts (their x0 option): random, the uniform "
+        help="where the hybrids' search phase starts (hybrid, hybrid_regions: their x0 and "
+        "evaluate_x0 options; the other optimizers start as they do): random, the uniform "
         "start plain cmaes draws from the same seed (the hybrid then asks cmaes's trials "
         "until its first success, so the two differ by the region phase alone), or center, "
         "the hybrid's own default, the box centre as the first trial (the study's default "
@@ -309,8 +309,12 @@ def optimizer_options(name: str, cfg: dict) -> dict:
         # survival time ranks the gaits that stand highest among the failures, away from the
         # walking gaits beside the falls: pre-selecting by it fell more often (docs/measurements.md)
         options["search_candidates"] = 1
-        # a study stored before --x0 existed started the hybrids at the box centre
-        start = cfg.get("x0", "center")
+    # --x0 for the hybrids (a study stored before it has no "x0": the hybrids' own start, the
+    # box centre); an x0 of --optimizer-option is a start as --x0 gives it, with its evaluate_x0
+    if "x0" in cfg and "search_candidates" in options:
+        start = cfg["x0"]
+        if name == cfg["optimizer"]:
+            start = (cfg.get("optimizer_options") or {}).get("x0", start)
         options.update(x0=start, evaluate_x0=start == "center")
     if name == cfg["optimizer"]:
         options.update(cfg.get("optimizer_options") or {})

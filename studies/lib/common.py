@@ -312,10 +312,10 @@ def _check_resume_options(
             continue
         if stored_args is None:
             conflicts.append(f"{option} (this folder does not store its options)")
-        elif stored_args.get(dest) != current.get(dest):
-            conflicts.append(
-                f"{option} {current.get(dest)} (the study has {stored_args.get(dest)})"
-            )
+        elif dest not in stored_args:
+            conflicts.append(f"{option} (this folder was written before {option} existed)")
+        elif stored_args[dest] != current.get(dest):
+            conflicts.append(f"{option} {current.get(dest)} (the study has {stored_args[dest]})")
     if conflicts:
         allowed = ", ".join("--" + d.replace("_", "-") for d in (*EXECUTION_OPTIONS, *may_change))
         raise UsageError(

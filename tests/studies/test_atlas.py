@@ -151,26 +151,45 @@ def test_the_robot_study_runs_the_hybrid_s_search_without_pre_selection_unless_a
     assert atlas.optimizer_options("hybrid_regions", cfg)["search_candidates"] == 1
 
 
+def _start_options(argv, name="hybrid"):
+    cfg = atlas.settings(atlas.build_parser().parse_args(argv))
+    options = atlas.optimizer_options(name, cfg)
+    return options.get("x0"), options.get("evaluate_x0")
+
+
 def test_the_robot_study_starts_the_hybrids_where_cmaes_starts_unless_asked():
+    assert _start_options([]) == ("random", False)
+    assert _start_options(["--x0", "center"]) == ("center", True)
+    assert _start_options(["--compare"], "hybrid_regions") == ("random", False)
+    for other in ("cmaes", "qarl", "random"):
+        assert _start_options(["--compare"], other) == (None, None)
+    # --optimizer-option x0 is a start as --x0 gives it
+    assert _start_options(["--optimizer-option", "x0=center"]) == ("center", True)
+    assert _start_options(["--x0", "center", "--optimizer-option", "x0=random"]) == (
+        "random",
+        False,
+    )
+    assert _start_options(["--optimizer-option", "evaluate_x0=true"]) == ("random", True)
+    # a study stored before --x0 (no "x0" in its settings): the hybrid's own start, the centre
+    cfg = atlas.settings(atlas.build_parser().parse_args([]))
+    del cfg["x0"]
+    assert "x0" not in atlas.optimizer_options("hybrid", cfg)
+
+
+def test_from_cmaes_s_start_the_hybrid_asks_cmaes_s_trials_until_its_first_success():
     import hybrid
 
-    cfg = {"optimizer": "hybrid", "handoff_successes": 1, "optimizer_options": {}, "x0": "random"}
-    options = atlas.optimizer_options("hybrid", cfg)
-    assert options["x0"] == "random" and options["evaluate_x0"] is False
-    # with cmaes's start the hybrid asks exactly cmaes's first points (the same stream)
-    hyb = hybrid.make("hybrid", bounds=[(0.0, 1.0)] * 3, seed=5, **options)
-    plain = hybrid.make("cmaes", bounds=[(0.0, 1.0)] * 3, seed=5)
-    assert np.array_equal(hyb.ask(6), plain.ask(6))
-    assert "x0" not in atlas.optimizer_options("cmaes", cfg)
-    assert atlas.optimizer_options("hybrid_regions", cfg)["x0"] == "random"
-    cfg["x0"] = "center"
-    options = atlas.optimizer_options("hybrid", cfg)
-    assert options["x0"] == "center" and options["evaluate_x0"] is True
-    del cfg["x0"]  # a study stored before --x0: the box centre, its first trial
-    options = atlas.optimizer_options("hybrid", cfg)
-    assert options["x0"] == "center" and options["evaluate_x0"] is True
-    cfg["optimizer_options"] = {"x0": "random"}
-    assert atlas.optimizer_options("hybrid", cfg)["x0"] == "random"
+    cfg = atlas.settings(atlas.build_parser().parse_args([]))
+    bounds = [(0.0, 1.0)] * 4
+    hyb = hybrid.make("hybrid", bounds=bounds, seed=5, **atlas.optimizer_options("hybrid", cfg))
+    plain = hybrid.make("cmaes", bounds=bounds, seed=5)
+    for _ in range(4):  # batches of failures, each rewarded by its distance from a corner
+        asked = hyb.ask(8)
+        assert np.array_equal(asked, plain.ask(8))
+        outcomes = [hybrid.Outcome(False, -float(np.sum(x**2))) for x in asked]
+        hyb.tell(asked, outcomes)
+        plain.tell(asked, outcomes)
+    assert hyb.status()["phase"] == "cmaes"
 
 
 def test_options_reach_the_optimizer_and_the_plan_reaches_it_too(tmp_path):

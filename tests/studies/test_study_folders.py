@@ -195,6 +195,16 @@ def test_resume_refuses_changed_settings_in_one_line(study, capsys):
     )
 
 
+def test_resume_names_an_option_the_folder_was_written_before(study, capsys):
+    path = study / "study.json"
+    stored = json.loads(path.read_text())
+    del stored["arguments"]["x0"]  # as a folder written before --x0 existed
+    path.write_text(json.dumps(stored))
+    code = atlas.main(["--resume", str(study), "--x0", "random", "--n-jobs", "1"])
+    assert code == 2
+    one_error_line(capsys.readouterr().err, "--x0 (this folder was written before --x0 existed)")
+
+
 def test_resume_accepts_execution_options_and_unchanged_settings(study, capsys):
     log = (study / "trials.jsonl").read_text()
     assert (

@@ -148,12 +148,14 @@ def restore(state: Mapping) -> Optimizer:
         )
     except (KeyError, TypeError):
         raise ValueError("restore: expected the dict returned by Optimizer.state_dict()") from None
+    if not isinstance(options, Mapping):
+        raise ValueError(f"restore: state options={options!r}: expected a dict of options")
     # an option added after the state was saved takes the value it had, in effect, before
     try:
         cls = get(name)
     except ValueError:
         cls = None  # make() names the valid optimizers
-    if cls is not None and isinstance(options, Mapping):
+    if cls is not None:
         options = declaration.with_previous(cls, options, options)
     opt = make(name, bounds, seed=seed, **options)
     opt.load_state_dict(state)

@@ -126,18 +126,29 @@ def main(argv: list[str] | None = None) -> int:
     return cli_main(_main, argv, "python -m robots")
 
 
-def _check_render_path(path: str | None, option: str = "--render") -> None:
-    """A filmstrip is written after the trial: refuse a path it cannot be written to first."""
+def _check_render_path(path: str | None, option: str = "--render", suffix: str = ".png") -> None:
+    """A picture is written after the trial: refuse a path it cannot be written to first."""
     if path is None:
         return
     target = Path(path)
+    kind = suffix[1:].upper()
     if target.is_dir():
-        raise UsageError(f"{option} {path} is a folder; give a PNG file name")
+        raise UsageError(f"{option} {path} is a folder; give a {kind} file name")
+    if target.suffix.lower() != suffix:
+        raise UsageError(f"{option} {path}: expected a {kind} file name (ending in {suffix})")
     folder = target.parent
     if not folder.is_dir():
         raise UsageError(f"{option} {path}: no folder {folder}; create it or choose another path")
     if not os.access(folder, os.W_OK):
         raise UsageError(f"{option} {path}: cannot write into {folder}; choose another path")
+
+
+def _check_flags(args, parser) -> None:
+    """Refuse a flag the trial would ignore."""
+    if args.push_at != parser.get_default("push_at") and not args.push:
+        raise UsageError(f"--push-at {args.push_at:g}: needs --push")
+    if args.whole and args.settle != parser.get_default("settle"):
+        raise UsageError(f"--settle {args.settle:g} with --whole: a whole walk settles to its end")
 
 
 def _robot(args):
@@ -157,6 +168,7 @@ def _robot(args):
 def _main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    _check_flags(args, parser)
     task = task_defaults(args.robot)
     target, lane = task.target_m, task.lane_m
     spec = TrialSpec(
@@ -181,7 +193,8 @@ def _main(argv: list[str] | None = None) -> int:
         animate=args.animate,
     )
     _check_render_path(args.render)
-    _check_render_path(args.animate, "--animate")
+    _check_render_path(args.animate, "--animate", ".gif")
+    _check_render_path(args.stride_plot, "--stride-plot")
     from robots.trial import run_trial
 
     robot = _robot(args)

@@ -64,6 +64,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from robots.base import JOINT_ORDER, JointSpec, MotorSpec, RobotModel, TaskDefaults
+from robots.spec import MIN_DT_S
 from robots.urdf import Joint, Link, Robot, Solid, link_indices, load_urdf
 
 RPM = 2 * math.pi / 60
@@ -463,8 +464,8 @@ class NAOSettings:
             raise ValueError(f"NAOSettings.gait {self.gait!r} unknown; valid: {list(NAO_GAITS)}")
         if self.servo not in SERVOS:
             raise ValueError(f"NAOSettings.servo {self.servo!r} unknown; valid: {list(SERVOS)}")
-        if not 0.0 < self.dt <= 0.02:
-            raise ValueError(f"NAOSettings.dt must be in (0, 0.02] s, got {self.dt!r}")
+        if not MIN_DT_S <= self.dt <= 0.02:
+            raise ValueError(f"NAOSettings.dt must be in [{MIN_DT_S:g}, 0.02] s, got {self.dt!r}")
 
 
 class NAO(RobotModel):

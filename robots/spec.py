@@ -14,6 +14,9 @@ SPACES = tuple(CPG_SPACES)  # the cpg parameter spaces' names
 SPACE_DIMS = {name: space.dim for name, space in CPG_SPACES.items()}
 
 
+MIN_DT_S = 1e-4  # the shortest physics step a trial takes (a 20 s trial: 200 000 steps)
+
+
 @dataclass(frozen=True)
 class Perturbations:
     """The re-runs of a robust trial; success only if the nominal run and all of these succeed.
@@ -62,7 +65,7 @@ class Perturbations:
             if isinstance(value, bool) or not isinstance(value, int) or value < 0:
                 raise ValueError(f"{name} must be an int >= 0, got {value!r}")
         for name, low, high in (
-            ("dts", 0.0, 0.02),
+            ("dts", MIN_DT_S, 0.02),
             ("friction_scales", 0.0, 10.0),
             ("slopes_deg", -20.0, 20.0),
             ("torso_mass_scales", 0.0, 10.0),
@@ -164,7 +167,7 @@ class TrialSpec:
         if self.friction is not None:
             checks.positive("friction", self.friction, 10.0)
         if self.dt is not None:
-            checks.positive("dt", self.dt, 0.02)
+            checks.number("dt", self.dt, MIN_DT_S, 0.02)
         if self.robust is not None and not isinstance(self.robust, Perturbations):
             raise ValueError(f"robust must be None or a Perturbations, got {self.robust!r}")
         checks.number("startup_ramp_s", self.startup_ramp_s, 0.0, 60.0)

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Sequence
+from typing import Mapping, Sequence
 
 import numpy as np
 
@@ -182,11 +182,17 @@ class SOM:
         missing = {"shape", "dim", "weights", "steps"} - set(d)
         if missing:
             raise ValueError(f"SOM state is missing keys {sorted(missing)}")
+        if not isinstance(d.get("config", {}), Mapping):
+            raise ValueError(f"SOM state config={d['config']!r}: expected a dict")
+        if not isinstance(d["shape"], (list, tuple, np.ndarray)):
+            raise ValueError(f"SOM state shape={d['shape']!r}: expected a list of ints")
+        if not isinstance(d.get("displacements", []), (list, tuple, np.ndarray)):
+            raise ValueError(f"SOM state displacements={d['displacements']!r}: expected a list")
         config = SOMConfig.from_dict(dict(d.get("config", {})))
         som = cls(
-            tuple(int(s) for s in d["shape"]),
-            int(d["dim"]),
-            seed=int(d.get("seed", 0)),
+            tuple(check_positive_int("SOM state shape", s) for s in d["shape"]),
+            check_positive_int("SOM state dim", d["dim"]),
+            seed=int(check_finite("SOM state seed", d.get("seed", 0), 0)),
             init=d.get("init", "uniform"),
             config=config,
         )

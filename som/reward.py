@@ -103,6 +103,11 @@ class AdaptiveReward:
             if low > high:
                 raise ValueError(f"state eta_min={low!r} must be <= eta_max={high!r}")
             reward.eta_min, reward.eta_max = low, high
+        elif d.get("eta_min") is not None or d.get("eta_max") is not None:
+            raise ValueError(
+                f"state eta_min={d.get('eta_min')!r}, eta_max={d.get('eta_max')!r}: expected "
+                "None before the first quality (count 0)"
+            )
         reward.count = int(count)
         return reward
 

@@ -42,6 +42,8 @@ DESCRIPTION = __doc__.split("\n\n")[0] + (
 )
 
 RECOMMENDATIONS = ("medoid", "deepest", "best")
+DEFAULT_RECOMMENDATION = "medoid"
+DEFAULT_HANDOFF = 1  # --handoff-successes: the hybrid's own default
 RESUMABLE = ("check_robot",)  # options a --resume may give anew (the final check's robots)
 
 
@@ -129,7 +131,7 @@ def build_parser():
     parser.add_argument(
         "--handoff-successes",
         type=common.positive_int,
-        default=1,
+        default=DEFAULT_HANDOFF,
         help="successes after which the hybrid's search phase ends and its region phase "
         "begins (1: the hybrid's own default; the report let CMA-ES run on for 'some "
         "amount of successful trials', 3 in --optimizer-option preset=paper)",
@@ -148,7 +150,7 @@ def build_parser():
     parser.add_argument(
         "--recommendation",
         choices=RECOMMENDATIONS,
-        default="medoid",
+        default=DEFAULT_RECOMMENDATION,
         help="what recommend() of qarl / hybrid returns: the most central told "
         "success (medoid) or the one farthest from every failure "
         "(deepest) -- departures from the seeds, for a gait that survives "
@@ -183,6 +185,7 @@ def build_parser():
 
 def settings(args) -> dict:
     """The study's identity: what a resume must match."""
+    _check_flags(args)
     task = task_defaults(args.robot)
     space, target, lane = task.space, task.target_m, task.lane_m
     budget, duration, probe = args.budget, args.duration, args.probe
@@ -218,6 +221,39 @@ def settings(args) -> dict:
         "validate": args.validate,
         "check_robots": _check_robots(args.check_robot, args.robot, space),
     }
+
+
+def _check_flags(args) -> None:
+    """Refuse a flag that no run of the study would use, or that --optimizer-option contradicts
+    (a new study only: a stored one keeps the settings it ran with)."""
+    if args.compare_with is not None and not args.compare:
+        raise ValueError(f"--compare-with {args.compare_with!r}: needs --compare")
+    runs = run_names(
+        {
+            "optimizer": args.optimizer,
+            "compare": bool(args.compare),
+            "compare_with": _names(args.compare_with),
+        }
+    )
+    given = dict(args.optimizer_option or ())
+    for flag, key, default, users in (
+        ("--handoff-successes", "handoff_successes", DEFAULT_HANDOFF, ("hybrid",)),
+        ("--recommendation", "recommendation", DEFAULT_RECOMMENDATION, ("hybrid", "qarl")),
+    ):
+        value = getattr(args, key)
+        if value == default:
+            continue
+        if not set(users) & set(runs):
+            raise ValueError(
+                f"{flag} {value}: no run of this study takes it (it sets {' and '.join(users)}; "
+                f"for {args.optimizer} give --optimizer-option {key}=...)"
+            )
+        if key in given and given[key] != value and args.optimizer in users:
+            raise ValueError(
+                f"{flag} {value} and --optimizer-option {key}={given[key]!r}: give one of them"
+            )
+    if "x0" in given and args.x0 != "random" and given["x0"] != args.x0:
+        raise ValueError(f"--x0 {args.x0} and --optimizer-option x0={given['x0']!r}: give one")
 
 
 def _check_robots(text: str | None, robot: str, space: str) -> list[str]:
@@ -258,6 +294,9 @@ def run_names(cfg: dict) -> list[str]:
 def check_settings(cfg: dict) -> None:
     """A dry build of everything the study will run: its trial and its optimizers (raises
     ValueError naming a bad value), so bad settings fail before the folder is written."""
+    for key, kind in (("optimizer_options", dict), ("check_robots", list)):
+        if not isinstance(cfg.get(key, kind()), kind):
+            raise ValueError(f"{key}={cfg[key]!r}: expected a {kind.__name__}")
     make_trial(cfg)
     names = [*run_names(cfg), "random"]
     for name in names:

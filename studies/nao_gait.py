@@ -59,6 +59,7 @@ from typing import ClassVar
 
 import numpy as np
 
+import checks
 from hybrid import Outcome
 from robots.nao import (
     NAO,
@@ -186,6 +187,7 @@ LIMITS = {
     "reflex.heading_gain": (0.0, math.inf),
     "reflex.knee_gate_share": (0.0, 1.0),
 }
+MAX_WALK_S = 3600.0  # robots.spec.TrialSpec's longest trial
 PARAM_HALF_WIDTH = 0.15  # of each paper parameter's box (unit scale)
 
 
@@ -458,8 +460,9 @@ def settings(args) -> dict:
 
 
 def make_trial(cfg: dict) -> GaitTrial:
-    if not (math.isfinite(cfg["check_duration_s"]) and cfg["check_duration_s"] > 0):
-        raise ValueError(f"check-duration must be a number > 0, got {cfg['check_duration_s']!r}")
+    # a walk's own limit (TrialSpec.duration_s), refused before any trial runs
+    checks.positive("--duration", cfg["duration_s"], MAX_WALK_S)
+    checks.positive("--check-duration", cfg["check_duration_s"], MAX_WALK_S)
     return TRIALS[cfg.get("gait", "stepping")](span=cfg["span"], duration_s=cfg["duration_s"])
 
 

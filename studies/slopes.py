@@ -121,6 +121,8 @@ SIGNAL_DIRECTIONS = {
 # when a detected terrain change switches patterns (--switch-when, the paper's first); "no-go"
 # asks the new terrain's maps at the paper's fixed vigilance (switch_decisions)
 SWITCH_WHEN = ("detected", "no-go")
+MAX_RAMP_S = 60.0  # robots.switching.SwitchingSpec: switch_ramp_s in [0, 60]
+MAX_TARGET_M = 1000.0  # robots.spec.TrialSpec: target_m in (0, 1000]
 BOX_TERRAIN = "up10"  # where --box-trials measure the success share of Omega
 PATTERN_CHOICES = ("reliable", "best")
 CHECKED = "down10_adaptive"  # the run whose best trial and recommendation are re-run
@@ -321,6 +323,12 @@ def switching_settings(args, quick: bool, learning: dict | None = None) -> dict:
         raise UsageError(f"--init-noise {args.init_noise}: expected radians in [0, 0.2]")
     if not 0 < duration <= 3600:
         raise UsageError(f"--switch-duration {duration}: expected seconds in (0, 3600]")
+    if not 0 <= args.ramp <= MAX_RAMP_S:
+        raise UsageError(f"--ramp {args.ramp}: expected seconds in [0, {MAX_RAMP_S:g}]")
+    if not 0 < args.switch_target <= MAX_TARGET_M:
+        raise UsageError(
+            f"--switch-target {args.switch_target}: expected metres in (0, {MAX_TARGET_M:g}]"
+        )
     if not 0 <= args.threshold_margin <= 30:
         raise UsageError(f"--threshold-margin {args.threshold_margin}: expected deg in [0, 30]")
     detectors = {}

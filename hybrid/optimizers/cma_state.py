@@ -358,7 +358,26 @@ def load_es_state(fresh, state: Mapping) -> None:
     decoder = _Decoder()
     decoder._register(fresh)
     decoder.fill(fresh, es, "es")
+    _rekey_solution_dicts(fresh)
     _check_core(fresh)
+
+
+def _rekey_solution_dicts(es) -> None:
+    """pycma's solution archives (``SolutionDict``: ``sent_solutions``, ``archive``, ...) key
+    each solution by ``hash(x.tobytes())``, which Python salts per process: keys stored by
+    another process would not find the solutions again (a resumed run would then ask other
+    points than the run that never stopped). Each key is computed anew from its solution."""
+    from cma.utilities.utils import SolutionDict
+
+    for value in vars(es).values():
+        if not isinstance(value, SolutionDict):
+            continue
+        unhashed = value._unhashed_keys
+        new = {k: value.key(unhashed[k]) if k in unhashed else k for k in value.data}
+        new.update({k: value.key(x) for k, x in unhashed.items()})
+        value.data = {new[k]: v for k, v in value.data.items()}
+        value.data_with_same_key = {new.get(k, k): v for k, v in value.data_with_same_key.items()}
+        value._unhashed_keys = {new[k]: x for k, x in unhashed.items()}
 
 
 def _check_core(es) -> None:

@@ -39,6 +39,7 @@ from .preselection import Surrogate, preselect
 DEFAULT_SIGMA0 = 0.25
 X0_CHOICES = ("random", "center")
 MATCH_TOLERANCE = 1e-9
+MAX_POPSIZE = 10_000  # pycma builds popsize x dim arrays per generation
 
 
 class GeneratorRandn:
@@ -77,7 +78,7 @@ class CMAConfig:
 
     def __post_init__(self):
         checks.positive("sigma0", self.sigma0, 1.0)
-        checks.integer("popsize", self.popsize, 2, none=True)
+        checks.integer("popsize", self.popsize, 2, MAX_POPSIZE, none=True)
         checks.choice("x0", self.x0, X0_CHOICES)
         checks.flag("evaluate_x0", self.evaluate_x0)
 

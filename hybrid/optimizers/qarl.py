@@ -487,9 +487,9 @@ class SuccessFailureLearner:
         self.failure_map.load_state_dict(state["failure_map"])
         self.success_reward.load_state_dict(state["success_reward"])
         self.failure_reward.load_state_dict(state["failure_reward"])
-        self.vigilance = float(state["vigilance"])
+        self.vigilance = float(checks.number("state vigilance", state["vigilance"]))
         for key in ("n_success", "n_failure", "rejections", "saturations"):
-            setattr(self, key, int(state[key]))
+            setattr(self, key, checks.integer(f"state {key}", state[key], 0))
         self.best_failures = [
             (float(r), np.asarray(u, dtype=float)) for r, u in state.get("best_failures", [])
         ]
@@ -497,7 +497,7 @@ class SuccessFailureLearner:
             self.best_unit, self.best_reward = None, -math.inf
         else:
             self.best_unit = np.asarray(state["best_unit"], dtype=float)
-            self.best_reward = float(state["best_reward"])
+            self.best_reward = float(checks.number("state best_reward", state["best_reward"]))
         self.told = [list(t) for t in state.get("told", [])]
 
 

@@ -47,6 +47,15 @@ class NevergradConfig:
                 "expected a name of nevergrad.optimizers.registry, e.g. CMA, "
                 "TwoPointsDE, DE, PSO"
             )
+        if getattr(ng.optimizers.registry[self.optimizer], "no_parallelization", False):
+            raise ValueError(_sequential_refusal(self.optimizer))  # refused before any trial
+
+
+def _sequential_refusal(name: str) -> str:
+    return (
+        f"nevergrad optimizer {name!r} runs sequentially (it blocks when asked for a point "
+        "before the last one is told); choose a parallel one such as CMA, TwoPointsDE, DE or PSO"
+    )
 
 
 def _sequential(opt) -> bool:
@@ -75,11 +84,7 @@ class Nevergrad(HandleOptimizer):
     def _new_library(self):
         param = ng.p.Array(shape=(self.dim,), lower=0.0, upper=1.0)
         param.random_state = np.random.RandomState(np.random.MT19937(self.library_seed))
-        refusal = (
-            f"nevergrad optimizer {self.optimizer!r} runs sequentially (it blocks when "
-            "asked for a point before the last one is told); choose a parallel one such "
-            "as CMA, TwoPointsDE, DE or PSO"
-        )
+        refusal = _sequential_refusal(self.optimizer)  # a portfolio may choose one
         try:
             opt = ng.optimizers.registry[self.optimizer](
                 parametrization=param, budget=self.planned_budget, num_workers=self.batch_size

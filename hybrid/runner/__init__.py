@@ -79,6 +79,7 @@ import dataclasses
 import functools
 import json
 import math
+import os
 import signal
 import threading
 import time
@@ -122,6 +123,7 @@ __all__ = [
     "stored_optimizer_options",
     "BACKENDS",
     "STATUSES",
+    "max_n_jobs",
 ]
 
 
@@ -163,6 +165,12 @@ def terminate_on_sigterm():
 
 def _positive_int(name: str, value) -> None:
     checks.integer(f"RunConfig.{name}", value, 1)
+
+
+def max_n_jobs() -> int:
+    """The most parallel workers a run accepts: 4 x this machine's cores (more only queue up:
+    results do not depend on ``n_jobs``)."""
+    return 4 * (os.cpu_count() or 1)
 
 
 @dataclass(frozen=True)
@@ -208,6 +216,11 @@ class RunConfig:
         ):
             raise ValueError(
                 f"RunConfig.n_jobs must be -1 (all cores) or a positive int, got {self.n_jobs!r}"
+            )
+        if self.n_jobs > max_n_jobs():
+            raise ValueError(
+                f"RunConfig.n_jobs={self.n_jobs}: expected at most {max_n_jobs()} "
+                "(4 x this machine's cores; -1 = all cores)"
             )
         if (
             not isinstance(self.seed, (int, np.integer))
@@ -548,6 +561,8 @@ def _resume(state: _Run, identity: dict) -> None:
             break
         _replay(state, logged)
     kept = ends[len(state.records) - 1] if state.records else 0
+    if not store.log_path.exists():  # killed between the manifest and the log's creation
+        return
     if store.log_path.stat().st_size != kept:
         store.truncate_log(kept)  # an incomplete batch or a torn line: it runs again
 
@@ -600,6 +615,26 @@ def _check_record(store: RunStore, i: int, record: dict) -> None:
         raise RunDirectoryError(
             f"{store.log_path}: record {i} has status {record['status']!r:.60}; {fix}"
         )
+    numbers = (int, float)
+    bad = (
+        ("reward", not math.isfinite(record["reward"])),
+        ("x", not all(isinstance(v, numbers) and not isinstance(v, bool) for v in record["x"])),
+        ("unit", "unit" in record and not _same_length_numbers(record["unit"], record["x"])),
+        ("metrics", not isinstance(record.get("metrics", {}), dict)),
+    )
+    for key, wrong in bad:
+        if wrong:
+            raise RunDirectoryError(
+                f"{store.log_path}: record {i} has {key}={record.get(key)!r:.60}; {fix}"
+            )
+
+
+def _same_length_numbers(values, like: list) -> bool:
+    return (
+        isinstance(values, list)
+        and len(values) == len(like)
+        and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values)
+    )
 
 
 def _replay(state: _Run, logged: list[dict]) -> None:

@@ -25,6 +25,7 @@ import fcntl
 import json
 import os
 import socket
+import stat
 import threading
 from dataclasses import dataclass
 from pathlib import Path
@@ -74,7 +75,7 @@ class FolderLock:
             if held is not None:
                 held[1] += 1
                 return self
-            f = open(self.path, "a+", encoding="utf-8")
+            f = self._open()
             try:
                 fcntl.flock(f.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
             except BlockingIOError:
@@ -94,6 +95,22 @@ class FolderLock:
             f.flush()
             self._held[key] = [f, 1]
         return self
+
+    def _open(self):
+        """The lock file, never through a symbolic link (its target would be overwritten with
+        the holder's process id) nor anything but a regular file."""
+        try:
+            fd = os.open(self.path, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW, 0o644)
+        except OSError as exc:
+            if self.path.is_symlink():
+                raise RunDirectoryError(
+                    f"{self.path} is a symbolic link; remove it (the lock is the folder's own file)"
+                ) from None
+            raise exc
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            os.close(fd)
+            raise RunDirectoryError(f"{self.path} is not a regular file; remove it")
+        return os.fdopen(fd, "a+", encoding="utf-8")
 
     def release(self) -> None:
         key = os.path.realpath(self.path)
@@ -141,7 +158,7 @@ def read_json(path: Path, remedy: str = "restore it or use another folder") -> A
     try:
         with open(path, encoding="utf-8") as f:
             return json.load(f)
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+    except (json.JSONDecodeError, UnicodeDecodeError, RecursionError) as exc:
         raise RunDirectoryError(f"{path} is not valid JSON ({exc}); {remedy}") from None
 
 
@@ -161,7 +178,7 @@ def read_log_lines(path: Path) -> tuple[list[dict], list[int]]:
         if line.strip():
             try:
                 record = json.loads(line)
-            except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+            except (json.JSONDecodeError, UnicodeDecodeError, RecursionError) as exc:
                 raise RunDirectoryError(
                     f"{path}: line {len(records) + 1} is not valid JSON ({exc}); the log is "
                     f"corrupt: {LOG_REMEDY}"

@@ -41,6 +41,7 @@ from robots.compliant.gait import (
     ReflexConfig,
     base_cpg_config,
 )
+from robots.spec import MIN_DT_S
 from robots.urdf import link_indices, load_urdf
 
 # Actuator table: (lower, upper, effort N·m, velocity rad/s) per joint kind.  Ranges follow the
@@ -127,7 +128,7 @@ class ImpedanceConfig:
         checks.positive("ImpedanceConfig.kp", self.kp)
         checks.number("ImpedanceConfig.kd", self.kd, 0.0)
         checks.positive("ImpedanceConfig.arm_gain_scale", self.arm_gain_scale)
-        checks.positive("ImpedanceConfig.dt", self.dt)
+        checks.number("ImpedanceConfig.dt", self.dt, MIN_DT_S)
         if self.dt > 0.01:
             raise ValueError(
                 f"ImpedanceConfig.dt must be <= 0.01 s for a stable PD, got {self.dt!r}"

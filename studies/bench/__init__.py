@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import json
 import os
 import platform
 import sys
@@ -279,6 +280,20 @@ def _check_writable(path: Path | None, option: str) -> None:
         raise UsageError(f"{option} {path}: cannot write into {folder}; choose another path")
     if path.is_dir():
         raise UsageError(f"{option} {path} is a folder; give a file name")
+    suffix = ".json" if option == "--json" else ".png"
+    if path.suffix.lower() != suffix:
+        raise UsageError(f"{option} {path}: expected a file name ending in {suffix}")
+    if option == "--json" and path.exists() and not _is_report(path):
+        raise UsageError(f"{option} {path} exists and is not a bench report; choose another path")
+
+
+def _is_report(path: Path) -> bool:
+    """An earlier bench report (a JSON object with its "meta"), which a new one may replace."""
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, ValueError):
+        return False
+    return isinstance(data, dict) and "meta" in data
 
 
 def _main(argv: list[str] | None = None) -> int:

@@ -15,7 +15,7 @@ from typing import Callable, Iterable, Sequence
 import numpy as np
 
 from hybrid.errors import UsageError, add_debug_option, cli_main
-from hybrid.runner import LOCK, FolderLock
+from hybrid.runner import LOCK, FolderLock, max_n_jobs
 
 BACKENDS = ("loky", "dask", "sequential")
 # the packages whose versions decide a study's trials (a robot trial is chaotic: a last-digit
@@ -54,6 +54,9 @@ SEEDS_HELP = (
 )
 
 
+MAX_SEEDS = 1000  # a study's seed list; a longer range is a typo, not a study
+
+
 def seed_list(text: str) -> list[int]:
     """Seeds as ``A-B`` (inclusive range) or ``A,B,C``: distinct integers >= 0, in order.
 
@@ -66,11 +69,19 @@ def seed_list(text: str) -> list[int]:
     try:
         if "-" in text:
             low, high = (int(part) for part in text.split("-"))
+            if high - low >= MAX_SEEDS:
+                raise argparse.ArgumentTypeError(
+                    f"expected at most {MAX_SEEDS} seeds, got {text!r} ({high - low + 1} seeds)"
+                )
             seeds = list(range(low, high + 1))
         else:
             seeds = [int(part) for part in text.split(",")]
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected seeds as A-B or A,B,C, got {text!r}") from None
+    if len(seeds) > MAX_SEEDS:
+        raise argparse.ArgumentTypeError(
+            f"expected at most {MAX_SEEDS} seeds, got {len(seeds)} in {text[:40]!r}"
+        )
     if not seeds or min(seeds) < 0 or len(set(seeds)) != len(seeds):
         raise argparse.ArgumentTypeError(
             f"expected distinct seeds >= 0 as A-B or A,B,C, got {text!r}"
@@ -134,6 +145,7 @@ def finite_float(text: str) -> float:
 
 
 def n_jobs_arg(text: str) -> int:
+    """``--n-jobs``: -1 (all cores) or 1 .. ``hybrid.runner.max_n_jobs()``."""
     try:
         value = int(text)
     except ValueError:
@@ -143,6 +155,11 @@ def n_jobs_arg(text: str) -> int:
     if value == 0 or value < -1:
         raise argparse.ArgumentTypeError(
             f"expected -1 (all cores) or a positive integer, got {text!r}"
+        )
+    if value > max_n_jobs():
+        raise argparse.ArgumentTypeError(
+            f"expected at most {max_n_jobs()} (4 x this machine's cores; -1 = all cores), "
+            f"got {text!r}"
         )
     return value
 
@@ -287,7 +304,7 @@ def _read_study(out: Path, study: str) -> dict:
         raise UsageError(f"--resume {out}: no {STUDY_FILE}, not a {study} study folder")
     try:
         stored = json.loads(path.read_text())
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+    except (json.JSONDecodeError, UnicodeDecodeError, RecursionError) as exc:
         raise UsageError(
             f"{path} is not valid JSON ({exc}); the study's settings are lost: "
             "restore the file or start the study again in a new folder"
@@ -307,6 +324,11 @@ def _check_resume_options(
 ) -> None:
     conflicts = []
     current = _arguments(args)
+    if stored_args is not None and not isinstance(stored_args, dict):
+        raise UsageError(
+            f"{out / STUDY_FILE}: arguments={stored_args!r:.60} is not a dict of the options the "
+            "study was started with; restore the file or start the study in a new folder"
+        )
     for dest, option in given.items():
         if dest in _NOT_SETTINGS or dest in may_change:
             continue

@@ -261,3 +261,50 @@ def test_wide_but_sane_bounds_ask_finite_points():
     opt = hybrid.make("cmaes", bounds=[(-1e11, 1e11), (0.0, 1e-3)], seed=0)
     X = opt.ask(8)
     assert np.all(np.isfinite(X))
+
+
+_ACROSS_PROCESSES = """
+import json, sys
+import numpy as np
+import hybrid
+from hybrid import Outcome
+
+def tell(opt):
+    X = opt.ask(4)
+    opt.tell(X, [Outcome(False, float(3 - ((x - 0.3) ** 2).sum()), {}) for x in X])
+    return X
+
+opt = hybrid.make(NAME, bounds=[(0.0, 1.0)] * 4, seed=0)
+opt.configure(budget=64, batch_size=4)
+if sys.argv[1] == "save":
+    tell(opt)  # half of pycma's generation of 8: the state holds asked, untold solutions
+    json.dump(opt.state_dict(), open(sys.argv[2], "w"))
+else:
+    opt.load_state_dict(json.load(open(sys.argv[2])))
+print(json.dumps([tell(opt).tolist() for _ in range(3)]))
+"""
+
+
+@pytest.mark.parametrize("name", ["cmaes", "hybrid"])
+def test_a_state_saved_by_one_process_asks_the_same_points_in_another(name, tmp_path):
+    """pycma keys its solutions by a hash Python salts per process: a state loaded by another
+    process (another hash seed) must still give the asks of the run that never stopped."""
+    import subprocess
+    import sys
+
+    script, state = tmp_path / "run.py", tmp_path / "state.json"
+    script.write_text(_ACROSS_PROCESSES.replace("NAME", repr(name)))
+
+    def asks(mode: str, hash_seed: str) -> list:
+        env = {**os.environ, "PYTHONHASHSEED": hash_seed}
+        out = subprocess.run(
+            [sys.executable, str(script), mode, str(state)],
+            env=env,
+            capture_output=True,
+            text=True,
+            check=True,
+        )
+        return json.loads(out.stdout.strip().splitlines()[-1])
+
+    uninterrupted = asks("save", "1")
+    assert asks("load", "2") == uninterrupted

@@ -1,7 +1,6 @@
 """The shipped peers (hybrid.peers): Optuna and Nevergrad adapters, when their extra is installed."""
 
 import json
-import time
 
 import pytest
 
@@ -90,13 +89,10 @@ def test_nevergrad_is_sized_by_the_plan():
 @pytest.mark.filterwarnings(
     "ignore::pytest.PytestUnraisableExceptionWarning"
 )  # nevergrad's __del__
-def test_a_sequential_nevergrad_optimizer_is_refused_not_hung():
+def test_a_sequential_nevergrad_optimizer_is_refused_when_made_before_any_trial():
     needs("nevergrad")
-    opt = hybrid.make("nevergrad", bounds=[(0, 1)] * 3, seed=0, optimizer="Cobyla")
-    start = time.perf_counter()
     with pytest.raises(ValueError, match="'Cobyla' runs sequentially"):
-        opt.ask(3)
-    assert time.perf_counter() - start < 10
+        hybrid.make("nevergrad", bounds=[(0, 1)] * 3, seed=0, optimizer="Cobyla")
 
 
 def test_optuna_is_told_the_rank_score():

@@ -112,6 +112,15 @@ def test_the_lock_is_reentrant_in_a_process_and_exclusive_between_processes(tmp_
     assert other_process().returncode == 0  # released
 
 
+def test_a_lock_that_is_a_symbolic_link_is_refused_and_its_target_kept(tmp_path):
+    log = tmp_path / "trials.jsonl"
+    log.write_text('{"index": 0}\n')
+    (tmp_path / LOCK).symlink_to(log.name)
+    with pytest.raises(RunDirectoryError, match="is a symbolic link; remove it"):
+        FolderLock(tmp_path).acquire()
+    assert log.read_text() == '{"index": 0}\n'
+
+
 def test_a_stale_lock_file_of_a_dead_process_does_not_block(tmp_path):
     out, budget, delay = tmp_path / "run", 24, 0.2
     proc = start_script(out, budget=budget, delay=delay)

@@ -342,3 +342,37 @@ def test_an_option_added_later_is_left_out_of_the_identity_at_its_previous_value
             h.config_for(out, budget=8),
             resume=True,
         )
+
+
+@pytest.mark.parametrize(
+    "field, value",
+    [
+        ("reward", float("nan")),
+        ("x", ["a", "b", "c"]),
+        ("unit", [0.1]),
+        ("metrics", None),
+    ],
+)
+def test_an_edited_record_is_refused_naming_the_field_and_the_log_kept(tmp_path, field, value):
+    out = tmp_path / "run"
+    run(h.make_optimizer(3), h.pendulum_trial, h.config_for(out, budget=8), progress=False)
+    log = out / "trials.jsonl"
+    lines = log.read_text().splitlines()
+    record = json.loads(lines[2])
+    record[field] = value
+    lines[2] = json.dumps(record)
+    log.write_text("\n".join(lines) + "\n")
+    before = log.read_bytes()
+    with pytest.raises(RunDirectoryError, match=f"record 2 has {field}="):
+        run(h.make_optimizer(3), h.pendulum_trial, h.config_for(out, budget=8), resume=True)
+    assert log.read_bytes() == before
+
+
+def test_a_folder_killed_before_its_log_was_created_resumes(tmp_path):
+    out = tmp_path / "run"
+    first = run(h.make_optimizer(3), h.pendulum_trial, h.config_for(out, budget=8), progress=False)
+    # the state a kill between writing manifest.json and creating trials.jsonl leaves
+    for name in ("trials.jsonl", "checkpoint.json"):
+        (out / name).unlink(missing_ok=True)
+    again = run(h.make_optimizer(3), h.pendulum_trial, h.config_for(out, budget=8), resume=True)
+    assert [r["x"] for r in again.records] == [r["x"] for r in first.records]

@@ -165,10 +165,9 @@ def test_the_robot_study_starts_the_hybrids_where_cmaes_starts_unless_asked():
         assert _start_options(["--compare"], other) == (None, None)
     # --optimizer-option x0 is a start as --x0 gives it
     assert _start_options(["--optimizer-option", "x0=center"]) == ("center", True)
-    assert _start_options(["--x0", "center", "--optimizer-option", "x0=random"]) == (
-        "random",
-        False,
-    )
+    # ... and one that contradicts --x0 is refused, naming both
+    with pytest.raises(ValueError, match="--x0 center and --optimizer-option x0='random'"):
+        _start_options(["--x0", "center", "--optimizer-option", "x0=random"])
     assert _start_options(["--optimizer-option", "evaluate_x0=true"]) == ("random", True)
     # a study stored before --x0 (no "x0" in its settings): the hybrid's own start, the centre
     cfg = atlas.settings(atlas.build_parser().parse_args([]))

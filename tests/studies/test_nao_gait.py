@@ -131,7 +131,7 @@ def test_a_folder_scored_by_an_older_objective_is_refused():
 def test_a_bad_duration_is_refused_in_one_line(tmp_path, capsys):
     assert nao_gait.main(["--quick", "--duration", "-1", "--out", str(tmp_path / "x")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "duration_s must be a finite number > 0, got -1.0" in err[0], err
+    assert len(err) == 1 and "--duration=-1.0: expected a finite number in (0, 3600]" in err[0], err
 
 
 def test_quick_run_writes_the_gait_it_found_and_how(quick_out):

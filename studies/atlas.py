@@ -44,6 +44,7 @@ DESCRIPTION = __doc__.split("\n\n")[0] + (
 RECOMMENDATIONS = ("medoid", "deepest", "best")
 DEFAULT_RECOMMENDATION = "medoid"
 DEFAULT_HANDOFF = 1  # --handoff-successes: the hybrid's own default
+DEFAULT_SUCCESS_RATIO = 4.0  # --success-ratio (docs/measurements.md)
 RESUMABLE = ("check_robot",)  # options a --resume may give anew (the final check's robots)
 
 
@@ -148,6 +149,16 @@ def build_parser():
         "before version 0.3.10)",
     )
     parser.add_argument(
+        "--success-ratio",
+        type=common.finite_float,
+        default=DEFAULT_SUCCESS_RATIO,
+        help="the hybrids' region-phase target N_s / N_f (their target_success_ratio; the "
+        "optimizer's own default is 6): a robot's fastest gait lies just short of a fall, "
+        "and 4 spends the falls the flagship's goal (0.6 x CMA-ES's) leaves on the best gait "
+        "(docs/measurements.md, 'The robot study's success ratio'; the study's default "
+        "before version 0.3.11 was 6)",
+    )
+    parser.add_argument(
         "--recommendation",
         choices=RECOMMENDATIONS,
         default=DEFAULT_RECOMMENDATION,
@@ -215,6 +226,7 @@ def settings(args) -> dict:
         "failure_reward": args.failure_reward,
         "handoff_successes": args.handoff_successes,
         "x0": args.x0,
+        "success_ratio": args.success_ratio,
         "quick": bool(args.quick),
         "robust": bool(args.robust),
         "recommendation": args.recommendation,
@@ -254,6 +266,18 @@ def _check_flags(args) -> None:
             )
     if "x0" in given and args.x0 != "random" and given["x0"] != args.x0:
         raise ValueError(f"--x0 {args.x0} and --optimizer-option x0={given['x0']!r}: give one")
+    if not args.success_ratio > 0:
+        raise ValueError(f"--success-ratio {args.success_ratio:g}: expected a number > 0")
+    ratio = given.get("target_success_ratio")
+    if (
+        ratio is not None
+        and args.success_ratio != DEFAULT_SUCCESS_RATIO
+        and ratio != args.success_ratio
+    ):
+        raise ValueError(
+            f"--success-ratio {args.success_ratio:g} and --optimizer-option "
+            f"target_success_ratio={ratio!r}: give one"
+        )
 
 
 def _check_robots(text: str | None, robot: str, space: str) -> list[str]:
@@ -336,8 +360,8 @@ def _space(cfg: dict):
 
 def optimizer_options(name: str, cfg: dict) -> dict:
     """``--handoff-successes`` and ``--recommendation`` for the hybrid (the recommendation for
-    qarl too), ``search_candidates=1`` and ``--x0`` for every optimizer that has the option
-    (the hybrids), then ``--optimizer-option`` for --optimizer."""
+    qarl too), ``search_candidates=1``, ``--x0`` and ``--success-ratio`` for every optimizer
+    that has the option (the hybrids), then ``--optimizer-option`` for --optimizer."""
     # a study stored before --recommendation existed used the paper's recommendation
     options = (
         {"recommendation": cfg.get("recommendation", "best")} if name in ("hybrid", "qarl") else {}
@@ -355,6 +379,9 @@ def optimizer_options(name: str, cfg: dict) -> dict:
         if name == cfg["optimizer"]:
             start = (cfg.get("optimizer_options") or {}).get("x0", start)
         options.update(x0=start, evaluate_x0=start == "center")
+    # --success-ratio for the hybrids (a study stored before it has none: the optimizer's 6)
+    if "success_ratio" in cfg and "search_candidates" in options:
+        options["target_success_ratio"] = cfg["success_ratio"]
     if name == cfg["optimizer"]:
         options.update(cfg.get("optimizer_options") or {})
     return options

@@ -175,6 +175,27 @@ def test_the_robot_study_starts_the_hybrids_where_cmaes_starts_unless_asked():
     assert "x0" not in atlas.optimizer_options("hybrid", cfg)
 
 
+def _ratio(argv, name="hybrid"):
+    cfg = atlas.settings(atlas.build_parser().parse_args(argv))
+    return atlas.optimizer_options(name, cfg).get("target_success_ratio")
+
+
+def test_the_robot_study_aims_the_hybrids_at_its_success_ratio():
+    assert _ratio([]) == 4.0 == _ratio(["--compare"], "hybrid_regions")
+    assert _ratio(["--success-ratio", "6"]) == 6.0
+    for other in ("cmaes", "qarl", "random"):
+        assert _ratio(["--compare"], other) is None
+    assert _ratio(["--optimizer-option", "target_success_ratio=3"]) == 3
+    with pytest.raises(ValueError, match="--success-ratio 5 and --optimizer-option"):
+        _ratio(["--success-ratio", "5", "--optimizer-option", "target_success_ratio=3"])
+    with pytest.raises(ValueError, match="--success-ratio -1: expected a number > 0"):
+        _ratio(["--success-ratio", "-1"])
+    # a study stored before --success-ratio: the optimizer's own target
+    cfg = atlas.settings(atlas.build_parser().parse_args([]))
+    del cfg["success_ratio"]
+    assert "target_success_ratio" not in atlas.optimizer_options("hybrid", cfg)
+
+
 def test_from_cmaes_s_start_the_hybrid_asks_cmaes_s_trials_until_its_first_success():
     import hybrid
 

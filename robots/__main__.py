@@ -122,6 +122,9 @@ def _json_safe(value):
     return value
 
 
+PICTURES = (".png", ".pdf", ".svg", ".jpg", ".jpeg")  # what matplotlib writes for a figure
+
+
 def main(argv: list[str] | None = None) -> int:
     return cli_main(_main, argv, "python -m robots")
 
@@ -134,8 +137,9 @@ def _check_render_path(path: str | None, option: str = "--render", suffix: str =
     kind = suffix[1:].upper()
     if target.is_dir():
         raise UsageError(f"{option} {path} is a folder; give a {kind} file name")
-    if target.suffix.lower() != suffix:
-        raise UsageError(f"{option} {path}: expected a {kind} file name (ending in {suffix})")
+    allowed = PICTURES if suffix == ".png" else (suffix,)
+    if target.suffix.lower() not in allowed:
+        raise UsageError(f"{option} {path}: expected a file name ending in {' / '.join(allowed)}")
     folder = target.parent
     if not folder.is_dir():
         raise UsageError(f"{option} {path}: no folder {folder}; create it or choose another path")

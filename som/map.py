@@ -192,7 +192,7 @@ class SOM:
         som = cls(
             tuple(check_positive_int("SOM state shape", s) for s in d["shape"]),
             check_positive_int("SOM state dim", d["dim"]),
-            seed=int(check_finite("SOM state seed", d.get("seed", 0), 0)),
+            seed=_check_seed(d.get("seed", 0)),
             init=d.get("init", "uniform"),
             config=config,
         )

@@ -45,6 +45,7 @@ RECOMMENDATIONS = ("medoid", "deepest", "best")
 DEFAULT_RECOMMENDATION = "medoid"
 DEFAULT_HANDOFF = 1  # --handoff-successes: the hybrid's own default
 DEFAULT_SUCCESS_RATIO = 4.0  # --success-ratio (docs/measurements.md)
+HYBRIDS = ("hybrid", "hybrid_regions")  # the optimizers --x0 and --success-ratio set
 RESUMABLE = ("check_robot",)  # options a --resume may give anew (the final check's robots)
 
 
@@ -251,14 +252,14 @@ def _check_flags(args) -> None:
     for flag, key, default, users in (
         ("--handoff-successes", "handoff_successes", DEFAULT_HANDOFF, ("hybrid",)),
         ("--recommendation", "recommendation", DEFAULT_RECOMMENDATION, ("hybrid", "qarl")),
+        ("--success-ratio", "success_ratio", DEFAULT_SUCCESS_RATIO, HYBRIDS),
     ):
         value = getattr(args, key)
         if value == default:
             continue
         if not set(users) & set(runs):
             raise ValueError(
-                f"{flag} {value}: no run of this study takes it (it sets {' and '.join(users)}; "
-                f"for {args.optimizer} give --optimizer-option {key}=...)"
+                f"{flag} {value}: no run of this study takes it (it sets {', '.join(users)})"
             )
         if key in given and given[key] != value and args.optimizer in users:
             raise ValueError(
@@ -379,9 +380,12 @@ def optimizer_options(name: str, cfg: dict) -> dict:
         if name == cfg["optimizer"]:
             start = (cfg.get("optimizer_options") or {}).get("x0", start)
         options.update(x0=start, evaluate_x0=start == "center")
-    # --success-ratio for the hybrids (a study stored before it has none: the optimizer's 6)
+    # --success-ratio for the hybrids (a study stored before it has none: the optimizer's 6;
+    # a preset of --optimizer-option sets its own ratio, e.g. the paper's 1)
+    preset = (cfg.get("optimizer_options") or {}).get("preset", "default")
     if "success_ratio" in cfg and "search_candidates" in options:
-        options["target_success_ratio"] = cfg["success_ratio"]
+        if name != cfg["optimizer"] or preset == "default":
+            options["target_success_ratio"] = cfg["success_ratio"]
     if name == cfg["optimizer"]:
         options.update(cfg.get("optimizer_options") or {})
     return options

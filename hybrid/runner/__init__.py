@@ -168,8 +168,8 @@ def _positive_int(name: str, value) -> None:
 
 
 def max_n_jobs() -> int:
-    """The most parallel workers a run accepts: 4 x this machine's cores (more only queue up:
-    results do not depend on ``n_jobs``)."""
+    """The most parallel workers a run on this machine accepts (not ray, not a dask scheduler):
+    4 x its cores; more only queue up, and results do not depend on ``n_jobs``."""
     return 4 * (os.cpu_count() or 1)
 
 
@@ -217,7 +217,7 @@ class RunConfig:
             raise ValueError(
                 f"RunConfig.n_jobs must be -1 (all cores) or a positive int, got {self.n_jobs!r}"
             )
-        if self.n_jobs > max_n_jobs():
+        if self.n_jobs > max_n_jobs() and self.backend != "ray" and self.scheduler is None:
             raise ValueError(
                 f"RunConfig.n_jobs={self.n_jobs}: expected at most {max_n_jobs()} "
                 "(4 x this machine's cores; -1 = all cores)"
@@ -617,7 +617,7 @@ def _check_record(store: RunStore, i: int, record: dict) -> None:
         )
     numbers = (int, float)
     bad = (
-        ("reward", not math.isfinite(record["reward"])),
+        ("reward", not _finite(record["reward"])),
         ("x", not all(isinstance(v, numbers) and not isinstance(v, bool) for v in record["x"])),
         ("unit", "unit" in record and not _same_length_numbers(record["unit"], record["x"])),
         ("metrics", not isinstance(record.get("metrics", {}), dict)),
@@ -627,6 +627,13 @@ def _check_record(store: RunStore, i: int, record: dict) -> None:
             raise RunDirectoryError(
                 f"{store.log_path}: record {i} has {key}={record.get(key)!r:.60}; {fix}"
             )
+
+
+def _finite(value) -> bool:
+    try:
+        return math.isfinite(value)
+    except OverflowError:  # an int too large for a float
+        return False
 
 
 def _same_length_numbers(values, like: list) -> bool:

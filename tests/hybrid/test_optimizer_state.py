@@ -13,6 +13,7 @@ import pytest
 import hybrid
 from hybrid.base import MAX_ASK, Outcome
 from hybrid.landscapes import make_landscape
+from tests.fault_helpers import checkout_env
 from tests.hybrid.asks_helpers import assert_same_asks, drive
 
 
@@ -296,7 +297,7 @@ def test_a_state_saved_by_one_process_asks_the_same_points_in_another(name, tmp_
     script.write_text(_ACROSS_PROCESSES.replace("NAME", repr(name)))
 
     def asks(mode: str, hash_seed: str) -> list:
-        env = {**os.environ, "PYTHONHASHSEED": hash_seed}
+        env = checkout_env(PYTHONHASHSEED=hash_seed)  # this checkout, not an installed one
         out = subprocess.run(
             [sys.executable, str(script), mode, str(state)],
             env=env,
@@ -308,3 +309,14 @@ def test_a_state_saved_by_one_process_asks_the_same_points_in_another(name, tmp_
 
     uninterrupted = asks("save", "1")
     assert asks("load", "2") == uninterrupted
+
+
+def test_runaway_sizes_are_refused_naming_them():
+    from hybrid.runner import RunConfig, max_n_jobs
+
+    with pytest.raises(ValueError, match="popsize=100000: expected None or an int in"):
+        hybrid.make("cmaes", bounds=[(0.0, 1.0)] * 2, seed=0, popsize=100_000)
+    with pytest.raises(ValueError, match=f"n_jobs={max_n_jobs() + 1}: expected at most"):
+        RunConfig(budget=4, batch_size=1, n_jobs=max_n_jobs() + 1, seed=0)
+    # a cluster's workers are not this machine's cores
+    RunConfig(budget=4, batch_size=1, n_jobs=max_n_jobs() + 1, seed=0, backend="ray")

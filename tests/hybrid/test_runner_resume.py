@@ -348,6 +348,7 @@ def test_an_option_added_later_is_left_out_of_the_identity_at_its_previous_value
     "field, value",
     [
         ("reward", float("nan")),
+        ("reward", 10**400),
         ("x", ["a", "b", "c"]),
         ("unit", [0.1]),
         ("metrics", None),

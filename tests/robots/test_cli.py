@@ -34,6 +34,12 @@ def test_cli_prints_one_json_object(capsys):
             ["--params", "0.5,0.3,0.8", "--settle", "-1"],
             "settle_s=-1.0: expected a finite number in [0, 3600]",
         ),
+        (["--params", "0.5,0.3,0.8", "--push-at", "2"], "--push-at 2: needs --push"),
+        (["--params", "0.5,0.3,0.8", "--whole", "--settle", "5"], "--settle 5 with --whole"),
+        (["--params", "0.5,0.3,0.8", "--render", "x.json"], "--render x.json: expected a file"),
+        (["--params", "0.5,0.3,0.8", "--animate", "x.png"], "ending in .gif"),
+        (["--params", "0.5,0.3,0.8", "--stride-plot", "no/x.png"], "--stride-plot no/x.png"),
+        (["--params", "0.5,0.3,0.8", "--dt", "1e-9"], "dt=1e-09: expected a finite number in"),
     ],
 )
 def test_cli_bad_input_exits_2_with_a_clear_message(capsys, argv, message):

@@ -100,3 +100,13 @@ def test_load_state_dict_continues_in_place_like_from_state_dict():
     s = AdaptiveReward(0.2, 1.0)
     s.load_state_dict(r.state_dict())
     assert s.state_dict() == r.state_dict() and s(0.5) == r(0.5)
+
+
+def test_a_large_seed_survives_the_state_exactly():
+    from som import SOM
+
+    m = SOM((3, 3), 2, seed=2**60 + 1)
+    assert SOM.from_state_dict(m.state_dict()).seed == 2**60 + 1
+    state = {**m.state_dict(), "seed": 2.5}
+    with pytest.raises(ValueError, match="seed=2.5 must be an integer >= 0"):
+        SOM.from_state_dict(state)

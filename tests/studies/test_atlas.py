@@ -382,3 +382,35 @@ def test_a_resume_may_add_robots_to_the_final_check(quick_out, capsys):
     assert list(robots) == ["compliant_damped"]  # named twice, checked once
     out = capsys.readouterr().out
     assert "on robot compliant_damped: nothing to re-run (no success, no recommendation)" in out
+
+
+def test_a_preset_keeps_its_own_success_ratio():
+    import hybrid
+
+    cfg = atlas.settings(atlas.build_parser().parse_args(["--optimizer-option", "preset=paper"]))
+    opt = hybrid.make(
+        "hybrid", bounds=[(0.0, 1.0)] * 4, seed=0, **atlas.optimizer_options("hybrid", cfg)
+    )
+    assert opt.config.target_success_ratio == 1.0 and opt.config.handoff_successes == 3
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--compare-with", "cmaes"], "--compare-with 'cmaes': needs --compare"),
+        (["--optimizer", "cmaes", "--success-ratio", "5"], "--success-ratio 5.0: no run"),
+        (["--optimizer", "cmaes", "--handoff-successes", "3"], "--handoff-successes 3: no run"),
+        (["--seeds", "0-5000"], "expected at most 1000 seeds"),
+        (["--n-jobs", "100000"], "expected at most"),
+    ],
+)
+def test_a_flag_no_run_takes_or_a_runaway_value_is_refused_before_the_folder(
+    tmp_path, capsys, argv, message
+):
+    out = tmp_path / "study"
+    with pytest.raises(SystemExit):  # argparse's errors exit 2
+        code = atlas.main([*argv, "--quick", "--out", str(out)])
+        raise SystemExit(code)
+    last = capsys.readouterr().err.strip().splitlines()[-1]  # argparse prints its usage first
+    assert last.startswith("python -m studies.atlas: error:") and message in last, last
+    assert not out.exists()

@@ -366,6 +366,8 @@ def open_study(
     """
     out = output_dir(args, study)
     if args.resume is not None:
+        if not (out / STUDY_FILE).exists():  # refused before a .lock is written into it
+            raise UsageError(f"--resume {out}: no {STUDY_FILE}, not a {study} study folder")
         _lock(out)
         stored = _read_study(out, study)
         stored_args = stored.pop("arguments", None)

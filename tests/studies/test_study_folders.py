@@ -391,6 +391,13 @@ def test_resume_of_a_folder_that_stored_a_count_of_seeds_is_refused(tmp_path, ca
     one_error_line(capsys.readouterr().err, "study.json: bad settings: seeds=5 is a count of seeds")
 
 
+def test_resume_of_a_folder_without_a_study_writes_nothing_into_it(tmp_path, capsys):
+    (tmp_path / "notes.txt").write_text("mine")
+    assert nao.main(["--resume", str(tmp_path), "--no-progress"]) == 2
+    one_error_line(capsys.readouterr().err, "no study.json, not a nao study folder")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.txt"]
+
+
 def test_the_robots_cli_checks_the_render_folder_before_the_trial(tmp_path, capsys):
     start = time.perf_counter()
     code = robots_cli.main(

@@ -129,15 +129,15 @@ def main(argv: list[str] | None = None) -> int:
     return cli_main(_main, argv, "python -m robots")
 
 
-def _check_render_path(path: str | None, option: str = "--render", suffix: str = ".png") -> None:
+def _check_render_path(
+    path: str | None, option: str = "--render", allowed: tuple[str, ...] = PICTURES
+) -> None:
     """A picture is written after the trial: refuse a path it cannot be written to first."""
     if path is None:
         return
     target = Path(path)
-    kind = suffix[1:].upper()
     if target.is_dir():
-        raise UsageError(f"{option} {path} is a folder; give a {kind} file name")
-    allowed = PICTURES if suffix == ".png" else (suffix,)
+        raise UsageError(f"{option} {path} is a folder; give a file name")
     if target.suffix.lower() not in allowed:
         raise UsageError(f"{option} {path}: expected a file name ending in {' / '.join(allowed)}")
     folder = target.parent
@@ -197,7 +197,7 @@ def _main(argv: list[str] | None = None) -> int:
         animate=args.animate,
     )
     _check_render_path(args.render)
-    _check_render_path(args.animate, "--animate", ".gif")
+    _check_render_path(args.animate, "--animate", (".gif",))
     _check_render_path(args.stride_plot, "--stride-plot")
     from robots.trial import run_trial
 

@@ -15,6 +15,8 @@ SPACE_DIMS = {name: space.dim for name, space in CPG_SPACES.items()}
 
 
 MIN_DT_S = 1e-4  # the shortest physics step a trial takes (a 20 s trial: 200 000 steps)
+MAX_DURATION_S = 3600.0  # the longest trial
+MAX_TARGET_M = 1000.0  # the farthest target
 
 
 @dataclass(frozen=True)
@@ -159,8 +161,8 @@ class TrialSpec:
         if self.space not in SPACES:
             raise ValueError(f"unknown space {self.space!r}; valid spaces: {list(SPACES)}")
         object.__setattr__(self, "params", validate_params(self.params, SPACE_DIMS[self.space]))
-        checks.positive("duration_s", self.duration_s, 3600.0)
-        checks.positive("target_m", self.target_m, 1000.0)
+        checks.positive("duration_s", self.duration_s, MAX_DURATION_S)
+        checks.positive("target_m", self.target_m, MAX_TARGET_M)
         checks.positive("lane_m", self.lane_m, 1000.0)
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ValueError(f"seed must be an int >= 0, got {self.seed!r}")

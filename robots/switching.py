@@ -83,6 +83,9 @@ def slope_torso_lean(slope_deg: float, share: float) -> float:
 
 
 # ---------------------------------------------------------------------------------- detector
+MAX_RAMP_S = 60.0  # the longest blend from one pattern to the next (switch_ramp_s)
+
+
 @dataclass(frozen=True)
 class DetectorConfig:
     """The terrain-change detector on ``signal`` (rad): the torso pitch (+ forward, the
@@ -258,7 +261,7 @@ class SwitchingSpec:
             validate_params(pattern.params, dim)
         if not isinstance(self.detector, DetectorConfig):
             raise ValueError(f"detector must be a DetectorConfig, got {self.detector!r}")
-        checks.number("switch_ramp_s", self.switch_ramp_s, 0.0, 60.0)
+        checks.number("switch_ramp_s", self.switch_ramp_s, 0.0, MAX_RAMP_S)
         if (
             isinstance(self.blend_steps, bool)
             or not isinstance(self.blend_steps, int)

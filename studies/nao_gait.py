@@ -69,7 +69,7 @@ from robots.nao import (
     NAO_STEPPING_WALKER,
     NAOSettings,
 )
-from robots.spec import TrialSpec
+from robots.spec import MAX_DURATION_S, TrialSpec
 from robots.strides import (
     RULE,
     STEADY_STRIDES,
@@ -187,7 +187,6 @@ LIMITS = {
     "reflex.heading_gain": (0.0, math.inf),
     "reflex.knee_gate_share": (0.0, 1.0),
 }
-MAX_WALK_S = 3600.0  # robots.spec.TrialSpec's longest trial
 PARAM_HALF_WIDTH = 0.15  # of each paper parameter's box (unit scale)
 
 
@@ -461,8 +460,8 @@ def settings(args) -> dict:
 
 def make_trial(cfg: dict) -> GaitTrial:
     # a walk's own limit (TrialSpec.duration_s), refused before any trial runs
-    checks.positive("--duration", cfg["duration_s"], MAX_WALK_S)
-    checks.positive("--check-duration", cfg["check_duration_s"], MAX_WALK_S)
+    checks.positive("--duration", cfg["duration_s"], MAX_DURATION_S)
+    checks.positive("--check-duration", cfg["check_duration_s"], MAX_DURATION_S)
     return TRIALS[cfg.get("gait", "stepping")](span=cfg["span"], duration_s=cfg["duration_s"])
 
 

@@ -72,8 +72,9 @@ import numpy as np
 
 from hybrid.errors import UsageError
 from hybrid.runner import added_field
-from robots.spec import TrialResult, TrialSpec
+from robots.spec import MAX_TARGET_M, TrialResult, TrialSpec
 from robots.switching import (
+    MAX_RAMP_S,
     SIGNALS,
     DetectorConfig,
     Pattern,
@@ -121,8 +122,6 @@ SIGNAL_DIRECTIONS = {
 # when a detected terrain change switches patterns (--switch-when, the paper's first); "no-go"
 # asks the new terrain's maps at the paper's fixed vigilance (switch_decisions)
 SWITCH_WHEN = ("detected", "no-go")
-MAX_RAMP_S = 60.0  # robots.switching.SwitchingSpec: switch_ramp_s in [0, 60]
-MAX_TARGET_M = 1000.0  # robots.spec.TrialSpec: target_m in (0, 1000]
 BOX_TERRAIN = "up10"  # where --box-trials measure the success share of Omega
 PATTERN_CHOICES = ("reliable", "best")
 CHECKED = "down10_adaptive"  # the run whose best trial and recommendation are re-run

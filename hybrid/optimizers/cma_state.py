@@ -372,12 +372,9 @@ def _rekey_solution_dicts(es) -> None:
     for value in vars(es).values():
         if not isinstance(value, SolutionDict):
             continue
-        unhashed = value._unhashed_keys
-        new = {k: value.key(unhashed[k]) if k in unhashed else k for k in value.data}
-        new.update({k: value.key(x) for k, x in unhashed.items()})
-        value.data = {new[k]: v for k, v in value.data.items()}
-        value.data_with_same_key = {new.get(k, k): v for k, v in value.data_with_same_key.items()}
-        value._unhashed_keys = {new[k]: x for k, x in unhashed.items()}
+        new = {k: value.key(x) for k, x in value._unhashed_keys.items()}  # int keys stay
+        for name in ("data", "data_with_same_key", "_unhashed_keys"):
+            setattr(value, name, {new.get(k, k): v for k, v in getattr(value, name).items()})
 
 
 def _check_core(es) -> None:

@@ -615,11 +615,10 @@ def _check_record(store: RunStore, i: int, record: dict) -> None:
         raise RunDirectoryError(
             f"{store.log_path}: record {i} has status {record['status']!r:.60}; {fix}"
         )
-    numbers = (int, float)
     bad = (
         ("reward", not _finite(record["reward"])),
-        ("x", not all(isinstance(v, numbers) and not isinstance(v, bool) for v in record["x"])),
-        ("unit", "unit" in record and not _same_length_numbers(record["unit"], record["x"])),
+        ("x", not _numbers(record["x"])),
+        ("unit", "unit" in record and not _numbers(record["unit"], len(record["x"]))),
         ("metrics", not isinstance(record.get("metrics", {}), dict)),
     )
     for key, wrong in bad:
@@ -636,10 +635,11 @@ def _finite(value) -> bool:
         return False
 
 
-def _same_length_numbers(values, like: list) -> bool:
+def _numbers(values, length: int | None = None) -> bool:
+    """A list of numbers (of ``length`` of them, if given)."""
     return (
         isinstance(values, list)
-        and len(values) == len(like)
+        and (length is None or len(values) == length)
         and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values)
     )
 

@@ -101,12 +101,12 @@ class FolderLock:
         the holder's process id) nor anything but a regular file."""
         try:
             fd = os.open(self.path, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW, 0o644)
-        except OSError as exc:
+        except OSError:
             if self.path.is_symlink():
                 raise RunDirectoryError(
                     f"{self.path} is a symbolic link; remove it (the lock is the folder's own file)"
                 ) from None
-            raise exc
+            raise
         if not stat.S_ISREG(os.fstat(fd).st_mode):
             os.close(fd)
             raise RunDirectoryError(f"{self.path} is not a regular file; remove it")

@@ -298,10 +298,15 @@ def release_study_locks() -> None:
         _study_locks.pop().release()
 
 
-def _read_study(out: Path, study: str) -> dict:
+def _require_study(out: Path, study: str) -> Path:
     path = out / STUDY_FILE
     if not path.exists():
         raise UsageError(f"--resume {out}: no {STUDY_FILE}, not a {study} study folder")
+    return path
+
+
+def _read_study(out: Path, study: str) -> dict:
+    path = _require_study(out, study)
     try:
         stored = json.loads(path.read_text())
     except (json.JSONDecodeError, UnicodeDecodeError, RecursionError) as exc:
@@ -366,8 +371,7 @@ def open_study(
     """
     out = output_dir(args, study)
     if args.resume is not None:
-        if not (out / STUDY_FILE).exists():  # refused before a .lock is written into it
-            raise UsageError(f"--resume {out}: no {STUDY_FILE}, not a {study} study folder")
+        _require_study(out, study)  # before a .lock is written into the folder
         _lock(out)
         stored = _read_study(out, study)
         stored_args = stored.pop("arguments", None)

@@ -30,7 +30,10 @@ Run directory (``out_dir``; None = no files): see ``hybrid.runner.store``. ``res
 continues after the last complete batch: the optimizer is restored from the checkpoint, a batch
 logged after the checkpoint (the runner was killed between the two writes) is re-asked, checked
 point by point against the log and told the logged outcomes without running it again, and an
-incomplete batch or a torn last line is cut off and run again. A resume whose identity
+incomplete batch or a torn last line is cut off and run again (a whole last record that lost only
+its newline is kept). A log edited before the checkpoint (a trial's success or reward changed:
+the optimizer state holds the original ones) is refused, naming its first differing batch, by the
+checkpoint's digest of the log (``hybrid.runner.store.LogDigest``). A resume whose identity
 (budget, batch size, seed, timeout, optimizer name/bounds/seed/options, trial and ``physical``
 names, a dataclass trial's fields, ``describe``) differs from the stored one is refused with
 ``RunDirectoryError`` (a trial field declared with ``added_field`` is left out of the identity
@@ -104,7 +107,9 @@ from .store import (  # noqa: F401  (public: a study folder's lock)
     FolderLockedError,
     RunDirectoryError,
     RunStore,
+    line_start,
     read_log,
+    read_log_data,
     read_log_lines,
 )
 from .worker import STATUSES, to_json_value
@@ -467,6 +472,7 @@ class _Run:
                 "trials_done": len(self.records),
                 "batches_done": self.batches_done,
                 "optimizer": self.opt.state_dict(),
+                "log": self.store.digest.as_dict(),
             }
         )
 
@@ -545,7 +551,7 @@ def _resume(state: _Run, identity: dict) -> None:
     done = 0
     if checkpoint is not None:
         done, state.batches_done = _load_checkpoint(store, opt, checkpoint)
-    records, ends = read_log_lines(store.log_path)
+    data, records, ends = read_log_data(store.log_path)
     for i, r in enumerate(records):
         _check_record(store, i, r)
     if len(records) < done:
@@ -553,18 +559,27 @@ def _resume(state: _Run, identity: dict) -> None:
             f"{store.log_path} holds {len(records)} trials but the checkpoint "
             f"says {done}; the run directory is inconsistent"
         )
+    store.check_digest(checkpoint.get("log") if checkpoint else None, data, ends, records[:done])
     state.records = records[:done]
     while not state.finished():
-        n = state.next_batch_size()
-        logged = records[len(state.records) : len(state.records) + n]
+        n, first = state.next_batch_size(), len(state.records)
+        logged = records[first : first + n]
         if len(logged) < n:
             break
-        _replay(state, logged)
-    kept = ends[len(state.records) - 1] if state.records else 0
+        _replay(state, logged, data[line_start(ends, first) : ends[first + n - 1]])
+    _cut_log(store, line_start(ends, len(state.records)))
+
+
+def _cut_log(store: RunStore, kept: int) -> None:
+    """Keep the log's first ``kept`` bytes: cut off an incomplete batch or a torn line (they run
+    again), or write back the newline of a whole last record that lost only it."""
     if not store.log_path.exists():  # killed between the manifest and the log's creation
         return
-    if store.log_path.stat().st_size != kept:
-        store.truncate_log(kept)  # an incomplete batch or a torn line: it runs again
+    size = store.log_path.stat().st_size
+    if kept == size + 1:
+        store.restore_newline()
+    elif size != kept:
+        store.truncate_log(kept)
 
 
 def _load_checkpoint(store: RunStore, opt: Optimizer, checkpoint: dict) -> tuple[int, int]:
@@ -644,8 +659,9 @@ def _numbers(values, length: int | None = None) -> bool:
     )
 
 
-def _replay(state: _Run, logged: list[dict]) -> None:
-    """Tell a batch that was logged after the checkpoint, after checking it re-asks the same."""
+def _replay(state: _Run, logged: list[dict], data: bytes) -> None:
+    """Tell a batch that was logged after the checkpoint (its log bytes: ``data``), after
+    checking it re-asks the same."""
     X, pending = state.ask(len(logged))
     same = np.array_equal(X, np.array([r["x"] for r in logged], dtype=float)) and all(
         p["seed"] == r["seed"] and r["batch"] == state.batches_done for p, r in zip(pending, logged)
@@ -659,6 +675,7 @@ def _replay(state: _Run, logged: list[dict]) -> None:
     state.opt.tell(X, [record_outcome(r) for r in logged])
     state.records.extend(logged)
     state.batches_done += 1
+    state.store.digest.add(data, len(logged))
     state.checkpoint()
 
 

@@ -5,12 +5,20 @@ Layout of ``out_dir``::
     manifest.json     the run's identity (written once); a resume with another identity is refused
     trials.jsonl      one JSON object per trial, appended batch by batch, flushed and fsync'd
     checkpoint.json   the optimizer state after the last complete batch (temp file + os.replace)
+                      and ``log``: the sha256 of the log's bytes it covers, whole and per batch
 
     .lock             held (``fcntl.flock``) by the process using the folder; holds its PID
 
 Write order per batch: the batch's trial lines (flush + fsync), then the checkpoint. So after a
 crash the log holds every trial of the checkpoint, possibly followed by one more batch (killed
-between the two writes) and possibly by a torn last line (killed during the write).
+between the two writes) and possibly by a torn last line (killed during the write). A last line
+that is a whole record without its newline (the write cut just before it) is a trial: it is kept
+and its newline written back.
+
+The checkpoint's ``log`` digest is kept batch by batch as the log is appended (never by reading
+the log again); a resume refuses a log whose bytes before the checkpoint differ from those the
+optimizer state was built from, naming the first batch that differs. A checkpoint without it (a
+folder of an earlier version) resumes as before.
 
 One process at a time: ``FolderLock`` takes an exclusive ``flock`` on ``.lock`` for the whole
 run (a study holds its folder's lock too); a second process on the same folder is refused with
@@ -22,12 +30,13 @@ so a SIGKILLed run never leaves a stale lock behind. Within one process the lock
 from __future__ import annotations
 
 import fcntl
+import hashlib
 import json
 import os
 import socket
 import stat
 import threading
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -40,6 +49,7 @@ LOG_REMEDY = (
     "cut the log back before that line to resume from the trials before it, or start "
     "a new run elsewhere"
 )
+TAG_CHARS = 12  # hex characters of a batch's digest in the checkpoint (the whole log's: all 64)
 CHECKPOINT_REMEDY = (
     f"delete it to resume from the log ({LOG}: every logged batch is re-asked "
     "and checked, none is run again)"
@@ -152,6 +162,56 @@ def write_json_atomic(path: Path, data: Any) -> None:
     _fsync_dir(path.parent)
 
 
+class LogDigest:
+    """The sha256 of the log's bytes, whole and per batch, kept as batches are appended (what a
+    checkpoint records in its ``log`` field, so a resume can tell an edited log)."""
+
+    def __init__(self):
+        self._whole = hashlib.sha256()
+        self.size = 0
+        self.batches: list[list] = []  # [trials, first TAG_CHARS hex of the batch's sha256]
+
+    def add(self, data: bytes, trials: int) -> None:
+        self._whole.update(data)
+        self.size += len(data)
+        self.batches.append([trials, _tag(data)])
+
+    def as_dict(self) -> dict:
+        return {"bytes": self.size, "sha256": self._whole.hexdigest(), "batches": self.batches}
+
+    def matches(self, stored: dict) -> bool:
+        return [self.size, self._whole.hexdigest()] == [stored.get("bytes"), stored.get("sha256")]
+
+
+def _tag(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()[:TAG_CHARS]
+
+
+def line_start(ends: list[int], i: int) -> int:
+    """The byte offset where record ``i``'s line starts (the log's size with ``i`` records)."""
+    return ends[i - 1] if i else 0
+
+
+def batch_sizes(records: list[dict]) -> list[int]:
+    """The trials of each batch of consecutive ``records`` (by their ``batch`` field)."""
+    sizes: list[int] = []
+    for i, r in enumerate(records):
+        if i and r["batch"] == records[i - 1]["batch"]:
+            sizes[-1] += 1
+        else:
+            sizes.append(1)
+    return sizes
+
+
+def digest_of(data: bytes, ends: list[int], sizes: list[int]) -> LogDigest:
+    """The ``LogDigest`` of the log's first ``sum(sizes)`` records, batch by batch."""
+    digest, first = LogDigest(), 0
+    for n in sizes:
+        digest.add(data[line_start(ends, first) : ends[first + n - 1]], n)
+        first += n
+    return digest
+
+
 def read_json(path: Path, remedy: str = "restore it or use another folder") -> Any:
     """Parse a JSON file; a file that does not parse raises RunDirectoryError naming it and
     ``remedy``."""
@@ -163,12 +223,22 @@ def read_json(path: Path, remedy: str = "restore it or use another folder") -> A
 
 
 def read_log_lines(path: Path) -> tuple[list[dict], list[int]]:
-    """Parse a JSON-lines log; return (records, end byte offset of each record's line).
+    """Parse a JSON-lines log; return (records, end byte offset of each record's line)."""
+    _, records, ends = read_log_data(path)
+    return records, ends
 
-    A last line without its newline is a torn write and is left out. A complete line that does not
+
+def read_log_data(path: Path) -> tuple[bytes, list[dict], list[int]]:
+    """(the log's bytes, its records, the end byte offset of each record's line).
+
+    A last line without its newline that is a whole record (a JSON object) is kept, the newline
+    added to the bytes returned (not to the file: ``RunStore.restore_newline``); any other last
+    line without its newline is a torn write and is left out. A complete line that does not
     parse is corruption, not a torn write, and raises ``RunDirectoryError``.
     """
     data = path.read_bytes() if path.exists() else b""
+    if _whole_last_record(data):
+        data += b"\n"
     records, ends, pos = [], [], 0
     while True:
         nl = data.find(b"\n", pos)
@@ -176,22 +246,35 @@ def read_log_lines(path: Path) -> tuple[list[dict], list[int]]:
             break
         line = data[pos:nl]
         if line.strip():
-            try:
-                record = json.loads(line)
-            except (json.JSONDecodeError, UnicodeDecodeError, RecursionError) as exc:
-                raise RunDirectoryError(
-                    f"{path}: line {len(records) + 1} is not valid JSON ({exc}); the log is "
-                    f"corrupt: {LOG_REMEDY}"
-                ) from None
-            if not isinstance(record, dict):
-                raise RunDirectoryError(
-                    f"{path}: line {len(records) + 1} is not a trial record (a JSON object); "
-                    f"{LOG_REMEDY}"
-                )
-            records.append(record)
+            records.append(_parse_line(path, line, len(records) + 1))
             ends.append(nl + 1)
         pos = nl + 1
-    return records, ends
+    return data, records, ends
+
+
+def _whole_last_record(data: bytes) -> bool:
+    """Whether ``data`` ends with a whole JSON object that lacks only its newline."""
+    tail = data[data.rfind(b"\n") + 1 :]
+    if not tail.strip():
+        return False
+    try:
+        return isinstance(json.loads(tail), dict)
+    except (json.JSONDecodeError, UnicodeDecodeError, RecursionError):
+        return False
+
+
+def _parse_line(path: Path, line: bytes, number: int) -> dict:
+    try:
+        record = json.loads(line)
+    except (json.JSONDecodeError, UnicodeDecodeError, RecursionError) as exc:
+        raise RunDirectoryError(
+            f"{path}: line {number} is not valid JSON ({exc}); the log is corrupt: {LOG_REMEDY}"
+        ) from None
+    if not isinstance(record, dict):
+        raise RunDirectoryError(
+            f"{path}: line {number} is not a trial record (a JSON object); {LOG_REMEDY}"
+        )
+    return record
 
 
 def read_log(out_dir) -> list[dict]:
@@ -224,6 +307,7 @@ class RunStore:
     """The files of one run directory."""
 
     out_dir: Path
+    digest: LogDigest = field(default_factory=LogDigest)  # of the log this process wrote or read
 
     def __post_init__(self):
         self.out_dir = Path(self.out_dir)
@@ -287,10 +371,20 @@ class RunStore:
         return stored
 
     def append_batch(self, records: list[dict]) -> None:
-        """Append one batch's records as JSON lines, then flush and fsync."""
-        text = "".join(json.dumps(r, allow_nan=False) + "\n" for r in records)
-        with open(self.log_path, "a", encoding="utf-8") as f:
-            f.write(text)
+        """Append one batch's records as JSON lines, then flush and fsync (and add them to the
+        log's digest)."""
+        data = "".join(json.dumps(r, allow_nan=False) + "\n" for r in records).encode("utf-8")
+        with open(self.log_path, "ab") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        self.digest.add(data, len(records))
+
+    def restore_newline(self) -> None:
+        """Write back the newline of a last record that lost only it (``read_log_data``): one
+        appended byte, so the file is whole before the write and after it."""
+        with open(self.log_path, "ab") as f:
+            f.write(b"\n")
             f.flush()
             os.fsync(f.fileno())
 
@@ -318,3 +412,51 @@ class RunStore:
         """The folder's lock (created with the folder); use as ``with store.lock(): ...``."""
         self.out_dir.mkdir(parents=True, exist_ok=True)
         return FolderLock(self.out_dir)
+
+    def check_digest(self, stored, data: bytes, ends: list[int], records: list[dict]) -> None:
+        """Refuse a log whose first ``len(records)`` records are not the bytes the checkpoint's
+        ``log`` digest (``stored``) was taken of, naming the first batch that differs; then keep
+        the digest of those records to go on from. ``stored`` None: a checkpoint of an earlier
+        version, taken as it is."""
+        if stored is None:
+            self.digest = digest_of(data, ends, batch_sizes(records))
+            return
+        sizes = self._stored_sizes(stored, len(records))
+        self.digest = digest_of(data, ends, sizes)
+        first = 0
+        for k, (n, tag) in enumerate(stored["batches"]):
+            if self.digest.batches[k][1] != tag:
+                where = f"lines {first + 1}-{first + n} (batch {k}, trials {first}-{first + n - 1})"
+                self._refuse_edited(where, first)
+            first += n
+        if not self.digest.matches(stored):
+            self._refuse_edited(f"its first {stored['bytes']} bytes", 0)
+
+    def _stored_sizes(self, stored, done: int) -> list[int]:
+        batches = stored.get("batches") if isinstance(stored, dict) else None
+        shape_ok = (
+            isinstance(batches, list)
+            and all(
+                isinstance(b, list)
+                and len(b) == 2
+                and type(b[0]) is int
+                and b[0] > 0
+                and isinstance(b[1], str)
+                for b in batches
+            )
+            and sum(b[0] for b in batches) == done
+        )
+        if not shape_ok:
+            raise RunDirectoryError(
+                f"{self.checkpoint_path}: log={stored!r:.60} is not the digest of its {done} "
+                f"trials; {CHECKPOINT_REMEDY}"
+            )
+        return [b[0] for b in batches]
+
+    def _refuse_edited(self, where: str, first: int) -> None:
+        raise RunDirectoryError(
+            f"{self.log_path}: {where} differ from the trials {self.checkpoint_path.name} was "
+            "written after (the log was edited; the optimizer state holds the original "
+            f"trials): restore the log, or cut it back before line {first + 1} and delete "
+            f"{self.checkpoint_path.name} to run again from there"
+        )

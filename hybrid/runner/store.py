@@ -33,6 +33,7 @@ import fcntl
 import hashlib
 import json
 import os
+import secrets
 import socket
 import stat
 import threading
@@ -153,12 +154,27 @@ def _fsync_dir(path: Path) -> None:
 
 def write_json_atomic(path: Path, data: Any) -> None:
     """Write ``data`` to ``path`` so that a reader sees the old file or the new one, never half."""
-    tmp = path.with_name(f".{path.name}.tmp")
-    with open(tmp, "w", encoding="utf-8") as f:
-        json.dump(data, f)  # Infinity/NaN allowed: optimizer states may hold them
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
+    # Infinity/NaN allowed: optimizer states may hold them
+    write_text_atomic(path, json.dumps(data))
+
+
+def write_text_atomic(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file of its own beside it (a unique name, so
+    no leftover is ever in the way) and ``os.replace``; an error names ``path``, never the
+    temporary file, which is removed."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp")
+    try:
+        with open(tmp, "x", encoding="utf-8") as f:
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except OSError as exc:
+        tmp.unlink(missing_ok=True)
+        if exc.filename not in (None, str(tmp)) and exc.filename2 != str(tmp):
+            raise  # about another file (none is opened here)
+        raise type(exc)(exc.errno, exc.strerror, str(path)) from None
     _fsync_dir(path.parent)
 
 

@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import sys
 import time
 from datetime import datetime
@@ -16,6 +15,7 @@ import numpy as np
 
 from hybrid.errors import UsageError, add_debug_option, cli_main
 from hybrid.runner import LOCK, FolderLock, max_n_jobs
+from hybrid.runner.store import write_text_atomic
 
 BACKENDS = ("loky", "dask", "sequential")
 # the packages whose versions decide a study's trials (a robot trial is chaotic: a last-digit
@@ -488,10 +488,9 @@ def _check_environment(out: Path, stored: dict | None) -> None:
 
 
 def write_json(path: Path, data) -> None:
+    """Write ``data`` as indented JSON, atomically (an error names ``path``)."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(json.dumps(data, indent=2, default=_json_default) + "\n")
-    os.replace(tmp, path)
+    write_text_atomic(path, json.dumps(data, indent=2, default=_json_default) + "\n")
 
 
 def _json_default(value):

@@ -1,0 +1,44 @@
+"""Atomic writes (the checkpoint, the manifest, a study's JSON files): an error names the user's
+file, never the temporary one, and no temporary file is left behind or in the way."""
+
+import errno
+import json
+
+import pytest
+
+from hybrid.errors import one_line
+from hybrid.runner import store
+from studies.lib import common
+
+
+@pytest.mark.parametrize("write", [store.write_json_atomic, common.write_json])
+def test_a_leftover_temporary_name_is_not_in_the_way(tmp_path, write):
+    for leftover in (".checkpoint.json.tmp", "checkpoint.json.tmp"):  # earlier versions' names
+        (tmp_path / leftover).mkdir()
+    write(tmp_path / "checkpoint.json", {"a": 1})
+    assert json.loads((tmp_path / "checkpoint.json").read_text()) == {"a": 1}
+
+
+def refuse_fsync(fd):
+    raise OSError(errno.ENOSPC, "No space left on device")
+
+
+@pytest.mark.parametrize("write", [store.write_json_atomic, common.write_json])
+def test_a_failed_write_names_the_file_and_leaves_no_temporary_file(tmp_path, monkeypatch, write):
+    path = tmp_path / "summary.json"
+    path.write_text('{"old": true}')
+    monkeypatch.setattr(store.os, "fsync", refuse_fsync)
+    with pytest.raises(OSError) as info:
+        write(path, {"new": True})
+    assert one_line(info.value) == f"{path}: No space left on device"
+    assert [p.name for p in tmp_path.iterdir()] == ["summary.json"]
+    assert json.loads(path.read_text()) == {"old": True}  # the old file, whole
+
+
+def test_a_folder_in_place_of_the_file_is_named_not_the_temporary_file(tmp_path):
+    path = tmp_path / "summary.json"
+    path.mkdir()
+    with pytest.raises(OSError) as info:
+        common.write_json(path, {})
+    assert one_line(info.value).startswith(f"{path}: Is a directory")
+    assert [p.name for p in tmp_path.iterdir()] == ["summary.json"]

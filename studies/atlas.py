@@ -586,6 +586,7 @@ def _main(argv=None) -> int:
     )
     if resume and args.check_robot is not None:  # a resume may check on other robots
         cfg["check_robots"] = _check_robots(args.check_robot, cfg["robot"], cfg["space"])
+        common.store_resume_settings(out, {"check_robots": cfg["check_robots"]}, args, RESUMABLE)
     trial = make_trial(cfg)
     space = _space(cfg)
     common.say(

@@ -391,6 +391,19 @@ def open_study(
     return out, cfg, False
 
 
+def store_resume_settings(out: Path, settings: dict, args, options: Sequence[str]) -> None:
+    """Record in ``out/study.json`` what a ``--resume`` gave anew (``resume_may_change``): the
+    ``settings`` it changed and its ``options`` in ``arguments``, so the folder says what was
+    run; everything else in the file is kept."""
+    path = out / STUDY_FILE
+    stored = json.loads(path.read_text())  # read and checked by open_study, under the lock
+    arguments = stored.get("arguments")
+    if isinstance(arguments, dict):
+        current = _arguments(args)
+        arguments.update({k: current.get(k) for k in options})
+    write_json(path, {**stored, **settings})
+
+
 def _validated(check, cfg: dict, path: Path | None) -> None:
     if check is None:
         return

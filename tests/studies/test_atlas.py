@@ -1,4 +1,5 @@
 import json
+import shutil
 
 import numpy as np
 import pytest
@@ -373,15 +374,32 @@ def test_the_check_on_another_robot_runs_the_same_points_there(quick_out, monkey
     assert f"on robot compliant_damped: recommendation {other['recommendation']}" in text
 
 
-def test_a_resume_may_add_robots_to_the_final_check(quick_out, capsys):
-    before = (quick_out / "trials.jsonl").read_text()
-    argv = ["--resume", str(quick_out), "--check-robot", "compliant_damped,compliant_damped"]
+def test_a_resume_may_add_robots_to_the_final_check(quick_out, tmp_path, capsys):
+    folder = tmp_path / "study"
+    shutil.copytree(quick_out, folder)
+    study = folder / "study.json"
+    old = json.loads(study.read_text())
+    del old["check_robots"], old["arguments"]["check_robot"]  # as written before --check-robot
+    study.write_text(json.dumps(old))
+    before = (folder / "trials.jsonl").read_text()
+    argv = ["--resume", str(folder), "--check-robot", "compliant_damped,compliant_damped"]
     assert atlas.main([*argv, "--n-jobs", "1", "--no-progress"]) == 0
-    assert (quick_out / "trials.jsonl").read_text() == before
-    robots = json.loads((quick_out / "summary.json").read_text())["robustness"]["robots"]
+    assert (folder / "trials.jsonl").read_text() == before
+    robots = json.loads((folder / "summary.json").read_text())["robustness"]["robots"]
     assert list(robots) == ["compliant_damped"]  # named twice, checked once
     out = capsys.readouterr().out
     assert "on robot compliant_damped: nothing to re-run (no success, no recommendation)" in out
+    stored = json.loads(study.read_text())  # the folder says what was run
+    assert stored["check_robots"] == ["compliant_damped"]
+    assert stored["arguments"]["check_robot"] == "compliant_damped,compliant_damped"
+    assert stored == {
+        **old,
+        "check_robots": stored["check_robots"],
+        "arguments": stored["arguments"],
+    }
+    assert atlas.main(["--resume", str(folder), "--n-jobs", "1", "--no-progress"]) == 0
+    robots = json.loads((folder / "summary.json").read_text())["robustness"]["robots"]
+    assert list(robots) == ["compliant_damped"]  # a later resume checks what the folder says
 
 
 def test_a_preset_keeps_its_own_success_ratio():

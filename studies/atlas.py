@@ -200,9 +200,8 @@ def settings(args) -> dict:
     _check_flags(args)
     task = task_defaults(args.robot)
     space, target, lane = task.space, task.target_m, task.lane_m
-    budget, duration, probe = args.budget, args.duration, args.probe
-    if args.quick:
-        budget, duration, probe = min(budget, 8), min(duration, 3.0), min(probe, 4)
+    quick = common.quick_values(args, args.quick, budget=8, duration=3.0, probe=4)
+    budget, duration, probe = quick["budget"], quick["duration"], quick["probe"]
     seeds = args.seeds or [args.seed]
     return {
         "study": "atlas",

@@ -205,9 +205,9 @@ def build_parser():
 
 
 def settings(args) -> dict:
-    budget, duration, batch = args.budget, 20.0, args.batch_size
-    if args.quick:
-        budget, duration, batch = min(budget, 2), 2.0, min(batch, 2)
+    quick = common.quick_values(args, args.quick, budget=2, batch_size=2)
+    budget, batch = quick["budget"], quick["batch_size"]
+    duration = 2.0 if args.quick else 20.0
     return {
         "study": "design",
         "budget": budget,

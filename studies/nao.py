@@ -81,15 +81,26 @@ def build_parser():
 
 
 def settings(args) -> dict:
-    budget, duration, neuron_eval = args.budget, args.duration, args.neuron_eval
-    seeds, box = args.seeds, args.box_trials
-    if args.quick:
-        budget, duration, neuron_eval = min(budget, 6), min(duration, 3.0), "nearest"
-        seeds, box = seeds[:2], min(box, 3)
+    quick = common.quick_values(
+        args,
+        args.quick,
+        budget=6,
+        duration=3.0,
+        neuron_eval="nearest",
+        seeds=lambda seeds: seeds[:2],
+        box_trials=3,
+    )
     return {
-        **pr.paper_settings("nao", args, budget=budget, duration=duration, seeds=seeds, box=box),
+        **pr.paper_settings(
+            "nao",
+            args,
+            budget=quick["budget"],
+            duration=quick["duration"],
+            seeds=quick["seeds"],
+            box=quick["box_trials"],
+        ),
         "terrain": TERRAIN,
-        "neuron_eval": neuron_eval,
+        "neuron_eval": quick["neuron_eval"],
     }
 
 

@@ -298,10 +298,10 @@ def build_parser():
 
 def settings(args) -> dict:
     """The learning runs' identity (a resume must match it)."""
-    budget, duration, seeds, box = args.budget, args.duration, args.seeds, args.box_trials
-    if args.quick:
-        budget, duration = min(budget, 4), min(duration, 3.0)
-        seeds, box = seeds[:2], min(box, 2)
+    quick = common.quick_values(
+        args, args.quick, budget=4, duration=3.0, seeds=lambda seeds: seeds[:2], box_trials=2
+    )
+    budget, duration, seeds, box = (quick[k] for k in ("budget", "duration", "seeds", "box_trials"))
     switching_settings(args, bool(args.quick))  # validates the switching options too
     if not 0.0 <= args.slope_lean <= 1.0:
         raise UsageError(f"--slope-lean {args.slope_lean}: expected a share of the slope in [0, 1]")
@@ -315,9 +315,10 @@ def switching_settings(args, quick: bool, learning: dict | None = None) -> dict:
     """The switching experiment's settings: on --resume they come from the command line (the
     gait and the slope lean, from the learning runs' stored settings ``learning``), and the
     cached switching runs are reused only if these match theirs."""
-    repeats, duration = args.repeats, args.switch_duration
-    if quick:
-        repeats, duration = min(repeats, 2), min(duration, 3.0)
+    presets = common.quick_values(
+        args, quick, repeats=2, switch_duration=3.0, pattern_candidates=2, pattern_checks=1
+    )
+    repeats, duration = presets["repeats"], presets["switch_duration"]
     if not 0 <= args.init_noise <= 0.2:
         raise UsageError(f"--init-noise {args.init_noise}: expected radians in [0, 0.2]")
     if not 0 < duration <= 3600:
@@ -356,9 +357,7 @@ def switching_settings(args, quick: bool, learning: dict | None = None) -> dict:
             "arm_after_s": d.arm_after_s,
             "signal": d.signal,
         }
-    candidates, checks = args.pattern_candidates, args.pattern_checks
-    if quick:
-        candidates, checks = min(candidates, 2), min(checks, 1)
+    candidates, checks = presets["pattern_candidates"], presets["pattern_checks"]
     return {
         "repeats": repeats,
         "init_noise_rad": args.init_noise,

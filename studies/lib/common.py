@@ -25,7 +25,8 @@ RECORDED_PACKAGES = ("hybrid-qarl", "numpy", "scipy", "cma", "pybullet", "joblib
 STUDY_FILE = "study.json"
 # options a resume may give: how the trials run, not which trials
 EXECUTION_OPTIONS = ("n_jobs", "backend", "scheduler", "no_progress")
-_NOT_SETTINGS = EXECUTION_OPTIONS + ("resume", "out", "debug")
+EXPLICIT = "explicit_options"  # the args attribute: the options the command line gives
+_NOT_SETTINGS = EXECUTION_OPTIONS + ("resume", "out", "debug", EXPLICIT)
 
 
 def _int_argument(low: int, expected: str):
@@ -211,7 +212,10 @@ def study_parser(prog: str, description: str, budget: int) -> argparse.ArgumentP
         "other options are refused unless they equal the stored ones)",
     )
     parser.add_argument(
-        "--quick", action="store_true", help="a smoke run of a few short trials (for CI)"
+        "--quick",
+        action="store_true",
+        help="a smoke run of a few short trials (for CI); an option given with it keeps the "
+        "value given (--quick --budget 20 runs 20 trials)",
     )
     parser.add_argument("--no-progress", action="store_true", help="no live progress line")
     add_debug_option(parser)
@@ -422,7 +426,26 @@ def parse_study_args(parser: argparse.ArgumentParser, argv) -> tuple:
     check_backend_args(parser, args)
     given = given_options(parser, argv)
     _one_seed(parser, args, given)
+    setattr(args, EXPLICIT, frozenset(given))
     return args, given
+
+
+def quick_values(args, quick: bool, **presets) -> dict:
+    """{option: value} of ``presets``' options: with ``quick`` (``--quick``) each takes its
+    preset, unless the command line gives the option (an explicit value wins over the preset);
+    a number preset caps the value, a callable maps it, anything else replaces it."""
+    values = {}
+    for dest, preset in presets.items():
+        value = getattr(args, dest)
+        if quick and dest not in getattr(args, EXPLICIT, ()):
+            if callable(preset):
+                value = preset(value)
+            elif isinstance(preset, (int, float)):
+                value = min(value, preset)
+            else:
+                value = preset
+        values[dest] = value
+    return values
 
 
 def begin_study(

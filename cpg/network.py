@@ -221,7 +221,7 @@ class CPGNetwork:
     # ------------------------------------------------------------------------------------ step
     def step(self, dt: float, sensors: Sensors = NO_FEEDBACK) -> np.ndarray:
         """Advance the network by dt seconds and return the joint targets (12,) in rad."""
-        if dt != self._cached_dt:
+        if self._cached_dt is None or dt != self._cached_dt:  # the first step checks dt too
             self._prepare_dt(dt)
         self._k_active = self._k_const
         if self.config.sway_entrainment_gain != 0.0 and self._sway_y != 0.0:

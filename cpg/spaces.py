@@ -8,6 +8,7 @@ from typing import Tuple
 
 import numpy as np
 
+import checks
 from cpg.config import JOINTS, CPGConfig
 
 
@@ -30,7 +31,9 @@ class Dimension:
         for joint in self.joints:
             if joint not in JOINTS:
                 raise ValueError(f"unknown joint {joint!r}; expected one of {list(JOINTS)}")
-        if not (math.isfinite(self.low) and math.isfinite(self.high) and self.low < self.high):
+        checks.number(f"{self.name}.low", self.low)
+        checks.number(f"{self.name}.high", self.high)
+        if not self.low < self.high:
             raise ValueError(f"{self.name}: need finite low < high, got [{self.low}, {self.high}]")
 
 

@@ -47,12 +47,16 @@ class Outcome:
     def __post_init__(self):
         if not isinstance(self.success, (bool, np.bool_)):
             raise TypeError(f"Outcome.success must be a bool, got {self.success!r}")
-        try:
-            reward = float(self.reward)
-        except (TypeError, ValueError):
-            raise TypeError(f"Outcome.reward must be a real number, got {self.reward!r}") from None
+        if not checks.is_number(self.reward):  # a string or a bool is not a reward
+            raise TypeError(f"Outcome.reward must be a real number, got {self.reward!r:.60}")
+        reward = float(self.reward)
         if not math.isfinite(reward):
             raise ValueError(f"Outcome.reward must be finite, got {self.reward!r}")
+        if not isinstance(self.metrics, Mapping):
+            raise TypeError(
+                f"Outcome.metrics must be a mapping of metric names to values, got "
+                f"{self.metrics!r:.60}"
+            )
         object.__setattr__(self, "success", bool(self.success))
         object.__setattr__(self, "reward", reward)
         object.__setattr__(self, "metrics", MappingProxyType(dict(self.metrics)))
@@ -77,9 +81,12 @@ MAX_ASK = 100_000  # points per ask(n): beyond it, ask in several calls
 def validate_bounds(bounds) -> np.ndarray:
     """Return bounds as a float array (dim, 2), refusing bad shapes, non-finite values,
     lo >= hi, magnitudes above MAX_BOUND and spans too small to sample."""
-    arr = np.asarray(bounds, dtype=float)
-    if arr.ndim != 2 or arr.shape[1] != 2 or arr.shape[0] < 1:
-        raise ValueError(f"bounds must be a sequence of (lo, hi) pairs, got {bounds!r}")
+    try:
+        arr = np.asarray(bounds, dtype=float)
+    except (TypeError, ValueError):  # ragged, or not numbers
+        arr = None
+    if arr is None or arr.ndim != 2 or arr.shape[1] != 2 or arr.shape[0] < 1:
+        raise ValueError(f"bounds must be a sequence of (lo, hi) pairs{_first_bad_pair(bounds)}")
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"bounds must be finite, got {bounds!r}")
     bad = np.flatnonzero(arr[:, 0] >= arr[:, 1])
@@ -98,6 +105,17 @@ def validate_bounds(bounds) -> np.ndarray:
                 "bounds' magnitude)"
             )
     return arr
+
+
+def _first_bad_pair(bounds) -> str:
+    """', but bounds[i] = ...' naming the first entry that is not a pair of numbers (else the
+    bounds themselves), for a one-line refusal."""
+    if isinstance(bounds, (list, tuple)) and bounds:
+        for i, pair in enumerate(bounds):
+            is_pair = isinstance(pair, (list, tuple, np.ndarray)) and len(pair) == 2
+            if not is_pair or not all(checks.is_number(v) for v in pair):
+                return f", but bounds[{i}] = {pair!r:.60}"
+    return f", got {bounds!r:.80}"
 
 
 class Optimizer(ABC):
@@ -166,8 +184,13 @@ class Optimizer(ABC):
         return self.to_physical(unit)
 
     def tell(self, X, outcomes: Sequence[Outcome]) -> None:
-        X = self._check_points(X)
         outcomes = list(outcomes)
+        if not outcomes and np.size(X) == 0:
+            raise ValueError(
+                f"tell: X={X!r:.40} and no outcomes: expected at least one point and its "
+                "outcome (ask(n) asks n >= 1)"
+            )
+        X = self._check_points(X)
         if len(outcomes) != X.shape[0]:
             raise ValueError(f"tell: {X.shape[0]} points but {len(outcomes)} outcomes")
         for i, o in enumerate(outcomes):

@@ -105,6 +105,7 @@ def check_tell_validation(factory: Factory) -> None:
     _expect_value_error(lambda: opt.tell(X[:, :2], good), "points of the wrong dimension")
     _expect_value_error(lambda: opt.tell(X[0], good[:1]), "a 1-D array of points")
     _expect_value_error(lambda: opt.tell(X, good[:2]), "a count mismatch")
+    _expect_value_error(lambda: opt.tell(X[:0], []), "no points")
     outside = X.copy()
     outside[1, 1] = CONTRACT_BOUNDS[1][1] + 1.0
     _expect_value_error(lambda: opt.tell(outside, good), "a point outside the bounds")

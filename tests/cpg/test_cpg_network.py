@@ -116,9 +116,9 @@ def test_torso_pitch_moves_the_ankles_centre_of_oscillation():
     assert net.ankle_offset > 0.0
 
 
-@pytest.mark.parametrize("dt", [0.0, -1.0, float("nan"), 0.5, True])
+@pytest.mark.parametrize("dt", [0.0, -1.0, float("nan"), 0.5, True, None, "0.01"])
 def test_bad_dt_raises(dt):
-    with pytest.raises(ValueError, match="dt"):
+    with pytest.raises(ValueError, match=r"dt=.*: expected a finite number in \(0, 0.1\]"):
         CPGNetwork(CPGConfig()).step(dt)
 
 

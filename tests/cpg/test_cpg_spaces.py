@@ -1,7 +1,14 @@
 import numpy as np
 import pytest
 
-from cpg import PAPER_SPACE, REPORT_SPACE, CPGConfig, classify_behaviour, get_space
+from cpg import (
+    PAPER_SPACE,
+    REPORT_SPACE,
+    CPGConfig,
+    Dimension,
+    classify_behaviour,
+    get_space,
+)
 
 
 def test_paper_space_maps_the_box_to_its_three_parameters():
@@ -57,3 +64,17 @@ def test_get_space_by_name():
     assert get_space("paper") is PAPER_SPACE and get_space("report") is REPORT_SPACE
     with pytest.raises(ValueError, match="'paper', 'report'"):
         get_space("atlas")
+
+
+@pytest.mark.parametrize(
+    "low, high, match",
+    [
+        (0.0, "x", r"w\.high='x': expected a finite number"),
+        (None, 1.0, r"w\.low=None: expected a finite number"),
+        ((0.0, 1.0), 2.0, r"w\.low=\(0.0, 1.0\): expected a finite number"),
+        (1.0, 0.0, "need finite low < high"),
+    ],
+)
+def test_a_bad_dimension_is_refused_naming_the_value(low, high, match):
+    with pytest.raises(ValueError, match=match):
+        Dimension(name="w", low=low, high=high, field="tau_m")

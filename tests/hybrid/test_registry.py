@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import hybrid
-from hybrid import registry
+from hybrid import Outcome, registry
 from hybrid.optimizers.random_search import RandomSearch
 
 
@@ -67,6 +67,45 @@ def test_tell_refuses_non_outcomes():
     X = opt.ask(1)
     with pytest.raises(TypeError, match="hybrid.Outcome"):
         opt.tell(X, [(True, 1.0)])
+
+
+@pytest.mark.parametrize("name", sorted(n for n in hybrid.available() if not n.startswith("test")))
+@pytest.mark.parametrize("X", [[], np.empty((0, 2))])
+def test_an_empty_tell_is_refused_in_one_line(name, X):
+    opt = hybrid.make(name, bounds=[(0, 1)] * 2, seed=0)
+    with pytest.raises(ValueError, match="and no outcomes: expected at least one point") as info:
+        opt.tell(X, [])
+    assert "\n" not in str(info.value)
+    assert opt.tell(opt.ask(2), [Outcome(True, 1.0)] * 2) is None  # still usable
+
+
+@pytest.mark.parametrize(
+    "bounds, match",
+    [
+        ([(0.0, 1.0), (0.0,)], r"pairs, but bounds\[1\] = \(0.0,\)"),
+        ([(0.0, 1.0), (0.0, 1.0, 2.0)], r"but bounds\[1\] = \(0.0, 1.0, 2.0\)"),
+        ([(0.0, 1.0), ("a", 1.0)], r"but bounds\[1\] = \('a', 1.0\)"),
+        ([0.0, 1.0], r"but bounds\[0\] = 0.0"),
+    ],
+)
+def test_ragged_bounds_are_refused_naming_the_entry(bounds, match):
+    with pytest.raises(ValueError, match=match):
+        hybrid.make("cmaes", bounds=bounds, seed=0)
+
+
+@pytest.mark.parametrize(
+    "args, match",
+    [
+        ((True, "1.5"), "Outcome.reward must be a real number, got '1.5'"),
+        ((True, True), "Outcome.reward must be a real number, got True"),
+        ((True, 1.0, "fast"), "Outcome.metrics must be a mapping of metric names to values"),
+        ((True, 1.0, None), "Outcome.metrics must be a mapping"),
+    ],
+)
+def test_a_bad_outcome_is_refused_in_one_line(args, match):
+    with pytest.raises(TypeError, match=match):
+        Outcome(*args)
+    assert Outcome(True, np.float32(1.5), {"status": "ok"}).metrics["status"] == "ok"  # a text
 
 
 BUILT_INS = ["cmaes", "hybrid", "qarl", "random"]

@@ -559,7 +559,7 @@ def _resume(state: _Run, identity: dict) -> None:
             f"{store.log_path} holds {len(records)} trials but the checkpoint "
             f"says {done}; the run directory is inconsistent"
         )
-    store.check_digest(checkpoint.get("log") if checkpoint else None, data, ends, records[:done])
+    store.check_digest(checkpoint, data, ends, records[:done])
     state.records = records[:done]
     while not state.finished():
         n, first = state.next_batch_size(), len(state.records)

@@ -429,14 +429,17 @@ class RunStore:
         self.out_dir.mkdir(parents=True, exist_ok=True)
         return FolderLock(self.out_dir)
 
-    def check_digest(self, stored, data: bytes, ends: list[int], records: list[dict]) -> None:
+    def check_digest(
+        self, checkpoint: dict | None, data: bytes, ends: list[int], records: list[dict]
+    ) -> None:
         """Refuse a log whose first ``len(records)`` records are not the bytes the checkpoint's
-        ``log`` digest (``stored``) was taken of, naming the first batch that differs; then keep
-        the digest of those records to go on from. ``stored`` None: a checkpoint of an earlier
-        version, taken as it is."""
-        if stored is None:
+        ``log`` digest was taken of, naming the first batch that differs; then keep the digest
+        of those records to go on from. No checkpoint, or one of an earlier version (no ``log``
+        field; a ``log`` of null is refused): the records are taken as they are."""
+        if checkpoint is None or "log" not in checkpoint:
             self.digest = digest_of(data, ends, batch_sizes(records))
             return
+        stored = checkpoint["log"]
         sizes = self._stored_sizes(stored, len(records))
         self.digest = digest_of(data, ends, sizes)
         first = 0

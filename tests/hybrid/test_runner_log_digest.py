@@ -129,6 +129,7 @@ def test_trials_appended_after_a_resume_resume_again(tmp_path, monkeypatch):
         ({"bytes": 0, "sha256": "", "batches": [[4, "x"]]}, "is not the digest of its 20"),
         ([1, 2], "is not the digest"),
         ({"batches": [[True, "x"]] * 20}, "is not the digest"),
+        (None, "log=None is not the digest"),
     ],
 )
 def test_a_malformed_digest_names_the_checkpoint(tmp_path, log, match):

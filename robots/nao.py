@@ -64,6 +64,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from robots.base import JOINT_ORDER, JointSpec, MotorSpec, RobotModel, TaskDefaults
+from robots.sensing import plain_floats
 from robots.spec import MIN_DT_S
 from robots.urdf import Joint, Link, Robot, Solid, link_indices, load_urdf
 
@@ -493,6 +494,8 @@ class NAO(RobotModel):
         self._stall = np.array([j.effort for j in self.joints])
         self._w_max = np.array([j.velocity for j in self.joints])
         self._inv_w_max = 1.0 / self._w_max
+        self._stall_list, self._w_max_list = self._stall.tolist(), self._w_max.tolist()
+        self._inv_w_list = self._inv_w_max.tolist()
         self._stance_vec = self.stance_vector()
         names = list(JOINT_ORDER)  # index arrays: numpy converts an index list on every use
         self._hip_idx = np.array([names.index("l_hip_pitch"), names.index("r_hip_pitch")])
@@ -587,10 +590,16 @@ class NAO(RobotModel):
 
     def motor_voltage(self, q_target: np.ndarray, q: np.ndarray) -> np.ndarray:
         """Normalised voltage u in [-1, 1] from the board's proportional position loop."""
-        u = np.subtract(q_target, q)
-        u *= self.settings.position_gain_per_rad
-        np.minimum(u, 1.0, out=u)  # np.clip costs ~2x more per call
-        return np.maximum(u, -1.0, out=u)
+        return np.array(self._voltages(plain_floats(q_target), plain_floats(q)))
+
+    def _voltages(self, q_target: list[float], q: list[float]) -> list[float]:
+        """``motor_voltage`` as plain floats: the same IEEE operations as numpy's elementwise
+        ones, in the same order, cheaper at 12 joints (NaN passes the clip, as in np.minimum)."""
+        kp, u = self.settings.position_gain_per_rad, []
+        for target, angle in zip(q_target, q):
+            v = (target - angle) * kp
+            u.append(1.0 if v > 1.0 else -1.0 if v < -1.0 else v)
+        return u
 
     def command(self, client, body, joint_ids, q_target, q, qd) -> np.ndarray:
         """Apply the DC motor law τ = τ_stall·(u − qd/w0); returns the torque bounds used.
@@ -607,19 +616,24 @@ class NAO(RobotModel):
                 forces=self._stall,
             )
             return self._stall
-        u = self.motor_voltage(q_target, q)
+        u = self._voltages(plain_floats(q_target), plain_floats(q))
         if self.settings.speed_torque_limit:
-            bound = self._stall * np.abs(u - qd * self._inv_w_max)
+            bound = [
+                stall * abs(v - speed * inv)
+                for stall, v, speed, inv in zip(
+                    self._stall_list, u, plain_floats(qd), self._inv_w_list
+                )
+            ]
         else:
-            bound = self._stall
+            bound = self._stall_list
         client.setJointMotorControlArray(
             body,
             joint_ids,
             client.VELOCITY_CONTROL,
-            targetVelocities=(self._w_max * u).tolist(),
-            forces=bound.tolist(),
+            targetVelocities=[w * v for w, v in zip(self._w_max_list, u)],
+            forces=bound,
         )
-        return bound
+        return np.array(bound)
 
 
 # cpg activity (+ = flexion, see cpg.config) -> NAO joint axis: hip pitch, ankle pitch and shoulder

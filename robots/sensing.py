@@ -59,6 +59,12 @@ def positions_velocities(states) -> tuple[np.ndarray, np.ndarray]:
     return np.array([s_[0] for s_ in states]), np.array([s_[1] for s_ in states])
 
 
+def plain_floats(values) -> list[float]:
+    """Plain floats of an array or a sequence: per-joint arithmetic on them is much cheaper than
+    on numpy scalars, or than numpy calls on 12-element arrays."""
+    return values.tolist() if isinstance(values, np.ndarray) else [float(v) for v in values]
+
+
 def sense(
     world: World,
     q: np.ndarray,

@@ -45,7 +45,7 @@ from robots.sensing import (
 from robots.spec import Perturbations, TrialResult, TrialSpec
 from robots.strides import StrideLog
 from robots.terrain import Terrain
-from robots.world import World, build_world, bullet_client, initial_posture
+from robots.world import World, build_world, initial_posture, trial_client
 
 RENDER_PERIOD_S = 0.25  # filmstrip frame interval (at least)
 MAX_FRAMES = 24  # longer trials space their frames out to this many
@@ -207,8 +207,7 @@ def simulate(spec: TrialSpec, robot: RobotModel, controller, q0: np.ndarray) -> 
     if spec.init_noise_rad > 0:
         q0 = q0 + np.random.default_rng(spec.seed).normal(0.0, spec.init_noise_rad, q0.shape)
         q0 = np.clip(q0, [j.lower for j in robot.joints], [j.upper for j in robot.joints])
-    client = bullet_client()
-    try:
+    with trial_client() as client:
         world = build_world(client, robot, terrain, spec.friction, q0, spec.torso_mass_scale)
         frames = [] if spec.render else None
         gif = [] if spec.animate else None
@@ -224,8 +223,6 @@ def simulate(spec: TrialSpec, robot: RobotModel, controller, q0: np.ndarray) -> 
             from robots.render import gif_period, save_gif
 
             save_gif(gif, spec.animate, gif_period(spec.duration_s))
-    finally:
-        client.disconnect()
     return trial_result(spec, robot, terrain, outcome, wall, cpu)
 
 
@@ -244,6 +241,7 @@ def _simulate(
     control_every = control_steps(robot)
     control_dt = control_every * dt
     coef = copper_coefficients(robot)
+    coef_array = np.array(coef)  # np.dot would convert the list on every call
     readback = robot.applied_torque_readback
     every_step = robot.command_every_step
     start_pos, start_quat = c.getBasePositionAndOrientation(body)
@@ -332,12 +330,12 @@ def _simulate(
             q_target = robot.reflexes(sensors, q_cpg)
             commanded = robot.command(c, body, ids, q_target, q, qd)
             if not readback:
-                power = commanded_power(coef, commanded)
+                power = commanded_power(coef_array, commanded)
         elif every_step:  # the joint-level law between control steps, latest targets
             q, qd = positions_velocities(states)
             commanded = robot.command(c, body, ids, q_target, q, qd)
             if not readback:
-                power = commanded_power(coef, commanded)
+                power = commanded_power(coef_array, commanded)
         if push_from <= step < push_to:  # external forces last one step: re-apply each
             c.applyExternalForce(body, -1, push_force, pos, c.WORLD_FRAME)
         c.stepSimulation()
@@ -381,7 +379,7 @@ def applied_power(coef: list[float], states) -> float:
     return sum([k * s[3] * s[3] for k, s in zip(coef, states)])
 
 
-def commanded_power(coef: list[float], torques: np.ndarray) -> float:
+def commanded_power(coef: np.ndarray, torques: np.ndarray) -> float:
     """Copper power (W) of the commanded joint torques."""
     return float(np.dot(coef, np.square(torques)))
 

@@ -41,6 +41,7 @@ from robots.compliant.gait import (
     ReflexConfig,
     base_cpg_config,
 )
+from robots.sensing import plain_floats
 from robots.spec import MIN_DT_S
 from robots.urdf import link_indices, load_urdf
 
@@ -184,11 +185,11 @@ class CompliantHumanoid(RobotModel):
         scale = np.where(arm, self.impedance.arm_gain_scale, 1.0)
         self._kp = self.impedance.kp * scale
         self._kd = self.impedance.kd * scale
-        self._tau_ff = np.zeros(len(JOINT_ORDER))
+        self._low, self._high = -self._effort, self._effort.copy()
+        self._set_feedforward(np.zeros(len(JOINT_ORDER)))
         self.validate()
         control_dt = max(1, round(self.control_period_s / self.dt)) * self.dt
         self._reflexes = BalanceReflexes(self.reflex, control_dt, self.stance_vector())
-        self._low, self._high = -self._effort, self._effort.copy()
 
     def with_dt(self, dt: float) -> "CompliantHumanoid":
         """The same robot simulated with another physics/control step."""
@@ -233,16 +234,33 @@ class CompliantHumanoid(RobotModel):
             body, joint_ids, pybullet.VELOCITY_CONTROL, forces=[0.0] * len(joint_ids)
         )
         if self.impedance.gravity_compensation == "stance":
-            self._tau_ff = stance_gravity_torques(client, body, joint_ids, self)
+            self._set_feedforward(stance_gravity_torques(client, body, joint_ids, self))
         else:
-            self._tau_ff = np.zeros(len(joint_ids))
+            self._set_feedforward(np.zeros(len(joint_ids)))
+
+    def _set_feedforward(self, tau_ff: np.ndarray) -> None:
+        """τ_g, and the impedance law's per-joint constants (K_p, K_d, τ_g, −τ_max, τ_max) as
+        plain floats for ``_torques``."""
+        self._tau_ff = tau_ff
+        columns = (self._kp, self._kd, tau_ff, self._low, self._high)
+        self._law = list(zip(*(np.asarray(col, dtype=float).tolist() for col in columns)))
 
     # -- control ----------------------------------------------------------------------------------
     def impedance_torques(self, q_target: np.ndarray, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
         """The joint impedance law τ = clip(K_p (q* − q) − K_d q̇ + τ_g, ±τ_max)."""
-        tau = self._kp * (q_target - q) - self._kd * qd + self._tau_ff
-        np.minimum(tau, self._high, out=tau)  # np.clip costs ~3x more per call
-        return np.maximum(tau, self._low, out=tau)
+        return np.array(self._torques(q_target, q, qd))
+
+    def _torques(self, q_target, q, qd) -> list[float]:
+        """``impedance_torques`` as a list of floats: per joint the same IEEE operations in the
+        same order as numpy's elementwise ones, ~3x cheaper at 12 joints; NaN passes the clip as
+        through np.minimum/np.maximum."""
+        tau = []
+        for (kp, kd, ff, low, high), target, angle, speed in zip(
+            self._law, plain_floats(q_target), plain_floats(q), plain_floats(qd)
+        ):
+            t = kp * (target - angle) - kd * speed + ff
+            tau.append(high if t > high else low if t < low else t)
+        return tau
 
     def command(
         self,
@@ -253,13 +271,11 @@ class CompliantHumanoid(RobotModel):
         q: np.ndarray,
         qd: np.ndarray,
     ) -> np.ndarray:
-        import pybullet
-
-        tau = self.impedance_torques(np.asarray(q_target), np.asarray(q), np.asarray(qd))
+        tau = self._torques(q_target, q, qd)
         client.setJointMotorControlArray(
-            body, joint_ids, pybullet.TORQUE_CONTROL, forces=tau.tolist()
+            body, joint_ids, client.TORQUE_CONTROL, forces=tau
         )  # pybullet reads a list of floats faster than an array
-        return tau
+        return np.array(tau)
 
     def cpg_config(self):
         return base_cpg_config(self)

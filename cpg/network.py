@@ -91,7 +91,7 @@ class CPGNetwork:
         self._sign = np.asarray(c.flexion_sign, float)
         self._stance = np.asarray(c.stance, float)
         self._out_scale = self._sign * np.asarray(c.amplitude, float) * gain
-        self._pf_wV, self._pf_wq = self._pf_weights(c)
+        self._pf_w = np.vstack(self._pf_weights(c))  # rows: the weights on V and on q
         self._ankle_idx = [JOINTS.index(j) for j in ANKLE_PITCH_JOINTS]
         # Pre-allocated work arrays (step() allocates almost nothing).
         # _z = [V, q, tanh(kV), tanh(V)], the operand of the substep operator.
@@ -99,15 +99,19 @@ class CPGNetwork:
         self._z = np.zeros(4 * n)
         z = self._z  # views, made once: slicing costs more than the arithmetic at this size
         self._z_V, self._z_state, self._z_nonlin = z[:n], z[: 2 * n], z[2 * n :]
-        self._z_q, self._z_kV, self._z_tanhV = z[n : 2 * n], z[2 * n : 3 * n], z[3 * n :]
+        self._z_q = z[n : 2 * n]
+        self._z_state_rows, self._z_nonlin_rows = z[: 2 * n].reshape(2, n), z[2 * n :].reshape(2, n)
         self._k_fast = c.sigma_f / c.A_f
+        # [k, 1] per row: one multiply writes both tanh operands, kV and V (V * 1.0 is V exactly)
+        self._nonlin_scale = np.array([[self._k_fast], [1.0]])
         self._mn_alpha = c.mn_alpha
         self._next = np.empty(2 * N_NEURONS)
         self._tmp = np.empty(N_NEURONS)
-        self._tmp2 = np.empty(N_NEURONS)
+        self._pf_terms = np.empty((2, N_NEURONS))  # rows: w_V V and w_q q
+        self._pf_terms_V, self._pf_terms_q = self._pf_terms
         self._sensory = SensoryLayer(c)
-        self._s_pf = np.zeros(N_NEURONS)  # alpha (sensory - theta), see cpg.sensory
-        self._s_mn = np.zeros(N_NEURONS)
+        self._s = np.zeros(2 * N_NEURONS)  # alpha (sensory - theta), see cpg.sensory
+        self._s_pf, self._s_mn = self._s[:N_NEURONS], self._s[N_NEURONS:]
         self._pf = np.empty(N_NEURONS)
         self._mn = np.empty(N_NEURONS)
         self._mn_F, self._mn_E = self._mn[0::2], self._mn[1::2]
@@ -268,17 +272,15 @@ class CPGNetwork:
         return np.vstack([gm * eye, gs * gm * eye])
 
     def _rg_substep(self) -> None:
-        np.multiply(self._z_V, self._k_fast, out=self._z_kV)
-        self._z_tanhV[:] = self._z_V
+        np.multiply(self._z_V, self._nonlin_scale, out=self._z_nonlin_rows)
         np.tanh(self._z_nonlin, out=self._z_nonlin)  # fast current's N-shape; bounded outputs
         np.dot(self._K, self._z, out=self._next)
         np.add(self._next, self._k_active, out=self._z_state)
 
     def _update_outputs(self) -> None:
         tmp = self._tmp
-        np.multiply(self._pf_wV, self._z_V, out=tmp)
-        np.multiply(self._pf_wq, self._z_q, out=self._tmp2)
-        tmp += self._tmp2
+        np.multiply(self._pf_w, self._z_state_rows, out=self._pf_terms)
+        np.add(self._pf_terms_V, self._pf_terms_q, out=tmp)
         tmp += self._s_pf  # already alpha (sensory - theta)
         expit(tmp, out=self._pf)  # PF layer, report §2.1.2
         np.multiply(self._pf, self._mn_alpha, out=tmp)
@@ -299,7 +301,7 @@ class CPGNetwork:
         self._ankle_centre(s.torso_pitch, dt)
         self._sway_y = sway_offset(self.config, s)
         if self._sensory.uses(s.com_x, s.com_y, s.joint_angles):
-            self._sensory.compute(s.com_x, s.com_y, s.joint_angles, self._s_pf, self._s_mn)
+            self._sensory.compute(s.com_x, s.com_y, s.joint_angles, self._s)
             self._had_feedback = True
         elif self._had_feedback:  # feedback just stopped: back to the resting drive
             self._rest_sensory()

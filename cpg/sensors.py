@@ -68,19 +68,23 @@ class Sensors:
     lateral: Optional[float] = None
 
     def __post_init__(self) -> None:
+        fields = self.__dict__  # cheaper than getattr, read once per control step
         for name in _NUMBER_FIELDS:
-            value = getattr(self, name)
+            value = fields[name]
             # the usual reading, None or a finite float, is what _optional_finite would return
             if value is not None and (type(value) is not float or not math.isfinite(value)):
                 object.__setattr__(self, name, _optional_finite(name, value))
         if self.joint_angles is not None:
-            angles = np.array(self.joint_angles, dtype=float).reshape(-1)
+            angles = np.array(self.joint_angles, dtype=float)
+            if angles.ndim != 1:
+                angles = angles.reshape(-1)
             if angles.shape != (N_JOINTS,):
                 raise ValueError(
                     f"joint_angles must have {N_JOINTS} values in order {JOINTS}, "
                     f"got shape {np.shape(self.joint_angles)}"
                 )
-            if not math.isfinite(float(angles.sum())):  # any NaN/inf (or overflow) -> reject
+            # any NaN/inf (or overflow) -> reject; 12 floats sum faster in Python than in numpy
+            if not math.isfinite(sum(angles.tolist())):
                 raise ValueError(f"joint_angles must be finite, got {angles.tolist()}")
             angles.setflags(write=False)
             object.__setattr__(self, "joint_angles", angles)

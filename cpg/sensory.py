@@ -58,9 +58,10 @@ class SensoryLayer:
     def __init__(self, c: CPGConfig) -> None:
         self.config = c
         g_pf, g_mn = projection_matrices(c)
-        self._g_pf, self._g_mn = c.pf_alpha * g_pf, c.mn_alpha * g_mn
+        self._g = np.vstack([c.pf_alpha * g_pf, c.mn_alpha * g_mn])  # PF rows, then MN rows
         self.pf_rest = np.full(N_NEURONS, -c.pf_alpha * c.pf_theta)  # no feedback at all
         self.mn_rest = np.full(N_NEURONS, -c.mn_alpha * c.mn_theta)
+        self._rest = np.concatenate([self.pf_rest, self.mn_rest])
         slope = np.empty(N_SENSORY)
         slope[[FF, FL]], slope[[FB, FR]] = c.fall_alpha, -c.fall_alpha
         slope[_FS0:_ES0], slope[_ES0:] = c.es_alpha, -c.es_alpha
@@ -72,6 +73,7 @@ class SensoryLayer:
         self._sign = np.asarray(c.flexion_sign, float)
         self._x = np.zeros(N_SENSORY)
         self._fs, self._es = self._x[_FS0:_ES0], self._x[_ES0:]
+        self._flexions = self._x[_FS0:].reshape(2, N_JOINTS)  # rows: FS and ES inputs, the same
         self.activity = np.zeros(N_SENSORY)  # last sensory-neuron outputs (0 = not measured)
         self._hips = [JOINTS.index("l_hip_pitch"), JOINTS.index("r_hip_pitch")]
         self._knees_F = [neuron_index("l_knee", "F"), neuron_index("r_knee", "F")]
@@ -90,15 +92,14 @@ class SensoryLayer:
             or (angles is not None and (c.es_gain > 0 or c.as_gain > 0))
         )
 
-    def compute(self, com_x, com_y, angles, out_pf: np.ndarray, out_mn: np.ndarray) -> None:
-        """Write alpha (G s - theta) into out_pf and out_mn (24,) each."""
+    def compute(self, com_x, com_y, angles, out: np.ndarray) -> None:
+        """Write alpha (G s - theta) into out (48,): the PF layer's 24, then the MN layer's."""
         x, s = self._x, self.activity
         x[FF] = x[FB] = 0.0 if com_x is None else com_x
         x[FL] = x[FR] = 0.0 if com_y is None else com_y
-        if angles is not None:
-            np.subtract(angles, self._stance, out=self._fs)
-            self._fs *= self._sign  # flexion in the body frame
-            self._es[:] = self._fs
+        if angles is not None:  # the flexion in the body frame, into both rows
+            np.subtract(angles, self._stance, out=self._flexions)
+            self._flexions *= self._sign
         np.multiply(x, self._slope, out=s)
         s += self._offset
         expit(s, out=s)
@@ -108,12 +109,10 @@ class SensoryLayer:
             s[FL] = s[FR] = 0.0
         if angles is None:
             s[_FS0:] = 0.0
-        np.dot(self._g_pf, s, out=out_pf)
-        out_pf += self.pf_rest
-        np.dot(self._g_mn, s, out=out_mn)
-        out_mn += self.mn_rest
+        np.dot(self._g, s, out=out)  # one weight per row at most: bit for bit the two dots
+        out += self._rest
         if angles is not None and self.config.as_gain > 0:
-            self._knee_extension_reflex(out_mn)
+            self._knee_extension_reflex(out[N_NEURONS:])
 
     def _knee_extension_reflex(self, out_mn: np.ndarray) -> None:
         """AS: hip flexion at its anterior extreme straightens the knee until the hip returns."""

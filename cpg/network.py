@@ -204,6 +204,11 @@ class CPGNetwork:
         return self._gain * self._diff
 
     @property
+    def ankle_integral(self) -> float:
+        """The integral of the torso pitch error held by the ankles' PI controller (rad s)."""
+        return float(self._ankle_integral)
+
+    @property
     def ankle_offset(self) -> float:
         """Current inertial adjustment of the ankles' centre of oscillation (rad, dorsiflexion)."""
         return self._ankle_offset

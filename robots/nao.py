@@ -503,6 +503,10 @@ class NAO(RobotModel):
         self._ankle_idx = np.array([names.index("l_ankle_pitch"), names.index("r_ankle_pitch")])
         self._hip_roll_idx = np.array([names.index("l_hip_roll"), names.index("r_hip_roll")])
         self._ankle_roll_idx = np.array([names.index("l_ankle_roll"), names.index("r_ankle_roll")])
+        self._legs = list(
+            zip(*(i.tolist() for i in (self._hip_idx, self._knee_idx, self._ankle_idx)))
+        )
+        self._stance_list = self._stance_vec.tolist()
         self._balance = self._balance_reflexes()
         self.validate()
 
@@ -572,10 +576,13 @@ class NAO(RobotModel):
         return self.shift_weight(out, q_target, gain) if gain else out
 
     def _flat_foot(self, q_target: np.ndarray) -> np.ndarray:
-        out = np.array(q_target, dtype=float)
-        dev = out - self._stance_vec
-        out[self._ankle_idx] -= dev[self._hip_idx] + dev[self._knee_idx]
-        return out
+        out, stance = (
+            plain_floats(q_target),
+            self._stance_list,
+        )  # floats: cheaper than 6 numpy calls
+        for hip, knee, ankle in self._legs:
+            out[ankle] -= (out[hip] - stance[hip]) + (out[knee] - stance[knee])
+        return np.array(out)
 
     def shift_weight(self, out: np.ndarray, q_cpg: np.ndarray, gain: float) -> np.ndarray:
         """Weight-shift reflex: both hip rolls move the pelvis over the stance leg by gain × half

@@ -296,7 +296,7 @@ def ankle_correction(network) -> float:
     the torso on this terrain. The proportional part follows every step's sway; the integral
     part averages it out and, on a new slope, moves by about the change in ankle angle the
     slope needs and stays there."""
-    return -float(network.config.ankle_pitch_ki) * float(network.state_dict()["ankle_integral"])
+    return -float(network.config.ankle_pitch_ki) * network.ankle_integral
 
 
 def with_ankle_offset(robot, offset_rad: float):

@@ -23,6 +23,7 @@ import numpy as np
 import checks
 from cpg.config import SCALAR_RANGES
 from robots.base import JOINT_ORDER
+from robots.sensing import plain_floats
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
     from cpg.config import CPGConfig
@@ -138,11 +139,12 @@ class BalanceReflexes:
         self._velocity = [0.0, 0.0]
         self._time = 0.0
 
-    def _ramped(self, q_target: np.ndarray) -> np.ndarray:
+    def _ramped(self, q_target: np.ndarray) -> list[float]:
+        """stance + fade (q_target - stance), per joint in plain floats (numpy's operations)."""
         ramp = self.config.modulation_ramp_s
         fade = 1.0 if ramp <= 0.0 else min(1.0, self._time / ramp)
         self._time += self.dt
-        return self.stance + fade * (np.asarray(q_target, dtype=float) - self.stance)
+        return [s + fade * (q - s) for s, q in zip(self._stance, plain_floats(q_target))]
 
     def _update_velocity(self, com: tuple[float, float]) -> None:
         if self._last is not None:
@@ -172,11 +174,10 @@ class BalanceReflexes:
 
     def __call__(self, sensors, q_target: np.ndarray) -> np.ndarray:
         c = self.config
-        ramped = self._ramped(q_target)
+        q, stance = self._ramped(q_target), self._stance
         if sensors.com_x is None or sensors.com_y is None:
-            return ramped
+            return np.array(q)
         # plain floats from here: the same arithmetic, cheaper than numpy scalars one by one
-        q, stance = ramped.tolist(), self._stance
         com = (sensors.com_x, sensors.com_y)
         self._update_velocity(com)
         share_l = self._left_load_share(sensors, com[1])

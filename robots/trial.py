@@ -45,7 +45,7 @@ from robots.sensing import (
 from robots.spec import Perturbations, TrialResult, TrialSpec
 from robots.strides import StrideLog
 from robots.terrain import Terrain
-from robots.world import World, build_world, initial_posture, trial_client
+from robots.world import World, build_world, bullet_client, initial_posture
 
 RENDER_PERIOD_S = 0.25  # filmstrip frame interval (at least)
 MAX_FRAMES = 24  # longer trials space their frames out to this many
@@ -207,7 +207,8 @@ def simulate(spec: TrialSpec, robot: RobotModel, controller, q0: np.ndarray) -> 
     if spec.init_noise_rad > 0:
         q0 = q0 + np.random.default_rng(spec.seed).normal(0.0, spec.init_noise_rad, q0.shape)
         q0 = np.clip(q0, [j.lower for j in robot.joints], [j.upper for j in robot.joints])
-    with trial_client() as client:
+    client = bullet_client()
+    try:
         world = build_world(client, robot, terrain, spec.friction, q0, spec.torso_mass_scale)
         frames = [] if spec.render else None
         gif = [] if spec.animate else None
@@ -223,6 +224,8 @@ def simulate(spec: TrialSpec, robot: RobotModel, controller, q0: np.ndarray) -> 
             from robots.render import gif_period, save_gif
 
             save_gif(gif, spec.animate, gif_period(spec.duration_s))
+    finally:
+        client.disconnect()
     return trial_result(spec, robot, terrain, outcome, wall, cpu)
 
 

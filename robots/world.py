@@ -3,9 +3,6 @@ placed on the ground (``build_world`` -> ``World``)."""
 
 from __future__ import annotations
 
-import atexit
-import os
-from contextlib import contextmanager
 from dataclasses import dataclass
 
 import numpy as np
@@ -51,6 +48,7 @@ class CachedClient:
 
 def bullet_client():
     """A fresh DIRECT client (method lookups cached); PyBullet's C-level banner on stdout is swallowed (stdout stays JSON)."""
+    import os
     import sys
 
     import pybullet
@@ -66,53 +64,6 @@ def bullet_client():
         os.dup2(saved, 1)
         os.close(saved)
     return CachedClient(client)
-
-
-_IDLE: list = []  # this process's idle trial client (at most one): (process id, trials run, client)
-# A reset keeps ~10 kB that only a disconnect frees (measured): a client serves this many trials.
-MAX_TRIALS_PER_CLIENT = 100
-
-
-@contextmanager
-def trial_client():
-    """A DIRECT client for one trial: this process's idle client, emptied by resetSimulation,
-    or a new one (connecting costs ~20 ms, a reset ~2 ms; a trial's results are the same bit
-    for bit). The client is kept for the next trial unless the trial raised."""
-    trials, client = _take_idle()
-    if client is None:
-        client = bullet_client()
-    try:
-        yield client
-    except BaseException:
-        client.disconnect()
-        raise
-    if trials + 1 >= MAX_TRIALS_PER_CLIENT:
-        client.disconnect()
-        return
-    client.resetSimulation()  # frees the world now, not at the next trial
-    _IDLE.append((os.getpid(), trials + 1, client))
-    while len(_IDLE) > 1:  # threads each made one: keep one
-        _IDLE.pop(0)[2].disconnect()
-
-
-@atexit.register
-def _disconnect_idle() -> None:
-    """Disconnect the idle client before the interpreter tears pybullet down (its __del__ then
-    fails noisily)."""
-    while _IDLE:
-        _IDLE.pop()[2].disconnect()
-
-
-def _take_idle() -> tuple:
-    """(trials run, client) of the idle client, or (0, None)."""
-    while _IDLE:
-        try:
-            pid, trials, client = _IDLE.pop()
-        except IndexError:  # another thread took it
-            break
-        if pid == os.getpid():  # not a forked parent's
-            return trials, client
-    return 0, None
 
 
 def build_world(

@@ -112,19 +112,6 @@ def test_trial_result_is_json_able_and_deterministic():
     assert not a.success and a.failure_reason == "short"
 
 
-def test_a_trial_in_a_reused_client_is_the_trial_in_a_new_one():
-    from robots import world
-
-    spec = TrialSpec(params=(0.3, 0.6, 0.4), init_noise_rad=0.01, **SHORT)
-    world._disconnect_idle()
-    fresh = run_trial(spec)
-    run_trial(
-        compliant_spec(params=(0.5,) * 4, duration_s=0.3)
-    )  # another robot's world, reset, left idle
-    assert world._IDLE
-    assert _stable(run_trial(spec)) == _stable(fresh)
-
-
 def test_spec_result_and_function_are_picklable():
     spec = TrialSpec(params=(0.4, 0.3, 0.6), robust=Perturbations(), **SHORT)
     assert pickle.loads(pickle.dumps(spec)) == spec

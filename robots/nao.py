@@ -551,7 +551,7 @@ class NAO(RobotModel):
                 for leg in legs:
                     client.setCollisionFilterPair(body, body, arm, leg, 0)
 
-    def prepare(self, client, body, joint_ids) -> None:
+    def prepare(self, client, body, joint_ids, ground_pitch_rad: float = 0.0) -> None:
         # the trial resets joints to the stance; velocity servos need nothing else
         if self._balance is not None:
             self._balance.reset()

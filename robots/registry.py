@@ -26,10 +26,20 @@ def _compliant_damped() -> RobotModel:
     return CompliantHumanoid(ImpedanceConfig(kd=DAMPED_KD))
 
 
+def _compliant_ground() -> RobotModel:
+    from robots.compliant import DAMPED_KD, CompliantHumanoid, ImpedanceConfig
+    from robots.compliant.gait import GROUND_PITCH_FILTER_S, ReflexConfig
+
+    return CompliantHumanoid(
+        ImpedanceConfig(kd=DAMPED_KD), ReflexConfig(ground_pitch_filter_s=GROUND_PITCH_FILTER_S)
+    )
+
+
 ROBOTS: dict[str, Callable[[], RobotModel]] = {
     "nao": _nao,
     "compliant": _compliant,
     "compliant_damped": _compliant_damped,
+    "compliant_ground": _compliant_ground,
 }
 
 

@@ -223,12 +223,14 @@ class CompliantHumanoid(RobotModel):
             )
         return body
 
-    def prepare(self, client: Any, body: int, joint_ids: list[int]) -> None:
+    def prepare(
+        self, client: Any, body: int, joint_ids: list[int], ground_pitch_rad: float = 0.0
+    ) -> None:
         """Switch off the default velocity motors (torque control needs them at zero force),
         compute the optional gravity feed-forward and reset the reflexes' state."""
         import pybullet
 
-        self._reflexes.reset()
+        self._reflexes.reset(ground_pitch_rad)
 
         client.setJointMotorControlArray(
             body, joint_ids, pybullet.VELOCITY_CONTROL, forces=[0.0] * len(joint_ids)

@@ -29,6 +29,7 @@ if TYPE_CHECKING:  # pragma: no cover - typing only
     from cpg.config import CPGConfig
 
 _IDX = {name: i for i, name in enumerate(JOINT_ORDER)}
+_SAGITTAL_CHAIN = ("hip_pitch", "knee", "ankle_pitch")  # torso to sole, all about +y
 
 # Joint-axis sign of each CPG activity (cpg.config conventions) for this URDF, where every pitch
 # axis is +y (hip flexion < 0, knee flexion > 0, toe-up < 0, arm forward < 0) and every roll axis +x
@@ -73,6 +74,14 @@ class ReflexConfig:
                         outer leg steps further, so the walk turns back to its start direction
     lane_gain           lateral offset → the heading aimed at (rad/m): a walk that drifted left
                         aims right of its start direction until it is back on its line
+    ground_pitch_filter_s  0 = off (the default).  Else the ankles follow the ground's pitch:
+                        the pitch of the ground under a foot that carries the weight alone is
+                        read from the sole (torso pitch + hip + knee + ankle pitch, against the
+                        stance), low-passed with this time constant (s of single support), and
+                        both ankles' targets are tilted by it (toes up on an uphill), as the
+                        initial posture tilts them for the slope the robot starts on
+                        (``robots.world.initial_posture``; the estimate starts there).  Without
+                        it the ankles return to their flat-ground stance on any slope
     modulation_ramp_s              start-up: the CPG's modulation around the stance is faded in linearly over
                         this time (a 150 kg body thrown into a full-amplitude square wave at t = 0
                         is kicked off its feet); 0 = no ramp
@@ -93,6 +102,7 @@ class ReflexConfig:
     knee_gate_share: float = 0.9999
     foot_half_spacing_m: float = 0.089
     sole_levelling: bool = True
+    ground_pitch_filter_s: float = 0.0
 
     def __post_init__(self) -> None:
         for name in (
@@ -110,12 +120,19 @@ class ReflexConfig:
         checks.number("ReflexConfig.target_speed", self.target_speed, -2.0, 2.0)
         checks.number("ReflexConfig.speed_filter_s", self.speed_filter_s, 1e-3, 1.0)
         checks.number("ReflexConfig.modulation_ramp_s", self.modulation_ramp_s, 0.0, 20.0)
+        checks.number("ReflexConfig.ground_pitch_filter_s", self.ground_pitch_filter_s, 0.0, 60.0)
         checks.number("ReflexConfig.knee_gate_share", self.knee_gate_share, 0.0, 1.0)
         checks.number("ReflexConfig.foot_half_spacing_m", self.foot_half_spacing_m, 0.01, 1.0)
         if not isinstance(self.sole_levelling, bool):
             raise ValueError(
                 f"ReflexConfig.sole_levelling must be a bool, got {self.sole_levelling!r}"
             )
+
+
+# The time constant of robots.registry's "compliant_ground" robot (ReflexConfig's
+# ground_pitch_filter_s): about two strides of single support, so the estimate follows a change of
+# slope within a few steps while a single scuffed stance barely moves it.
+GROUND_PITCH_FILTER_S = 1.0
 
 
 class BalanceReflexes:
@@ -126,6 +143,7 @@ class BalanceReflexes:
     """
 
     _JUMP_SPEED = 3.0  # m/s: a larger apparent CoM speed is a support change, not motion
+    _MAX_GROUND_PITCH = 0.2  # rad: the estimate's bound (a foot rolled onto an edge reads more)
 
     def __init__(self, config: ReflexConfig, dt: float, stance: np.ndarray) -> None:
         self.config = config
@@ -134,10 +152,32 @@ class BalanceReflexes:
         self._stance = self.stance.tolist()
         self.reset()
 
-    def reset(self) -> None:
+    def reset(self, ground_pitch_rad: float = 0.0) -> None:
+        """A new trial; ``ground_pitch_rad``: the slope the robot starts on (+ uphill)."""
         self._last: tuple[float, float] | None = None
         self._velocity = [0.0, 0.0]
         self._time = 0.0
+        self.ground_pitch = float(ground_pitch_rad)
+
+    def _track_ground_pitch(self, sensors, q: list) -> None:
+        """``ground_pitch_filter_s``: update the estimate from a foot that carries the weight alone
+        (its sole lies on the ground; in double support one sole may be on its heel or toe), then
+        tilt both ankles' targets by it."""
+        left = (sensors.left_contact or 0.0) > 0.0
+        right = (sensors.right_contact or 0.0) > 0.0
+        if left != right and sensors.torso_pitch is not None:
+            side = "l" if left else "r"
+            angles, stance = sensors.joint_angles, self._stance
+            bend = sum(
+                angles[i] - stance[i] for i in (_IDX[f"{side}_{j}"] for j in _SAGITTAL_CHAIN)
+            )
+            sole = -(sensors.torso_pitch + bend)  # +y pitch axes: toes up < 0
+            alpha = self.dt / (self.config.ground_pitch_filter_s + self.dt)
+            bound = self._MAX_GROUND_PITCH
+            estimate = self.ground_pitch + alpha * (sole - self.ground_pitch)
+            self.ground_pitch = min(bound, max(-bound, estimate))
+        q[_IDX["l_ankle_pitch"]] -= self.ground_pitch
+        q[_IDX["r_ankle_pitch"]] -= self.ground_pitch
 
     def _ramped(self, q_target: np.ndarray) -> list[float]:
         """stance + fade (q_target - stance), per joint in plain floats (numpy's operations)."""
@@ -236,6 +276,8 @@ class BalanceReflexes:
             for side, swing in (("l", swing_l), ("r", swing_r)):
                 hip, ankle = _IDX[f"{side}_hip_roll"], _IDX[f"{side}_ankle_roll"]
                 q[ankle] = stance[ankle] - (q[hip] - stance[hip]) + swing * tilt
+        if c.ground_pitch_filter_s:
+            self._track_ground_pitch(sensors, q)
         return np.array(q)
 
 

@@ -287,6 +287,7 @@ def test_a_walk_left_of_its_line_aims_right_of_its_start_direction():
         ("lane_gain", float("nan")),
         ("knee_gate_share", 1.5),
         ("modulation_ramp_s", float("inf")),
+        ("ground_pitch_filter_s", -1.0),
     ],
 )
 def test_bad_reflex_settings_raise(field, value):
@@ -388,3 +389,64 @@ def test_the_damped_robot_walks_a_learned_gait_downhill_that_the_default_robot_f
     assert default.fell and default.survival_s < 10.0
     damped = run_trial(replace(spec, robot="compliant_damped"))
     assert damped.success and damped.survival_s == 20.0
+
+
+def _single_support_on_left(sole_pitch: float, stance) -> Sensors:
+    """The sensors of the robot standing on its left foot alone, that sole pitched toes up by
+    ``sole_pitch`` (the ground's pitch under it: the left ankle bent by it from the stance)."""
+    angles = np.array(stance, dtype=float)
+    angles[_I["l_ankle_pitch"]] -= sole_pitch
+    return replace(_upright(torso_pitch=0.0, right_contact=0.0), joint_angles=angles)
+
+
+def test_ground_pitch_tracking_tilts_both_ankles_by_the_slope_read_in_single_support():
+    reflex, stance = _reflexes(ground_pitch_filter_s=0.5)
+    reflex.reset(ground_pitch_rad=0.01)
+    for _ in range(3000):  # 6 s of single support (at the physics step) on a 0.05 rad uphill
+        out = reflex(_single_support_on_left(0.05, stance), stance.copy())
+    assert reflex.ground_pitch == pytest.approx(0.05, abs=1e-6)
+    for side in "lr":
+        ankle = _I[f"{side}_ankle_pitch"]
+        assert out[ankle] == pytest.approx(stance[ankle] - 0.05, abs=1e-6)  # toes up
+
+
+def test_ground_pitch_tracking_ignores_double_support_and_is_bounded():
+    reflex, stance = _reflexes(ground_pitch_filter_s=0.5)
+    reflex.reset(ground_pitch_rad=0.03)
+    both = replace(_single_support_on_left(0.1, stance), right_contact=1.0)
+    for _ in range(100):
+        reflex(both, stance.copy())
+    assert reflex.ground_pitch == 0.03  # a sole in double support may be on its heel or toe
+    for _ in range(2000):
+        reflex(_single_support_on_left(0.5, stance), stance.copy())
+    assert reflex.ground_pitch == pytest.approx(BalanceReflexes._MAX_GROUND_PITCH)
+
+
+def test_without_ground_pitch_tracking_the_ankles_keep_their_stance_on_a_slope():
+    reflex, stance = _reflexes()
+    reflex.reset(ground_pitch_rad=0.05)
+    out = reflex(_single_support_on_left(0.05, stance), stance.copy())
+    assert out[_I["l_ankle_pitch"]] == pytest.approx(stance[_I["l_ankle_pitch"]])
+
+
+def test_the_ground_robot_is_the_damped_robot_with_ground_pitch_tracking():
+    from robots.compliant.gait import GROUND_PITCH_FILTER_S
+    from robots.registry import make_robot
+
+    damped, ground = make_robot("compliant_damped"), make_robot("compliant_ground")
+    assert ground.reflex == replace(damped.reflex, ground_pitch_filter_s=GROUND_PITCH_FILTER_S)
+    assert (ground.impedance, ground.gait, ground.task) == (
+        damped.impedance,
+        damped.gait,
+        damped.task,
+    )
+
+
+def test_on_a_3_degree_uphill_the_ground_robot_stands_where_the_default_robot_falls():
+    # the default robot's ankles return to their flat-ground stance: it topples backwards
+    uphill = make_terrain("up3")
+    spec = _spec(terrain=uphill, duration_s=4.0)
+    default = run_trial(spec)
+    assert default.fell and default.distance_m < -0.5
+    ground = run_trial(replace(spec, robot="compliant_ground"))
+    assert not ground.fell and abs(ground.distance_m) < 0.1

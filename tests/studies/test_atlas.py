@@ -334,11 +334,14 @@ def test_validate_replaces_the_recommendation_by_the_candidate_that_held_all(scr
         assert kept["recommendation"] == [0.0]
 
 
+_OTHER_COMPLIANT = "['compliant_damped', 'compliant_ground']"
+
+
 @pytest.mark.parametrize(
     "value,message",
     [
-        ("nope", "--check-robot 'nope': expected one of ['compliant_damped'] (the registered"),
-        ("compliant", "--check-robot 'compliant': expected one of ['compliant_damped']"),
+        ("nope", f"--check-robot 'nope': expected one of {_OTHER_COMPLIANT} (the registered"),
+        ("compliant", f"--check-robot 'compliant': expected one of {_OTHER_COMPLIANT}"),
         ("nao", "other than --robot compliant with its parameter space 'report')"),
         (",", "--check-robot ',': expected comma-separated robot names"),
         ("compliant_damped --robot nao", "expected nothing: no other robot has that space"),

@@ -184,7 +184,7 @@ def test_speed_targets_use_the_issue_thresholds():
     [
         (
             {"robots": ("nao", "atlas")},
-            "unknown name 'atlas'; valid: compliant, compliant_damped, nao",
+            "unknown name 'atlas'; valid: compliant, compliant_damped, compliant_ground, nao",
         ),
         ({"repeats": 0}, "repeats=0"),
         ({"probe_duration_s": float("nan")}, "probe_duration_s=nan"),
@@ -215,7 +215,7 @@ def test_cli_refuses_an_unknown_robot(capsys):
     with pytest.raises(SystemExit) as exc:
         bench.main(["--suite", "speed", "--robots", "nao,atlas"])
     assert exc.value.code == 2
-    assert "valid: compliant, compliant_damped, nao" in capsys.readouterr().err
+    assert "valid: compliant, compliant_damped, compliant_ground, nao" in capsys.readouterr().err
 
 
 def test_cli_applies_seeds_and_budget_to_the_learning_suite():

@@ -55,7 +55,9 @@ def build_parser():
         "--robot",
         choices=sorted(ROBOTS),
         default="compliant",
-        help="the compliant Atlas-sized humanoid (the report) or the NAO",
+        help="the compliant Atlas-sized humanoid (the report), its variants compliant_damped "
+        "(twice the joint damping) and compliant_ground (damped, ankles following the ground's "
+        "pitch), or the NAO",
     )
     parser.add_argument(
         "--optimizer", default="hybrid", help="optimizer from the registry (see hybrid.available())"
@@ -188,7 +190,7 @@ def build_parser():
         default=None,
         metavar="NAMES",
         help="comma-separated registered robots on which the final check also re-runs the "
-        "best trial and the recommendation (both sets), e.g. compliant_damped: the "
+        "best trial and the recommendation (both sets), e.g. compliant_ground: the "
         "learned gaits taken to another robot; each must share --robot's parameter space",
     )
     robustness.add_option(parser)

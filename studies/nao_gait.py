@@ -431,15 +431,12 @@ def build_parser():
 
 
 def settings(args) -> dict:
-    budget, duration, check, batch = (
-        args.budget,
-        args.duration,
-        args.check_duration,
-        args.batch_size,
+    # a preset caps (min): a bad --duration is still refused; an option given keeps its value
+    quick = common.quick_values(
+        args, args.quick, budget=2, batch_size=2, duration=2.0, check_duration=2.0
     )
-    if args.quick:  # min: a bad --duration is still refused
-        budget, batch = min(budget, 2), min(batch, 2)
-        duration, check = min(duration, 2.0), min(check, 2.0)
+    budget, duration = quick["budget"], quick["duration"]
+    check, batch = quick["check_duration"], quick["batch_size"]
     gait = {} if args.gait == "stepping" else {"gait": args.gait}  # older folders resume
     return {
         "study": "nao_gait",

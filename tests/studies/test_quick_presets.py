@@ -2,7 +2,7 @@
 
 import pytest
 
-from studies import atlas, design, nao, slopes
+from studies import atlas, design, nao, nao_gait, slopes
 from studies.lib import common
 
 
@@ -12,7 +12,9 @@ def settings_of(study, *argv):
 
 
 @pytest.mark.parametrize(
-    "study, preset", [(atlas, 8), (nao, 6), (slopes, 4), (design, 2)], ids=lambda s: str(s)
+    "study, preset",
+    [(atlas, 8), (nao, 6), (slopes, 4), (design, 2), (nao_gait, 2)],
+    ids=lambda s: str(s),
 )
 def test_an_explicit_budget_wins_over_the_quick_preset(study, preset):
     assert settings_of(study, "--quick")[0]["budget"] == preset
@@ -37,6 +39,8 @@ def test_the_other_quick_presets_keep_explicit_values():
     assert switching["repeats"] == 5 and switching["pattern_checks"] == 3
     assert slopes.switching_settings(settings_of(slopes, "--quick")[1], True)["repeats"] == 2
     assert settings_of(design, "--quick", "--batch-size", "8")[0]["batch_size"] == 8
+    cfg, _ = settings_of(nao_gait, "--quick", "--duration", "20", "--batch-size", "4")
+    assert (cfg["duration_s"], cfg["batch_size"], cfg["check_duration_s"]) == (20.0, 4, 2.0)
 
 
 def test_the_options_given_are_not_a_stored_setting():

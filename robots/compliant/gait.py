@@ -157,7 +157,8 @@ class BalanceReflexes:
         self._last: tuple[float, float] | None = None
         self._velocity = [0.0, 0.0]
         self._time = 0.0
-        self.ground_pitch = float(ground_pitch_rad)
+        bound = self._MAX_GROUND_PITCH  # the estimate's bound holds from the start too
+        self.ground_pitch = min(bound, max(-bound, float(ground_pitch_rad)))
 
     def _track_ground_pitch(self, sensors, q: list) -> None:
         """``ground_pitch_filter_s``: update the estimate from a foot that carries the weight alone
@@ -165,7 +166,7 @@ class BalanceReflexes:
         tilt both ankles' targets by it."""
         left = (sensors.left_contact or 0.0) > 0.0
         right = (sensors.right_contact or 0.0) > 0.0
-        if left != right and sensors.torso_pitch is not None:
+        if left != right and sensors.torso_pitch is not None and sensors.joint_angles is not None:
             side = "l" if left else "r"
             angles, stance = sensors.joint_angles, self._stance
             bend = sum(
@@ -216,6 +217,8 @@ class BalanceReflexes:
         c = self.config
         q, stance = self._ramped(q_target), self._stance
         if sensors.com_x is None or sensors.com_y is None:
+            if c.ground_pitch_filter_s:  # the slope's ankle tilt does not need the CoM
+                self._track_ground_pitch(sensors, q)
             return np.array(q)
         # plain floats from here: the same arithmetic, cheaper than numpy scalars one by one
         com = (sensors.com_x, sensors.com_y)

@@ -450,3 +450,18 @@ def test_on_a_3_degree_uphill_the_ground_robot_stands_where_the_default_robot_fa
     assert default.fell and default.distance_m < -0.5
     ground = run_trial(replace(spec, robot="compliant_ground"))
     assert not ground.fell and abs(ground.distance_m) < 0.1
+
+
+def test_ground_pitch_tracking_starts_within_its_bound_and_needs_the_joint_angles():
+    reflex, stance = _reflexes(ground_pitch_filter_s=0.5)
+    reflex.reset(ground_pitch_rad=0.5)  # a start slope beyond the bound: the bound from the start
+    assert reflex.ground_pitch == BalanceReflexes._MAX_GROUND_PITCH
+    reflex.reset(ground_pitch_rad=0.03)
+    out = reflex(_upright(right_contact=0.0), stance.copy())  # single support, no joint angles
+    assert reflex.ground_pitch == 0.03  # not updated (nothing to read the sole from) ...
+    ankle = _I["l_ankle_pitch"]
+    assert out[ankle] == pytest.approx(stance[ankle] - 0.03)  # ... and still applied
+    blind = replace(_single_support_on_left(0.05, stance), com_x=None, com_y=None)
+    out = reflex(blind, stance.copy())  # no CoM: the other reflexes are off, the tilt is not
+    assert out[ankle] == pytest.approx(stance[ankle] - reflex.ground_pitch)
+    assert reflex.ground_pitch > 0.03

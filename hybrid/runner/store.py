@@ -175,6 +175,9 @@ def write_text_atomic(path: Path, text: str) -> None:
         if exc.filename not in (None, str(tmp)) and exc.filename2 != str(tmp):
             raise  # about another file (none is opened here)
         raise type(exc)(exc.errno, exc.strerror, str(path)) from None
+    except BaseException:  # e.g. Ctrl-C during the write: no temporary file left behind either
+        tmp.unlink(missing_ok=True)
+        raise
     _fsync_dir(path.parent)
 
 

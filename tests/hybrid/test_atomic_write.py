@@ -42,3 +42,18 @@ def test_a_folder_in_place_of_the_file_is_named_not_the_temporary_file(tmp_path)
         common.write_json(path, {})
     assert one_line(info.value).startswith(f"{path}: Is a directory")
     assert [p.name for p in tmp_path.iterdir()] == ["summary.json"]
+
+
+def interrupt_fsync(fd):
+    raise KeyboardInterrupt
+
+
+@pytest.mark.parametrize("write", [store.write_json_atomic, common.write_json])
+def test_an_interrupted_write_leaves_no_temporary_file(tmp_path, monkeypatch, write):
+    path = tmp_path / "summary.json"
+    path.write_text('{"old": true}')
+    monkeypatch.setattr(store.os, "fsync", interrupt_fsync)
+    with pytest.raises(KeyboardInterrupt):
+        write(path, {"new": True})
+    assert [p.name for p in tmp_path.iterdir()] == ["summary.json"]
+    assert json.loads(path.read_text()) == {"old": True}

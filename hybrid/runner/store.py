@@ -206,6 +206,14 @@ def _tag(data: bytes) -> str:
     return hashlib.sha256(data).hexdigest()[:TAG_CHARS]
 
 
+def _is_hex(value, length: int) -> bool:
+    return (
+        isinstance(value, str)
+        and len(value) == length
+        and all(c in "0123456789abcdef" for c in value)
+    )
+
+
 def line_start(ends: list[int], i: int) -> int:
     """The byte offset where record ``i``'s line starts (the log's size with ``i`` records)."""
     return ends[i - 1] if i else 0
@@ -457,13 +465,16 @@ class RunStore:
     def _stored_sizes(self, stored, done: int) -> list[int]:
         batches = stored.get("batches") if isinstance(stored, dict) else None
         shape_ok = (
-            isinstance(batches, list)
+            isinstance(stored, dict)
+            and type(stored.get("bytes")) is int
+            and _is_hex(stored.get("sha256"), 64)
+            and isinstance(batches, list)
             and all(
                 isinstance(b, list)
                 and len(b) == 2
                 and type(b[0]) is int
                 and b[0] > 0
-                and isinstance(b[1], str)
+                and _is_hex(b[1], TAG_CHARS)
                 for b in batches
             )
             and sum(b[0] for b in batches) == done

@@ -130,6 +130,8 @@ def test_trials_appended_after_a_resume_resume_again(tmp_path, monkeypatch):
         ([1, 2], "is not the digest"),
         ({"batches": [[True, "x"]] * 20}, "is not the digest"),
         (None, "log=None is not the digest"),
+        ({"batches": [[1, "0" * 12]] * 20}, "is not the digest"),  # no whole-log digest
+        ({"bytes": 1, "sha256": "0" * 64, "batches": [[1, "x"]] * 20}, "is not the digest"),
     ],
 )
 def test_a_malformed_digest_names_the_checkpoint(tmp_path, log, match):

@@ -173,12 +173,12 @@ class RobotModel(abc.ABC):
         read back from the simulator.
         """
 
-    def prepare(
-        self, client: Any, body: int, joint_ids: list[int], ground_pitch_rad: float = 0.0
-    ) -> None:
-        """One-time setup after ``load`` and before the first step (default: nothing);
-        ``ground_pitch_rad``: the slope of the ground the robot starts on (+ uphill), the one
-        ``robots.world.initial_posture`` set its soles flat on."""
+    def prepare(self, client: Any, body: int, joint_ids: list[int]) -> None:
+        """One-time setup after ``load`` and before the first step (default: nothing)."""
+
+    def start_on(self, ground_pitch_rad: float) -> None:
+        """Told after ``prepare``: the slope of the ground the robot starts on (rad, + uphill),
+        the one ``robots.world.initial_posture`` set its soles flat on (default: ignored)."""
 
     def reflexes(self, sensors: "cpg.Sensors", q_target: np.ndarray) -> np.ndarray:
         """Optional robot-side feedback on top of the CPG output; default: none."""

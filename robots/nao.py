@@ -551,7 +551,7 @@ class NAO(RobotModel):
                 for leg in legs:
                     client.setCollisionFilterPair(body, body, arm, leg, 0)
 
-    def prepare(self, client, body, joint_ids, ground_pitch_rad: float = 0.0) -> None:
+    def prepare(self, client, body, joint_ids) -> None:
         # the trial resets joints to the stance; velocity servos need nothing else
         if self._balance is not None:
             self._balance.reset()
@@ -603,7 +603,7 @@ class NAO(RobotModel):
         """``motor_voltage`` as plain floats: the same IEEE operations as numpy's elementwise
         ones, in the same order, cheaper at 12 joints (NaN passes the clip, as in np.minimum)."""
         kp, u = self.settings.position_gain_per_rad, []
-        for target, angle in zip(q_target, q):
+        for target, angle in zip(q_target, q, strict=True):
             v = (target - angle) * kp
             u.append(1.0 if v > 1.0 else -1.0 if v < -1.0 else v)
         return u

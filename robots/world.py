@@ -100,7 +100,8 @@ def build_world(
         client.resetJointState(body, jid, float(angle), 0.0)
     world = World(client, robot, body, joint_ids, ground, foot_ids, masses, link_ids, offset)
     place_on_ground(world, terrain)
-    robot.prepare(client, body, joint_ids, terrain.slope_rad(0.0))
+    robot.prepare(client, body, joint_ids)
+    robot.start_on(terrain.slope_rad(0.0))
     return world
 
 

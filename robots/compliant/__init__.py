@@ -223,14 +223,12 @@ class CompliantHumanoid(RobotModel):
             )
         return body
 
-    def prepare(
-        self, client: Any, body: int, joint_ids: list[int], ground_pitch_rad: float = 0.0
-    ) -> None:
+    def prepare(self, client: Any, body: int, joint_ids: list[int]) -> None:
         """Switch off the default velocity motors (torque control needs them at zero force),
         compute the optional gravity feed-forward and reset the reflexes' state."""
         import pybullet
 
-        self._reflexes.reset(ground_pitch_rad)
+        self._reflexes.reset()
 
         client.setJointMotorControlArray(
             body, joint_ids, pybullet.VELOCITY_CONTROL, forces=[0.0] * len(joint_ids)
@@ -258,7 +256,7 @@ class CompliantHumanoid(RobotModel):
         through np.minimum/np.maximum."""
         tau = []
         for (kp, kd, ff, low, high), target, angle, speed in zip(
-            self._law, plain_floats(q_target), plain_floats(q), plain_floats(qd)
+            self._law, plain_floats(q_target), plain_floats(q), plain_floats(qd), strict=True
         ):
             t = kp * (target - angle) - kd * speed + ff
             tau.append(high if t > high else low if t < low else t)
@@ -281,6 +279,10 @@ class CompliantHumanoid(RobotModel):
 
     def cpg_config(self):
         return base_cpg_config(self)
+
+    def start_on(self, ground_pitch_rad: float) -> None:
+        """The reflexes' ground-pitch estimate starts at the slope the robot is placed on."""
+        self._reflexes.start_on(ground_pitch_rad)
 
     def reflexes(self, sensors, q_target: np.ndarray) -> np.ndarray:
         """Robot-side balance reflexes on top of the CPG (see ``robots.compliant.gait``)."""

@@ -152,11 +152,15 @@ class BalanceReflexes:
         self._stance = self.stance.tolist()
         self.reset()
 
-    def reset(self, ground_pitch_rad: float = 0.0) -> None:
-        """A new trial; ``ground_pitch_rad``: the slope the robot starts on (+ uphill)."""
+    def reset(self) -> None:
+        """A new trial (on flat ground until ``start_on`` says otherwise)."""
         self._last: tuple[float, float] | None = None
         self._velocity = [0.0, 0.0]
         self._time = 0.0
+        self.ground_pitch = 0.0
+
+    def start_on(self, ground_pitch_rad: float) -> None:
+        """The ground-pitch estimate starts at the slope the robot is placed on (+ uphill)."""
         bound = self._MAX_GROUND_PITCH  # the estimate's bound holds from the start too
         self.ground_pitch = min(bound, max(-bound, float(ground_pitch_rad)))
 
@@ -185,7 +189,9 @@ class BalanceReflexes:
         ramp = self.config.modulation_ramp_s
         fade = 1.0 if ramp <= 0.0 else min(1.0, self._time / ramp)
         self._time += self.dt
-        return [s + fade * (q - s) for s, q in zip(self._stance, plain_floats(q_target))]
+        return [
+            s + fade * (q - s) for s, q in zip(self._stance, plain_floats(q_target), strict=True)
+        ]
 
     def _update_velocity(self, com: tuple[float, float]) -> None:
         if self._last is not None:

@@ -401,7 +401,7 @@ def _single_support_on_left(sole_pitch: float, stance) -> Sensors:
 
 def test_ground_pitch_tracking_tilts_both_ankles_by_the_slope_read_in_single_support():
     reflex, stance = _reflexes(ground_pitch_filter_s=0.5)
-    reflex.reset(ground_pitch_rad=0.01)
+    reflex.start_on(0.01)
     for _ in range(3000):  # 6 s of single support (at the physics step) on a 0.05 rad uphill
         out = reflex(_single_support_on_left(0.05, stance), stance.copy())
     assert reflex.ground_pitch == pytest.approx(0.05, abs=1e-6)
@@ -412,7 +412,7 @@ def test_ground_pitch_tracking_tilts_both_ankles_by_the_slope_read_in_single_sup
 
 def test_ground_pitch_tracking_ignores_double_support_and_is_bounded():
     reflex, stance = _reflexes(ground_pitch_filter_s=0.5)
-    reflex.reset(ground_pitch_rad=0.03)
+    reflex.start_on(0.03)
     both = replace(_single_support_on_left(0.1, stance), right_contact=1.0)
     for _ in range(100):
         reflex(both, stance.copy())
@@ -424,7 +424,7 @@ def test_ground_pitch_tracking_ignores_double_support_and_is_bounded():
 
 def test_without_ground_pitch_tracking_the_ankles_keep_their_stance_on_a_slope():
     reflex, stance = _reflexes()
-    reflex.reset(ground_pitch_rad=0.05)
+    reflex.start_on(0.05)
     out = reflex(_single_support_on_left(0.05, stance), stance.copy())
     assert out[_I["l_ankle_pitch"]] == pytest.approx(stance[_I["l_ankle_pitch"]])
 
@@ -454,9 +454,9 @@ def test_on_a_3_degree_uphill_the_ground_robot_stands_where_the_default_robot_fa
 
 def test_ground_pitch_tracking_starts_within_its_bound_and_needs_the_joint_angles():
     reflex, stance = _reflexes(ground_pitch_filter_s=0.5)
-    reflex.reset(ground_pitch_rad=0.5)  # a start slope beyond the bound: the bound from the start
+    reflex.start_on(0.5)  # a start slope beyond the bound: the bound from the start
     assert reflex.ground_pitch == BalanceReflexes._MAX_GROUND_PITCH
-    reflex.reset(ground_pitch_rad=0.03)
+    reflex.start_on(0.03)
     out = reflex(_upright(right_contact=0.0), stance.copy())  # single support, no joint angles
     assert reflex.ground_pitch == 0.03  # not updated (nothing to read the sole from) ...
     ankle = _I["l_ankle_pitch"]
@@ -465,3 +465,21 @@ def test_ground_pitch_tracking_starts_within_its_bound_and_needs_the_joint_angle
     out = reflex(blind, stance.copy())  # no CoM: the other reflexes are off, the tilt is not
     assert out[ankle] == pytest.approx(stance[ankle] - reflex.ground_pitch)
     assert reflex.ground_pitch > 0.03
+
+
+def test_the_world_tells_the_robot_its_start_slope_after_prepare(client):
+    calls = []
+
+    class Recording(CompliantHumanoid):
+        def prepare(self, client, body, joint_ids):  # the signature robots have had all along
+            calls.append("prepare")
+            super().prepare(client, body, joint_ids)
+
+        def start_on(self, ground_pitch_rad):
+            calls.append(round(ground_pitch_rad, 9))
+            super().start_on(ground_pitch_rad)
+
+    robot = Recording(reflex=ReflexConfig(ground_pitch_filter_s=1.0))
+    build_world(client, robot, make_terrain("up3"), None, robot.stance_vector())
+    assert calls == ["prepare", round(math.radians(3.0), 9)]
+    assert robot._reflexes.ground_pitch == pytest.approx(math.radians(3.0))

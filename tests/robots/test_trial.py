@@ -49,7 +49,11 @@ def test_report_space_takes_four_params():
 @pytest.mark.parametrize(
     "field,value,match",
     [
-        ("robot", "asimo", r"valid robots: \['compliant', 'compliant_damped', 'nao'\]"),
+        (
+            "robot",
+            "asimo",
+            r"valid robots: \['compliant', 'compliant_damped', 'compliant_ground', 'nao'\]",
+        ),
         ("terrain", "moon", "valid"),
         ("space", "bogus", r"valid spaces: \['paper', 'report'\]"),
         ("duration_s", 0.0, "duration_s"),

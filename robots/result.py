@@ -63,6 +63,7 @@ def trial_result(
         stride_time_mean_s=gait["stride_time_mean_s"],
         stride_length_mean_m=gait["stride_length_mean_m"],
         stride_alternation=gait["stride_alternation"],
+        stance_slip_share=out["stance_slip_share"],
         steady=gait["steady"],
     )
 

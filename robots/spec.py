@@ -250,6 +250,7 @@ class TrialResult:
     stride_time_mean_s: float | None = None
     stride_length_mean_m: float | None = None
     stride_alternation: float | None = None  # share of those strides the other foot split
+    stance_slip_share: float | None = None  # of the feet's travel, the share made while loaded
     steady: bool = False
     simulations: int = 1  # simulations run for this result (1 + robust re-runs)
 

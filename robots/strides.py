@@ -14,6 +14,12 @@ of the stride lengths at most ``STEADY_LENGTH_CV``, with a mean stride length of
 ``MIN_ALTERNATION`` of those strides the other foot touched down exactly once, in the stride's
 middle half (``ALTERNATION_BAND`` of its duration; a walk's is near 0.5).  Two feet that lift and
 land together (a hop or a shuffle) have an alternation near 0 and are not a steady walk.
+
+The log also measures how much the feet slide (``stance_slip_share``): of each foot's travel
+along the surface between control steps, the share made while it carried load at both ends of
+the step. A walk whose stance foot stays put and whose swing foot is lifted scores near 0; a
+gait that shuffles or skates its feet over the ground scores high, and depends on the floor's
+friction.
 """
 
 from __future__ import annotations
@@ -49,19 +55,35 @@ class StrideLog:
     def __init__(self, n_feet: int = 2) -> None:
         self.unloaded_since: list[float | None] = [None] * n_feet
         self.touchdowns: list[list[tuple[float, float]]] = [[] for _ in range(n_feet)]
+        self._last: list[tuple[bool, float] | None] = [None] * n_feet  # (loaded, position)
+        self.travel_m = 0.0  # the feet's travel along the surface
+        self.slip_m = 0.0  # of it, made while loaded at both ends of a control step
 
     def update(self, t: float, loaded: tuple, foot_position) -> None:
         """``loaded[i]``: foot i carries load at time t; ``foot_position(i)``: its surface position
-        along +x (called only at a touch-down)."""
+        along +x."""
         for i, on in enumerate(loaded):
+            position = float(foot_position(i))
+            last = self._last[i]
+            if last is not None:
+                moved = abs(position - last[1])
+                self.travel_m += moved
+                if on and last[0]:
+                    self.slip_m += moved
+            self._last[i] = (bool(on), position)
             since = self.unloaded_since[i]
             if not on:
                 if since is None:
                     self.unloaded_since[i] = t
             elif since is not None:
                 if t - since >= MIN_SWING_S:
-                    self.touchdowns[i].append((t, float(foot_position(i))))
+                    self.touchdowns[i].append((t, position))
                 self.unloaded_since[i] = None
+
+    def stance_slip_share(self) -> float | None:
+        """The share of the feet's travel made while loaded (module docstring); None if they
+        did not move."""
+        return self.slip_m / self.travel_m if self.travel_m > 0 else None
 
     def strides(self) -> list[tuple[int, float, float, float]]:
         """(foot, end time s, duration s, length m) of every stride, ordered by end time."""

@@ -364,6 +364,7 @@ def _simulate(
         "heading": heading,
         "trace": trace,
         "strides": strides.strides(),
+        "stance_slip_share": strides.stance_slip_share(),
     }
 
 

@@ -466,6 +466,7 @@ def best_gait(trial: RobotTrial, record: dict, out: Path) -> dict:
         "stride_time_cv": res.stride_time_cv,
         "stride_length_cv": res.stride_length_cv,
         "steady": res.steady,
+        "stance_slip_share": res.stance_slip_share,
     }
 
 

@@ -183,3 +183,35 @@ def test_the_flagships_recommended_gait_walks_120_s_steadily_and_holds_the_whole
     assert long.distance_m > 30.0
     robust = run_trial(TrialSpec(**base, duration_s=20.0, settle_s=20.0, robust=Perturbations()))
     assert robust.robust_passed == robust.robust_total == 1 + Perturbations().count()
+
+
+def _slip_log(moves_while_loaded: bool) -> StrideLog:
+    """One foot stepping 0.1 m a stride: it moves during its 0.3 s swing, or (a skate) while
+    it carries load; the other foot stands."""
+    log, x = StrideLog(), [0.0, 0.0]
+    for k in range(300):
+        swing = (k % 60) < 30  # 0.3 s of every 0.6 s off the ground
+        moving = swing != moves_while_loaded
+        if moving:
+            x[0] += 0.1 / 30
+        log.update(k * 0.01, (not swing, True), lambda i: x[i])
+    return log
+
+
+def test_a_foot_that_moves_only_in_its_swing_does_not_slip():
+    log = _slip_log(moves_while_loaded=False)
+    assert log.travel_m == pytest.approx(0.5, abs=0.01)
+    assert log.stance_slip_share() == pytest.approx(0.0, abs=0.05)
+
+
+def test_a_foot_that_moves_while_it_carries_load_slips():
+    log = _slip_log(moves_while_loaded=True)
+    assert log.stance_slip_share() == pytest.approx(1.0, abs=0.05)
+    assert StrideLog().stance_slip_share() is None  # no travel: no share
+
+
+def test_the_compliant_walker_slides_its_feet_through_a_sixth_of_their_travel():
+    # measured 0.163 (docs/measurements.md, "The compliant robot's feet"): the gait shuffles
+    res = run_trial(compliant_spec(params=WALKER, duration_s=20.0, settle_s=20.0))
+    assert res.success
+    assert 0.1 < res.stance_slip_share < 0.3

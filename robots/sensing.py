@@ -65,6 +65,11 @@ def plain_floats(values) -> list[float]:
     return values.tolist() if isinstance(values, np.ndarray) else [float(v) for v in values]
 
 
+def link_states(world: World) -> list:
+    """Every link's state in one query (the CoM and the feet are read from it)."""
+    return world.client.getLinkStates(world.body, world.link_ids)
+
+
 def sense(
     world: World,
     q: np.ndarray,
@@ -73,11 +78,12 @@ def sense(
     heading: float | None = None,
     lateral: float | None = None,
     base: tuple | None = None,
+    links: list | None = None,
 ):
     """cpg.Sensors from the simulator: joint angles, CoM vs support centre, torso pitch/roll,
     contacts, and the heading and lateral offset since the start when the trial passes them
-    (``base``: the torso's position, if at hand)."""
-    links = world.client.getLinkStates(world.body, world.link_ids)  # one query for CoM and feet
+    (``base``: the torso's position, ``links``: ``link_states(world)``, if at hand)."""
+    links = link_states(world) if links is None else links
     com = centre_of_mass(world, links, base)
     feet = [links[row][0] for row in world.foot_rows]
     loaded = loaded_feet(world, ground_contacts(world) if contacts is None else contacts)

@@ -37,6 +37,7 @@ from robots.result import trial_result, wrap_angle
 from robots.sensing import (
     ground_contacts,
     instability,
+    link_states,
     non_foot_contact,
     positions_velocities,
     sense,
@@ -319,13 +320,14 @@ def _simulate(
             gif.append((step * dt, camera_frame(c, pos, robot.height_m), pos[0]))
         if control:
             q, qd = positions_velocities(states)
+            links = link_states(world)  # the sensors' and the stride log's, one query
             sensors = sense(
-                world, q, quat, contacts, _heading(c, quat, start_yaw), pos[1] - start_y, pos
+                world, q, quat, contacts, _heading(c, quat, start_yaw), pos[1] - start_y, pos, links
             )
             strides.update(
                 step * dt,
                 (sensors.left_contact > 0, sensors.right_contact > 0),
-                lambda i: terrain.surface_position(c.getLinkState(body, world.foot_ids[i])[0][0]),
+                lambda i: terrain.surface_position(links[world.foot_rows[i]][0][0]),
             )
             q_cpg = network.step(control_dt, sensors)
             if step < ramp_steps:  # blend from the initial posture into the CPG's output

@@ -576,10 +576,7 @@ class NAO(RobotModel):
         return self.shift_weight(out, q_target, gain) if gain else out
 
     def _flat_foot(self, q_target: np.ndarray) -> np.ndarray:
-        out, stance = (
-            plain_floats(q_target),
-            self._stance_list,
-        )  # floats: cheaper than 6 numpy calls
+        out, stance = plain_floats(q_target), self._stance_list  # cheaper than 6 numpy calls
         for hip, knee, ankle in self._legs:
             out[ankle] -= (out[hip] - stance[hip]) + (out[knee] - stance[knee])
         return np.array(out)

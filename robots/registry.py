@@ -23,7 +23,7 @@ def _compliant() -> RobotModel:
 def _compliant_damped() -> RobotModel:
     from robots.compliant import DAMPED_KD, CompliantHumanoid, ImpedanceConfig
 
-    return CompliantHumanoid(ImpedanceConfig(kd=DAMPED_KD))
+    return CompliantHumanoid(ImpedanceConfig(kd=DAMPED_KD), name="compliant_damped")
 
 
 def _compliant_ground() -> RobotModel:
@@ -31,7 +31,9 @@ def _compliant_ground() -> RobotModel:
     from robots.compliant.gait import GROUND_PITCH_FILTER_S, ReflexConfig
 
     return CompliantHumanoid(
-        ImpedanceConfig(kd=DAMPED_KD), ReflexConfig(ground_pitch_filter_s=GROUND_PITCH_FILTER_S)
+        ImpedanceConfig(kd=DAMPED_KD),
+        ReflexConfig(ground_pitch_filter_s=GROUND_PITCH_FILTER_S),
+        name="compliant_ground",
     )
 
 

@@ -162,7 +162,11 @@ class CompliantHumanoid(RobotModel):
         impedance: ImpedanceConfig | None = None,
         reflex: ReflexConfig | None = None,
         gait: GaitConstants | None = None,
+        name: str = "compliant",
     ) -> None:
+        if not isinstance(name, str) or not name:
+            raise ValueError(f"name must be a non-empty string, got {name!r}")
+        self.name = name  # the registry's name of this variant
         self.impedance = impedance if impedance is not None else ImpedanceConfig()
         if not isinstance(self.impedance, ImpedanceConfig):
             raise ValueError(f"impedance must be an ImpedanceConfig, got {self.impedance!r}")
@@ -193,7 +197,7 @@ class CompliantHumanoid(RobotModel):
 
     def with_dt(self, dt: float) -> "CompliantHumanoid":
         """The same robot simulated with another physics/control step."""
-        return CompliantHumanoid(replace(self.impedance, dt=dt), self.reflex, self.gait)
+        return CompliantHumanoid(replace(self.impedance, dt=dt), self.reflex, self.gait, self.name)
 
     # -- building ---------------------------------------------------------------------------------
     def urdf(self) -> str:

@@ -483,3 +483,17 @@ def test_the_world_tells_the_robot_its_start_slope_after_prepare(client):
     build_world(client, robot, make_terrain("up3"), None, robot.stance_vector())
     assert calls == ["prepare", round(math.radians(3.0), 9)]
     assert robot._reflexes.ground_pitch == pytest.approx(math.radians(3.0))
+
+
+@pytest.mark.parametrize("name", ["compliant", "compliant_damped", "compliant_ground"])
+def test_a_registered_variant_carries_its_registry_name_through_a_step_change(name):
+    from robots.registry import make_robot
+
+    robot = make_robot(name)
+    assert robot.name == robot.with_dt(1e-3).name == name
+    assert name in repr(robot)
+
+
+def test_a_variant_name_must_be_a_non_empty_string():
+    with pytest.raises(ValueError, match="name must be a non-empty string, got ''"):
+        CompliantHumanoid(name="")

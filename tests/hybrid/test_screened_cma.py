@@ -364,3 +364,13 @@ def test_after_a_collapse_with_the_screen_off_the_recommendation_is_the_best_tol
         told = np.array(opt.trial_points)
         assert np.min(np.linalg.norm(told - opt.to_unit(rec), axis=1)) > 0
     assert np.array_equal(opt.recommendations(3)[0], rec)
+
+
+def test_a_region_whose_start_step_was_clipped_to_its_floor_can_still_collapse():
+    # kappa d_f / sqrt(dim) far below 1e-6: the region's start step is clipped to 1e-6, and
+    # ratio x start (1e-8) is the success-share rule's floor, which the step cannot go below.
+    # pycma's own stop criteria restart such a region at restart_sigma, and from there the
+    # collapse rule applies as anywhere
+    opt, _ = _collapsed_on_coins(region_sigma_factor=1e-9)
+    assert opt.region.es.sigma0 == pytest.approx(0.05)
+    assert opt.status()["step_collapses"] == 1 and opt.status()["region_restarts"] >= 2

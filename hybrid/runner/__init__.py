@@ -32,8 +32,8 @@ logged after the checkpoint (the runner was killed between the two writes) is re
 point by point against the log and told the logged outcomes without running it again, and an
 incomplete batch or a torn last line is cut off and run again (a whole last record that lost only
 its newline is kept). A log edited before the checkpoint (a trial's success or reward changed:
-the optimizer state holds the original ones) is refused, naming its first differing batch, by the
-checkpoint's digest of the log (``hybrid.runner.store.LogDigest``). A resume whose identity
+the optimizer state holds the original ones) is refused, naming the batches where it first
+differs, by the checkpoint's digest of the log (``hybrid.runner.logdigest``). A resume whose identity
 (budget, batch size, seed, timeout, optimizer name/bounds/seed/options, trial and ``physical``
 names, a dataclass trial's fields, ``describe``) differs from the stored one is refused with
 ``RunDirectoryError`` (a trial field declared with ``added_field`` is left out of the identity

@@ -5,7 +5,7 @@ Layout of ``out_dir``::
     manifest.json     the run's identity (written once); a resume with another identity is refused
     trials.jsonl      one JSON object per trial, appended batch by batch, flushed and fsync'd
     checkpoint.json   the optimizer state after the last complete batch (temp file + os.replace)
-                      and ``log``: the sha256 of the log's bytes it covers, whole and per batch
+                      and ``log``: the sha256 of the log's bytes it covers, with O(log n) marks
 
     .lock             held (``fcntl.flock``) by the process using the folder; holds its PID
 
@@ -15,9 +15,10 @@ between the two writes) and possibly by a torn last line (killed during the writ
 that is a whole record without its newline (the write cut just before it) is a trial: it is kept
 and its newline written back.
 
-The checkpoint's ``log`` digest is kept batch by batch as the log is appended (never by reading
-the log again); a resume refuses a log whose bytes before the checkpoint differ from those the
-optimizer state was built from, naming the first batch that differs. A checkpoint without it (a
+The checkpoint's ``log`` digest (``hybrid.runner.logdigest``) is kept batch by batch as the log
+is appended (never by reading the log again) and its size grows with the log's batches as
+log2(n); a resume refuses a log whose bytes before the checkpoint differ from those the optimizer
+state was built from, naming the batches where it first differs. A checkpoint without it (a
 folder of an earlier version) resumes as before.
 
 One process at a time: ``FolderLock`` takes an exclusive ``flock`` on ``.lock`` for the whole
@@ -30,7 +31,6 @@ so a SIGKILLed run never leaves a stale lock behind. Within one process the lock
 from __future__ import annotations
 
 import fcntl
-import hashlib
 import json
 import os
 import secrets
@@ -41,6 +41,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from .logdigest import (  # noqa: F401  (line_start, batch_sizes: the runner's)
+    LogDigest,
+    batch_sizes,
+    digest_of,
+    first_changed,
+    line_start,
+    stored_marks,
+)
+
 MANIFEST = "manifest.json"
 LOG = "trials.jsonl"
 CHECKPOINT = "checkpoint.json"
@@ -50,7 +59,6 @@ LOG_REMEDY = (
     "cut the log back before that line to resume from the trials before it, or start "
     "a new run elsewhere"
 )
-TAG_CHARS = 12  # hex characters of a batch's digest in the checkpoint (the whole log's: all 64)
 CHECKPOINT_REMEDY = (
     f"delete it to resume from the log ({LOG}: every logged batch is re-asked "
     "and checked, none is run again)"
@@ -179,64 +187,6 @@ def write_text_atomic(path: Path, text: str) -> None:
         tmp.unlink(missing_ok=True)
         raise
     _fsync_dir(path.parent)
-
-
-class LogDigest:
-    """The sha256 of the log's bytes, whole and per batch, kept as batches are appended (what a
-    checkpoint records in its ``log`` field, so a resume can tell an edited log)."""
-
-    def __init__(self):
-        self._whole = hashlib.sha256()
-        self.size = 0
-        self.batches: list[list] = []  # [trials, first TAG_CHARS hex of the batch's sha256]
-
-    def add(self, data: bytes, trials: int) -> None:
-        self._whole.update(data)
-        self.size += len(data)
-        self.batches.append([trials, _tag(data)])
-
-    def as_dict(self) -> dict:
-        return {"bytes": self.size, "sha256": self._whole.hexdigest(), "batches": self.batches}
-
-    def matches(self, stored: dict) -> bool:
-        return [self.size, self._whole.hexdigest()] == [stored.get("bytes"), stored.get("sha256")]
-
-
-def _tag(data: bytes) -> str:
-    return hashlib.sha256(data).hexdigest()[:TAG_CHARS]
-
-
-def _is_hex(value, length: int) -> bool:
-    return (
-        isinstance(value, str)
-        and len(value) == length
-        and all(c in "0123456789abcdef" for c in value)
-    )
-
-
-def line_start(ends: list[int], i: int) -> int:
-    """The byte offset where record ``i``'s line starts (the log's size with ``i`` records)."""
-    return ends[i - 1] if i else 0
-
-
-def batch_sizes(records: list[dict]) -> list[int]:
-    """The trials of each batch of consecutive ``records`` (by their ``batch`` field)."""
-    sizes: list[int] = []
-    for i, r in enumerate(records):
-        if i and r["batch"] == records[i - 1]["batch"]:
-            sizes[-1] += 1
-        else:
-            sizes.append(1)
-    return sizes
-
-
-def digest_of(data: bytes, ends: list[int], sizes: list[int]) -> LogDigest:
-    """The ``LogDigest`` of the log's first ``sum(sizes)`` records, batch by batch."""
-    digest, first = LogDigest(), 0
-    for n in sizes:
-        digest.add(data[line_start(ends, first) : ends[first + n - 1]], n)
-        first += n
-    return digest
 
 
 def read_json(path: Path, remedy: str = "restore it or use another folder") -> Any:
@@ -444,47 +394,28 @@ class RunStore:
         self, checkpoint: dict | None, data: bytes, ends: list[int], records: list[dict]
     ) -> None:
         """Refuse a log whose first ``len(records)`` records are not the bytes the checkpoint's
-        ``log`` digest was taken of, naming the first batch that differs; then keep the digest
-        of those records to go on from. No checkpoint, or one of an earlier version (no ``log``
-        field; a ``log`` of null is refused): the records are taken as they are."""
+        ``log`` digest was taken of, naming the batches between the two marks where they first
+        differ (``hybrid.runner.logdigest``); then keep the digest of those records to go on
+        from. No checkpoint, or one of an earlier version (no ``log`` field; a ``log`` of null
+        is refused): the records are taken as they are."""
+        self.digest = digest_of(data, ends, batch_sizes(records))
         if checkpoint is None or "log" not in checkpoint:
-            self.digest = digest_of(data, ends, batch_sizes(records))
             return
         stored = checkpoint["log"]
-        sizes = self._stored_sizes(stored, len(records))
-        self.digest = digest_of(data, ends, sizes)
-        first = 0
-        for k, (n, tag) in enumerate(stored["batches"]):
-            if self.digest.batches[k][1] != tag:
-                where = f"lines {first + 1}-{first + n} (batch {k}, trials {first}-{first + n - 1})"
-                self._refuse_edited(where, first)
-            first += n
+        marks = stored_marks(stored, len(records), checkpoint.get("batches_done"))
+        if marks is None:
+            raise RunDirectoryError(
+                f"{self.checkpoint_path}: log={stored!r:.60} is not the digest of its "
+                f"{len(records)} trials in {checkpoint.get('batches_done')} batches; "
+                f"{CHECKPOINT_REMEDY}"
+            )
+        changed = first_changed(marks, data, ends, per_batch="marks" not in stored)
+        if changed is not None:
+            b0, b1, t0, t1 = changed
+            batches = f"batch {b0}" if b0 == b1 else f"batches {b0}-{b1}"
+            self._refuse_edited(f"lines {t0 + 1}-{t1} ({batches}, trials {t0}-{t1 - 1})", t0)
         if not self.digest.matches(stored):
             self._refuse_edited(f"its first {stored['bytes']} bytes", 0)
-
-    def _stored_sizes(self, stored, done: int) -> list[int]:
-        batches = stored.get("batches") if isinstance(stored, dict) else None
-        shape_ok = (
-            isinstance(stored, dict)
-            and type(stored.get("bytes")) is int
-            and _is_hex(stored.get("sha256"), 64)
-            and isinstance(batches, list)
-            and all(
-                isinstance(b, list)
-                and len(b) == 2
-                and type(b[0]) is int
-                and b[0] > 0
-                and _is_hex(b[1], TAG_CHARS)
-                for b in batches
-            )
-            and sum(b[0] for b in batches) == done
-        )
-        if not shape_ok:
-            raise RunDirectoryError(
-                f"{self.checkpoint_path}: log={stored!r:.60} is not the digest of its {done} "
-                f"trials; {CHECKPOINT_REMEDY}"
-            )
-        return [b[0] for b in batches]
 
     def _refuse_edited(self, where: str, first: int) -> None:
         raise RunDirectoryError(

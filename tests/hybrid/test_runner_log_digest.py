@@ -1,6 +1,7 @@
 """The log behind a checkpoint: an edited trial before it is refused (the checkpoint's digest of
-the log), a checkpoint of an earlier version without the digest still resumes, the digest is kept
-batch by batch; a whole last record that lost only its newline is kept."""
+the log), naming the batches between two marks; the digest's size grows as log2 of the batches; a
+checkpoint of an earlier version (without the digest, or with one tag per batch) still resumes;
+the digest is kept batch by batch; a whole last record that lost only its newline is kept."""
 
 import functools
 import hashlib
@@ -8,8 +9,7 @@ import json
 
 import pytest
 
-from hybrid.runner import RunDirectoryError, read_log, run
-from hybrid.runner import store as store_module
+from hybrid.runner import RunDirectoryError, logdigest, read_log, run
 from tests.hybrid import runner_helpers as h
 from tests.hybrid.test_runner_resume import Interrupted, calls_of, interrupt_on_call
 
@@ -109,7 +109,7 @@ def test_a_checkpoint_without_a_digest_resumes_and_the_next_one_has_it(tmp_path,
     log = (out / "trials.jsonl").read_bytes()
     digest = json.loads(path.read_text())["log"]
     assert digest["bytes"] == len(log) and digest["sha256"] == hashlib.sha256(log).hexdigest()
-    assert [n for n, _ in digest["batches"]] == [4] * 5
+    assert [m[:2] for m in digest["marks"]] == [[1, 4], [2, 8], [4, 16], [5, 20]]
     edit_line(out / "trials.jsonl", 1, flip)  # batch 0, covered since the resume
     with pytest.raises(RunDirectoryError, match=r"lines 1-4 \(batch 0"):
         resume(out)
@@ -132,6 +132,13 @@ def test_trials_appended_after_a_resume_resume_again(tmp_path, monkeypatch):
         (None, "log=None is not the digest"),
         ({"batches": [[1, "0" * 12]] * 20}, "is not the digest"),  # no whole-log digest
         ({"bytes": 1, "sha256": "0" * 64, "batches": [[1, "x"]] * 20}, "is not the digest"),
+        ({"bytes": 1, "sha256": "0" * 64, "marks": [[5, 19, "0" * 12]]}, "of its 20 trials in 5"),
+        ({"bytes": 1, "sha256": "0" * 64, "marks": [[4, 20, "0" * 12]]}, "is not the digest"),
+        ({"bytes": 1, "sha256": "0" * 64, "marks": [[5, 20, "x"]]}, "is not the digest"),
+        ({"bytes": 1, "sha256": "0" * 64, "marks": [[2, 8, "0" * 12], [1, 4, "0" * 12]]}, "not"),
+        ({"bytes": 1, "sha256": "0" * 64, "marks": [[1, 4, "0" * 12], [5, 20, "0" * 12]]}, "not"),
+        ({"bytes": 1, "sha256": "0" * 64, "marks": [[5, 4, "0" * 12]]}, "is not the digest"),
+        ({"bytes": 1, "sha256": "0" * 64, "marks": []}, "is not the digest"),
     ],
 )
 def test_a_malformed_digest_names_the_checkpoint(tmp_path, log, match):
@@ -160,11 +167,11 @@ def test_the_digest_hashes_each_logged_byte_a_bounded_number_of_times(tmp_path, 
         def hexdigest(self):
             return self._h.hexdigest()
 
-    monkeypatch.setattr(store_module.hashlib, "sha256", Counting)
+    monkeypatch.setattr(logdigest.hashlib, "sha256", Counting)
     out = tmp_path / "run"
     finished_run(out, budget=80)
     size = (out / "trials.jsonl").stat().st_size
-    assert sum(hashed) <= 2 * size  # the whole log's digest and each batch's: no re-hashing
+    assert sum(hashed) <= size  # the whole log's digest, its marks read off it: no re-hashing
 
 
 # ----- a last record without its newline --------------------------------------------------

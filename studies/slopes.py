@@ -23,7 +23,8 @@ threshold is measured: the extreme of the filtered torso pitch towards that dire
 first pattern's own-terrain check walks, plus --threshold-margin. --detector-direction outside
 fires instead when the filtered signal leaves the band of those walks (their min and max, each
 widened by --threshold-margin), either way. On --resume the switching
-options come from the command line: the learnt maps are reused, the pattern checks
+options come from the command line (and are recorded in study.json's ``arguments``, as the other
+studies record what a resume may change): the learnt maps are reused, the pattern checks
 (patterns.json) and the switching runs are redone only if their settings changed.
 The filmstrips of Fig. 13 (b, d) are not drawn.
 
@@ -1091,6 +1092,8 @@ def _main(argv=None) -> int:
         resume_may_change=SWITCHING_OPTIONS,
     )
     switching_settings(args, cfg["quick"])  # a resume's switching options, checked first
+    if resume:  # study.json says which switching options this session runs with
+        common.store_resume_settings(out, {}, args, SWITCHING_OPTIONS)
     common.say(
         f"slopes study (QARL paper §V-VI): {len(RUNS)} learning runs x {cfg['budget']} "
         f"trials x {len(cfg['seeds'])} seeds, the {cfg.get('gait', 'default')} gait, then "

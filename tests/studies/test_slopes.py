@@ -392,6 +392,7 @@ def test_resume_with_other_switching_settings_reruns_only_the_switching(quick_ou
     copy = tmp_path / "copy"
     shutil.copytree(quick_out, copy)
     logs = {n: (copy / "seed0" / n / "trials.jsonl").read_text() for n in slopes.RUNS}
+    study = json.loads((copy / "study.json").read_text())
     assert (
         slopes.main(
             [
@@ -411,6 +412,9 @@ def test_resume_with_other_switching_settings_reruns_only_the_switching(quick_ou
     assert logs == {n: (copy / "seed0" / n / "trials.jsonl").read_text() for n in slopes.RUNS}
     stored = json.loads((copy / "switching_flat_to_up10.json").read_text())
     assert stored["settings"]["repeats"] == 1 and len(stored["with"]) == 1
+    now = json.loads((copy / "study.json").read_text())  # the folder says what was run
+    assert now["arguments"] == {**study["arguments"], "repeats": 1, "threshold_flat_to_up10": 3.0}
+    assert {**now, "arguments": None} == {**study, "arguments": None}
 
 
 def test_the_figure_draws_the_first_run_that_switched():

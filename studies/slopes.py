@@ -64,7 +64,6 @@ from __future__ import annotations
 
 import copy
 import functools
-import json
 import sys
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -586,8 +585,8 @@ def choose_patterns(sw: dict, results: dict, out: Path, args) -> dict:
         }
     }
     cache = out / "patterns.json"
-    stored = json.loads(cache.read_text()) if cache.exists() else None
-    if stored is not None and stored.get("key") == key:
+    stored = common.read_cache(cache)
+    if stored is not None and stored.get("key") == key and isinstance(stored.get("patterns"), dict):
         return stored["patterns"]
     detector = next(iter(sw["detectors"].values()))  # filter, arming, signal are shared
     plans = {t: pattern_candidates(sw, t, results[f"{t}_adaptive"]) for t in SLOPES}
@@ -770,11 +769,12 @@ def switching_study(sw: dict, patterns: dict, out: Path, args) -> tuple[dict, li
     runs_of, pending = {}, []
     for transition in TRANSITIONS:
         cache = out / f"switching_{transition}.json"
-        stored = json.loads(cache.read_text()) if cache.exists() else None
+        stored = common.read_cache(cache)
         if (
             stored is not None
             and stored.get("settings") == sw
             and stored.get("patterns") == patterns
+            and all(isinstance(stored.get(k), list) for k in ("without", "with"))
         ):  # finished before: not repeated
             runs_of[transition] = stored["without"] + stored["with"]
         else:

@@ -529,6 +529,23 @@ def write_json(path: Path, data) -> None:
     write_text_atomic(path, json.dumps(data, indent=2, default=_json_default) + "\n")
 
 
+def read_cache(path: Path) -> dict | None:
+    """A study's cache file (results it computes again from the folder's runs when they are
+    missing): its JSON object; None if it is absent, or damaged (not JSON, not an object: said in
+    one line naming it, and computed again)."""
+    if not path.exists():
+        return None
+    try:
+        stored = json.loads(path.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError, RecursionError) as exc:
+        warn(f"{path} is not valid JSON ({exc}); computing it again")
+        return None
+    if not isinstance(stored, dict):
+        warn(f"{path} holds {stored!r:.40}, expected a JSON object; computing it again")
+        return None
+    return stored
+
+
 def _json_default(value):
     if isinstance(value, np.generic):
         return value.item()

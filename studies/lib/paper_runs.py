@@ -5,7 +5,6 @@ table."""
 from __future__ import annotations
 
 import functools
-import json
 from pathlib import Path
 from typing import Callable, Iterable, Mapping, Sequence
 
@@ -315,12 +314,14 @@ def _call_outcome(call, x, seed: int):
 
 
 def _cached(cache: Path | None, points: np.ndarray) -> list[dict] | None:
-    if cache is None or not cache.exists():
+    stored = None if cache is None else common.read_cache(cache)
+    if stored is None or not isinstance(stored.get("results"), list):
         return None
-    stored = json.loads(cache.read_text())
-    same = np.shape(stored["points"]) == points.shape and np.allclose(
-        np.asarray(stored["points"], dtype=float), points
-    )
+    try:
+        stored_points = np.asarray(stored.get("points"), dtype=float)
+    except (TypeError, ValueError):  # not a list of numbers: computed again
+        return None
+    same = stored_points.shape == points.shape and np.allclose(stored_points, points)
     return stored["results"] if same else None
 
 

@@ -294,6 +294,26 @@ def test_evaluate_points_runs_every_point_and_reuses_its_cache(tmp_path):
     assert pr.evaluate_points(None, points, 0, 1, "sequential", cache=cache) == evals
 
 
+@pytest.mark.parametrize(
+    "content, said",
+    [
+        ("[]", "holds [], expected a JSON object; computing it again"),
+        ('{"points": [[0.9, 0.2', "is not valid JSON"),  # torn
+        ('{"points": "x", "results": []}', None),
+        ('{"points": [[0.9, 0.2, 0.0]]}', None),
+    ],
+)
+def test_a_damaged_point_cache_is_computed_again(tmp_path, capsys, content, said):
+    points = np.array([[0.9, 0.2, 0.0], [0.1, 0.7, 0.0]])
+    cache = tmp_path / "neurons.json"
+    cache.write_text(content)
+    evals = pr.evaluate_points(_fake_trial_result, points, 0, 1, "sequential", cache=cache)
+    assert [e["success"] for e in evals] == [True, False]
+    err = capsys.readouterr().err
+    assert (f"{cache} {said}" in err) if said else err == ""
+    assert json.loads(cache.read_text())["results"] == evals
+
+
 def test_departures_name_every_setting_that_is_not_the_papers():
     paper = {"target_m": 1.5, "batch_size": 1}
     assert pr.departures(paper) == []

@@ -107,6 +107,23 @@ def test_resume_does_not_repeat_trials_or_switching_runs(quick_out):
     assert before == {n: (quick_out / n).read_text() for n in names}
 
 
+def test_a_damaged_cache_is_computed_again_and_says_so(quick_out, tmp_path, capsys):
+    import shutil
+
+    copy = tmp_path / "copy"
+    shutil.copytree(quick_out, copy)
+    patterns, switching = copy / "patterns.json", copy / "switching_flat_to_up10.json"
+    before = {p.name: json.loads(p.read_text()) for p in (patterns, switching)}
+    patterns.write_text("[]")
+    switching.write_text('{"settings": ')  # torn
+    argv = ["--resume", str(copy), "--backend", "sequential", "--no-progress"]
+    assert slopes.main(argv) == 0
+    err = capsys.readouterr().err
+    assert f"{patterns} holds [], expected a JSON object; computing it again" in err
+    assert f"{switching} is not valid JSON (" in err
+    assert {p.name: json.loads(p.read_text()) for p in (patterns, switching)} == before
+
+
 def test_pattern_trial_is_picklable_and_uses_the_terrain_posture():
     cfg = slopes.settings(slopes.build_parser().parse_args(["--quick"]))
     trial = slopes.make_trial(cfg, "up10")

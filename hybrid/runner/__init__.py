@@ -556,8 +556,10 @@ def _resume(state: _Run, identity: dict) -> None:
         _check_record(store, i, r)
     if len(records) < done:
         raise RunDirectoryError(
-            f"{store.log_path} holds {len(records)} trials but the checkpoint "
-            f"says {done}; the run directory is inconsistent"
+            f"{store.log_path} holds {len(records)} trials, expected at least {done} "
+            f"({store.checkpoint_path.name}'s trials_done): it lost trials the optimizer state "
+            "holds (cut back, restored, or copied while the run wrote): restore the log, "
+            f"or delete {store.checkpoint_path.name} to resume from the log's trials"
         )
     store.check_digest(checkpoint, data, ends, records[:done])
     state.records = records[:done]

@@ -115,6 +115,22 @@ def test_a_checkpoint_without_a_digest_resumes_and_the_next_one_has_it(tmp_path,
         resume(out)
 
 
+def test_a_log_shorter_than_the_checkpoint_names_both_and_deleting_it_resumes(tmp_path):
+    out = tmp_path / "run"
+    reference = finished_run(tmp_path / "reference").records
+    finished_run(out)
+    log = out / "trials.jsonl"
+    log.write_bytes(b"".join(log.read_bytes().splitlines(keepends=True)[:14]))  # a copy's
+    with pytest.raises(RunDirectoryError) as info:
+        resume(out)
+    message = str(info.value)
+    assert f"{log} holds 14 trials, expected at least 20 (checkpoint.json's trials_done)" in message
+    assert "delete checkpoint.json to resume from the log's trials" in message
+    assert "\n" not in message
+    (out / "checkpoint.json").unlink()
+    assert [r["x"] for r in resume(out).records] == [r["x"] for r in reference]
+
+
 def test_trials_appended_after_a_resume_resume_again(tmp_path, monkeypatch):
     out, trial, ran = killed_counting_run(tmp_path, monkeypatch)
     assert len(resume(out, trial=trial).records) == 20

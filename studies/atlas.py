@@ -625,7 +625,7 @@ def _main(argv=None) -> int:
     summary["simulations_total"] = total_simulations(summary)
     summary["wall_s"] = watch.elapsed
     summary["figures"] = [str(p) for p in figs]
-    summary["environment"] = common.environment()
+    summary["environment"] = common.summary_environment(out)
     common.write_json(out / "summary.json", summary)
     common.say()
     common.say(report(summary))

@@ -26,6 +26,7 @@ STUDY_FILE = "study.json"
 # options a resume may give: how the trials run, not which trials
 EXECUTION_OPTIONS = ("n_jobs", "backend", "scheduler", "no_progress")
 EXPLICIT = "explicit_options"  # the args attribute: the options the command line gives
+RESUMED_UNDER = "resumed_under"  # study.json: the environments of resumes under other versions
 _NOT_SETTINGS = EXECUTION_OPTIONS + ("resume", "out", "debug", EXPLICIT)
 
 
@@ -379,9 +380,12 @@ def open_study(
         _lock(out)
         stored = _read_study(out, study)
         stored_args = stored.pop("arguments", None)
-        _check_environment(out, stored.pop("environment", None))
+        started, resumed = stored.pop("environment", None), stored.pop(RESUMED_UNDER, None)
+        other = _check_environment(out, started)
         _check_resume_options(out, stored_args, args, given, resume_may_change)
         _validated(check, stored, out / STUDY_FILE)
+        if other is not None:
+            _record_environment(out, resumed, other)
         return out, stored, True
     cfg = settings(args)
     _validated(check, cfg, None)
@@ -503,13 +507,14 @@ def environment() -> dict:
     }
 
 
-def _check_environment(out: Path, stored: dict | None) -> None:
+def _check_environment(out: Path, stored: dict | None) -> dict | None:
     """Say which package versions differ from those the study started with (its later trials
-    may then differ from an uninterrupted run's); a folder written before versions were
-    recorded says nothing."""
+    may then differ from an uninterrupted run's) and return this session's environment if any
+    does; a folder written before versions were recorded says nothing."""
     if not isinstance(stored, dict) or not isinstance(stored.get("packages"), dict):
-        return
-    now = environment()["packages"]
+        return None
+    current = environment()
+    now = current["packages"]
     changed = [
         f"{name} {stored['packages'][name]} -> {now[name]}"
         for name in now
@@ -521,6 +526,32 @@ def _check_environment(out: Path, stored: dict | None) -> None:
             + ", ".join(changed)
             + "): the trials from here on may differ from an uninterrupted run's"
         )
+        return current
+    return None
+
+
+def _record_environment(out: Path, resumed, current: dict) -> None:
+    """Add ``current`` to study.json's ``resumed_under`` (the environments of the resumes under
+    other versions than the study started with), unless it is the last one there."""
+    earlier = resumed if isinstance(resumed, list) else []
+    if earlier[-1:] != [current]:
+        path = out / STUDY_FILE
+        write_json(path, {**json.loads(path.read_text()), RESUMED_UNDER: [*earlier, current]})
+
+
+def summary_environment(out: Path) -> dict:
+    """summary.json's ``environment``: this session's; for a study resumed under other versions
+    also ``sessions``, study.json's first environment and then each one a resume ran under (its
+    trials came from all of them)."""
+    current = environment()
+    try:
+        stored = json.loads((out / STUDY_FILE).read_text())
+    except (OSError, ValueError):
+        return current
+    resumed = stored.get(RESUMED_UNDER) if isinstance(stored, dict) else None
+    if isinstance(resumed, list) and resumed:
+        current["sessions"] = [stored.get("environment"), *resumed]
+    return current
 
 
 def write_json(path: Path, data) -> None:

@@ -505,7 +505,7 @@ def finish(
     summary["paper"] = paper
     summary["figures"] = [str(p) for p in figures]
     summary["wall_s"] = watch.elapsed
-    summary["environment"] = common.environment()
+    summary["environment"] = common.summary_environment(out)
     common.write_json(out / "summary.json", summary)
     common.say()
     common.say(comparison_table(summary["table"]))

@@ -455,6 +455,13 @@ def test_resume_with_other_package_versions_says_so_and_keeps_the_trials(study, 
     out = capsys.readouterr().out
     assert "other package versions than it started with (numpy 0.0.1 -> " in out
     assert (study / "trials.jsonl").read_text().startswith(log)
+    now = common.environment()  # the folder says its trials came from two environments
+    stored = json.loads((study / "study.json").read_text())
+    assert stored == {**settings, "resumed_under": [now]}
+    summary = json.loads((study / "summary.json").read_text())
+    assert summary["environment"] == {**now, "sessions": [settings["environment"], now]}
+    assert atlas.main(["--resume", str(study), "--n-jobs", "1", "--no-progress"]) == 0
+    assert json.loads((study / "study.json").read_text()) == stored  # the same again: once
 
 
 def test_resume_with_the_same_versions_says_nothing_about_them(study, capsys):

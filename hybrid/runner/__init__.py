@@ -568,7 +568,7 @@ def _resume(state: _Run, identity: dict) -> None:
         logged = records[first : first + n]
         if len(logged) < n:
             break
-        _replay(state, logged, data[line_start(ends, first) : ends[first + n - 1]])
+        _replay(state, logged, data[line_start(ends, first) : ends[first + n - 1]], checkpoint)
     _cut_log(store, line_start(ends, len(state.records)))
 
 
@@ -661,24 +661,47 @@ def _numbers(values, length: int | None = None) -> bool:
     )
 
 
-def _replay(state: _Run, logged: list[dict], data: bytes) -> None:
+def _replay(state: _Run, logged: list[dict], data: bytes, checkpoint: dict | None) -> None:
     """Tell a batch that was logged after the checkpoint (its log bytes: ``data``), after
     checking it re-asks the same."""
     X, pending = state.ask(len(logged))
-    same = np.array_equal(X, np.array([r["x"] for r in logged], dtype=float)) and all(
-        p["seed"] == r["seed"] and r["batch"] == state.batches_done for p, r in zip(pending, logged)
-    )
-    if not same:
+    differs = _replay_difference(state, X, pending, logged)
+    if differs is not None:
+        store, kept = state.store, 0 if checkpoint is None else checkpoint["trials_done"]
+        since = (
+            "the log's start (no checkpoint)"
+            if checkpoint is None
+            else f"{store.checkpoint_path.name}'s {kept} trials"
+        )
         raise RunDirectoryError(
-            f"batch {state.batches_done}: the optimizer restored from the "
-            "checkpoint asks other points than the log holds; it does not "
-            "continue exactly from its state_dict"
+            f"{store.log_path}: {differs} (line {logged[0]['index'] + 1}, batch "
+            f"{state.batches_done}, replayed from {since}): a trial logged since was edited, or "
+            "the optimizer does not continue exactly from its state_dict; restore the log, or "
+            f"cut it back before line {kept + 1} to run again from there"
         )
     state.opt.tell(X, [record_outcome(r) for r in logged])
     state.records.extend(logged)
     state.batches_done += 1
     state.store.digest.add(data, len(logged))
     state.checkpoint()
+
+
+def _replay_difference(state: _Run, X, pending: list[dict], logged: list[dict]) -> str | None:
+    """What the first logged record of a replayed batch holds other than the optimizer asks."""
+    for x, p, r in zip(X, pending, logged):
+        if r["batch"] != state.batches_done:
+            return f"trial {r['index']} has batch {r['batch']}, expected {state.batches_done}"
+        if r["seed"] != p["seed"]:
+            return f"trial {r['index']} has seed {r['seed']}, expected {p['seed']}"
+        logged_x = np.asarray(r["x"], dtype=float)
+        if logged_x.shape != x.shape:
+            return f"trial {r['index']} has {logged_x.size} coordinates, expected {x.size}"
+        for j in np.flatnonzero(logged_x != x)[:1]:
+            return (
+                f"trial {r['index']} has x[{j}]={float(logged_x[j])!r}, the optimizer asks "
+                f"{float(x[j])!r}"
+            )
+    return None
 
 
 # ----- entry point --------------------------------------------------------------------------

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import pytest
 
+import hybrid
 from hybrid.runner import RunDirectoryError, added_field, describe_callable, read_log, run
 from hybrid.runner.store import RunStore
 from tests.hybrid import runner_helpers as h
@@ -227,8 +228,30 @@ def test_a_restored_optimizer_that_asks_other_points_is_refused(tmp_path, monkey
     tampered["x"][0] = 0.123
     lines[5] = json.dumps(tampered)
     (out / "trials.jsonl").write_text("\n".join(lines) + "\n")
-    with pytest.raises(RunDirectoryError, match="asks other points than the log holds"):
+    with pytest.raises(RunDirectoryError) as info:
         run(h.make_optimizer(3), h.pendulum_trial, h.config_for(out), resume=True, progress=False)
+    assert "trials.jsonl: trial 5 has x[0]=0.123, the optimizer asks 0." in str(info.value)
+    assert "(line 5, batch 1, replayed from checkpoint.json's 4 trials)" in str(info.value)
+    assert "cut it back before line 5 to run again from there" in str(info.value)
+
+
+def test_an_edited_log_replayed_without_its_checkpoint_names_the_trial_and_the_remedy(tmp_path):
+    cmaes = functools.partial(hybrid.make, "cmaes", h.BOUNDS, seed=3)
+    out = tmp_path / "run"
+    run(cmaes(), h.pendulum_trial, h.config_for(out), progress=False)
+    log = out / "trials.jsonl"
+    lines = log.read_text().splitlines(keepends=True)
+    edited = {**json.loads(lines[5]), "success": True}
+    edited["reward"] += 5.0
+    lines[5] = json.dumps(edited) + "\n"  # trial 5 (batch 1) made a better success
+    log.write_text("".join(lines))
+    (out / "checkpoint.json").unlink()  # the remedy of a garbage checkpoint
+    with pytest.raises(RunDirectoryError) as info:
+        run(cmaes(), h.pendulum_trial, h.config_for(out), resume=True, progress=False)
+    message = str(info.value)  # it blamed the optimizer's state_dict, naming no line
+    assert message.startswith(f"{log}: trial 8 has x[") and "\n" not in message
+    assert "(line 9, batch 2, replayed from the log's start (no checkpoint)): a trial" in message
+    assert "cut it back before line 1 to run again from there" in message
 
 
 def test_a_corrupt_log_line_is_refused_not_dropped(tmp_path):

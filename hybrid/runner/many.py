@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+import os
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -71,9 +72,18 @@ def _check_jobs(jobs: Sequence[RunJob]) -> None:
                     f"but job 0 has {getattr(first, name)!r}; the runs share "
                     f"their execution settings ({', '.join(SHARED)})"
                 )
-    dirs = [j.config.out_dir for j in jobs if j.config.out_dir is not None]
-    if len(set(dirs)) != len(dirs):
-        raise ValueError("run_many: two jobs write to the same out_dir; give each run its own")
+    seen: dict[str, int] = {}
+    for i, job in enumerate(jobs):
+        if job.config.out_dir is None:
+            continue
+        real = os.path.realpath(job.config.out_dir)  # the folder, however it is spelt
+        if real in seen:
+            raise ValueError(
+                f"run_many: jobs {seen[real]} and {i} write to the same out_dir, {real} (given "
+                f"as {jobs[seen[real]].config.out_dir} and {job.config.out_dir}); give each run "
+                "its own"
+            )
+        seen[real] = i
 
 
 def _progress_fields(states: Sequence[_Run]) -> dict:

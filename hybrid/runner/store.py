@@ -25,7 +25,8 @@ One process at a time: ``FolderLock`` takes an exclusive ``flock`` on ``.lock`` 
 run (a study holds its folder's lock too); a second process on the same folder is refused with
 ``FolderLockedError`` naming the holder's PID. The kernel releases a flock when its holder dies,
 so a SIGKILLed run never leaves a stale lock behind. Within one process the lock is re-entrant
-(a study and its run may share a folder).
+(a study and its run may share a folder), but two runs of one process on one folder are refused
+too (``RunLock``), however the folder is spelt.
 """
 
 from __future__ import annotations
@@ -147,6 +148,39 @@ class FolderLock:
 
     def __exit__(self, *exc) -> None:
         self.release()
+
+
+class RunLock:
+    """A run's hold on its folder: the folder's ``FolderLock`` (which a study holding the folder
+    shares) and, within this process, no other run on that folder however it is spelt (a
+    relative or absolute path, a symbolic link), so two runs never append to one log."""
+
+    _running: set[str] = set()  # real paths of the folders of this process's runs
+    _guard = threading.Lock()
+
+    def __init__(self, folder):
+        self.folder = Path(folder)
+        self._lock = FolderLock(self.folder)
+        self._key = ""
+
+    def __enter__(self) -> "RunLock":
+        self._lock.acquire()
+        key = os.path.realpath(self.folder)
+        with self._guard:
+            if key in self._running:
+                self._lock.release()
+                raise FolderLockedError(
+                    f"{self.folder} is in use by another run of this process ({os.getpid()}, "
+                    f"as {key}); give each run its own folder"
+                )
+            self._running.add(key)
+        self._key = key
+        return self
+
+    def __exit__(self, *exc) -> None:
+        with self._guard:
+            self._running.discard(self._key)
+        self._lock.release()
 
 
 def _fsync_dir(path: Path) -> None:
@@ -385,10 +419,11 @@ class RunStore:
             )
         return checkpoint
 
-    def lock(self) -> FolderLock:
-        """The folder's lock (created with the folder); use as ``with store.lock(): ...``."""
+    def lock(self) -> RunLock:
+        """The run's lock on its folder (created with the folder); use as
+        ``with store.lock(): ...``."""
         self.out_dir.mkdir(parents=True, exist_ok=True)
-        return FolderLock(self.out_dir)
+        return RunLock(self.out_dir)
 
     def check_digest(
         self, checkpoint: dict | None, data: bytes, ends: list[int], records: list[dict]

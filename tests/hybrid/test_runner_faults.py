@@ -17,7 +17,7 @@ import pytest
 import hybrid
 from hybrid.landscapes import make_landscape
 from hybrid.runner import RunConfig, RunDirectoryError, read_log, run
-from hybrid.runner.store import LOCK, FolderLock, FolderLockedError
+from hybrid.runner.store import LOCK, FolderLock, FolderLockedError, RunStore
 from tests.fault_helpers import checkout_env, process_group, wait_for
 from tests.hybrid import runner_helpers as h
 from tests.hybrid.test_runner import comparable
@@ -110,6 +110,22 @@ def test_the_lock_is_reentrant_in_a_process_and_exclusive_between_processes(tmp_
         refused = other_process()  # still held after the inner release
         assert refused.returncode == 3 and f"process {os.getpid()} on" in refused.stdout
     assert other_process().returncode == 0  # released
+
+
+def test_a_second_run_of_one_process_on_a_folder_is_refused_however_it_is_spelt(tmp_path):
+    out = tmp_path / "run"
+    (tmp_path / "link").symlink_to(out, target_is_directory=True)
+    with RunStore(out).lock():  # a run of this process (a thread, a run_many job) holds it
+        with FolderLock(tmp_path / "link"):  # a study's lock is shared with its run
+            pass
+        with pytest.raises(FolderLockedError) as info:
+            run(h.make_optimizer(3), h.pendulum_trial, h.config_for(tmp_path / "link"))
+        assert (
+            f"is in use by another run of this process ({os.getpid()}, as {os.path.realpath(out)})"
+            in str(info.value)
+        )
+    assert not (out / "trials.jsonl").exists()
+    assert len(run(h.make_optimizer(3), h.pendulum_trial, h.config_for(out)).records) == 20
 
 
 def test_a_lock_that_is_a_symbolic_link_is_refused_and_its_target_kept(tmp_path):

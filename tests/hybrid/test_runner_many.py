@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+import os
 
 import numpy as np
 import pytest
@@ -94,6 +95,27 @@ def test_refuses_no_jobs_and_a_shared_folder(tmp_path):
     )
     with pytest.raises(ValueError, match="same out_dir"):
         run_many([jobs[0], same], progress=False)
+
+
+@pytest.mark.parametrize("spelling", ["relative", "link", "dotdot"])
+def test_refuses_one_folder_spelt_two_ways(tmp_path, monkeypatch, spelling):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "x").mkdir()
+    (tmp_path / "link").symlink_to(tmp_path / "run0", target_is_directory=True)
+    other = {"relative": "run0", "link": tmp_path / "link", "dotdot": tmp_path / "x/../run0"}
+    jobs = [
+        RunJob(
+            h.make_optimizer(seed=0), TRIAL, h.config_for(d, budget=7, batch_size=1), resume=True
+        )
+        for d in (tmp_path / "run0", other[spelling])
+    ]
+    with pytest.raises(ValueError) as info:  # both appended to one log: indices 0, 0, 1, 1, ...
+        run_many(jobs, progress=False)
+    assert (
+        f"jobs 0 and 1 write to the same out_dir, {os.path.realpath(tmp_path / 'run0')} (given as"
+        in str(info.value)
+    )
+    assert not (tmp_path / "run0" / "trials.jsonl").exists()
 
 
 def test_asks_all_runs_before_running_any_round(tmp_path):

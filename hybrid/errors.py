@@ -13,6 +13,7 @@ to stderr and returns exit code 2; SIGTERM and Ctrl-C end the command with one l
 from __future__ import annotations
 
 import argparse
+import errno
 import os
 import signal
 import sys
@@ -61,11 +62,22 @@ _REMEDIES = {
 }
 
 
+# a full disk or a read-only one: what was written is kept (a run's log and checkpoint are whole)
+_FULL = "free space on the disk, then continue (a study: --resume DIR; a run: resume=True)"
+_ERRNO_REMEDIES = {
+    errno.ENOSPC: _FULL,
+    errno.EDQUOT: _FULL,
+    errno.EROFS: "the disk is read-only: copy the folder to a writable one and continue there",
+}
+
+
 def one_line(exc: BaseException) -> str:
     """The error as one line; an OSError gets its file and a remedy."""
     if isinstance(exc, OSError) and not isinstance(exc, UsageError):
         name = f"{exc.filename}: " if exc.filename else ""
-        remedy = next((r for t, r in _REMEDIES.items() if isinstance(exc, t)), None)
+        remedy = _ERRNO_REMEDIES.get(exc.errno) or next(
+            (r for t, r in _REMEDIES.items() if isinstance(exc, t)), None
+        )
         text = f"{name}{exc.strerror or exc}" + (f"; {remedy}" if remedy else "")
     else:
         text = str(exc) or type(exc).__name__

@@ -30,7 +30,7 @@ def test_a_failed_write_names_the_file_and_leaves_no_temporary_file(tmp_path, mo
     monkeypatch.setattr(store.os, "fsync", refuse_fsync)
     with pytest.raises(OSError) as info:
         write(path, {"new": True})
-    assert one_line(info.value) == f"{path}: No space left on device"
+    assert one_line(info.value).startswith(f"{path}: No space left on device; free space")
     assert [p.name for p in tmp_path.iterdir()] == ["summary.json"]
     assert json.loads(path.read_text()) == {"old": True}  # the old file, whole
 

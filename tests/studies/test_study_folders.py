@@ -435,6 +435,12 @@ def test_os_errors_become_one_line_with_the_file_and_a_remedy():
         text == "/x/study.json: Permission denied; check the permissions or choose another folder"
     )
     assert one_line(UsageError("a\nb")) == "a b"
+    full = one_line(OSError(28, "No space left on device", "/x/trials.jsonl"))
+    assert full == (
+        "/x/trials.jsonl: No space left on device; free space on the disk, then continue "
+        "(a study: --resume DIR; a run: resume=True)"
+    )
+    assert "copy the folder to a writable one" in one_line(OSError(30, "Read-only", "/x/a"))
 
 
 def test_the_study_and_its_summary_record_the_package_versions(study):

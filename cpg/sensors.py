@@ -34,6 +34,8 @@ _NUMBER_FIELDS = (
     "right_contact",
     "heading",
     "lateral",
+    "left_sole_span",
+    "right_sole_span",
 )
 
 
@@ -55,6 +57,10 @@ class Sensors:
     heading        rad, the torso's yaw since the start (+ = turned left); not read by the network
     lateral        m, the torso's sideways offset from where it started (+ = left); not read by
                    the network (a robot's own reflexes may steer with both)
+    left_sole_span, right_sole_span   share of the sole's length that its loaded ground contacts
+                   span, heel to toe (1: the sole lies flat, near 0: it rests on an edge, 0: no
+                   load); not read by the network (a robot's reflexes may read the ground from a
+                   flat sole only)
     """
 
     joint_angles: Optional[np.ndarray] = None
@@ -66,6 +72,8 @@ class Sensors:
     right_contact: Optional[float] = None
     heading: Optional[float] = None
     lateral: Optional[float] = None
+    left_sole_span: Optional[float] = None
+    right_sole_span: Optional[float] = None
 
     def __post_init__(self) -> None:
         fields = self.__dict__  # cheaper than getattr, read once per control step

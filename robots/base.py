@@ -123,6 +123,9 @@ class RobotModel(abc.ABC):
         this.
     foot_links
         Names of the links allowed to touch the ground; any other link touching it is a fall.
+    sole_length_m
+        None, or the length of a foot's sole: the trial then measures how much of each sole rests
+        on the ground (``cpg.Sensors.left_sole_span``) for a robot whose reflexes read it.
 
     The URDF's root link is the torso: the trial reads the torso pose from the base.
     """
@@ -136,6 +139,7 @@ class RobotModel(abc.ABC):
     torso_fall_height_m: float
     max_tilt_rad: float
     foot_links: tuple[str, ...] = ("l_foot", "r_foot")
+    sole_length_m: float | None = None
     applied_torque_readback: bool = False
     control_period_s: float | None = None  # None: control at every physics step
     command_every_step: bool = False  # re-run command() each physics step (joint-level law)

@@ -65,6 +65,23 @@ def plain_floats(values) -> list[float]:
     return values.tolist() if isinstance(values, np.ndarray) else [float(v) for v in values]
 
 
+def sole_spans(world: World, links: list) -> tuple[float, ...]:
+    """Per foot: the share of ``robot.sole_length_m`` that its loaded ground contacts span along
+    the foot's own x axis (heel to toe), at most 1."""
+    client, length, ground = world.client, world.robot.sole_length_m, world.ground_ids
+    spans = []
+    for foot, row in zip(world.foot_ids, world.foot_rows):
+        origin, orientation = links[row][4], links[row][5]
+        axis = client.getMatrixFromQuaternion(orientation)[0::3]  # the foot's x in the world
+        along = [
+            sum((p - o) * a for p, o, a in zip(cp[5], origin, axis))
+            for cp in client.getContactPoints(bodyA=world.body, linkIndexA=foot)
+            if cp[2] in ground and cp[9] > 0
+        ]
+        spans.append(min(1.0, (max(along) - min(along)) / length) if along else 0.0)
+    return tuple(spans)
+
+
 def link_states(world: World) -> list:
     """Every link's state in one query (the CoM and the feet are read from it)."""
     return world.client.getLinkStates(world.body, world.link_ids)
@@ -89,6 +106,7 @@ def sense(
     loaded = loaded_feet(world, ground_contacts(world) if contacts is None else contacts)
     support = support_centre(feet, loaded)
     axis_x, axis_y = torso_up(quat)[:2]
+    spans = (None, None) if world.robot.sole_length_m is None else sole_spans(world, links)
     return Sensors(
         joint_angles=q,
         com_x=float(com[0] - support[0]),
@@ -99,6 +117,8 @@ def sense(
         right_contact=float(loaded[1]),
         heading=heading,
         lateral=lateral,
+        left_sole_span=spans[0],
+        right_sole_span=spans[1],
     )
 
 

@@ -184,6 +184,9 @@ class CompliantHumanoid(RobotModel):
         # The trial compares the torso *CoM* height (≈ 1.17 m at stance) with this.
         self.torso_fall_height_m = 0.8
         self.max_tilt_rad = math.radians(40.0)
+        # the ground-pitch estimate reads only a flat stance sole (gait.FLAT_SOLE_SPAN)
+        tracks = self.reflex.ground_pitch_filter_s > 0
+        self.sole_length_m = compliant_model.FOOT_SIZE[0] if tracks else None
         self._effort = np.array([j.effort for j in self.joints])
         arm = np.array([joint_kind(n) == "shoulder_pitch" for n in JOINT_ORDER])
         scale = np.where(arm, self.impedance.arm_gain_scale, 1.0)

@@ -133,6 +133,12 @@ class ReflexConfig:
 # ground_pitch_filter_s): about two strides of single support, so the estimate follows a change of
 # slope within a few steps while a single scuffed stance barely moves it.
 GROUND_PITCH_FILTER_S = 1.0
+# The ground-pitch estimate reads a stance sole only while its ground contacts span more than this
+# share of its length: a sole rocked onto its heel or toe reads the rocking, not the ground, and
+# tilting the ankles by that reading rocks it further (a fast gait on 1 deg downhill: the estimate
+# ran to its +0.2 rad bound within 1.5 s, the robot fell backwards).  A box sole on a plane
+# touches at its corners, spanning all of its length or none of it.
+FLAT_SOLE_SPAN = 0.5
 
 
 class BalanceReflexes:
@@ -166,11 +172,18 @@ class BalanceReflexes:
 
     def _track_ground_pitch(self, sensors, q: list) -> None:
         """``ground_pitch_filter_s``: update the estimate from a foot that carries the weight alone
-        (its sole lies on the ground; in double support one sole may be on its heel or toe), then
-        tilt both ankles' targets by it."""
+        with its sole flat on the ground (``FLAT_SOLE_SPAN``; in double support one sole may be on
+        its heel or toe), then tilt both ankles' targets by it."""
         left = (sensors.left_contact or 0.0) > 0.0
         right = (sensors.right_contact or 0.0) > 0.0
-        if left != right and sensors.torso_pitch is not None and sensors.joint_angles is not None:
+        span = sensors.left_sole_span if left else sensors.right_sole_span
+        flat = span is None or span > FLAT_SOLE_SPAN  # None: not measured, read it as flat
+        if (
+            left != right
+            and flat
+            and sensors.torso_pitch is not None
+            and sensors.joint_angles is not None
+        ):
             side = "l" if left else "r"
             angles, stance = sensors.joint_angles, self._stance
             bend = sum(

@@ -129,6 +129,8 @@ def test_bad_dt_raises(dt):
         ({"joint_angles": [np.nan] * 12}, "joint_angles"),
         ({"com_x": float("inf")}, "com_x"),
         ({"torso_pitch": "up"}, "torso_pitch"),
+        ({"left_sole_span": float("nan")}, "left_sole_span must be finite"),
+        ({"right_sole_span": "flat"}, "right_sole_span must be a number"),
     ],
 )
 def test_bad_sensor_values_raise(kwargs, match):

@@ -422,6 +422,43 @@ def test_ground_pitch_tracking_ignores_double_support_and_is_bounded():
     assert reflex.ground_pitch == pytest.approx(BalanceReflexes._MAX_GROUND_PITCH)
 
 
+def test_ground_pitch_tracking_reads_only_a_stance_sole_that_lies_flat():
+    from robots.compliant.gait import FLAT_SOLE_SPAN
+
+    reflex, stance = _reflexes(ground_pitch_filter_s=0.5)
+    reflex.start_on(0.0)
+    on_edge = replace(_single_support_on_left(0.1, stance), left_sole_span=0.0)
+    for _ in range(200):  # rocked onto its heel: the sole's pitch is not the ground's
+        out = reflex(on_edge, stance.copy())
+    assert reflex.ground_pitch == 0.0
+    assert out[_I["l_ankle_pitch"]] == pytest.approx(stance[_I["l_ankle_pitch"]])
+    half = replace(on_edge, left_sole_span=FLAT_SOLE_SPAN)
+    reflex(half, stance.copy())
+    assert reflex.ground_pitch == 0.0  # more than the share is needed
+    flat = replace(on_edge, left_sole_span=1.0, right_sole_span=0.0)  # the right foot is off
+    reflex(flat, stance.copy())
+    assert reflex.ground_pitch > 0.0
+    unmeasured = _reflexes(ground_pitch_filter_s=0.5)[0]
+    unmeasured(_single_support_on_left(0.1, stance), stance.copy())  # no span: read as flat
+    assert unmeasured.ground_pitch > 0.0
+
+
+def test_a_standing_ground_robot_senses_both_soles_flat_and_the_default_robot_does_not_ask(client):
+    from robots.registry import make_robot
+    from robots.sensing import sense
+
+    for name, expected in (("compliant_ground", (1.0, 1.0)), ("compliant", (None, None))):
+        robot = make_robot(name)
+        world = build_world(client, robot, make_terrain("flat"), None, robot.stance_vector())
+        for _ in range(100):  # let it settle onto its soles
+            client.stepSimulation()
+        q = np.array([s[0] for s in client.getJointStates(world.body, world.joint_ids)])
+        quat = client.getBasePositionAndOrientation(world.body)[1]
+        sensors = sense(world, q, quat)
+        assert (sensors.left_sole_span, sensors.right_sole_span) == expected
+        client.resetSimulation()
+
+
 def test_without_ground_pitch_tracking_the_ankles_keep_their_stance_on_a_slope():
     reflex, stance = _reflexes()
     reflex.start_on(0.05)

@@ -222,6 +222,8 @@ class RobotModel(abc.ABC):
                 )
         for field in ("mass_kg", "height_m", "dt", "torso_fall_height_m", "max_tilt_rad"):
             _require_positive(type(self).__name__, field, getattr(self, field))
+        if self.sole_length_m is not None:
+            _require_positive(type(self).__name__, "sole_length_m", self.sole_length_m)
         if not self.foot_links:
             raise ValueError(f"{type(self).__name__}.foot_links must name at least one link")
 

@@ -665,8 +665,9 @@ def _replay(state: _Run, logged: list[dict], data: bytes, checkpoint: dict | Non
     """Tell a batch that was logged after the checkpoint (its log bytes: ``data``), after
     checking it re-asks the same."""
     X, pending = state.ask(len(logged))
-    differs = _replay_difference(state, X, pending, logged)
-    if differs is not None:
+    found = _replay_difference(state, X, pending, logged)
+    if found is not None:
+        index, differs = found
         store, kept = state.store, 0 if checkpoint is None else checkpoint["trials_done"]
         since = (
             "the log's start (no checkpoint)"
@@ -674,7 +675,7 @@ def _replay(state: _Run, logged: list[dict], data: bytes, checkpoint: dict | Non
             else f"{store.checkpoint_path.name}'s {kept} trials"
         )
         raise RunDirectoryError(
-            f"{store.log_path}: {differs} (line {logged[0]['index'] + 1}, batch "
+            f"{store.log_path}: {differs} (line {index + 1}, batch "
             f"{state.batches_done}, replayed from {since}): a trial logged since was edited, or "
             "the optimizer does not continue exactly from its state_dict; restore the log, or "
             f"cut it back before line {kept + 1} to run again from there"
@@ -686,20 +687,23 @@ def _replay(state: _Run, logged: list[dict], data: bytes, checkpoint: dict | Non
     state.checkpoint()
 
 
-def _replay_difference(state: _Run, X, pending: list[dict], logged: list[dict]) -> str | None:
-    """What the first logged record of a replayed batch holds other than the optimizer asks."""
+def _replay_difference(
+    state: _Run, X, pending: list[dict], logged: list[dict]
+) -> tuple[int, str] | None:
+    """The first logged record of a replayed batch that holds other than the optimizer asks:
+    (its index, what differs)."""
     for x, p, r in zip(X, pending, logged):
+        i = r["index"]
         if r["batch"] != state.batches_done:
-            return f"trial {r['index']} has batch {r['batch']}, expected {state.batches_done}"
+            return i, f"trial {i} has batch {r['batch']}, expected {state.batches_done}"
         if r["seed"] != p["seed"]:
-            return f"trial {r['index']} has seed {r['seed']}, expected {p['seed']}"
+            return i, f"trial {i} has seed {r['seed']}, expected {p['seed']}"
         logged_x = np.asarray(r["x"], dtype=float)
         if logged_x.shape != x.shape:
-            return f"trial {r['index']} has {logged_x.size} coordinates, expected {x.size}"
+            return i, f"trial {i} has {logged_x.size} coordinates, expected {x.size}"
         for j in np.flatnonzero(logged_x != x)[:1]:
-            return (
-                f"trial {r['index']} has x[{j}]={float(logged_x[j])!r}, the optimizer asks "
-                f"{float(x[j])!r}"
+            return i, (
+                f"trial {i} has x[{j}]={float(logged_x[j])!r}, the optimizer asks {float(x[j])!r}"
             )
     return None
 

@@ -532,9 +532,9 @@ def _check_environment(out: Path, stored: dict | None) -> dict | None:
 
 def _record_environment(out: Path, resumed, current: dict) -> None:
     """Add ``current`` to study.json's ``resumed_under`` (the environments of the resumes under
-    other versions than the study started with), unless it is the last one there."""
+    other versions than the study started with), unless it is there already."""
     earlier = resumed if isinstance(resumed, list) else []
-    if earlier[-1:] != [current]:
+    if current not in earlier:
         path = out / STUDY_FILE
         write_json(path, {**json.loads(path.read_text()), RESUMED_UNDER: [*earlier, current]})
 

@@ -321,8 +321,10 @@ def _cached(cache: Path | None, points: np.ndarray) -> list[dict] | None:
         stored_points = np.asarray(stored.get("points"), dtype=float)
     except (TypeError, ValueError):  # not a list of numbers: computed again
         return None
+    results = stored["results"]
     same = stored_points.shape == points.shape and np.allclose(stored_points, points)
-    return stored["results"] if same else None
+    whole = len(results) == len(points) and all(isinstance(r, dict) for r in results)
+    return results if same and whole else None  # else: damaged, computed again
 
 
 def _point_outcome(trial_result, x, seed: int):

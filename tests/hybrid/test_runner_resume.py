@@ -231,7 +231,7 @@ def test_a_restored_optimizer_that_asks_other_points_is_refused(tmp_path, monkey
     with pytest.raises(RunDirectoryError) as info:
         run(h.make_optimizer(3), h.pendulum_trial, h.config_for(out), resume=True, progress=False)
     assert "trials.jsonl: trial 5 has x[0]=0.123, the optimizer asks 0." in str(info.value)
-    assert "(line 5, batch 1, replayed from checkpoint.json's 4 trials)" in str(info.value)
+    assert "(line 6, batch 1, replayed from checkpoint.json's 4 trials)" in str(info.value)
     assert "cut it back before line 5 to run again from there" in str(info.value)
 
 

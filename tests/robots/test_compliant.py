@@ -534,3 +534,11 @@ def test_a_registered_variant_carries_its_registry_name_through_a_step_change(na
 def test_a_variant_name_must_be_a_non_empty_string():
     with pytest.raises(ValueError, match="name must be a non-empty string, got ''"):
         CompliantHumanoid(name="")
+
+
+@pytest.mark.parametrize("length", [0.0, -0.1, float("nan")])
+def test_a_declared_sole_length_must_be_positive(length):
+    robot = CompliantHumanoid()
+    robot.sole_length_m = length
+    with pytest.raises(ValueError, match="CompliantHumanoid.sole_length_m"):
+        robot.validate()

@@ -301,6 +301,8 @@ def test_evaluate_points_runs_every_point_and_reuses_its_cache(tmp_path):
         ('{"points": [[0.9, 0.2', "is not valid JSON"),  # torn
         ('{"points": "x", "results": []}', None),
         ('{"points": [[0.9, 0.2, 0.0]]}', None),
+        ('{"points": [[0.9, 0.2, 0.0], [0.1, 0.7, 0.0]], "results": []}', None),  # short
+        ('{"points": [[0.9, 0.2, 0.0], [0.1, 0.7, 0.0]], "results": [1, 2]}', None),
     ],
 )
 def test_a_damaged_point_cache_is_computed_again(tmp_path, capsys, content, said):

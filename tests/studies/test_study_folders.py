@@ -468,6 +468,11 @@ def test_resume_with_other_package_versions_says_so_and_keeps_the_trials(study, 
     assert summary["environment"] == {**now, "sessions": [settings["environment"], now]}
     assert atlas.main(["--resume", str(study), "--n-jobs", "1", "--no-progress"]) == 0
     assert json.loads((study / "study.json").read_text()) == stored  # the same again: once
+    other = {**now, "python": "0.0"}  # a resume under a third environment came in between
+    (study / "study.json").write_text(json.dumps({**stored, "resumed_under": [now, other]}))
+    assert atlas.main(["--resume", str(study), "--n-jobs", "1", "--no-progress"]) == 0
+    stored = json.loads((study / "study.json").read_text())
+    assert stored["resumed_under"] == [now, other]  # each environment once
 
 
 def test_resume_with_the_same_versions_says_nothing_about_them(study, capsys):

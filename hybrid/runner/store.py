@@ -21,8 +21,9 @@ log2(n); a resume refuses a log whose bytes before the checkpoint differ from th
 state was built from, naming the batches where it first differs. A checkpoint without it (a
 folder of an earlier version) resumes as before.
 
-One process at a time: ``FolderLock`` takes an exclusive ``flock`` on ``.lock`` for the whole
-run (a study holds its folder's lock too); a second process on the same folder is refused with
+One process at a time: ``FolderLock`` takes an exclusive ``flock`` on the folder and on ``.lock``
+for the whole run (a study holds its folder's lock too; a ``.lock`` deleted during the run keeps
+no one out, the folder's own lock does); a second process on the same folder is refused with
 ``FolderLockedError`` naming the holder's PID. The kernel releases a flock when its holder dies,
 so a SIGKILLed run never leaves a stale lock behind. Within one process the lock is re-entrant
 (a study and its run may share a folder), but two runs of one process on one folder are refused
@@ -75,7 +76,9 @@ class FolderLockedError(RunDirectoryError):
 
 
 class FolderLock:
-    """An exclusive, re-entrant (per process) ``flock`` on ``folder/.lock``.
+    """An exclusive, re-entrant (per process) ``flock`` on ``folder/.lock`` and on the folder
+    itself: a ``.lock`` deleted while its holder runs does not let a second process in (it would
+    lock a new file of that name), the folder's own lock still refuses it.
 
     with FolderLock(folder):      # FolderLockedError if another process holds it
         ...
@@ -95,26 +98,49 @@ class FolderLock:
             if held is not None:
                 held[1] += 1
                 return self
-            f = self._open()
+            folder_fd = os.open(self.folder, os.O_RDONLY | os.O_DIRECTORY)
+            try:
+                fcntl.flock(folder_fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                f = self._open()
+            except BlockingIOError:
+                os.close(folder_fd)
+                raise self._locked(None) from None
+            except BaseException:
+                os.close(folder_fd)
+                raise
             try:
                 fcntl.flock(f.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except BlockingIOError:
-                f.seek(0)
-                holder = f.read().strip() or "unknown"
+            except BlockingIOError:  # a process of a version that locks the file alone
+                error = self._locked(f)
                 f.close()
-                raise FolderLockedError(
-                    f"{self.folder} is in use by process {holder} (it holds {self.path}); wait "
-                    "for it to end or choose another folder"
-                ) from None
+                os.close(folder_fd)
+                raise error from None
             except BaseException:
                 f.close()
+                os.close(folder_fd)
                 raise
             f.seek(0)
             f.truncate()
             f.write(f"{os.getpid()} on {socket.gethostname()}\n")
             f.flush()
-            self._held[key] = [f, 1]
+            self._held[key] = [f, 1, folder_fd]
         return self
+
+    def _locked(self, f) -> FolderLockedError:
+        """The refusal, naming the holder's process as its ``.lock`` says (if it is there)."""
+        try:
+            if f is not None:
+                f.seek(0)
+                holder = f.read().strip()
+            else:
+                with open(self.path, encoding="utf-8", errors="replace") as lock:
+                    holder = lock.read(200).strip()
+        except OSError:
+            holder = ""
+        return FolderLockedError(
+            f"{self.folder} is in use by process {holder or 'unknown'} (it holds {self.path}); "
+            "wait for it to end or choose another folder"
+        )
 
     def _open(self):
         """The lock file, never through a symbolic link (its target would be overwritten with
@@ -141,7 +167,8 @@ class FolderLock:
             held[1] -= 1
             if held[1] == 0:
                 del self._held[key]
-                held[0].close()  # closing the file releases the flock
+                held[0].close()  # closing the file and the folder releases their flocks
+                os.close(held[2])
 
     def __enter__(self) -> "FolderLock":
         return self.acquire()

@@ -88,12 +88,34 @@ def test_a_second_run_on_a_folder_is_refused_naming_the_holder(tmp_path):
     )
 
 
-def test_the_lock_is_reentrant_in_a_process_and_exclusive_between_processes(tmp_path):
-    probe = (
-        "import sys; from hybrid.runner.store import FolderLock\n"
-        "try:\n    FolderLock(sys.argv[1]).acquire()\nexcept Exception as e:\n"
-        "    print(e); sys.exit(3)\n"
+LOCK_PROBE = (
+    "import sys; from hybrid.runner.store import FolderLock\n"
+    "try:\n    FolderLock(sys.argv[1]).acquire()\nexcept Exception as e:\n"
+    "    print(e); sys.exit(3)\n"
+)
+
+
+def _lock_from_another_process(folder):
+    return subprocess.run(
+        [sys.executable, "-c", LOCK_PROBE, str(folder)],
+        env=checkout_env(),
+        capture_output=True,
+        text=True,
+        timeout=60,
     )
+
+
+def test_a_lock_file_deleted_while_held_still_keeps_a_second_process_out(tmp_path):
+    with FolderLock(tmp_path):
+        (tmp_path / LOCK).unlink()  # a user tidying the folder during the run
+        refused = _lock_from_another_process(tmp_path)
+        assert refused.returncode == 3, refused.stdout + refused.stderr
+        assert f"{tmp_path} is in use by process unknown" in refused.stdout
+    assert _lock_from_another_process(tmp_path).returncode == 0  # released
+
+
+def test_the_lock_is_reentrant_in_a_process_and_exclusive_between_processes(tmp_path):
+    probe = LOCK_PROBE
 
     def other_process():
         return subprocess.run(

@@ -115,23 +115,12 @@ def test_a_lock_file_deleted_while_held_still_keeps_a_second_process_out(tmp_pat
 
 
 def test_the_lock_is_reentrant_in_a_process_and_exclusive_between_processes(tmp_path):
-    probe = LOCK_PROBE
-
-    def other_process():
-        return subprocess.run(
-            [sys.executable, "-c", probe, str(tmp_path)],
-            env=checkout_env(),
-            capture_output=True,
-            text=True,
-            timeout=60,
-        )
-
     with FolderLock(tmp_path):
         with FolderLock(tmp_path):  # the same process: re-entrant
             pass
-        refused = other_process()  # still held after the inner release
+        refused = _lock_from_another_process(tmp_path)  # still held after the inner release
         assert refused.returncode == 3 and f"process {os.getpid()} on" in refused.stdout
-    assert other_process().returncode == 0  # released
+    assert _lock_from_another_process(tmp_path).returncode == 0  # released
 
 
 def test_a_second_run_of_one_process_on_a_folder_is_refused_however_it_is_spelt(tmp_path):

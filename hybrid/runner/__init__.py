@@ -98,6 +98,7 @@ import checks
 from ..base import Optimizer, Outcome
 from ..declaration import previous_values
 from .executors import BACKENDS, open_executor
+from .logdigest import line_start
 from .progress import Progress
 from .store import (  # noqa: F401  (public: a study folder's lock)
     CHECKPOINT_REMEDY,
@@ -107,7 +108,6 @@ from .store import (  # noqa: F401  (public: a study folder's lock)
     FolderLockedError,
     RunDirectoryError,
     RunStore,
-    line_start,
     read_log,
     read_log_data,
     read_log_lines,

@@ -43,14 +43,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .logdigest import (  # noqa: F401  (line_start, batch_sizes: the runner's)
-    LogDigest,
-    batch_sizes,
-    digest_of,
-    first_changed,
-    line_start,
-    stored_marks,
-)
+from .logdigest import LogDigest, batch_sizes, digest_of, first_changed, stored_marks
 
 MANIFEST = "manifest.json"
 LOG = "trials.jsonl"

@@ -35,6 +35,7 @@ from __future__ import annotations
 import fcntl
 import json
 import os
+import re
 import secrets
 import socket
 import stat
@@ -218,6 +219,28 @@ def write_json_atomic(path: Path, data: Any) -> None:
     """Write ``data`` to ``path`` so that a reader sees the old file or the new one, never half."""
     # Infinity/NaN allowed: optimizer states may hold them
     write_text_atomic(path, json.dumps(data))
+
+
+# ``write_text_atomic``'s temporary files: ".<name>.<pid>.<8 hex digits>.tmp" beside the file
+_TEMPORARY = re.compile(r"\.(.+)\.[0-9]+\.[0-9a-f]{8}\.tmp")
+
+
+def is_leftover_temporary(name: str) -> bool:
+    """A file name of ``write_text_atomic``'s temporary files: one that a process killed
+    (SIGKILL, power loss) during the write left behind; the file it was writing is untouched."""
+    return _TEMPORARY.fullmatch(name) is not None
+
+
+def remove_leftover_temporaries(folder: Path) -> list[str]:
+    """Delete ``write_text_atomic``'s leftover temporary files in ``folder`` (not below it), for
+    a caller that holds the folder's lock, so no other process is writing there; returns their
+    names."""
+    removed = []
+    for p in sorted(Path(folder).iterdir()):
+        if is_leftover_temporary(p.name) and p.is_file() and not p.is_symlink():
+            p.unlink(missing_ok=True)
+            removed.append(p.name)
+    return removed
 
 
 def write_text_atomic(path: Path, text: str) -> None:

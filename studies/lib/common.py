@@ -15,7 +15,11 @@ import numpy as np
 
 from hybrid.errors import UsageError, add_debug_option, cli_main
 from hybrid.runner import LOCK, FolderLock, max_n_jobs
-from hybrid.runner.store import write_text_atomic
+from hybrid.runner.store import (
+    is_leftover_temporary,
+    remove_leftover_temporaries,
+    write_text_atomic,
+)
 
 BACKENDS = ("loky", "dask", "sequential")
 # the packages whose versions decide a study's trials (a robot trial is chaotic: a last-digit
@@ -271,7 +275,13 @@ def _arguments(args) -> dict:
 
 
 def _foreign_files(out: Path) -> list[str]:
-    return sorted(p.name for p in out.iterdir() if p.name != LOCK) if out.is_dir() else []
+    """What in ``out`` is not the lock or a leftover temporary file of an interrupted write (a
+    study killed while it wrote its first ``study.json`` leaves only that behind)."""
+    if not out.is_dir():
+        return []
+    return sorted(
+        p.name for p in out.iterdir() if p.name != LOCK and not is_leftover_temporary(p.name)
+    )
 
 
 def _check_new_folder(out: Path) -> None:
@@ -378,6 +388,7 @@ def open_study(
     if args.resume is not None:
         _require_study(out, study)  # before a .lock is written into the folder
         _lock(out)
+        remove_leftover_temporaries(out)
         stored = _read_study(out, study)
         stored_args = stored.pop("arguments", None)
         started, resumed = stored.pop("environment", None), stored.pop(RESUMED_UNDER, None)
@@ -393,6 +404,7 @@ def open_study(
     out.mkdir(parents=True, exist_ok=True)
     _lock(out)
     _check_new_folder(out)  # again under the lock: another study may have started here
+    remove_leftover_temporaries(out)
     write_json(
         out / STUDY_FILE, {**cfg, "arguments": _arguments(args), "environment": environment()}
     )

@@ -57,3 +57,24 @@ def test_an_interrupted_write_leaves_no_temporary_file(tmp_path, monkeypatch, wr
         write(path, {"new": True})
     assert [p.name for p in tmp_path.iterdir()] == ["summary.json"]
     assert json.loads(path.read_text()) == {"old": True}
+
+
+def test_the_temporary_file_a_killed_write_leaves_is_recognised_and_removed(tmp_path, monkeypatch):
+    made = []
+
+    def killed(src, dst):  # the process dies between writing the temporary file and the rename
+        made.append(src)
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(store.os, "replace", killed)
+    with pytest.raises(KeyboardInterrupt):
+        store.write_json_atomic(tmp_path / "study.json", {"a": 1})
+    name = made[0].name
+    assert store.is_leftover_temporary(name)
+    (tmp_path / name).write_text("{half")  # what a SIGKILL would have left
+    for kept in ("study.json.tmp", ".study.json.tmp", ".x.12.abc.tmp", "notes.txt"):
+        (tmp_path / kept).write_text("mine")
+    assert store.remove_leftover_temporaries(tmp_path) == [name]
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(
+        ["study.json.tmp", ".study.json.tmp", ".x.12.abc.tmp", "notes.txt"]
+    )

@@ -292,6 +292,16 @@ def test_out_into_a_users_folder_is_refused_and_nothing_written(tmp_path, capsys
     assert (folder / "summary.json").read_text() == '{"mine": 1}'
 
 
+def test_out_left_by_a_study_killed_in_its_first_write_starts_the_study(tmp_path):
+    folder = tmp_path / "run"
+    folder.mkdir()  # a SIGKILL while the first study.json was written leaves these two
+    (folder / ".lock").write_text("")
+    (folder / ".study.json.4242.0123abcd.tmp").write_text('{"half')
+    assert atlas.main([*STUDY, "--out", str(folder)]) == 0
+    assert json.loads((folder / "study.json").read_text())["robot"] == "nao"
+    assert not list(folder.glob("*.tmp")) and not list(folder.glob(".*.tmp"))
+
+
 def test_out_under_a_file_is_one_line(tmp_path, capsys):
     (tmp_path / "file").write_text("x")
     assert atlas.main([*STUDY, "--out", str(tmp_path / "file" / "sub")]) == 2

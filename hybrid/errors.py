@@ -90,11 +90,19 @@ def expected_errors() -> tuple[type[BaseException], ...]:
     return (UsageError, RunDirectoryError, OSError, ValueError)
 
 
+def _hint(stop_hint: str | Callable[[], str]) -> str:
+    return stop_hint() if callable(stop_hint) else stop_hint
+
+
 def cli_main(
-    main: Callable[[list[str] | None], int], argv: list[str] | None, prog: str, stop_hint: str = ""
+    main: Callable[[list[str] | None], int],
+    argv: list[str] | None,
+    prog: str,
+    stop_hint: str | Callable[[], str] = "",
 ) -> int:
     """Run ``main(argv)``; expected errors become one line and exit code 2 (see the module).
-    ``stop_hint`` is appended to the line of a SIGTERM or Ctrl-C (e.g. how to resume)."""
+    ``stop_hint`` is appended to the line of a SIGTERM or Ctrl-C (e.g. how to resume); a
+    callable is asked for it then (what to resume is known only once ``main`` has begun)."""
     from .runner import RunTerminated, terminate_on_sigterm
 
     debug = debug_requested(argv)
@@ -104,12 +112,12 @@ def cli_main(
     except RunTerminated:
         if debug:
             raise
-        print(f"{prog}: terminated (SIGTERM){stop_hint}", file=sys.stderr)
+        print(f"{prog}: terminated (SIGTERM){_hint(stop_hint)}", file=sys.stderr)
         return 128 + signal.SIGTERM
     except KeyboardInterrupt:
         if debug:
             raise
-        print(f"{prog}: interrupted{stop_hint}", file=sys.stderr)
+        print(f"{prog}: interrupted{_hint(stop_hint)}", file=sys.stderr)
         return 130
     except expected_errors() as exc:
         if debug:

@@ -449,7 +449,9 @@ def parse_study_args(parser: argparse.ArgumentParser, argv) -> tuple:
 def quick_values(args, quick: bool, **presets) -> dict:
     """{option: value} of ``presets``' options: with ``quick`` (``--quick``) each takes its
     preset, unless the command line gives the option (an explicit value wins over the preset);
-    a number preset caps the value, a callable maps it, anything else replaces it."""
+    a number preset caps the value, a callable maps it, anything else replaces it. Each value is
+    also set on ``args``, so the options a study folder stores are the ones that ran (a resume
+    of a ``--quick`` study compares ``--budget 6`` against its 6 trials, not the default 500)."""
     values = {}
     for dest, preset in presets.items():
         value = getattr(args, dest)
@@ -461,6 +463,7 @@ def quick_values(args, quick: bool, **presets) -> dict:
             else:
                 value = preset
         values[dest] = value
+        setattr(args, dest, value)
     return values
 
 
@@ -494,9 +497,14 @@ def run_study(main: Callable[[list[str] | None], int], argv, prog: str) -> int:
     """A study's ``main``: expected errors as one line and exit code 2 (``hybrid.errors``), the
     study folder's lock released at the end."""
     try:
-        return cli_main(main, argv, prog, stop_hint="; continue it with --resume DIR")
+        return cli_main(main, argv, prog, stop_hint=_resume_hint)
     finally:
         release_study_locks()
+
+
+def _resume_hint() -> str:
+    """How to continue a stopped study: the folder it holds (none before it opened one)."""
+    return f"; continue it with --resume {_study_locks[0].folder}" if _study_locks else ""
 
 
 def environment() -> dict:

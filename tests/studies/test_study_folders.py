@@ -139,7 +139,7 @@ def test_sigterm_ends_the_study_with_its_workers_and_it_resumes(
             os.kill(pid, signal.SIGKILL)
     assert proc.returncode == 128 + signal.SIGTERM
     assert study_lines(err) == [
-        "python -m studies.atlas: terminated (SIGTERM); continue it with --resume DIR"
+        f"python -m studies.atlas: terminated (SIGTERM); continue it with --resume {out}"
     ]
     assert len(_log(out)) < 24
     assert atlas.main(["--resume", str(out), "--no-progress", "--n-jobs", "2"]) == 0
@@ -193,6 +193,17 @@ def test_resume_refuses_changed_settings_in_one_line(study, capsys):
         "--optimizer cmaes (the study has hybrid)",
         "Only --n-jobs, --backend, --scheduler, --no-progress, --check-robot may be given",
     )
+
+
+def test_resume_of_a_quick_study_compares_the_values_it_ran_with(tmp_path, capsys):
+    folder = tmp_path / "quick"
+    quick = ["--quick", "--robot", "nao", "--probe", "0", "--validate", "0", "--no-progress"]
+    assert atlas.main([*quick, "--out", str(folder)]) == 0
+    assert json.loads((folder / "study.json").read_text())["arguments"]["budget"] == 8
+    assert atlas.main(["--resume", str(folder), "--budget", "8", "--no-progress"]) == 0
+    capsys.readouterr()
+    assert atlas.main(["--resume", str(folder), "--budget", "500", "--no-progress"]) == 2
+    one_error_line(capsys.readouterr().err, "--budget 500 (the study has 8)")
 
 
 def test_resume_names_an_option_the_folder_was_written_before(study, capsys):

@@ -56,15 +56,17 @@ def _name_list(text: str) -> tuple[str, ...]:
 
 
 def _instances(text: str) -> tuple[int, ...]:
-    """COCO instance ids: "2-6" or "2,3,4"."""
+    """COCO instance ids: "2-6" (a range A-B with A <= B) or "2,3,4"."""
     try:
         if "-" in text:
             low, high = (int(v) for v in text.split("-"))
+            if low > high:
+                raise ValueError(text)
             return tuple(range(low, high + 1))
         return tuple(int(v) for v in text.split(","))
     except ValueError:
         raise argparse.ArgumentTypeError(
-            f"expected instances like 2-6 or 2,3,4, got {text!r}"
+            f"expected instances like 2-6 (a range A-B with A <= B) or 2,3,4, got {text!r}"
         ) from None
 
 

@@ -92,7 +92,7 @@ class CocoConfig:
         for name in ("dims", "instances", "optimizers"):
             values = tuple(getattr(self, name))
             if not values:
-                raise ValueError(f"CocoConfig.{name}: expected at least one value")
+                raise ValueError(f"CocoConfig.{name}: expected at least one value, got {values!r}")
             object.__setattr__(self, name, values)
         for d in self.dims:
             if d not in (2, 3, 5, 10, 20, 40):

@@ -45,8 +45,8 @@ def _positive_ints(owner: str, name: str, values) -> tuple[int, ...]:
     values = tuple(values)
     if not values:
         raise ValueError(f"{owner}.{name}: expected at least one value, got {values!r}")
-    for v in values:
-        _positive_int(owner, f"{name}[i]", v)
+    for i, v in enumerate(values):
+        _positive_int(owner, f"{name}[{i}]", v)
     return values
 
 

@@ -202,6 +202,7 @@ def test_speed_config_names_the_bad_value(changes, message):
         ({"optimizers": ("hybrid", "sgd")}, "unknown name 'sgd'"),
         ({"landscapes": ("moon",)}, "valid: ball, band, coins, edge, ellipsoid, islands"),
         ({"dims": (1, 3)}, r"dim 1 outside \[2, 10\]"),
+        ({"dims": (2, 0)}, r"LearningConfig.dims\[1\]=0: expected an int >= 1"),
         ({"budget": 0}, "budget=0"),
         ({"n_jobs": 0}, r"n_jobs=0: expected -1 \(all cores\)"),
     ],
@@ -216,6 +217,23 @@ def test_cli_refuses_an_unknown_robot(capsys):
         bench.main(["--suite", "speed", "--robots", "nao,atlas"])
     assert exc.value.code == 2
     assert "valid: compliant, compliant_damped, compliant_ground, nao" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    "option, text, expected",
+    [
+        ("--instances", "9-2", "a range A-B with A <= B"),
+        ("--instances", "2-", "a range A-B with A <= B"),
+        ("--dims", "9-2", "comma-separated integers"),
+    ],
+)
+def test_cli_names_a_bad_range_or_list_and_what_is_expected(capsys, option, text, expected):
+    with pytest.raises(SystemExit) as exc:
+        bench.build_parser().parse_args(["--suite", "coco", option, text])
+    assert exc.value.code == 2
+    error = capsys.readouterr().err.strip().splitlines()[-1]
+    assert f"argument {option}: expected" in error and expected in error
+    assert error.endswith(f"got {text!r}")
 
 
 def test_cli_applies_seeds_and_budget_to_the_learning_suite():

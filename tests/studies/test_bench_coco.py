@@ -67,3 +67,7 @@ def test_bad_coco_settings_are_refused():
         bench_coco.CocoConfig(dims=(4,))
     with pytest.raises(ValueError, match="unknown name 'nope'"):
         bench_coco.CocoConfig(optimizers=("nope",))
+    with pytest.raises(
+        ValueError, match=r"CocoConfig.instances: expected at least one value, got \(\)"
+    ):
+        bench_coco.CocoConfig(instances=())

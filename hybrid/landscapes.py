@@ -19,7 +19,7 @@ own: a chaotic trial).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import Sequence
 
 import numpy as np
@@ -545,11 +545,17 @@ LANDSCAPES = {
 
 
 def make_landscape(name: str, dim: int, **options) -> Landscape:
-    """Build a landscape by name; unknown names list the valid ones."""
+    """Build a landscape by name; unknown names and options list the valid ones."""
     try:
         cls = LANDSCAPES[name]
     except (KeyError, TypeError):
         raise ValueError(
             f"unknown landscape {name!r}; valid: {', '.join(sorted(LANDSCAPES))}"
         ) from None
+    valid = [f.name for f in fields(cls) if f.init and f.name != "dim"]
+    unknown = sorted(set(options) - set(valid))
+    if unknown:
+        raise ValueError(
+            f"unknown option(s) {unknown} for landscape {name!r}; valid: {', '.join(valid)}"
+        )
     return cls(dim=dim, **options)

@@ -1,6 +1,8 @@
 """Toy landscapes: known success fraction and best quality, survival rising towards the region."""
 
 import pickle
+import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -124,6 +126,11 @@ def test_landscape_is_a_picklable_trial():
     "call, message",
     [
         (lambda: make_landscape("cube", 3), r"unknown landscape 'cube'; valid: ball, band"),
+        (
+            lambda: make_landscape("ball", 3, radius=0.2),
+            r"^unknown option\(s\) \['radius'\] for landscape 'ball'; "
+            r"valid: seed, survival_scale, fraction, peak$",
+        ),
         (lambda: make_landscape("ball", 1), r"dim=1: expected an int in \[2, 10\]"),
         (lambda: make_landscape("ball", 11), "dim=11"),
         (lambda: make_landscape("ball", 3, fraction=0.0), "fraction"),
@@ -154,3 +161,9 @@ def test_islands_name_the_region_of_a_point_and_the_best_one():
     ball = make_landscape("ball", 3, seed=2)
     assert ball.region_index(np.random.default_rng(0).random((4, 3))).tolist() == [0] * 4
     assert ball.best_region == 0
+
+
+def test_the_readme_describes_every_landscape():
+    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text()
+    section = readme.split("### Toy landscapes", 1)[1].split("\n## ", 1)[0]
+    assert [name for name in NAMES if not re.search(rf'`"{name}"`\s\(', section)] == []

@@ -146,13 +146,19 @@ class Optimizer(ABC):
         self.planned_budget: int | None = None
         self.planned_batch_size: int | None = None
         self._asked: list[np.ndarray] = []  # unit points asked and not yet told, in ask order
+        self._past_first_ask = False  # configure() is refused from then on
 
     def configure(self, *, budget: int | None = None, batch_size: int | None = None) -> None:
         """The run's plan, told before the first ask: ``budget`` trials asked ``batch_size`` at a
         time (None = not known). The runner calls it; an optimizer that sizes itself on the plan
         (e.g. Nevergrad's budget and num_workers) reads ``planned_budget`` /
-        ``planned_batch_size`` when it first asks, later calls change nothing it has built.
-        Subclasses overriding it call ``super().configure(...)``."""
+        ``planned_batch_size`` when it first asks, so a call after the first ask is refused
+        (RuntimeError). Subclasses overriding it call ``super().configure(...)``."""
+        if self._past_first_ask:
+            raise RuntimeError(
+                f"configure: {self.name or type(self).__name__} has already asked; "
+                "expected configure(budget=, batch_size=) before the first ask"
+            )
         for what, value in (("budget", budget), ("batch_size", batch_size)):
             if value is not None and (
                 not isinstance(value, (int, np.integer)) or isinstance(value, bool) or value < 1
@@ -172,6 +178,7 @@ class Optimizer(ABC):
             )
         if self.stopped:
             raise RuntimeError(f"{self.name or type(self).__name__} has stopped; nothing to ask")
+        self._past_first_ask = True
         unit = np.asarray(self._ask_unit(int(n)), dtype=float)
         if unit.shape != (n, self.dim):
             raise RuntimeError(
@@ -282,14 +289,17 @@ class Optimizer(ABC):
                 f"state asked: expected a list of points with {self.dim} finite numbers"
             )
         previous_plan = (self.planned_budget, self.planned_batch_size)
+        previous_past_first_ask, self._past_first_ask = self._past_first_ask, False
         try:
             self.configure(budget=plan.get("budget"), batch_size=plan.get("batch_size"))
         except ValueError as exc:
+            self._past_first_ask = previous_past_first_ask
             raise ValueError(f"state plan={dict(plan)!r}: {exc}") from None
         try:
             self._load_state(state["state"])
         except BaseException as exc:
             self.planned_budget, self.planned_batch_size = previous_plan
+            self._past_first_ask = previous_past_first_ask
             if isinstance(exc, KeyError):
                 raise ValueError(f"state.state: field {exc} is missing") from None
             if isinstance(exc, (TypeError, AttributeError, IndexError)):
@@ -299,6 +309,7 @@ class Optimizer(ABC):
             raise
         self._best, self.n_told = best, n_told
         self._asked = [np.asarray(u, dtype=float) for u in asked]
+        self._past_first_ask = bool(asked) or n_told > 0  # a state with trials is past its first
 
     def _checked_best(self, best) -> tuple[np.ndarray, float] | None:
         if best is None:

@@ -193,6 +193,29 @@ def test_configure_refuses_a_bad_plan(bad):
         opt.configure(budget=bad)
 
 
+def test_configure_after_the_first_ask_is_refused_and_a_restore_still_loads_the_plan():
+    opt = hybrid.make("random", bounds=[(0, 1)] * 2, seed=0)
+    opt.configure(budget=10, batch_size=2)
+    X = opt.ask(2)
+    with pytest.raises(
+        RuntimeError,
+        match=r"^configure: random has already asked; expected .* before the first ask$",
+    ):
+        opt.configure(budget=10, batch_size=2)
+    state = json.loads(json.dumps(opt.state_dict()))
+    twin = hybrid.restore(state)  # load_state_dict puts the plan back past the first ask
+    assert (twin.planned_budget, twin.planned_batch_size) == (10, 2)
+    with pytest.raises(RuntimeError, match="before the first ask"):
+        twin.configure(budget=4)
+    opt.tell(X, contract_trial(opt, X))
+    opt.load_state_dict(state)  # into an optimizer that has asked: still loads
+    assert np.array_equal(opt.ask(2), twin.ask(2))
+    fresh = hybrid.make("random", bounds=[(0, 1)] * 2, seed=0)
+    fresh.load_state_dict(hybrid.make("random", bounds=[(0, 1)] * 2).state_dict())
+    fresh.configure(budget=4)  # a state with nothing asked or told leaves it configurable
+    assert fresh.planned_budget == 4
+
+
 def test_the_runner_tells_the_plan(tickets):
     from hybrid.landscapes import make_landscape
     from hybrid.runner import RunConfig, run

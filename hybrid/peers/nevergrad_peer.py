@@ -19,6 +19,8 @@ background thread and block when asked a second point before the first is told) 
 
 from __future__ import annotations
 
+import contextlib
+import warnings
 from dataclasses import dataclass
 
 import nevergrad as ng
@@ -29,6 +31,20 @@ from ..declaration import option
 from ..registry import register
 
 DEFAULT_OPTIMIZER = "CMA"
+
+try:  # pycma warns "orphanated injected solution" on every tell Nevergrad's CMA makes
+    from cma.evolution_strategy import InjectionWarning
+except ImportError:  # another Nevergrad optimizer, without pycma
+    InjectionWarning = None
+
+
+@contextlib.contextmanager
+def _quiet():
+    """Around a call into Nevergrad: pycma's InjectionWarning silenced, every other warning kept."""
+    with warnings.catch_warnings():
+        if InjectionWarning is not None:
+            warnings.simplefilter("ignore", InjectionWarning)
+        yield
 
 
 @dataclass(frozen=True)
@@ -86,9 +102,10 @@ class Nevergrad(HandleOptimizer):
         param.random_state = np.random.RandomState(np.random.MT19937(self.library_seed))
         refusal = _sequential_refusal(self.optimizer)  # a portfolio may choose one
         try:
-            opt = ng.optimizers.registry[self.optimizer](
-                parametrization=param, budget=self.planned_budget, num_workers=self.batch_size
-            )
+            with _quiet():
+                opt = ng.optimizers.registry[self.optimizer](
+                    parametrization=param, budget=self.planned_budget, num_workers=self.batch_size
+                )
         except ValueError as exc:
             if "does not support parallelization" in str(exc):
                 raise ValueError(refusal) from None
@@ -98,8 +115,10 @@ class Nevergrad(HandleOptimizer):
         return opt
 
     def _library_ask(self, opt):
-        candidate = opt.ask()
+        with _quiet():
+            candidate = opt.ask()
         return candidate, candidate.value
 
     def _library_tell(self, opt, candidate, score: float) -> None:
-        opt.tell(candidate, -score)
+        with _quiet():
+            opt.tell(candidate, -score)

@@ -1,6 +1,7 @@
 """The shipped peers (hybrid.peers): Optuna and Nevergrad adapters, when their extra is installed."""
 
 import json
+import warnings
 
 import pytest
 
@@ -84,6 +85,24 @@ def test_nevergrad_is_sized_by_the_plan():
     unplanned = hybrid.make("nevergrad", bounds=[(0, 1)] * 3, seed=0)
     unplanned.ask(3)
     assert (unplanned.library.budget, unplanned.library.num_workers) == (None, 3)
+
+
+def test_nevergrad_silences_pycma_injection_warnings_only_around_its_calls():
+    needs("nevergrad", "cma")
+    from cma.evolution_strategy import InjectionWarning
+
+    land = make_landscape("ball", 3, seed=0)
+    opt = hybrid.make("nevergrad", bounds=land.bounds, seed=0)
+    opt.configure(budget=40, batch_size=4)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        for _ in range(10):
+            X = opt.ask(4)
+            opt.tell(X, [land(x) for x in X])
+        hybrid.restore(json.loads(json.dumps(opt.state_dict())))  # the replay
+        warnings.warn("outside the adapter", InjectionWarning)
+    injections = [str(w.message) for w in caught if issubclass(w.category, InjectionWarning)]
+    assert injections == ["outside the adapter"]
 
 
 @pytest.mark.filterwarnings(

@@ -92,7 +92,7 @@ def validate_bounds(bounds) -> np.ndarray:
     bad = np.flatnonzero(arr[:, 0] >= arr[:, 1])
     if bad.size:
         i = int(bad[0])
-        raise ValueError(f"bounds[{i}] = {tuple(arr[i])}: expected lo < hi")
+        raise ValueError(f"bounds[{i}] = {(float(arr[i, 0]), float(arr[i, 1]))}: expected lo < hi")
     for i, (lo, hi) in enumerate(arr):
         if max(abs(lo), abs(hi)) > MAX_BOUND:
             raise ValueError(

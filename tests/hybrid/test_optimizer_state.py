@@ -250,7 +250,8 @@ def test_ask_caps_n_with_a_message(name):
         ([(0.0, float("inf"))], "finite"),
         ([(1.0, 1.0 + 1e-12)], "span"),
         ([(1e6, 1e6 + 1e-5)], "span"),
-        ([(1.0, 0.0)], "lo < hi"),
+        ([(1.0, 0.0)], r"^bounds\[0\] = \(1\.0, 0\.0\): expected lo < hi$"),
+        ([(0.0, 1.0), (2, 2)], r"^bounds\[1\] = \(2\.0, 2\.0\): expected lo < hi$"),
     ],
 )
 def test_bounds_must_be_finite_and_of_a_sane_span(bounds, match):

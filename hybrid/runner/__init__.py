@@ -283,6 +283,18 @@ class RunResult:
     ended_by: str  # "budget" | "optimizer-stopped"
     batch_wall_s: list[float] = field(default_factory=list)  # this session's batches
 
+    def __repr__(self) -> str:
+        """One short line: the counts, the best success's reward and the folder (``records``
+        holds every trial)."""
+        best = max((r["reward"] for r in self.records if r["success"]), default=None)
+        out_dir = None if self.out_dir is None else str(self.out_dir)
+        return (
+            f"{type(self).__name__}(trials={len(self.records)}, "
+            f"successes={self.counts['successes']}, failures={self.counts['failures']}, "
+            f"best_reward={best!r}, ended_by={self.ended_by!r}, out_dir={out_dir!r}, "
+            f"wall_s={self.wall_s:.1f})"
+        )
+
 
 def trial_seed(run_seed: int, index: int) -> int:
     """The seed of trial ``index``: a function of the run seed and the index only."""

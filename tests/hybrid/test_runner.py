@@ -1,5 +1,6 @@
 """The runner loop: configuration, determinism across n_jobs and backends, the log, progress."""
 
+import dataclasses
 import functools
 import io
 import json
@@ -142,6 +143,22 @@ def test_run_spends_the_budget_and_logs_every_field(tmp_path):
     checkpoint = json.loads((tmp_path / "run" / "checkpoint.json").read_text())
     assert checkpoint["trials_done"] == 19 and checkpoint["batches_done"] == 3
     assert hybrid.restore(checkpoint["optimizer"]).n_told == 19
+
+
+def test_a_run_result_prints_as_one_short_line(tmp_path):
+    config = RunConfig(budget=80, batch_size=8, backend="sequential", out_dir=tmp_path / "run")
+    result = run(h.make_optimizer(), h.pendulum_trial, config, progress=False)
+    best = max(r["reward"] for r in result.records if r["success"])
+    assert (
+        repr(result)
+        == str(result)
+        == (
+            f"RunResult(trials=80, successes={result.counts['successes']}, "
+            f"failures={result.counts['failures']}, best_reward={best!r}, ended_by='budget', "
+            f"out_dir={str(tmp_path / 'run')!r}, wall_s={result.wall_s:.1f})"
+        )
+    )
+    assert len(repr(result)) < 300 and dataclasses.is_dataclass(result)
 
 
 def test_run_without_out_dir_writes_nothing(tmp_path, monkeypatch):

@@ -37,6 +37,7 @@ import json
 import os
 import re
 import secrets
+import shutil
 import socket
 import stat
 import threading
@@ -243,12 +244,17 @@ def remove_leftover_temporaries(folder: Path) -> list[str]:
     return removed
 
 
+def _temporary_beside(path: Path) -> Path:
+    """A new temporary file name beside ``path`` (``is_leftover_temporary`` knows it)."""
+    return path.with_name(f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp")
+
+
 def write_text_atomic(path: Path, text: str) -> None:
     """Write ``text`` to ``path`` through a temporary file of its own beside it (a unique name, so
     no leftover is ever in the way) and ``os.replace``; an error names ``path``, never the
     temporary file, which is removed."""
     path = Path(path)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp")
+    tmp = _temporary_beside(path)
     try:
         with open(tmp, "x", encoding="utf-8") as f:
             f.write(text)
@@ -424,10 +430,33 @@ class RunStore:
             )
         return stored
 
+    def own_log(self) -> None:
+        """Give this folder a log of its own when another path shares its file: a copy of the
+        folder made with hard links (``cp -al``, a snapshot tool) shares the log's inode, and
+        appending to it or cutting it in place would change the other folder's trials too. The
+        log is copied beside itself and the copy put in its place (``os.replace``), so the
+        other folder keeps the file as it was. Called before every change of the log in place."""
+        try:
+            st = os.stat(self.log_path)
+        except FileNotFoundError:
+            return
+        if st.st_nlink <= 1 or not stat.S_ISREG(st.st_mode):
+            return
+        tmp = _temporary_beside(self.log_path)
+        try:
+            shutil.copyfile(self.log_path, tmp)
+            with open(tmp, "rb") as f:
+                os.fsync(f.fileno())
+            os.replace(tmp, self.log_path)
+        finally:
+            tmp.unlink(missing_ok=True)
+        _fsync_dir(self.out_dir)
+
     def append_batch(self, records: list[dict]) -> None:
         """Append one batch's records as JSON lines, then flush and fsync (and add them to the
         log's digest)."""
         data = "".join(json.dumps(r, allow_nan=False) + "\n" for r in records).encode("utf-8")
+        self.own_log()
         with open(self.log_path, "ab") as f:
             f.write(data)
             f.flush()
@@ -437,6 +466,7 @@ class RunStore:
     def restore_newline(self) -> None:
         """Write back the newline of a last record that lost only it (``read_log_data``): one
         appended byte, so the file is whole before the write and after it."""
+        self.own_log()
         with open(self.log_path, "ab") as f:
             f.write(b"\n")
             f.flush()
@@ -444,6 +474,7 @@ class RunStore:
 
     def truncate_log(self, size: int) -> None:
         """Cut the log back to ``size`` bytes (a torn line or an incomplete batch after a crash)."""
+        self.own_log()
         with open(self.log_path, "r+b") as f:
             f.truncate(size)
             f.flush()

@@ -316,3 +316,36 @@ def test_a_checkpoint_with_a_pickle_payload_cannot_run_code(tmp_path):
 
 def test_folder_locked_error_is_a_run_directory_error():
     assert issubclass(FolderLockedError, RunDirectoryError)
+
+
+# ----- a copy of the folder made with hard links ----------------------------------------------
+def hard_linked_copy(src: Path, dst: Path) -> None:
+    dst.mkdir()
+    for p in src.iterdir():
+        if p.is_file():
+            os.link(p, dst / p.name)
+
+
+def run_pendulum(out, budget, resume=False):
+    config = h.config_for(out, budget=budget)
+    return run(h.make_optimizer(3), h.pendulum_trial, config, resume=resume, progress=False)
+
+
+def test_a_hard_linked_copy_keeps_its_log_when_the_original_goes_on(tmp_path):
+    whole = run_pendulum(tmp_path / "whole", 32).records
+    run_pendulum(tmp_path / "a", 32)
+    log = tmp_path / "a" / "trials.jsonl"
+    kept = log.read_bytes().splitlines(keepends=True)[:16]
+    log.write_bytes(b"".join(kept) + b'{"index": 16, "torn')  # as a run killed mid-write
+    (tmp_path / "a" / "checkpoint.json").unlink()  # the resume replays the 16 from the log
+    hard_linked_copy(tmp_path / "a", tmp_path / "b")
+    copied = (tmp_path / "b" / "trials.jsonl").read_bytes()
+    assert os.stat(tmp_path / "b" / "trials.jsonl").st_nlink == 2
+
+    assert comparable(run_pendulum(tmp_path / "a", 32, resume=True).records) == comparable(whole)
+    assert (tmp_path / "b" / "trials.jsonl").read_bytes() == copied  # neither cut nor appended
+    assert os.stat(tmp_path / "b" / "trials.jsonl").st_nlink == 1
+    assert comparable(run_pendulum(tmp_path / "b", 32, resume=True).records) == comparable(whole)
+    assert comparable(read_log(tmp_path / "a")) == comparable(read_log(tmp_path / "b"))
+    leftovers = [p.name for d in ("a", "b") for p in (tmp_path / d).iterdir()]
+    assert not [n for n in leftovers if n.endswith(".tmp")]

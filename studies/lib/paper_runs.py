@@ -322,7 +322,9 @@ def _cached(cache: Path | None, points: np.ndarray) -> list[dict] | None:
     except (TypeError, ValueError):  # not a list of numbers: computed again
         return None
     results = stored["results"]
-    same = stored_points.shape == points.shape and np.allclose(stored_points, points)
+    # exactly: JSON gives back the floats it was given, and a trial moved by 1e-9 can walk
+    # where the cached one fell (the robots are chaotic in their parameters)
+    same = stored_points.shape == points.shape and np.array_equal(stored_points, points)
     whole = len(results) == len(points) and all(isinstance(r, dict) for r in results)
     return results if same and whole else None  # else: damaged, computed again
 

@@ -292,6 +292,10 @@ def test_evaluate_points_runs_every_point_and_reuses_its_cache(tmp_path):
     stats = pr.neuron_efficiency(evals)
     assert (stats["best"], stats["worst_succeeding"], stats["failing"]) == (0.4, 0.2, 1)
     assert pr.evaluate_points(None, points, 0, 1, "sequential", cache=cache) == evals
+    moved = points.copy()
+    moved[0, 1] += 1e-9  # another point: the cache of the old one is not used for it
+    again = pr.evaluate_points(_fake_trial_result, moved, 0, 1, "sequential", cache=cache)
+    assert again[0]["efficiency"] == 0.2 + 1e-9
 
 
 @pytest.mark.parametrize(

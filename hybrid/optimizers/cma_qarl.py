@@ -23,7 +23,8 @@ interior. When its first ``region_confirm_trials`` trials all fail, that success
 (on the NAO a walk that succeeded once had every one of its next 292 neighbours fall, up to
 0.001 away): the search phase resumes from its CMA-ES as it was at the handoff (drawing on from
 the stream as it is), those successes never start a region again nor are recommended, and the
-next success hands off anew. Until its first success the first region is not left for an
+search hands off anew once it has found ``handoff_successes`` new successes (counted from zero:
+the isolated ones do not count towards it). Until its first success the first region is not left for an
 exploration (``explore_regions``), which would otherwise keep the isolated success as a region
 to return to. On the toy landscapes and COCO the region phase's first success came within 34
 failures in every run measured, so there the rule never fires.

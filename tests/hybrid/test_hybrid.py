@@ -185,6 +185,24 @@ def test_a_handoff_to_an_isolated_success_is_taken_back():
     assert np.allclose(start, found) and not np.allclose(start, lucky)
 
 
+def test_after_a_handoff_taken_back_the_successes_are_counted_anew():
+    opt = hybrid.make(
+        "hybrid", bounds=[(0, 1)] * 2, seed=3, search_candidates=1, handoff_successes=2
+    )
+    _tell_all(opt, success_at=1)
+    assert opt.status()["phase"] == "cmaes"  # one success of the two
+    _tell_all(opt, success_at=2)
+    assert opt.status()["phase"] == "region"
+    for _ in range(10):  # the region's 40 trials all fail: both successes were isolated
+        _tell_all(opt)
+    assert opt.status()["handoffs_undone"] == 1 and opt.status()["cma_successes"] == 0
+    first = _tell_all(opt, success_at=0, reward=0.2)[0]
+    assert opt.status()["phase"] == "cmaes"  # the isolated two do not count towards it
+    second = _tell_all(opt, success_at=3, reward=0.3)[3]
+    assert opt.status()["phase"] == "region"
+    assert np.allclose(opt.region.best_point(), second) and not np.allclose(second, first)
+
+
 def test_the_handoff_stays_without_confirmation():
     opt, _ = _after_an_isolated_success(region_confirm_trials=0)
     assert opt.status()["phase"] == "region" and opt.status()["handoffs_undone"] == 0

@@ -312,9 +312,9 @@ def settings(args) -> dict:
 
 
 def switching_settings(args, quick: bool, learning: dict | None = None) -> dict:
-    """The switching experiment's settings: on --resume they come from the command line (the
-    gait and the slope lean, from the learning runs' stored settings ``learning``), and the
-    cached switching runs are reused only if these match theirs."""
+    """The switching experiment's settings: on --resume those the command line gives, the
+    others as the folder stores them (the gait and the slope lean from the learning runs' stored
+    settings ``learning``); the cached switching runs are reused only if these match theirs."""
     presets = common.quick_values(
         args, quick, repeats=2, switch_duration=3.0, pattern_candidates=2, pattern_checks=1
     )

@@ -366,6 +366,17 @@ def _check_resume_options(
         )
 
 
+def _keep_stored_options(args, stored_args, given: dict, may_change: Sequence[str]) -> None:
+    """A resume's options that it may change but does not give keep the values stored in the
+    folder (not the command line's defaults): a study interrupted with ``--switch-when no-go``
+    goes on with it."""
+    if not isinstance(stored_args, dict):
+        return
+    for dest in may_change:
+        if dest not in given and dest in stored_args:
+            setattr(args, dest, stored_args[dest])
+
+
 def open_study(
     args,
     study: str,
@@ -394,6 +405,7 @@ def open_study(
         started, resumed = stored.pop("environment", None), stored.pop(RESUMED_UNDER, None)
         other = _check_environment(out, started)
         _check_resume_options(out, stored_args, args, given, resume_may_change)
+        _keep_stored_options(args, stored_args, given, resume_may_change)
         _validated(check, stored, out / STUDY_FILE)
         if other is not None:
             _record_environment(out, resumed, other)

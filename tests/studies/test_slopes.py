@@ -432,6 +432,11 @@ def test_resume_with_other_switching_settings_reruns_only_the_switching(quick_ou
     now = json.loads((copy / "study.json").read_text())  # the folder says what was run
     assert now["arguments"] == {**study["arguments"], "repeats": 1, "threshold_flat_to_up10": 3.0}
     assert {**now, "arguments": None} == {**study, "arguments": None}
+    # a resume that gives none of them goes on with the stored ones, not the defaults
+    again = ["--resume", str(copy), "--backend", "sequential", "--no-progress"]
+    assert slopes.main(again) == 0
+    assert json.loads((copy / "study.json").read_text())["arguments"] == now["arguments"]
+    assert json.loads((copy / "switching_flat_to_up10.json").read_text()) == stored
 
 
 def test_the_figure_draws_the_first_run_that_switched():

@@ -50,7 +50,9 @@ RESUMABLE = ("check_robot",)  # options a --resume may give anew (the final chec
 
 
 def build_parser():
-    parser = common.study_parser("python -m studies.atlas", DESCRIPTION, budget=300)
+    parser = common.study_parser(
+        "python -m studies.atlas", DESCRIPTION, budget=300, resume_may_change=RESUMABLE
+    )
     parser.add_argument(
         "--robot",
         choices=sorted(ROBOTS),

@@ -228,7 +228,9 @@ def add_detector_options(parser) -> None:
 
 
 def build_parser():
-    parser = common.study_parser("python -m studies.slopes", DESCRIPTION, budget=300)
+    parser = common.study_parser(
+        "python -m studies.slopes", DESCRIPTION, budget=300, resume_may_change=SWITCHING_OPTIONS
+    )
     pr.add_paper_trial_options(parser, box_terrain=BOX_TERRAIN)
     parser.add_argument(
         "--repeats",

@@ -170,8 +170,17 @@ def n_jobs_arg(text: str) -> int:
     return value
 
 
-def study_parser(prog: str, description: str, budget: int) -> argparse.ArgumentParser:
-    """The options every study takes (`--out`, `--seed`, `--n-jobs`, `--backend`, ...)."""
+def _resumable_text(resume_may_change: Sequence[str]) -> str:
+    """The options a resume may give: how trials run, then the study's own."""
+    names = ["--" + d.replace("_", "-") for d in (*EXECUTION_OPTIONS, *resume_may_change)]
+    return ", ".join(names[:-1]) + " and " + names[-1]
+
+
+def study_parser(
+    prog: str, description: str, budget: int, resume_may_change: Sequence[str] = ()
+) -> argparse.ArgumentParser:
+    """The options every study takes (`--out`, `--seed`, `--n-jobs`, `--backend`, ...);
+    ``resume_may_change``: the study's options a ``--resume`` may give anew (its help says so)."""
     parser = argparse.ArgumentParser(
         prog=prog, description=description, formatter_class=argparse.ArgumentDefaultsHelpFormatter
     )
@@ -211,10 +220,15 @@ def study_parser(prog: str, description: str, budget: int) -> argparse.ArgumentP
         type=Path,
         default=None,
         metavar="DIR",
-        help="continue the study in folder DIR after its last complete batch, "
-        "with the settings stored there (only --n-jobs, --backend, "
-        "--scheduler and --no-progress may differ from the original run; "
-        "other options are refused unless they equal the stored ones)",
+        help="continue the study in folder DIR after its last complete batch, with the "
+        f"settings stored there (only {_resumable_text(resume_may_change)} may differ from the "
+        "original run"
+        + (
+            ", and those of the study's own that are not given keep their stored values"
+            if resume_may_change
+            else ""
+        )
+        + "; other options are refused unless they equal the stored ones)",
     )
     parser.add_argument(
         "--quick",
@@ -359,10 +373,9 @@ def _check_resume_options(
         elif stored_args[dest] != current.get(dest):
             conflicts.append(f"{option} {current.get(dest)} (the study has {stored_args[dest]})")
     if conflicts:
-        allowed = ", ".join("--" + d.replace("_", "-") for d in (*EXECUTION_OPTIONS, *may_change))
         raise UsageError(
             f"--resume {out} continues with its stored settings; refusing "
-            f"{'; '.join(conflicts)}. Only {allowed} may be given"
+            f"{'; '.join(conflicts)}. Only {_resumable_text(may_change)} may be given"
         )
 
 

@@ -191,7 +191,7 @@ def test_resume_refuses_changed_settings_in_one_line(study, capsys):
         "--budget 48 (the study has 24)",
         "--seed 5 (the study has 0)",
         "--optimizer cmaes (the study has hybrid)",
-        "Only --n-jobs, --backend, --scheduler, --no-progress, --check-robot may be given",
+        "Only --n-jobs, --backend, --scheduler, --no-progress and --check-robot may be given",
     )
 
 
@@ -499,3 +499,15 @@ def test_resume_with_other_package_versions_says_so_and_keeps_the_trials(study, 
 def test_resume_with_the_same_versions_says_nothing_about_them(study, capsys):
     assert atlas.main(["--resume", str(study), "--n-jobs", "1", "--no-progress"]) == 0
     assert "package versions" not in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    "module, names",
+    [
+        (atlas, "--no-progress and --check-robot may differ"),
+        (slopes, "and --switch-when may differ"),
+    ],
+)
+def test_the_resume_help_names_the_options_a_resume_may_give(module, names):
+    text = " ".join(module.build_parser().format_help().split())
+    assert names in text.replace("- ", "-")  # argparse wraps inside hyphenated names

@@ -660,11 +660,15 @@ def validate_recommendation(
 def check_robustness(trial: RobotTrial, summary: dict) -> dict:
     """The best trial and the recommendation re-run under the whole perturbation set, then under
     the held-out set (``robustness.HELDOUT_SET``)."""
-    common.say(
-        "re-running the best trial and the recommendation under the perturbation set "
-        "and the held-out set"
-    )
-    return robustness.check(trial, _check_points(summary))
+    points = _check_points(summary)
+    if all(x is None for x in points.values()):
+        common.say("nothing to re-run under the perturbation set: no success and no recommendation")
+    else:
+        common.say(
+            "re-running the best trial and the recommendation under the perturbation set "
+            "and the held-out set"
+        )
+    return robustness.check(trial, points)
 
 
 def check_on_robot(cfg: dict, robot: str, summary: dict) -> dict:

@@ -179,10 +179,13 @@ def check_run(trial, result, name: str, say=print) -> dict:
     ``{"run": name, ...}`` (a paper study's summary field ``robustness``)."""
     best = best_success(result.records)
     rec = result.optimizer.recommend()
-    say(
-        f"re-running the best trial and the recommendation of {name} under the perturbation set "
-        "and the held-out set"
-    )
+    if best is None and rec is None:
+        say(f"nothing of {name} to re-run under the perturbation set: no success")
+    else:
+        say(
+            f"re-running the best trial and the recommendation of {name} under the perturbation "
+            "set and the held-out set"
+        )
     return {
         "run": name,
         **check(

@@ -435,3 +435,10 @@ def test_a_flag_no_run_takes_or_a_runaway_value_is_refused_before_the_folder(
     last = capsys.readouterr().err.strip().splitlines()[-1]  # argparse prints its usage first
     assert last.startswith("python -m studies.atlas: error:") and message in last, last
     assert not out.exists()
+
+
+def test_a_study_without_a_success_says_the_check_has_nothing_to_re_run(capsys):
+    out = atlas.check_robustness(None, {"best": None, "recommendation": None})
+    assert out["best"] is None and out["recommendation"] is None and out["simulations"] == 0
+    said = capsys.readouterr()
+    assert "nothing to re-run" in said.out + said.err and "re-running" not in said.out + said.err

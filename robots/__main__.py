@@ -6,6 +6,7 @@ import argparse
 import json
 import math
 import os
+import re
 import sys
 from pathlib import Path
 
@@ -54,8 +55,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--settle",
         type=float,
         default=1.0,
-        help="a success must still be up this long after the target (s; the Atlas "
-        "study uses the whole trial: --settle 20)",
+        help="a success must still be up this long after the target, or until --duration if "
+        "that comes first (s; the Atlas study uses the whole trial: --settle 20)",
     )
     p.add_argument(
         "--whole",
@@ -169,13 +170,32 @@ def _robot(args):
         raise UsageError(str(exc)) from None
 
 
-def _main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    _check_flags(args, parser)
-    task = task_defaults(args.robot)
+# TrialSpec's fields as the command line spells them, for its errors
+_FLAGS = {
+    "duration_s": "--duration",
+    "target_m": "--target",
+    "lane_m": "--lane",
+    "settle_s": "--settle",
+    "push_mps": "--push",
+    "push_at_s": "--push-at",
+    "torso_mass_scale": "--torso-mass-scale",
+    "friction": "--friction",
+    "dt": "--dt",
+    "params": "--params",
+}
+
+
+def _as_flags(message: str) -> str:
+    """A TrialSpec error with its field names as the flags that set them (``duration_s=-5.0``
+    -> ``--duration=-5.0``)."""
+    for field, flag in _FLAGS.items():
+        message = re.sub(rf"\b{field}\b", flag, message)
+    return message
+
+
+def _spec(args, task) -> TrialSpec:
     target, lane = task.target_m, task.lane_m
-    spec = TrialSpec(
+    return TrialSpec(
         robot=args.robot,
         terrain=args.terrain,
         params=args.params,
@@ -196,6 +216,17 @@ def _main(argv: list[str] | None = None) -> int:
         render=args.render,
         animate=args.animate,
     )
+
+
+def _main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    _check_flags(args, parser)
+    task = task_defaults(args.robot)
+    try:
+        spec = _spec(args, task)
+    except ValueError as exc:
+        raise UsageError(_as_flags(str(exc))) from None
     _check_render_path(args.render)
     _check_render_path(args.animate, "--animate", (".gif",))
     _check_render_path(args.stride_plot, "--stride-plot")

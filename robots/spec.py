@@ -176,6 +176,11 @@ class TrialSpec:
         checks.number("settle_s", self.settle_s, 0.0, 3600.0)
         checks.number("push_mps", self.push_mps, -5.0, 5.0)
         checks.number("push_at_s", self.push_at_s, 0.0, 3600.0)
+        if self.push_mps and self.push_at_s >= self.duration_s:
+            raise ValueError(
+                f"push_at_s={self.push_at_s!r}: the push would come at or after the trial's end "
+                f"(duration_s={self.duration_s!r}) and never happen; expected a time before it"
+            )
         checks.positive("torso_mass_scale", self.torso_mass_scale, 10.0)
         if not (isinstance(self.init_noise_rad, (int, float)) and 0 <= self.init_noise_rad <= 0.2):
             raise ValueError(f"init_noise_rad must be in [0, 0.2], got {self.init_noise_rad!r}")

@@ -32,7 +32,12 @@ def test_cli_prints_one_json_object(capsys):
         ),
         (
             ["--params", "0.5,0.3,0.8", "--settle", "-1"],
-            "settle_s=-1.0: expected a finite number in [0, 3600]",
+            "--settle=-1.0: expected a finite number in [0, 3600]",
+        ),
+        (["--params", "0.5,0.3,0.8", "--duration", "-5"], "--duration=-5.0: expected"),
+        (
+            ["--params", "0.5,0.3,0.8", "--push", "0.1", "--push-at", "50"],
+            "--push-at=50.0: the push would come at or after the trial's end (--duration=20.0)",
         ),
         (["--params", "0.5,0.3,0.8", "--push-at", "2"], "--push-at 2: needs --push"),
         (["--params", "0.5,0.3,0.8", "--whole", "--settle", "5"], "--settle 5 with --whole"),

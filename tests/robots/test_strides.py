@@ -159,6 +159,9 @@ def test_bad_push_is_refused_naming_the_value():
         TrialSpec(push_mps=float("nan"))
     with pytest.raises(ValueError, match="push_at_s"):
         TrialSpec(push_at_s=-1.0)
+    with pytest.raises(ValueError, match=r"push_at_s=50.0: the push would come at or after"):
+        TrialSpec(push_mps=0.1, push_at_s=50.0, duration_s=20.0)
+    TrialSpec(push_mps=0.0, push_at_s=50.0, duration_s=20.0)  # no push: its time is not used
 
 
 def test_a_lateral_push_moves_the_robot_sideways():

@@ -479,6 +479,8 @@ def summarise(name: str, cfg: dict, result, space) -> dict:
     summary = {
         "robot": cfg["robot"],
         "optimizer": name,
+        # what the optimizer ran with: the flags, a preset and --optimizer-option resolved
+        "options": result.optimizer.options(),
         "trials": len(records),
         "simulations": robustness.simulations(records),
         "successes": sum(r["success"] for r in records),

@@ -31,6 +31,18 @@ def test_quick_run_writes_the_log_the_summary_and_the_figures(quick_out, quick_s
     for name in ("reward_per_trial.png", "successes_failures.png", "maps.png"):
         assert (quick_out / name).stat().st_size > 1000
     assert summary["random_probe"]["draws"] == 4
+    # the options the optimizer ran with, the study's flags resolved into them
+    assert summary["options"]["target_success_ratio"] == atlas.DEFAULT_SUCCESS_RATIO
+    assert summary["options"]["search_candidates"] == 1 and summary["options"]["x0"] == "random"
+
+
+def test_a_preset_runs_with_its_own_success_ratio_not_the_flags():
+    cfg = {**atlas.settings(atlas.build_parser().parse_args(["--quick"])), "optimizer": "hybrid"}
+    cfg["optimizer_options"] = {"preset": "paper"}
+    import hybrid
+
+    opt = hybrid.make("hybrid", bounds=[(0, 1)] * 4, **atlas.optimizer_options("hybrid", cfg))
+    assert opt.options()["target_success_ratio"] == 1.0  # the paper's, not --success-ratio's 4
 
 
 def test_resume_of_a_finished_study_runs_no_new_trial(quick_out, capsys):

@@ -45,6 +45,7 @@ RECOMMENDATIONS = ("medoid", "deepest", "best")
 DEFAULT_RECOMMENDATION = "medoid"
 DEFAULT_HANDOFF = 1  # --handoff-successes: the hybrid's own default
 DEFAULT_SUCCESS_RATIO = 4.0  # --success-ratio (docs/measurements.md)
+DEFAULT_X0 = "random"  # --x0: the start plain cmaes draws from the same seed
 HYBRIDS = ("hybrid", "hybrid_regions")  # the optimizers --x0 and --success-ratio set
 RESUMABLE = ("check_robot",)  # options a --resume may give anew (the final check's robots)
 
@@ -145,7 +146,7 @@ def build_parser():
     parser.add_argument(
         "--x0",
         choices=hybrid.X0_CHOICES,
-        default="random",
+        default=DEFAULT_X0,
         help="where the hybrids' search phase starts (hybrid, hybrid_regions: their x0 and "
         "evaluate_x0 options; the other optimizers start as they do): random, the uniform "
         "start plain cmaes draws from the same seed (the hybrid then asks cmaes's trials "
@@ -256,6 +257,7 @@ def _check_flags(args) -> None:
         ("--handoff-successes", "handoff_successes", DEFAULT_HANDOFF, ("hybrid",)),
         ("--recommendation", "recommendation", DEFAULT_RECOMMENDATION, ("hybrid", "qarl")),
         ("--success-ratio", "success_ratio", DEFAULT_SUCCESS_RATIO, HYBRIDS),
+        ("--x0", "x0", DEFAULT_X0, HYBRIDS),
     ):
         value = getattr(args, key)
         if value == default:
@@ -268,8 +270,6 @@ def _check_flags(args) -> None:
             raise ValueError(
                 f"{flag} {value} and --optimizer-option {key}={given[key]!r}: give one of them"
             )
-    if "x0" in given and args.x0 != "random" and given["x0"] != args.x0:
-        raise ValueError(f"--x0 {args.x0} and --optimizer-option x0={given['x0']!r}: give one")
     if not args.success_ratio > 0:
         raise ValueError(f"--success-ratio {args.success_ratio:g}: expected a number > 0")
     ratio = given.get("target_success_ratio")

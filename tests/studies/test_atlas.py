@@ -182,6 +182,13 @@ def test_the_robot_study_starts_the_hybrids_where_cmaes_starts_unless_asked():
     with pytest.raises(ValueError, match="--x0 center and --optimizer-option x0='random'"):
         _start_options(["--x0", "center", "--optimizer-option", "x0=random"])
     assert _start_options(["--optimizer-option", "evaluate_x0=true"]) == ("random", True)
+    # --x0 with no hybrid in the study is refused, as the other hybrid-only flags are
+    with pytest.raises(ValueError, match="--x0 center: no run of this study takes it"):
+        _start_options(["--optimizer", "cmaes", "--x0", "center"], "cmaes")
+    assert _start_options(["--optimizer", "cmaes", "--compare", "--x0", "center"]) == (
+        "center",
+        True,
+    )
     # a study stored before --x0 (no "x0" in its settings): the hybrid's own start, the centre
     cfg = atlas.settings(atlas.build_parser().parse_args([]))
     del cfg["x0"]

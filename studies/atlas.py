@@ -776,6 +776,8 @@ def seed_spread(rows: dict, budget: int) -> dict:
             "min": min(values, default=None),
             "max": max(values, default=None),
         }
+        if field == "first_success_trial":
+            out[field]["censored_at"] = budget + 1  # min / max of a run without a success
     out["runs_without_success"] = sum(r["first_success_trial"] is None for r in rows.values())
     return out
 
@@ -858,9 +860,14 @@ def report(summary: dict) -> str:
 
 def seeds_table(seeds: dict) -> str:
     def cell(v):
+        def shown(x):  # a run without a success: its censored first success, shown as such
+            return "none" if x is not None and x == v.get("censored_at") else common._cell(x)
+
         if v["median"] is None and v["max"] is not None:
-            return f"none in budget [{v['min']}, {v['max']}]"
-        return f"{common._cell(v['median'])} [{common._cell(v['min'])}, {common._cell(v['max'])}]"
+            if v["min"] == v.get("censored_at"):
+                return "none in budget"
+            return f"none in budget [{shown(v['min'])}, {shown(v['max'])}]"
+        return f"{common._cell(v['median'])} [{shown(v['min'])}, {shown(v['max'])}]"
 
     rows = [
         (name, *(cell(sp[f]) for f in SEED_FIELDS), sp["runs_without_success"])

@@ -291,12 +291,21 @@ def test_seed_spread_counts_a_run_without_success_as_censored():
         "2": {**row, "first_success_trial": 8, "successes": 2, "best_speed_mps": 0.1},
     }
     spread = atlas.seed_spread(rows, budget=10)
-    assert spread["first_success_trial"] == {"median": 8.0, "min": 4, "max": 11}
+    first = {"median": 8.0, "min": 4, "max": 11, "censored_at": 11}
+    assert spread["first_success_trial"] == first
     assert spread["successes"]["median"] == 2.0
     assert spread["best_speed_mps"] == {"median": 0.2, "min": 0.1, "max": 0.3}
     assert spread["runs_without_success"] == 1
+    seeds = {"seeds": [0, 1, 2], "spread": {"hybrid": spread}}
+    assert "8 [4, none]" in atlas.seeds_table(seeds)  # the run without a success: "none"
     rows["2"]["first_success_trial"] = None
     assert atlas.seed_spread(rows, budget=10)["first_success_trial"]["median"] is None
+    assert "none in budget [4, none]" in atlas.seeds_table(
+        {**seeds, "spread": {"hybrid": atlas.seed_spread(rows, budget=10)}}
+    )
+    rows["0"]["first_success_trial"] = None  # no seed found one: not "[11, 11]"
+    table = atlas.seeds_table({**seeds, "spread": {"hybrid": atlas.seed_spread(rows, budget=10)}})
+    assert "none in budget " in table and "11" not in table.split("\n", 3)[3]
 
 
 def test_compare_with_limits_the_compared_optimizers():

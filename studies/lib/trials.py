@@ -169,6 +169,13 @@ class RobotTrial:
         data = res.to_dict()
         metrics = {k: data[k] for k in METRIC_KEYS if k in data}
         metrics["quality"] = quality if res.success else None
+        if res.success and not success:  # the nominal run walked, a perturbed one did not
+            failed = next((r for r in res.robust_runs or () if not r["success"]), None)
+            metrics["failure_reason"] = (
+                "robust"
+                if failed is None
+                else f"robust: {failed['variant']} {failed['failure_reason']}"
+            )
         return Outcome(success=success, reward=float(reward), metrics=metrics)
 
     def __call__(self, x, seed: int) -> Outcome:

@@ -147,3 +147,17 @@ def test_validation_runs_the_real_perturbation_set():
     out = robustness.validate(_easy_trial(), [WALKER])
     assert out["chosen"] == 0 and out["simulations"] == 1 + Perturbations().count()
     assert out["candidates"][0]["params"] == list(WALKER)
+
+
+def test_a_robust_failure_names_the_perturbed_run_that_failed():
+    trial = _easy_trial(robust=Perturbations(stop_at_failure=True))
+    nominal = _easy_trial().result(WALKER, seed=0)
+    assert nominal.success
+    runs = (
+        {"variant": "nominal", "success": True, "failure_reason": ""},
+        {"variant": "friction x0.8", "success": False, "failure_reason": "fell"},
+    )
+    res = replace(nominal, robust_success=False, robust_passed=1, robust_total=2, robust_runs=runs)
+    out = trial.outcome(res)
+    assert not out.success and out.metrics["failure_reason"] == "robust: friction x0.8 fell"
+    assert trial.outcome(nominal).metrics["failure_reason"] == ""  # a plain success: none

@@ -804,7 +804,7 @@ def report(summary: dict) -> str:
         ("best efficiency (eq. 13)", best.get("efficiency")),
         ("furthest any trial got (m)", summary["furthest_m"]),
         ("longest survival (s)", summary["longest_survival_s"]),
-        ("wall time (s)", summary["wall_s"]),
+        ("wall time of this session (s)", summary["wall_s"]),  # a resume: its own
     ]
     if summary.get("handoffs_undone"):
         rows.append(("handoffs taken back (isolated successes)", summary["handoffs_undone"]))

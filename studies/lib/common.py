@@ -379,15 +379,36 @@ def _check_resume_options(
         )
 
 
-def _keep_stored_options(args, stored_args, given: dict, may_change: Sequence[str]) -> None:
+def _keep_stored_options(
+    out: Path, args, stored_args, given: dict, may_change: Sequence[str]
+) -> None:
     """A resume's options that it may change but does not give keep the values stored in the
     folder (not the command line's defaults): a study interrupted with ``--switch-when no-go``
-    goes on with it."""
+    goes on with it. A stored value of another kind than the option's is refused in one line."""
     if not isinstance(stored_args, dict):
         return
     for dest in may_change:
-        if dest not in given and dest in stored_args:
-            setattr(args, dest, stored_args[dest])
+        if dest in given or dest not in stored_args:
+            continue
+        value, default = stored_args[dest], getattr(args, dest, None)
+        if not _same_kind(value, default):
+            flag = "--" + dest.replace("_", "-")
+            raise UsageError(
+                f"{out / STUDY_FILE}: arguments {dest}={value!r:.60} is not a value of {flag}; "
+                f"restore the file or give {flag} on the command line"
+            )
+        setattr(args, dest, value)
+
+
+def _same_kind(value, default) -> bool:
+    """``value`` can stand where ``default`` stood: None either way, or numbers both (not
+    bools), or the same type."""
+    if value is None or default is None:
+        return True
+    numbers = (int, float)
+    if isinstance(default, numbers) and not isinstance(default, bool):
+        return isinstance(value, numbers) and not isinstance(value, bool)
+    return type(value) is type(default)
 
 
 def open_study(
@@ -418,7 +439,7 @@ def open_study(
         started, resumed = stored.pop("environment", None), stored.pop(RESUMED_UNDER, None)
         other = _check_environment(out, started)
         _check_resume_options(out, stored_args, args, given, resume_may_change)
-        _keep_stored_options(args, stored_args, given, resume_may_change)
+        _keep_stored_options(out, args, stored_args, given, resume_may_change)
         _validated(check, stored, out / STUDY_FILE)
         if other is not None:
             _record_environment(out, resumed, other)

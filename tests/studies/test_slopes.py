@@ -403,7 +403,9 @@ def test_bad_switching_options_are_refused():
         slopes.switching_settings(parser.parse_args(["--arm-after", "-2"]), False)
 
 
-def test_resume_with_other_switching_settings_reruns_only_the_switching(quick_out, tmp_path):
+def test_resume_with_other_switching_settings_reruns_only_the_switching(
+    quick_out, tmp_path, capsys
+):
     import shutil
 
     copy = tmp_path / "copy"
@@ -437,6 +439,15 @@ def test_resume_with_other_switching_settings_reruns_only_the_switching(quick_ou
     assert slopes.main(again) == 0
     assert json.loads((copy / "study.json").read_text())["arguments"] == now["arguments"]
     assert json.loads((copy / "switching_flat_to_up10.json").read_text()) == stored
+    # a stored value of another kind (a tampered file) is refused in one line, naming it
+    tampered = json.loads((copy / "study.json").read_text())
+    tampered["arguments"]["init_noise"] = "lots"
+    (copy / "study.json").write_text(json.dumps(tampered))
+    capsys.readouterr()
+    assert slopes.main(again) == 2
+    err = capsys.readouterr().err.strip()
+    assert "arguments init_noise='lots' is not a value of --init-noise" in err
+    assert len(err.splitlines()) == 1
 
 
 def test_the_figure_draws_the_first_run_that_switched():

@@ -189,7 +189,7 @@ def _as_flags(message: str) -> str:
     """A TrialSpec error with its field names as the flags that set them (``duration_s=-5.0``
     -> ``--duration=-5.0``)."""
     for field, flag in _FLAGS.items():
-        message = re.sub(rf"\b{field}\b", flag, message)
+        message = re.sub(rf"(?<![-\w]){field}\b", flag, message)  # not inside a flag
     return message
 
 

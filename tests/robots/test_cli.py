@@ -86,3 +86,10 @@ def test_cli_target_and_lane_default_per_robot(monkeypatch, capsys, robot, param
     assert (seen[0].target_m, seen[0].lane_m, seen[0].settle_s) == (target, lane, 2.0)
     assert main(["--robot", robot, "--params", params]) == 0  # the robot's own space by default
     assert seen[1].space == space
+
+
+def test_trial_errors_name_the_flags_once():
+    from robots.__main__ import _as_flags
+
+    assert _as_flags("dt=1e-09; --dt 3; duration_s=-5.0") == "--dt=1e-09; --dt 3; --duration=-5.0"
+    assert _as_flags("friction_scales (0.8,)") == "friction_scales (0.8,)"  # not a field

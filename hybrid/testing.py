@@ -15,7 +15,7 @@ broke.
 The rules checked (the README's plugin section lists the same):
 
 1. ``ask(n)`` returns an ndarray (n, dim) of finite points inside the bounds, for n = 1, 3, 8, 13.
-2. ``tell`` refuses with a ValueError: points of the wrong dimension, a 1-D array, a count
+2. ``tell`` refuses with a ValueError: no points, points of the wrong dimension, a 1-D array, a count
    mismatch, a point outside the bounds, NaN; ``Outcome`` refuses NaN and infinite rewards; after
    the refusals the optimizer still takes a good tell and counts it in ``n_told``.
 3. ``state_dict()`` is JSON data (dicts, lists, str, finite numbers, bool, None) carrying the
@@ -27,6 +27,7 @@ The rules checked (the README's plugin section lists the same):
    ``status()`` is JSON scalars with a str ``phase``; ``recommend()`` is None or shape (dim,).
 6. ``configure(budget=, batch_size=)`` before the first ask is accepted, the optimizer then runs
    that plan, and the plan survives the state.
+7. The optimizer pickles and deep-copies mid-batch, and the copies ask the same next points.
 """
 
 from __future__ import annotations

@@ -61,3 +61,16 @@ def test_the_plugin_example_works_through_its_entry_point(tmp_path, monkeypatch,
     with pytest.raises(ValueError, match="valid: step"):
         hybrid.make(name, bounds=[(0, 1)], seed=0, stride=0.1)
     assert opt.ask(4).shape == (4, 2)
+
+
+def test_the_readme_and_the_docstring_list_every_contract_check():
+    from hybrid import testing
+
+    text = API_MD.read_text()
+    section = text[
+        text.index("Check it against the contract") : text.index("`check_optimizer` runs")
+    ]
+    listed = re.findall(r"^(\d+)\. ", section, flags=re.M)
+    in_docstring = re.findall(r"^(\d+)\. ", testing.__doc__, flags=re.M)
+    expected = [str(i) for i in range(1, len(testing.CHECKS) + 1)]
+    assert listed == expected and in_docstring == expected

@@ -761,15 +761,18 @@ def over_seeds(cfg, trial, out: Path, args, resume: bool, summary: dict) -> dict
 
 def seed_spread(rows: dict, budget: int) -> dict:
     """Median, min and max over seeds; a run without a success counts its first success as
-    budget + 1 (the median is None when that censored value is the median)."""
+    budget + 1, censored: the median is None when half the runs or more found none (it would
+    then lie at or beyond a value nobody measured, e.g. the mean of 4 and "none")."""
     out = {}
     for field in SEED_FIELDS:
         values = [r[field] for r in rows.values()]
+        censored = 0
         if field == "first_success_trial":
+            censored = sum(v is None for v in values)
             values = [budget + 1 if v is None else v for v in values]
         values = [v for v in values if v is not None]
         median = float(np.median(values)) if values else None
-        if field == "first_success_trial" and median is not None and median > budget:
+        if censored and 2 * censored >= len(values):
             median = None
         out[field] = {
             "median": median,

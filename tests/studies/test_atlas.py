@@ -298,6 +298,8 @@ def test_seed_spread_counts_a_run_without_success_as_censored():
     assert spread["runs_without_success"] == 1
     seeds = {"seeds": [0, 1, 2], "spread": {"hybrid": spread}}
     assert "8 [4, none]" in atlas.seeds_table(seeds)  # the run without a success: "none"
+    two = {k: rows[k] for k in ("0", "1")}  # 4 and none: the median is not 7.5, it is unknown
+    assert atlas.seed_spread(two, budget=10)["first_success_trial"]["median"] is None
     rows["2"]["first_success_trial"] = None
     assert atlas.seed_spread(rows, budget=10)["first_success_trial"]["median"] is None
     assert "none in budget [4, none]" in atlas.seeds_table(

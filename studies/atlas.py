@@ -766,14 +766,12 @@ def seed_spread(rows: dict, budget: int) -> dict:
     out = {}
     for field in SEED_FIELDS:
         values = [r[field] for r in rows.values()]
-        censored = 0
         if field == "first_success_trial":
-            censored = sum(v is None for v in values)
+            median = common.censored_median(values)
             values = [budget + 1 if v is None else v for v in values]
-        values = [v for v in values if v is not None]
-        median = float(np.median(values)) if values else None
-        if censored and 2 * censored >= len(values):
-            median = None
+        else:
+            values = [v for v in values if v is not None]
+            median = float(np.median(values)) if values else None
         out[field] = {
             "median": median,
             "min": min(values, default=None),

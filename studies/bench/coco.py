@@ -37,6 +37,7 @@ import numpy as np
 import checks
 import hybrid
 from hybrid import Outcome
+from studies.lib.common import censored_median
 
 BASELINE = "pycma_penalty"
 SUITE_NAME = "bbob-constrained"
@@ -340,11 +341,10 @@ def summarise_coco(runs: list[CocoRun]) -> dict:
     for name, by_dim in out.items():
         table[name] = {}
         for dim, rs in sorted(by_dim.items(), key=lambda kv: int(kv[0])):
-            firsts = [math.inf if r.first_success is None else r.first_success for r in rs]
-            median_first = float(np.median(firsts))
+            median_first = censored_median([r.first_success for r in rs])
             gaps = [r.best_log10_gap for r in rs if r.best_log10_gap is not None]
             table[name][dim] = {
-                "first_success_median": median_first if math.isfinite(median_first) else None,
+                "first_success_median": median_first,
                 "failure_share": float(np.mean([r.failures / r.trials for r in rs])),
                 "best_log10_gap_median": float(np.median(gaps)) if gaps else None,
                 "no_success_runs": sum(r.first_success is None for r in rs),

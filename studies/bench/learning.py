@@ -19,7 +19,6 @@ and recommendation quality; failure share = all failures / all trials.
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -30,6 +29,7 @@ import hybrid
 from hybrid.landscapes import make_landscape
 from hybrid.runner import RunConfig, run
 from studies.bench.config import LearningConfig
+from studies.lib.common import censored_median
 
 
 @dataclass(frozen=True)
@@ -110,12 +110,6 @@ def all_runs(config: LearningConfig) -> list[RunSummary]:
     return joblib.Parallel(n_jobs=config.n_jobs)(
         joblib.delayed(learning_run)(*task, config) for task in tasks
     )
-
-
-def censored_median(values: list[int | None]) -> float | None:
-    """Median with None = not within the budget (+inf); None if the median itself is censored."""
-    med = float(np.median([math.inf if v is None else v for v in values]))
-    return med if math.isfinite(med) else None
 
 
 def summarise(runs: list[RunSummary]) -> dict:

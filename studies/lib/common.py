@@ -176,6 +176,14 @@ def _resumable_text(resume_may_change: Sequence[str]) -> str:
     return ", ".join(names[:-1]) + " and " + names[-1]
 
 
+def censored_median(values: Sequence[float | None]) -> float | None:
+    """Median of first successes with None = none within the budget (+inf); None if the median
+    itself is censored (half the values or more are None: it would lie between a found value
+    and one nobody measured)."""
+    med = float(np.median([math.inf if v is None else v for v in values]))
+    return med if math.isfinite(med) else None
+
+
 def study_parser(
     prog: str, description: str, budget: int, resume_may_change: Sequence[str] = ()
 ) -> argparse.ArgumentParser:

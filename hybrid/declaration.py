@@ -116,13 +116,16 @@ def names(cls) -> list[str]:
 
 def check_names(cls, given: Mapping[str, Any]) -> None:
     """Refuse options ``cls`` does not declare, naming the ones it does."""
-    valid = names(cls)
+    refuse_unknown(given, names(cls), f"optimizer {getattr(cls, 'name', '') or cls.__name__!r}")
+
+
+def refuse_unknown(given: Mapping[str, Any], valid: list[str], owner: str) -> None:
+    """ValueError for options in ``given`` not in ``valid``, naming ``owner`` and the valid ones
+    (an optimizer's options, a landscape's)."""
     unknown = sorted(set(given) - set(valid))
     if unknown:
         raise ValueError(
-            f"unknown option(s) {unknown} for optimizer "
-            f"{getattr(cls, 'name', '') or cls.__name__!r}; "
-            f"valid: {', '.join(valid) or '(none)'}"
+            f"unknown option(s) {unknown} for {owner}; valid: {', '.join(valid) or '(none)'}"
         )
 
 

@@ -27,6 +27,7 @@ import numpy as np
 import checks
 
 from .base import Outcome
+from .declaration import refuse_unknown
 
 MIN_DIM, MAX_DIM = 2, 10
 # Salts the landscapes' random placement so that a landscape seed never shares a random stream
@@ -553,9 +554,5 @@ def make_landscape(name: str, dim: int, **options) -> Landscape:
             f"unknown landscape {name!r}; valid: {', '.join(sorted(LANDSCAPES))}"
         ) from None
     valid = [f.name for f in fields(cls) if f.init and f.name != "dim"]
-    unknown = sorted(set(options) - set(valid))
-    if unknown:
-        raise ValueError(
-            f"unknown option(s) {unknown} for landscape {name!r}; valid: {', '.join(valid)}"
-        )
+    refuse_unknown(options, valid, f"landscape {name!r}")
     return cls(dim=dim, **options)

@@ -663,13 +663,7 @@ def check_robustness(trial: RobotTrial, summary: dict) -> dict:
     """The best trial and the recommendation re-run under the whole perturbation set, then under
     the held-out set (``robustness.HELDOUT_SET``)."""
     points = _check_points(summary)
-    if all(x is None for x in points.values()):
-        common.say("nothing to re-run under the perturbation set: no success and no recommendation")
-    else:
-        common.say(
-            "re-running the best trial and the recommendation under the perturbation set "
-            "and the held-out set"
-        )
+    robustness.announce(points, say=common.say)
     return robustness.check(trial, points)
 
 

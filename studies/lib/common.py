@@ -170,9 +170,14 @@ def n_jobs_arg(text: str) -> int:
     return value
 
 
+def _flag(dest: str) -> str:
+    """The command-line spelling of an option's dest (``switch_when`` -> ``--switch-when``)."""
+    return "--" + dest.replace("_", "-")
+
+
 def _resumable_text(resume_may_change: Sequence[str]) -> str:
     """The options a resume may give: how trials run, then the study's own."""
-    names = ["--" + d.replace("_", "-") for d in (*EXECUTION_OPTIONS, *resume_may_change)]
+    names = [_flag(d) for d in (*EXECUTION_OPTIONS, *resume_may_change)]
     return ", ".join(names[:-1]) + " and " + names[-1]
 
 
@@ -400,7 +405,7 @@ def _keep_stored_options(
             continue
         value, default = stored_args[dest], getattr(args, dest, None)
         if not _same_kind(value, default):
-            flag = "--" + dest.replace("_", "-")
+            flag = _flag(dest)
             raise UsageError(
                 f"{out / STUDY_FILE}: arguments {dest}={value!r:.60} is not a value of {flag}; "
                 f"restore the file or give {flag} on the command line"

@@ -179,20 +179,21 @@ def check_run(trial, result, name: str, say=print) -> dict:
     ``{"run": name, ...}`` (a paper study's summary field ``robustness``)."""
     best = best_success(result.records)
     rec = result.optimizer.recommend()
-    if best is None and rec is None:
-        say(f"nothing of {name} to re-run under the perturbation set: no success")
+    points = {
+        "best": None if best is None else best["x"],
+        "recommendation": None if rec is None else [float(v) for v in rec],
+    }
+    announce(points, f" of {name}", say)
+    return {"run": name, **check(trial, points)}
+
+
+def announce(points: Mapping[str, Sequence[float] | None], of: str = "", say=print) -> None:
+    """The line a study prints before ``check``: what it re-runs, or that there is nothing
+    (no success and no recommendation)."""
+    if all(x is None for x in points.values()):
+        say(f"nothing{of} to re-run under the perturbation set: no success")
     else:
         say(
-            f"re-running the best trial and the recommendation of {name} under the perturbation "
-            "set and the held-out set"
+            f"re-running the best trial and the recommendation{of} under the perturbation set "
+            "and the held-out set"
         )
-    return {
-        "run": name,
-        **check(
-            trial,
-            {
-                "best": None if best is None else best["x"],
-                "recommendation": None if rec is None else [float(v) for v in rec],
-            },
-        ),
-    }
